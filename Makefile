@@ -1,0 +1,37 @@
+# auvpolar: derivations -> generated/ -> runtime. `make run` and `make test` are the entry points.
+PY := .venv/bin/python
+export PYTHONHASHSEED := 0
+# The stamp records what was installed from: a changed pyproject.toml reinstalls.
+STAMP := .venv/.installed
+
+.PHONY: install derive verify test run bench bench-quick clean
+
+install: $(STAMP)
+
+$(STAMP): pyproject.toml
+	python3 -m venv .venv
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[derive,plot,dev]'
+	touch $(STAMP)
+
+derive: $(STAMP)
+	$(PY) -m derivations.derive --out generated
+
+verify: $(STAMP)
+	$(PY) -m derivations.freshness generated
+	$(PY) -m auvpolar verify
+
+test: $(STAMP)
+	$(PY) -m pytest -q
+
+run: verify
+	$(PY) -m auvpolar simulate --law paper,corrected,cartesian --out out
+
+bench: $(STAMP)
+	$(PY) -m bench.run
+
+bench-quick: $(STAMP)
+	$(PY) -m bench.run --quick
+
+clean:
+	rm -rf out build .pytest_cache

@@ -1,0 +1,109 @@
+/* @BANNER@ */
+/*
+ * auvpolar: controllers and plant of Yang, "Point Stabilization of Full-actuated AUV in
+ * Polar Coordinates", generated from machine-checked derivations.
+ *
+ * Units: SI. Positions x, y in m, heading psi in rad, surge u and sway v in m/s, yaw rate r
+ * in rad/s, forces tau_u, tau_v in N, torque tau_r in N m, time in s.
+ * Vector orders (DESIGN.md):
+ *   s  = (x, y, psi, u, v, r)            Cartesian state, target at the origin
+ *   xi = (e, phi, u, v, r)               polar controller state, e > 0 the distance
+ *   p  = (m_u, m_v, m_r, d_u, d_v, d_r)  masses (> 0) and damping of Eq. (2)
+ *   k  = (k1, k2, k3, k4, k5)            gains (> 0)
+ *
+ * Every function returns AUVPOLAR_OK (0) or one of the codes below, and writes nothing to
+ * its outputs unless it returns AUVPOLAR_OK. No heap, no static mutable state: reentrant.
+ * Define AUVPOLAR_SINGLE to build everything in float (see PROOFS.md for its accuracy).
+ */
+#ifndef AUVPOLAR_H
+#define AUVPOLAR_H
+#include "auvpolar_types.h"
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* The polar laws divide by e: below this distance they are not evaluated. */
+#ifndef AUVPOLAR_E_MIN
+#ifdef AUVPOLAR_SINGLE
+#define AUVPOLAR_E_MIN 1e-6f
+#else
+#define AUVPOLAR_E_MIN 1e-12
+#endif
+#endif
+
+enum auvpolar_status {
+  AUVPOLAR_OK = 0,
+  AUVPOLAR_ERR_NONFINITE_INPUT = 1,  /* an input is NaN or infinite */
+  AUVPOLAR_ERR_MASS = 2,             /* a mass m_u, m_v or m_r is <= 0 */
+  AUVPOLAR_ERR_GAIN = 3,             /* a gain k1..k5 is <= 0 */
+  AUVPOLAR_ERR_STEP = 4,             /* dt (or t_final, sample_dt) is <= 0 */
+  AUVPOLAR_ERR_E_SMALL = 5,          /* e < AUVPOLAR_E_MIN for a polar law */
+  AUVPOLAR_ERR_LAW = 6,              /* unknown law */
+  AUVPOLAR_ERR_NONFINITE_RESULT = 7, /* the result overflowed or is NaN */
+  AUVPOLAR_ERR_STIFF = 8,            /* auvpolar_simulate: the step is too large for the dynamics */
+  AUVPOLAR_ERR_ARG = 9               /* a null pointer or too small an output buffer */
+};
+
+enum auvpolar_law {
+  AUVPOLAR_LAW_PAPER = 0,      /* Eq. (9) as printed */
+  AUVPOLAR_LAW_CORRECTED = 1,  /* Eq. (9) plus the derived terms that make V2_dot as claimed */
+  AUVPOLAR_LAW_CARTESIAN = 2   /* smooth Cartesian backstepping baseline with desired heading psi_d */
+};
+
+/* Name of a status code, for messages. */
+const char *auvpolar_strerror(int status);
+
+/* Eq. (3) inverted: pol = (e, theta, phi), phi = wrap(psi - theta) in (-pi, pi]. */
+int auvpolar_to_polar(const auvpolar_real s[6], auvpolar_real pol[3]);
+
+/* Forces and torque tau = (tau_u, tau_v, tau_r) of the paper's law, Eq. (9). Needs e >= AUVPOLAR_E_MIN. */
+int auvpolar_tau_paper(const auvpolar_real xi[5], const auvpolar_real p[6], const auvpolar_real k[5], auvpolar_real tau[3]);
+
+/* Forces and torque of the corrected law (V2_dot = -k2 phi^2 - z^T K z exactly). Needs e >= AUVPOLAR_E_MIN. */
+int auvpolar_tau_corrected(const auvpolar_real xi[5], const auvpolar_real p[6], const auvpolar_real k[5], auvpolar_real tau[3]);
+
+/* Forces and torque of the Cartesian baseline steering to the origin with heading psi_d (rad). */
+int auvpolar_tau_cartesian(const auvpolar_real s[6], const auvpolar_real p[6], const auvpolar_real k[5],
+                           auvpolar_real psi_d, auvpolar_real tau[3]);
+
+/* The plant, Eq. (1)-(2): s_dot = f(s, tau). */
+int auvpolar_plant(const auvpolar_real s[6], const auvpolar_real tau[3], const auvpolar_real p[6], auvpolar_real s_dot[6]);
+
+/* One classical RK4 step of length dt (s) of the closed loop under `law`, in place. psi_d is
+ * read by the Cartesian law only. Polar laws need e(s) >= AUVPOLAR_E_MIN. */
+int auvpolar_rk4_step(int law, auvpolar_real s[6], const auvpolar_real p[6], const auvpolar_real k[5],
+                      auvpolar_real psi_d, auvpolar_real dt);
+
+/* A whole fixed-step run, for the runtime: the loop stays in C. */
+typedef struct {
+  double t_final;         /* horizon, s, > 0 */
+  double dt;              /* RK4 step, s, > 0 */
+  double e_stop;          /* stop when e < e_stop (m); polar laws need e_stop >= AUVPOLAR_E_MIN */
+  double sample_dt;       /* a sample every sample_dt (s, > 0), plus the last instant */
+  int check_every;        /* a step-doubling error estimate every check_every steps (0: never) */
+  double check_rtol;      /* the estimate's relative tolerance; the run stops above it */
+} auvpolar_sim_options;
+
+typedef struct {
+  int status;             /* AUVPOLAR_OK, AUVPOLAR_ERR_STIFF or AUVPOLAR_ERR_NONFINITE_RESULT */
+  int arrived;            /* 1 when e < e_stop was reached */
+  double t_end;           /* time of the last sample, s */
+  double e_end;           /* e at t_end, m */
+  long n_steps;           /* RK4 steps taken */
+  long n_samples;         /* rows written to samples */
+  double error_estimate;  /* the largest step-doubling estimate over the tolerance (1 = at it) */
+  double dt_needed;       /* with AUVPOLAR_ERR_STIFF: the step the estimate asks for, s */
+} auvpolar_sim_result;
+
+/* Rows of samples = (t, x, y, psi, u, v, r), at most max_samples of them; max_samples must be
+ * at least auvpolar_max_samples(opt). On a stiff or non-finite stop the samples up to the last
+ * accepted step are kept and res says where and why. */
+long auvpolar_max_samples(const auvpolar_sim_options *opt);
+int auvpolar_simulate(int law, const auvpolar_real s0[6], const auvpolar_real p[6], const auvpolar_real k[5],
+                      auvpolar_real psi_d, const auvpolar_sim_options *opt,
+                      double *samples, long max_samples, auvpolar_sim_result *res);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

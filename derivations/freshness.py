@@ -1,0 +1,67 @@
+"""`make verify`: re-derive into a temporary folder and compare bytes with generated/.
+
+    python -m derivations.freshness [generated]
+
+Exits 1 naming each stale file, the likely cause and the fix (make derive).
+"""
+import json
+import os
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+
+def stale_files(committed, fresh):
+    committed, fresh = Path(committed), Path(fresh)
+    names = {p.relative_to(fresh).as_posix() for p in fresh.rglob("*") if p.is_file()}
+    have = {p.relative_to(committed).as_posix() for p in committed.rglob("*") if p.is_file()
+            and p.suffix not in (".o", ".a") and p.name != "example"}
+    out = []
+    for name in sorted(names | have):
+        a, b = committed / name, fresh / name
+        if not a.exists():
+            out.append((name, "missing from generated/"))
+        elif not b.exists():
+            out.append((name, "no longer generated"))
+        elif a.read_bytes() != b.read_bytes():
+            out.append((name, "differs"))
+    return out
+
+
+def version_cause(committed, fresh):
+    """A stale generated/ after a library upgrade is the usual cause: name it."""
+    try:
+        old = json.loads((Path(committed) / "proofs.json").read_text())["versions"]
+        new = json.loads((Path(fresh) / "proofs.json").read_text())["versions"]
+    except (OSError, KeyError, ValueError):
+        return ""
+    changed = [f"{k} {old.get(k)} -> {new.get(k)}" for k in sorted(new) if old.get(k) != new.get(k)]
+    if not changed:
+        return ""
+    return ("cause: a library version changed (" + ", ".join(changed) + "); the versions are pinned in "
+            "pyproject.toml, so reinstall (make install) or, if the upgrade is meant, run make derive and commit")
+
+
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else argv
+    committed = argv[0] if argv else "generated"
+    with tempfile.TemporaryDirectory() as tmp:
+        env = dict(os.environ, PYTHONHASHSEED="0")
+        subprocess.run([sys.executable, "-m", "derivations.derive", "--out", tmp], check=True, env=env,
+                       stdout=subprocess.DEVNULL)
+        stale = stale_files(committed, tmp)
+        cause = version_cause(committed, tmp) if stale else ""
+    if stale:
+        for name, why in stale:
+            print(f"stale: {committed}/{name} ({why})", file=sys.stderr)
+        if cause:
+            print(cause, file=sys.stderr)
+        print("fix: run `make derive` and commit generated/", file=sys.stderr)
+        return 1
+    print(f"{committed}/ is fresh")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,158 @@
+"""Proof obligations as data, each verdict decided exactly and cross-checked numerically.
+
+The symbolic verdict comes from algebra.is_identically_zero. mpmath then evaluates the claim
+at random points to high precision: a `holds` must vanish there, a `fails` must equal the
+reported residual there and be visibly non-zero somewhere (the counterexample). If the two
+methods disagree the derivation stops, so a SymPy simplification bug cannot flip a verdict.
+"""
+from dataclasses import dataclass, field
+import random
+import zlib
+
+import mpmath
+import sympy as sp
+
+from . import symbols as sy
+from .algebra import canonical, is_identically_zero
+
+DIGITS = 50          # working precision of the cross-check is DIGITS + 15
+POINTS = 1000
+_ZERO_BELOW = mpmath.mpf(10) ** (-(DIGITS - 5))
+_ANGLES = {sy.phi, sy.psi, sy.theta, sy.eps, sy.psi_d, sy.beta, sy.alpha_fig}
+
+
+@dataclass
+class Obligation:
+    id: str
+    source: str
+    law: str
+    claim: str
+    claim_latex: str
+    derived: object           # SymPy expression or Matrix, what the derivation computed
+    claimed: object           # what the paper (or the issue) claims it is
+    verdict: str = ""
+    residual: object = None
+    numeric_check: dict = field(default_factory=dict)
+    counterexample: dict = None
+    note: str = ""
+    sign_structure: list = None   # [(k_i, w_i)] when the claim is a sum of -k_i w_i**2
+
+    def as_record(self):
+        def s(expr):
+            if expr is None:
+                return None
+            if isinstance(expr, sp.MatrixBase):   # one line, still parsable by sympify
+                return "Matrix(" + sp.sstr(expr.tolist(), order="lex") + ")"
+            return sp.sstr(expr, order="lex")
+        def tex(expr):
+            return None if expr is None else sp.latex(expr)
+        return {
+            "id": self.id, "source": self.source, "law": self.law,
+            "claim": {"text": self.claim, "latex": self.claim_latex},
+            "derived": {"sympy": s(self.derived), "latex": tex(self.derived)},
+            "claimed": {"sympy": s(self.claimed), "latex": tex(self.claimed)},
+            "verdict": self.verdict,
+            "residual": None if self.residual is None else {"sympy": s(self.residual), "latex": tex(self.residual)},
+            "numeric_check": self.numeric_check,
+            "counterexample": self.counterexample,
+            "sign_structure": None if self.sign_structure is None else
+                [f"-{sp.sstr(k)}*({sp.sstr(w, order='lex')})**2" for k, w in self.sign_structure],
+            "note": self.note,
+        }
+
+
+def _components(expr):
+    return list(expr) if isinstance(expr, sp.MatrixBase) else [sp.sympify(expr)]
+
+
+def _sample(symbol, rng):
+    if symbol in _ANGLES:
+        return mpmath.mpf(rng.uniform(-3.14159, 3.14159))
+    if symbol == sy.e:
+        return mpmath.mpf(10) ** mpmath.mpf(rng.uniform(-2, 2))
+    if symbol.is_positive:
+        return mpmath.mpf(rng.uniform(0.05, 5.0))
+    if symbol in (sy.x, sy.y):
+        return mpmath.mpf(rng.uniform(-100, 100))
+    return mpmath.mpf(rng.uniform(-5, 5))
+
+
+def _fmt(x):
+    return mpmath.nstr(x, 6, min_fixed=-3, max_fixed=4)
+
+
+def numeric_check(ob, fixed=None, points=POINTS):
+    """Evaluate derived - claimed - residual at random points with mpmath."""
+    fixed = fixed or {}
+    diff = [d - c for d, c in zip(_components(ob.derived), _components(ob.claimed))]
+    res = _components(ob.residual) if ob.residual is not None else [0] * len(diff)
+    scale = [sp.Abs(d) + sp.Abs(c) for d, c in zip(_components(ob.derived), _components(ob.claimed))]
+    exprs = [sp.sympify(x).xreplace(fixed) for x in diff + list(res) + scale]
+    syms = sorted(set().union(*[x.free_symbols for x in exprs]), key=lambda t: t.name)
+    f = sp.lambdify(syms, exprs, modules="mpmath")
+    rng = random.Random(zlib.crc32(ob.id.encode()))
+    n = len(diff)
+    worst_dev = mpmath.mpf(0)
+    worst_gap, worst_point = mpmath.mpf(0), None
+    with mpmath.workdps(DIGITS + 15):
+        for _ in range(points):
+            pt = [_sample(t, rng) for t in syms]
+            vals = f(*pt)
+            for i in range(n):
+                d, r_, sc = vals[i], vals[n + i], vals[2 * n + i]
+                dev = abs(d - r_) / (1 + abs(sc))
+                worst_dev = max(worst_dev, dev)
+                gap = abs(d) / (1 + abs(sc))
+                if gap > worst_gap:
+                    worst_gap, worst_point = gap, (pt, i, d)
+    numeric_holds = worst_gap < _ZERO_BELOW
+    if worst_dev >= _ZERO_BELOW:
+        raise AssertionError(f"{ob.id}: mpmath finds derived - claimed != residual (deviation {_fmt(worst_dev)})")
+    check = {
+        "method": "mpmath", "points": points, "digits": DIGITS,
+        "max_relative_deviation": "0" if worst_dev == 0 else f"1e{int(mpmath.floor(mpmath.log10(worst_dev)))}",
+        "tolerance": f"1e-{DIGITS - 5}",
+        "verdict": "holds" if numeric_holds else "fails",
+    }
+    counter = None
+    if not numeric_holds:
+        pt, i, d = worst_point
+        counter = {"point": {t.name: mpmath.nstr(val, 12) for t, val in zip(syms, pt)},
+                   "component": i, "derived_minus_claimed": mpmath.nstr(d, 12)}
+        counter.update({t.name: str(val) for t, val in fixed.items()})
+    return check, counter
+
+
+def decide(ob, fixed=None):
+    """Exact verdict, exact residual, then the numeric cross-check; they must agree."""
+    diff = [canonical(d - c) for d, c in zip(_components(ob.derived), _components(ob.claimed))]
+    holds = all(is_identically_zero(d) for d in diff)
+    ob.verdict = "holds" if holds else "fails"
+    if not holds:
+        ob.residual = sp.Matrix(diff) if isinstance(ob.derived, sp.MatrixBase) else diff[0]
+    ob.numeric_check, ob.counterexample = numeric_check(ob, fixed)
+    if ob.numeric_check["verdict"] != ob.verdict:
+        raise AssertionError(f"{ob.id}: SymPy says {ob.verdict}, mpmath says {ob.numeric_check['verdict']}")
+    return ob
+
+
+def scan(expr, id_, points=POINTS, pinned=None):
+    """Smallest and largest |expr| at random points, at DIGITS precision (for sign and rank
+    claims). `pinned` symbols are held at the given values, the others drawn at random."""
+    pinned = pinned or {}
+    expr = sp.sympify(expr)
+    syms = sorted(expr.free_symbols, key=lambda t: t.name)
+    f = sp.lambdify(syms, expr, modules="mpmath")
+    rng = random.Random(zlib.crc32(id_.encode()))
+    lo, hi = None, mpmath.mpf(0)
+    with mpmath.workdps(DIGITS + 15):
+        for _ in range(points):
+            pt = [mpmath.mpf(pinned[t]) if t in pinned else _sample(t, rng) for t in syms]
+            val = abs(f(*pt))
+            lo = val if lo is None else min(lo, val)
+            hi = max(hi, val)
+    return lo, hi
+
+
+def magnitude(x):
+    return "0" if x == 0 else f"1e{int(mpmath.floor(mpmath.log10(x)))}"

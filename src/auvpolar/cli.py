@@ -1,0 +1,52 @@
+"""The `auvpolar` command line. Each subcommand registers itself in COMMANDS."""
+import argparse
+import json
+import sys
+
+from . import proofs
+
+
+def cmd_verify(args):
+    try:
+        obligations = proofs.load()
+    except (FileNotFoundError, ValueError, KeyError) as exc:
+        print(f"auvpolar verify: {exc}", file=sys.stderr)
+        return 2
+    found = proofs.problems(obligations, proofs.committed_verdicts())
+    if args.json:
+        print(json.dumps({"obligations": obligations, "problems": found}, indent=2))
+    else:
+        print(proofs.table(obligations))
+        held = sum(ob["verdict"] == "holds" for ob in obligations)
+        print(f"\n{len(obligations)} obligations: {held} hold, {len(obligations) - held} fail (as derived)")
+    for p in found:
+        print(f"problem: {p}", file=sys.stderr)
+    return 1 if found else 0
+
+
+def add_verify(sub):
+    p = sub.add_parser("verify", help="print the proof obligations of generated/proofs.json")
+    p.add_argument("--json", action="store_true", help='print {"obligations": [...]}')
+    p.set_defaults(func=cmd_verify)
+
+
+COMMANDS = [add_verify]
+
+
+def _register_optional():
+    """Subcommands that live in their own modules (simulate, sweep)."""
+    try:
+        from . import commands
+    except ImportError:
+        return
+    COMMANDS.extend(commands.REGISTER)
+
+
+def main(argv=None):
+    _register_optional()
+    ap = argparse.ArgumentParser(prog="auvpolar", description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="command", required=True)
+    for add in COMMANDS:
+        add(sub)
+    args = ap.parse_args(argv)
+    return args.func(args)
