@@ -1,6 +1,7 @@
 /* @BANNER@ */
 /* The plain C API of auvpolar.h over the CasADi kernels in auvpolar_kernels.c:
  * input checks, error codes, stack work arrays, and the fixed-step loop. */
+#include <float.h>
 #include <string.h>
 #include "auvpolar.h"
 #include "auvpolar_kernels.h"
@@ -178,7 +179,7 @@ static double doubling_error(int law, const auvpolar_real s[6], const auvpolar_r
   vel = fabs(full[3]) + fabs(full[4]) + fabs(full[5]);
   for (i = 0; i < 6; ++i) {
     sc = i < 2 ? e : (i == 2 ? 1.0 : vel + e);
-    d = fabs((double)full[i] - (double)two[i]) * 16.0 / 15.0 / (rtol * sc + 1e-300);
+    d = fabs((double)full[i] - (double)two[i]) * 16.0 / 15.0 / (rtol * sc + DBL_MIN);
     if (!(d <= worst)) worst = d;
   }
   return worst;

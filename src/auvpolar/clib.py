@@ -1,0 +1,176 @@
+"""The generated C library, built once into a cache folder and loaded with ctypes.
+
+    lib = clib.load()                      # double precision, -O2
+    lib = clib.load(single=True)           # AUVPOLAR_SINGLE (float)
+    lib.simulate(law, s0, p, k, psi_d, t_final=30, dt=1e-3, e_stop=1e-3, ...)
+
+The cache key is a hash of the sources, the compiler and the flags, so a `make derive` or a
+different flag set builds anew; a build never happens in generated/ itself.
+"""
+import ctypes
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .paths import generated_dir
+
+LAW_CODES = {"paper": 0, "corrected": 1, "cartesian": 2}
+STATUS = {0: "ok", 1: "nonfinite input", 2: "mass not > 0", 3: "gain not > 0", 4: "step not > 0",
+          5: "e below AUVPOLAR_E_MIN", 6: "unknown law", 7: "nonfinite result", 8: "stiff", 9: "bad argument"}
+SOURCES = ("auvpolar.c", "auvpolar_kernels.c")
+HEADERS = ("auvpolar.h", "auvpolar_kernels.h", "auvpolar_types.h")
+STRICT = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic")
+
+
+class SimOptions(ctypes.Structure):
+    _fields_ = [("t_final", ctypes.c_double), ("dt", ctypes.c_double), ("e_stop", ctypes.c_double),
+                ("sample_dt", ctypes.c_double), ("check_every", ctypes.c_int), ("check_rtol", ctypes.c_double)]
+
+
+class SimResult(ctypes.Structure):
+    _fields_ = [("status", ctypes.c_int), ("arrived", ctypes.c_int), ("t_end", ctypes.c_double),
+                ("e_end", ctypes.c_double), ("n_steps", ctypes.c_long), ("n_samples", ctypes.c_long),
+                ("error_estimate", ctypes.c_double), ("dt_needed", ctypes.c_double)]
+
+
+def cache_dir():
+    return Path(os.environ.get("AUVPOLAR_CACHE", Path.home() / ".cache" / "auvpolar"))
+
+
+def build(cc="gcc", flags=STRICT, single=False, extra_sources=(), out_dir=None):
+    """Compile the generated C (plus any extra sources) into a shared library; return its path."""
+    src = generated_dir() / "c"
+    flags = list(flags) + (["-DAUVPOLAR_SINGLE", "-fsingle-precision-constant"] if single else [])
+    files = [src / n for n in SOURCES + HEADERS] + [Path(p) for p in extra_sources]
+    h = hashlib.sha256(" ".join([cc, *flags]).encode())
+    for f in files:
+        h.update(f.name.encode() + f.read_bytes())
+    out = Path(out_dir) if out_dir else cache_dir() / h.hexdigest()[:16]
+    lib = out / "libauvpolar.so"
+    if lib.is_file():
+        return lib
+    out.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=out) as tmp:
+        tmp_lib = Path(tmp) / lib.name
+        cmd = [cc, *flags, "-fPIC", "-shared", "-I", str(src), *[str(src / n) for n in SOURCES],
+               *[str(p) for p in extra_sources], "-lm", "-o", str(tmp_lib)]
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        if proc.returncode != 0:
+            raise RuntimeError(f"building the generated C failed:\n{' '.join(cmd)}\n{proc.stderr}")
+        shutil.move(str(tmp_lib), lib)   # atomic: a half-built library is never loaded
+    return lib
+
+
+_R = ctypes.POINTER(ctypes.c_double)
+_F = ctypes.POINTER(ctypes.c_float)
+
+
+@dataclass
+class SimOutcome:
+    status: int
+    message: str
+    arrived: bool
+    t_end: float
+    e_end: float
+    n_steps: int
+    error_estimate: float
+    dt_needed: float
+    samples: np.ndarray   # (n, 7): t, x, y, psi, u, v, r
+
+
+class CLib:
+    """Typed wrappers over the C API; arrays in, arrays out, status codes as returned."""
+
+    def __init__(self, path, single=False):
+        self.path = Path(path)
+        self.single = single
+        self.real = np.float32 if single else np.float64
+        self.dll = ctypes.CDLL(str(path))
+        R = _F if single else _R
+        c_real = ctypes.c_float if single else ctypes.c_double
+        d = self.dll
+        d.auvpolar_strerror.restype = ctypes.c_char_p
+        d.auvpolar_strerror.argtypes = [ctypes.c_int]
+        d.auvpolar_to_polar.argtypes = [R, R]
+        d.auvpolar_tau_paper.argtypes = [R, R, R, R]
+        d.auvpolar_tau_corrected.argtypes = [R, R, R, R]
+        d.auvpolar_tau_cartesian.argtypes = [R, R, R, c_real, R]
+        d.auvpolar_plant.argtypes = [R, R, R, R]
+        d.auvpolar_rk4_step.argtypes = [ctypes.c_int, R, R, R, c_real, c_real]
+        d.auvpolar_max_samples.restype = ctypes.c_long
+        d.auvpolar_max_samples.argtypes = [ctypes.POINTER(SimOptions)]
+        d.auvpolar_simulate.argtypes = [ctypes.c_int, R, R, R, c_real, ctypes.POINTER(SimOptions),
+                                        _R, ctypes.c_long, ctypes.POINTER(SimResult)]
+        self._R = R
+
+    def arr(self, values, n):
+        a = np.ascontiguousarray(values, dtype=self.real)
+        if a.shape != (n,):
+            raise ValueError(f"expected {n} values, got shape {a.shape}")
+        return a
+
+    def ptr(self, a):
+        return a.ctypes.data_as(self._R)
+
+    def strerror(self, status):
+        return self.dll.auvpolar_strerror(status).decode()
+
+    def _call(self, fn, ins, n_out, scalars=()):
+        out = np.full(n_out, np.nan, dtype=self.real)
+        rc = fn(*[self.ptr(a) for a in ins], *scalars, self.ptr(out))
+        return rc, out
+
+    def to_polar(self, s):
+        return self._call(self.dll.auvpolar_to_polar, [self.arr(s, 6)], 3)
+
+    def tau(self, law, state, p, k, psi_d=0.0):
+        """law 'paper'/'corrected' take xi (5); 'cartesian' takes s (6) and psi_d."""
+        if law == "cartesian":
+            out = np.full(3, np.nan, dtype=self.real)
+            rc = self.dll.auvpolar_tau_cartesian(self.ptr(self.arr(state, 6)), self.ptr(self.arr(p, 6)),
+                                                 self.ptr(self.arr(k, 5)), psi_d, self.ptr(out))
+            return rc, out
+        fn = self.dll.auvpolar_tau_paper if law == "paper" else self.dll.auvpolar_tau_corrected
+        return self._call(fn, [self.arr(state, 5), self.arr(p, 6), self.arr(k, 5)], 3)
+
+    def plant(self, s, tau, p):
+        return self._call(self.dll.auvpolar_plant, [self.arr(s, 6), self.arr(tau, 3), self.arr(p, 6)], 6)
+
+    def rk4_step(self, law, s, p, k, psi_d, dt):
+        """Returns (status, new state); the input array is not modified."""
+        code = LAW_CODES.get(law, law) if isinstance(law, str) else law
+        st = self.arr(s, 6).copy()
+        rc = self.dll.auvpolar_rk4_step(code, self.ptr(st), self.ptr(self.arr(p, 6)), self.ptr(self.arr(k, 5)),
+                                        psi_d, dt)
+        return rc, st
+
+    def simulate(self, law, s0, p, k, psi_d=0.0, *, t_final, dt, e_stop, sample_dt=0.01,
+                 check_every=10, check_rtol=1e-6):
+        opt = SimOptions(t_final, dt, e_stop, sample_dt, check_every, check_rtol)
+        n = max(int(self.dll.auvpolar_max_samples(ctypes.byref(opt))), 1)
+        rows = np.zeros((n, 7))
+        res = SimResult()
+        code = LAW_CODES[law] if isinstance(law, str) else law
+        rc = self.dll.auvpolar_simulate(code, self.ptr(self.arr(s0, 6)), self.ptr(self.arr(p, 6)),
+                                        self.ptr(self.arr(k, 5)), psi_d, ctypes.byref(opt),
+                                        rows.ctypes.data_as(_R), n, ctypes.byref(res))
+        if rc not in (0, 7, 8):
+            raise ValueError(f"auvpolar_simulate: {self.strerror(rc)} (status {rc})")
+        return SimOutcome(rc, self.strerror(rc), bool(res.arrived), res.t_end, res.e_end, res.n_steps,
+                          res.error_estimate, res.dt_needed, rows[: res.n_samples].copy())
+
+
+_loaded = {}
+
+
+def load(single=False, **build_args):
+    key = (single, tuple(sorted((k, tuple(v) if isinstance(v, (list, tuple)) else v) for k, v in build_args.items())))
+    if key not in _loaded:
+        _loaded[key] = CLib(build(single=single, **build_args), single=single)
+    return _loaded[key]
