@@ -26,6 +26,7 @@ class DerivedLaw:
     v_dot: sp.Expr          # V-dot in (q, z)
     residual: sp.Expr       # V-dot minus the target, in (q, z)
     closed_loop_z_dot: sp.Matrix  # M z_dot realised by the plant under tau, in (q, z)
+    correction_failure: str = ""  # why no correction exists, when solving for one failed
 
 
 def nu_to_z(spec):
@@ -62,24 +63,24 @@ def derive(spec, model):
         m_z_dot_real = sy.M * (nu_dot - z_dot_real)
         return tau, canonical(_in_z(v_dot, spec)), m_z_dot_real
 
+    correction, failure = sp.zeros(3, 1), ""
     if spec.solve_correction:
         _, v_dot_free, _ = close(spec.error_dynamics + DELTA)
         cross = canonical(v_dot_free.xreplace(dict(zip(DELTA, [0, 0, 0]))) - spec.target)
         z = sp.Matrix(sy.Z)
-        # the cross terms must be linear in z with no z-free part, else no such correction exists
+        # the cross terms must be linear in z with no z-free part, else no such correction exists;
+        # then the law keeps its chosen error dynamics and its V-dot obligation fails
         if not is_identically_zero(cross.xreplace(dict(zip(sy.Z, [0, 0, 0])))):
-            raise ValueError(f"{spec.name}: V-dot residual has a part free of z; no correction cancels it")
-        hess = sp.hessian(cross, z)
-        if not all(is_identically_zero(h) for h in hess):
-            raise ValueError(f"{spec.name}: V-dot residual is not linear in z")
-        # V-dot = target + cross + z^T delta, so delta = -grad_z(cross) cancels it
-        correction = (-sp.Matrix([cross]).jacobian(z).T).applyfunc(canonical)
-    else:
-        correction = sp.zeros(3, 1)
+            failure = "V-dot residual has a part free of z: no change of M z_dot cancels it"
+        elif not all(is_identically_zero(h) for h in sp.hessian(cross, z)):
+            failure = "V-dot residual is not linear in z"
+        else:
+            # V-dot = target + cross + z^T delta, so delta = -grad_z(cross) cancels it
+            correction = (-sp.Matrix([cross]).jacobian(z).T).applyfunc(canonical)
     error_dynamics = spec.error_dynamics + correction
     tau, v_dot, m_z_dot_real = close(error_dynamics)
     tau = tau.applyfunc(canonical)
     residual = canonical(v_dot - spec.target)
     m_z_dot_real = _in_z(m_z_dot_real, spec).applyfunc(canonical)
     return DerivedLaw(spec, q_dot, alpha_dot, correction, error_dynamics, tau, lyap,
-                      v_dot, residual, m_z_dot_real)
+                      v_dot, residual, m_z_dot_real, failure)

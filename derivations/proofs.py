@@ -51,7 +51,7 @@ def build(model=PAPER_MODEL):
     obs.append(_with_structure(decide(Obligation(
         "thm1-kinematic", "Theorem 1, Eq. (8)", "paper",
         "Under Eq. (6) and (8), V1 = phi^2/2 has V1_dot = -k2 phi^2 <= 0 (and e_dot = -k1 e)",
-        r"\dot V_1 = -k_2\phi^2", v1_dot, printed.V1_DOT)), v1_dot))
+        r"\dot V_1 = -k_2\phi^2", v1_dot, printed.V1_DOT)), printed.V1_DOT))
 
     obs.append(decide(Obligation(
         "eq9-alpha-dot", "Theorem 2, alpha-dot under Eq. (9)", "paper",
@@ -82,7 +82,8 @@ def build(model=PAPER_MODEL):
         "With the derived extra terms in M z_dot, V2_dot equals the claimed form exactly",
         sp.latex(sp.Eq(sp.Symbol(r"\dot V_2"), CORRECTED.target)), corrected.v_dot, CORRECTED.target)),
         CORRECTED.target)
-    ob.note = "derived correction of M z_dot: " + sp.sstr(corrected.correction.T, order="lex")
+    ob.note = corrected.correction_failure or \
+        "derived correction of M z_dot: " + sp.sstr(corrected.correction.T, order="lex")
     obs.append(ob)
 
     cart = derive(CARTESIAN, model)
@@ -91,7 +92,7 @@ def build(model=PAPER_MODEL):
         "The Cartesian backstepping law has V_dot = -eta^T K_eta eta - z^T K_z z",
         sp.latex(sp.Eq(sp.Symbol(r"\dot V"), CARTESIAN.target)), cart.v_dot, CARTESIAN.target)),
         CARTESIAN.target)
-    ob.note = "derived M z_dot: " + sp.sstr(cart.error_dynamics.T, order="lex")
+    ob.note = cart.correction_failure or "derived M z_dot: " + sp.sstr(cart.error_dynamics.T, order="lex")
     obs.append(ob)
 
     obs.append(_v2dot_definite(corrected))
@@ -118,12 +119,14 @@ def _v2dot_definite(corrected):
         "thm2-v2dot-definite", "Theorem 2, proof", "corrected",
         "V2_dot < 0 at every state other than the target (even with the corrected law)",
         r"\dot V_2 < 0\ \ \forall (e,\phi,z) \ne 0",
-        on_set, sp.Integer(0), verdict="holds" if holds else "fails", residual=on_set,
+        corrected.v_dot, None, verdict="holds" if holds else "fails", residual=on_set,
         numeric_check={"method": "mpmath", "points": POINTS, "digits": DIGITS,
                        "max_abs_on_set": magnitude(hi), "set": "phi = 0, z = 0; e in [0.01, 100], gains and masses random",
                        "verdict": "fails" if hi == 0 else "holds"},
         counterexample={"point": {"e": "1", "phi": "0", "z_u": "0", "z_v": "0", "z_r": "0"}, "V2_dot": "0"},
-        note="V2_dot is negative semi-definite only; e -> 0 needs the cascade argument of thm2-e-cascade, which the proof omits.")
+        note=("The residual is V2_dot on the set phi = 0, z = 0, where it is 0 at every e > 0 instead of < 0: "
+              "V2 has no e in it, so V2_dot is negative semi-definite only; e -> 0 needs the cascade argument "
+              "of thm2-e-cascade, which the proof omits."))
 
 
 def _e_cascade(model):
