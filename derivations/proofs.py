@@ -95,6 +95,8 @@ def build(model=PAPER_MODEL):
     ob.note = cart.correction_failure or "derived M z_dot: " + sp.sstr(cart.error_dynamics.T, order="lex")
     obs.append(ob)
 
+    for law in (paper, corrected):
+        obs.append(_bounded_at_target(law))
     obs.append(_v2dot_definite(corrected))
     obs.append(_e_cascade(model))
     obs.append(_brockett(model))
@@ -127,6 +129,20 @@ def _v2dot_definite(corrected):
         note=("The residual is V2_dot on the set phi = 0, z = 0, where it is 0 at every e > 0 instead of < 0: "
               "V2 has no e in it, so V2_dot is negative semi-definite only; e -> 0 needs the cascade argument "
               "of thm2-e-cascade, which the proof omits."))
+
+
+def _bounded_at_target(law):
+    """Sections 1 and 5 call the laws smooth. A law bounded near the target has e*tau -> 0 as
+    e -> 0; tau is rational in e, so e*tau at e = 0 is that limit."""
+    e_tau = (sy.e * law.tau).applyfunc(canonical)
+    limit = e_tau.applyfunc(lambda c: canonical(sp.cancel(c).subs(sy.e, 0)))
+    ob = decide(Obligation(
+        f"smooth-at-target-{law.spec.name}", "Abstract, Sections 1 and 5 ('smooth control laws')",
+        law.spec.name, "The forces and torque stay bounded as the vehicle reaches the target: e*tau -> 0 as e -> 0",
+        r"\lim_{e\to 0} e\,\tau(e, \phi, u, v, r) = 0", limit, sp.zeros(3, 1)))
+    ob.note = ("The residual is the coefficient of 1/e in tau: wherever it is non-zero the law is unbounded "
+               "near the target at fixed (phi, u, v, r); at e = 0 it is undefined, as phi is.")
+    return ob
 
 
 def _e_cascade(model):

@@ -26,6 +26,7 @@ EXPECTED = {  # the project's established verdicts; a change here must be argued
     "eq9-tau": "holds", "thm2-v2dot-paper": "fails", "v2dot-corrected": "holds",
     "vdot-cartesian": "holds", "thm2-v2dot-definite": "fails", "thm2-e-cascade": "holds",
     "brockett-full-actuation": "holds", "sec4-muv": "holds",
+    "smooth-at-target-paper": "fails", "smooth-at-target-corrected": "fails",
 }
 
 
@@ -188,3 +189,18 @@ def test_canonical_form_is_a_decision_procedure():
     assert canonical(sp.sin(a)**2 - sp.cos(a)**2) != 0
     assert canonical(sp.sin(2 * a) - 2 * sp.sin(a) * sp.cos(a)) == 0
     assert canonical(sp.sin(a) - sp.cos(a)) != 0
+
+
+def test_the_polar_laws_blow_up_like_one_over_e(laws, obligations):
+    """Hand derivation: in Eq. (9) only alpha_r-dot has 1/e, through -k2 (u sin(phi) + v cos(phi))/e."""
+    hand = sp.Matrix([0, 0, -sy.k2 * sy.m_r * (sy.u * sp.sin(sy.phi) + sy.v * sp.cos(sy.phi))])
+    assert sp.simplify(obligations["smooth-at-target-paper"].residual - hand) == sp.zeros(3, 1)
+    extra = sp.Matrix([-sy.phi * sp.sin(sy.phi), -sy.phi * sp.cos(sy.phi), 0])
+    assert sp.simplify(obligations["smooth-at-target-corrected"].residual - hand - extra) == sp.zeros(3, 1)
+    # numerically: e * tau_r at e = 1e-30 is the residual to 25 digits
+    at = {sy.e: sp.Rational(1, 10**30), sy.phi: sp.Rational(1, 3), sy.u: 1, sy.v: 2, sy.r: 0,
+          sy.k1: 1, sy.k2: 2, sy.k3: 1, sy.k4: 1, sy.k5: 1, sy.m_u: 1, sy.m_v: 2, sy.m_r: 3,
+          sy.d_u: 1, sy.d_v: 1, sy.d_r: 1}
+    got = sp.N((sy.e * laws["paper"].tau[2]).subs(at), 40)
+    want = sp.N(hand[2].subs(at), 40)
+    assert abs(got - want) < 1e-25
