@@ -15,7 +15,8 @@ int main(void) {
   double *rows;
   long n;
   int law, rc;
-  opt.t_final = 30.0; opt.dt = 1e-3; opt.e_stop = 1e-9; opt.sample_dt = 0.01;
+  opt.t_final = 30.0; opt.dt = 1e-3; opt.sample_dt = 0.01;
+  opt.e_stop = 1e-9 < AUVPOLAR_E_MIN ? AUVPOLAR_E_MIN : 1e-9;  /* float builds stop earlier */
   opt.check_every = 10; opt.check_rtol = 1e-6;
   n = auvpolar_max_samples(&opt);
   rows = malloc(sizeof(double) * 7 * (size_t)n);
