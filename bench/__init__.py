@@ -1,0 +1,1 @@
+"""Benchmarks of auvpolar against what users would use instead: `make bench` (bench/run.py)."""

@@ -1,0 +1,123 @@
+"""The benchmark's C: the generated library plus bench/c/, built through auvpolar.clib.build.
+
+Two builds:
+- `harness()`: the generated C with the library's own strict flags (-O2, what the runtime
+  loads) plus bench/c/harness.c (timing loops, a pthread batch over auvpolar_simulate);
+- `soa()`: the same plus bench/c/batch_soa.c and the structure-of-arrays kernel that
+  bench/soa.py writes from the generated kernel, at -O3 -march=native with -fopenmp-simd and
+  libmvec (no -ffast-math: the arithmetic stays IEEE, only sin/cos/atan2 come from libmvec).
+"""
+import ctypes
+import hashlib
+from pathlib import Path
+
+import numpy as np
+
+from auvpolar import clib
+
+from . import soa as soa_mod
+
+HERE = Path(__file__).resolve().parent
+D = ctypes.c_double
+PD = ctypes.POINTER(ctypes.c_double)
+PL = ctypes.POINTER(ctypes.c_long)
+PI = ctypes.POINTER(ctypes.c_int)
+L = ctypes.c_long
+
+HARNESS_FLAGS = tuple(clib.STRICT) + ("-pthread",)
+SOA_FLAGS = ("-std=c99", "-O3", "-march=native", "-fopenmp-simd", "-fno-math-errno",
+             "-fno-builtin-sin", "-fno-builtin-cos", "-fno-builtin-atan2",
+             "-Wall", "-Wextra", "-Werror", "-pedantic", "-pthread")
+
+
+def ptr(a, t=PD):
+    return a.ctypes.data_as(t)
+
+
+def _sign(d):
+    d.bench_tau_api.restype = D
+    d.bench_tau_api.argtypes = [L, PD, PD, PD, PD, PL]
+    d.bench_tau_kernel.restype = D
+    d.bench_tau_kernel.argtypes = [L, PD, PD, PD, PD]
+    d.bench_rk4_kernel.restype = D
+    d.bench_rk4_kernel.argtypes = [L, PD, PD, PD, D]
+    d.bench_simulate.restype = D
+    d.bench_simulate.argtypes = [ctypes.c_int, PD, PD, PD, D, ctypes.POINTER(clib.SimOptions), PD, L,
+                                 ctypes.POINTER(clib.SimResult), PI]
+    d.bench_clock.restype = D
+    d.bench_clock.argtypes = [L, PL]
+    d.bench_libm.restype = D
+    d.bench_libm.argtypes = [ctypes.c_int, L, PD]
+    d.bench_batch_threads.restype = D
+    d.bench_batch_threads.argtypes = [ctypes.c_int, L, PD, PD, PD, ctypes.POINTER(clib.SimOptions), ctypes.c_int,
+                                      PD, PD, PL, PI]
+    return d
+
+
+_libs = {}
+
+
+def harness():
+    if "harness" not in _libs:
+        path = clib.build(flags=HARNESS_FLAGS, extra_sources=[HERE / "c" / "harness.c"])
+        _libs["harness"] = (_sign(ctypes.CDLL(str(path))), path)
+    return _libs["harness"][0]
+
+
+def soa_include_dir(law="paper"):
+    """A folder named by the content of the kernel it holds, so clib's cache key follows it."""
+    text = soa_mod.soa_source(law)
+    d = clib.cache_dir() / "bench-soa" / hashlib.sha256(text.encode()).hexdigest()[:16]
+    d.mkdir(parents=True, exist_ok=True)
+    f = d / "soa_kernel.inc"
+    if not f.is_file() or f.read_text() != text:
+        f.write_text(text)
+    return d
+
+
+def soa_flags():
+    return SOA_FLAGS + ("-I", str(soa_include_dir()), "-Wl,--no-as-needed", "-lmvec")
+
+
+def soa():
+    if "soa" not in _libs:
+        path = clib.build(flags=soa_flags(), extra_sources=[HERE / "c" / "harness.c", HERE / "c" / "batch_soa.c"])
+        d = _sign(ctypes.CDLL(str(path)))
+        d.bench_batch_soa.restype = D
+        d.bench_batch_soa.argtypes = [L, PD, PD, PD, D, D, D, ctypes.c_int, PD, PL, PI]
+        d.bench_soa_block.restype = ctypes.c_int
+        _libs["soa"] = (d, path)
+    return _libs["soa"][0]
+
+
+def batch_threads(d, s0, p, k, *, t_final, dt, e_stop, nthreads, law=0):
+    """Each trajectory one auvpolar_simulate call, over nthreads POSIX threads.
+    Returns (seconds, s_end, n_steps, status)."""
+    s0 = np.ascontiguousarray(s0, dtype=float)
+    n = len(s0)
+    opt = clib.SimOptions(t_final, dt, e_stop, t_final, 0, 1e-6)
+    s_end, t_end = np.zeros((n, 6)), np.zeros(n)
+    n_steps, status = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int32)
+    secs = d.bench_batch_threads(law, n, ptr(s0), ptr(np.asarray(p, float)), ptr(np.asarray(k, float)),
+                                 ctypes.byref(opt), nthreads, ptr(s_end), ptr(t_end), ptr(n_steps, PL),
+                                 ptr(status, PI))
+    return secs, s_end, n_steps, status
+
+
+def batch_soa(d, s0, p, k, *, t_final, dt, e_stop, nthreads):
+    s0 = np.ascontiguousarray(s0, dtype=float)
+    n = len(s0)
+    s_end = np.zeros((n, 6))
+    n_steps, status = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int32)
+    secs = d.bench_batch_soa(n, ptr(s0), ptr(np.asarray(p, float)), ptr(np.asarray(k, float)), t_final, dt, e_stop,
+                             nthreads, ptr(s_end), ptr(n_steps, PL), ptr(status, PI))
+    return secs, s_end, n_steps, status
+
+
+def variant(flags):
+    """The generated C plus the harness built with other flags (to measure what flags buy)."""
+    key = ("variant",) + tuple(flags)
+    if key not in _libs:
+        path = clib.build(flags=tuple(flags) + ("-pthread",), extra_sources=[HERE / "c" / "harness.c"])
+        _libs[key] = (_sign(ctypes.CDLL(str(path))), path)
+    return _libs[key][0]

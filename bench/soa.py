@@ -1,0 +1,64 @@
+"""A structure-of-arrays RK4 kernel, written from the generated kernel by a text transform.
+
+The generated `auvk_rk4_step_<law>` (CasADi codegen in generated/c/auvpolar_kernels.c) reads
+`arg[0]? arg[0][j] : 0` for s, p, k and dt and writes `res[0][j]`. Here its body is copied
+verbatim into a loop over trajectories, with s read from six arrays (one per component) and
+p, k, dt uniform across the loop, so that `#pragma omp simd` vectorizes it across trajectories
+(sin, cos, atan2 then come from glibc's libmvec). No formula is typed here: the arithmetic is
+the generated kernel's, line for line. This is the prototype of a batch API for the generator
+(see bench/RESULTS.md); the generator could print the same loop from its SX graph directly.
+"""
+import re
+
+from auvpolar.paths import generated_dir
+
+_HEADER = re.compile(r"/\* auvk_rk4_step_(\w+):\(s\[6\],p\[6\],k\[5\],(?:psi_d,)?dt\)->\(s_next\[6\]\) \*/\n"
+                     r"static int (casadi_f\d+)\(const casadi_real\*\* arg, casadi_real\*\* res, "
+                     r"casadi_int\* iw, casadi_real\* w, int mem\) \{\n")
+
+
+def kernel_body(law="paper", source=None):
+    """The statements of casadi_fN for auvk_rk4_step_<law>, from the generated C."""
+    text = source if source is not None else (generated_dir() / "c" / "auvpolar_kernels.c").read_text()
+    for m in _HEADER.finditer(text):
+        if m.group(1) == law:
+            end = text.index("  return 0;\n}\n", m.end())
+            return text[m.end():end]
+    raise ValueError(f"no auvk_rk4_step_{law} in the generated kernels")
+
+
+def soa_source(law="paper", source=None):
+    """C source of `static inline void soa_rk4_<law>(long n, S, O, p, k, dt)`: O[j][i] = step(S[.][i])."""
+    if law == "cartesian":
+        raise ValueError("the prototype covers the polar laws (s, p, k, dt); the Cartesian one also takes psi_d")
+    body = kernel_body(law, source)
+    n_in = {0: 6, 1: 6, 2: 5, 3: 1}
+
+    def arg(m):
+        i, j = int(m.group(1)), int(m.group(2))
+        if j >= n_in[i]:
+            raise ValueError(f"arg[{i}][{j}] out of range")
+        return ("s%d[i]" % j, "p[%d]" % j, "k[%d]" % j, "dt")[i]
+
+    body, n_args = re.subn(r"arg\[(\d)\]\? arg\[\d\]\[(\d+)\] : 0", arg, body)
+    body, n_res = re.subn(r"if \(res\[0\]!=0\) res\[0\]\[(\d)\]=(a\d+);", r"o\1[i]=\2;", body)
+    if n_res != 6 or "arg[" in body or "res[" in body:
+        raise ValueError("the generated kernel no longer has the shape this transform expects")
+    body = body.replace("casadi_real", "double").replace("casadi_sq(", "soa_sq(")
+    body = "\n".join("    " + line for line in body.rstrip("\n").split("\n"))
+    return f"""/* Written by bench/soa.py from auvk_rk4_step_{law} in generated/c/auvpolar_kernels.c. Do not edit. */
+static inline double soa_sq(double x) {{ return x * x; }}
+
+static inline void soa_rk4_{law}(long n,
+    const double *restrict s0, const double *restrict s1, const double *restrict s2,
+    const double *restrict s3, const double *restrict s4, const double *restrict s5,
+    double *restrict o0, double *restrict o1, double *restrict o2,
+    double *restrict o3, double *restrict o4, double *restrict o5,
+    const double *restrict p, const double *restrict k, double dt) {{
+  long i;
+#pragma omp simd
+  for (i = 0; i < n; ++i) {{
+{body}
+  }}
+}}
+"""
