@@ -1,0 +1,151 @@
+"""The benchmark's correctness checks (bench/checks.py), in quick form for CI. No timing is asserted.
+
+What `make bench` times must compute the same thing: the generated C, CasADi and the lambdify
+baseline give the same forces; C RK4, CVODES and lambdify + solve_ivp reach the same state at
+Section 4's capture time; the structure-of-arrays batch prototype, the scalar C and the numpy
+batch give the same trajectories, step for step.
+"""
+import math
+
+import numpy as np
+import pytest
+
+from auvpolar import clib
+from auvpolar.paths import generated_dir
+
+from bench import baselines, checks, clibs, soa
+from bench.run import AUV_E_MIN, DT, E_STOP, T_FINAL, rk4_ops
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    return baselines.scenario()
+
+
+@pytest.fixture(scope="module")
+def lam():
+    return baselines.Lambdified()
+
+
+@pytest.fixture(scope="module")
+def harness():
+    return clibs.harness()
+
+
+@pytest.fixture(scope="module")
+def soa_lib():
+    try:
+        return clibs.soa()
+    except RuntimeError as exc:   # no libmvec (not glibc x86_64/aarch64): the prototype cannot build
+        pytest.skip(f"the SoA prototype needs glibc's libmvec: {exc}")
+
+
+def test_scenario_is_section4(scenario):
+    s0, p, k = scenario
+    assert s0 == pytest.approx([-50.0, -50.0 * math.sqrt(3), math.pi / 12, 3, 1, 2], rel=1e-15)
+    assert tuple(p) == (1.1274, 1.8902, 0.1278, 0.0385, 0.1183, 0.0308)
+    assert tuple(k) == (1, 1, 3, 2, 1)
+    assert E_STOP < 1e-9 and E_STOP >= AUV_E_MIN
+
+
+def test_forces_agree_c_casadi_lambdify(scenario, lam, harness):
+    import auvpolar.generated as g
+
+    _, p, k = scenario
+    rng = np.random.default_rng(3)
+    n = 500
+    xi = np.column_stack([rng.uniform(0.1, 100, n), rng.uniform(-math.pi, math.pi, n), rng.uniform(-3, 3, (n, 3))])
+    lib = clib.load()
+    tau_c = np.array([lib.tau("paper", x, p, k)[1] for x in xi])
+    tau_cas = np.array(g.tau_paper.map(n)(xi.T, p, k)).T
+    tau_lam = np.asarray(lam.tau(tuple(xi.T), tuple(p), tuple(k)))[:, 0, :].T
+    assert checks.tau_error(tau_c, tau_cas) <= checks.TAU_TOL
+    assert checks.tau_error(tau_lam, tau_cas) <= checks.TAU_TOL
+    # the timing loop in C computes the same forces it is timed on
+    acc, nerr = np.zeros(3), clibs.ctypes.c_long()
+    harness.bench_tau_api(n, clibs.ptr(xi), clibs.ptr(p), clibs.ptr(k), clibs.ptr(acc), clibs.ctypes.byref(nerr))
+    assert nerr.value == 0
+    assert np.abs(acc - tau_cas.sum(axis=0)).max() <= 1e-12 * np.abs(tau_cas).sum()
+    harness.bench_tau_kernel(n, clibs.ptr(xi), clibs.ptr(p), clibs.ptr(k), clibs.ptr(acc))
+    assert np.abs(acc - tau_cas.sum(axis=0)).max() <= 1e-12 * np.abs(tau_cas).sum()
+
+
+def test_section4_c_cvodes_solve_ivp_same_final_state(scenario, lam):
+    s0, p, k = scenario
+    o = clib.load().simulate("paper", s0, p, k, t_final=T_FINAL, dt=DT, e_stop=E_STOP, sample_dt=0.01, check_every=10)
+    assert o.status == 0 and o.arrived and o.e_end < 1e-9 and o.t_end < T_FINAL
+    t_star, s_c = o.t_end, o.samples[-1, 1:]
+    grid = np.append(np.arange(0.0, t_star - 1e-12, 0.01), t_star)
+    s_cv, _ = baselines.cvodes_run(baselines.cvodes(grid), s0, p, k)
+    s_ivp, sol = baselines.solve_ivp_run(lam, s0, p, k, t_star)
+    assert sol.status == 0
+    assert checks.scaled_error(s_cv, s_c)[0] <= checks.SECTION4_TOL
+    assert checks.scaled_error(s_ivp, s_c)[0] <= checks.SECTION4_TOL
+    # the weighting is not blind to a wrong answer at 1e-10 m: a sign flip in y fails it
+    wrong = s_c.copy()
+    wrong[1] = -wrong[1]
+    assert checks.scaled_error(wrong, s_cv)[0] > 1
+
+
+def test_batch_soa_scalar_numpy_agree(scenario, lam, harness, soa_lib):
+    _, p, k = scenario
+    s0 = baselines.random_states(37, seed=5)        # not a multiple of the SoA block
+    t = 0.05
+    a = clibs.batch_threads(harness, s0, p, k, t_final=t, dt=DT, e_stop=E_STOP, nthreads=2)
+    b = clibs.batch_soa(soa_lib, s0, p, k, t_final=t, dt=DT, e_stop=E_STOP, nthreads=2)
+    np_end, np_steps = lam.batch_rk4(s0, p, k, t_final=t, dt=DT, e_stop=E_STOP)
+    assert (a[3] == 0).all() and (b[3] == 0).all()
+    assert (a[2] == round(t / DT)).all()
+    same, err = checks.batch_agreement(b[1], b[2], a[1], a[2])
+    assert same and err <= checks.BATCH_TOL
+    same, err = checks.batch_agreement(np_end, np_steps, a[1], a[2])
+    assert same and err <= checks.BATCH_TOL
+
+
+def test_batch_soa_full_horizon_and_capture(scenario, harness, soa_lib):
+    """The whole 30 s with the capture rule: trajectories stop at e < e_stop, step for step as in C."""
+    s0, p, k = scenario
+    batch = np.vstack([s0, baselines.random_states(12, seed=11)])
+    a = clibs.batch_threads(harness, batch, p, k, t_final=T_FINAL, dt=DT, e_stop=E_STOP, nthreads=2)
+    b = clibs.batch_soa(soa_lib, batch, p, k, t_final=T_FINAL, dt=DT, e_stop=E_STOP, nthreads=2)
+    assert a[2][0] == 28555 and (np.hypot(a[1][:, 0], a[1][:, 1]) < E_STOP).any()
+    same, err = checks.batch_agreement(b[1], b[2], a[1], a[2])
+    assert same and err <= checks.BATCH_TOL
+    # and the scalar batch is auvpolar_simulate: the same final state as the runtime's call
+    o = clib.load().simulate("paper", s0, p, k, t_final=T_FINAL, dt=DT, e_stop=E_STOP, sample_dt=T_FINAL,
+                             check_every=0)
+    assert np.array_equal(a[1][0], o.samples[-1, 1:])
+
+
+def test_batch_nonfinite_is_flagged(scenario, harness, soa_lib):
+    _, p, k = scenario
+    s0 = baselines.random_states(3, seed=2)
+    s0[1, 3] = 1e200                                # overflows within a step
+    a = clibs.batch_threads(harness, s0, p, k, t_final=0.01, dt=DT, e_stop=E_STOP, nthreads=1)
+    b = clibs.batch_soa(soa_lib, s0, p, k, t_final=0.01, dt=DT, e_stop=E_STOP, nthreads=1)
+    assert a[3][1] == 7 and b[3][1] == 7
+    assert a[3][0] == b[3][0] == a[3][2] == b[3][2] == 0
+    assert np.isfinite(b[1]).all()                  # the last finite state is kept
+
+
+def test_soa_kernel_is_the_generated_kernel():
+    src = soa.soa_source("paper")
+    body = soa.kernel_body("paper")
+    # every statement of the generated kernel is there, in order, with only the I/O renamed
+    stmts = [l.strip() for l in body.splitlines() if "=" in l and "arg[" not in l and "res[" not in l]
+    assert len(stmts) > 400
+    pos = 0
+    for st in stmts:
+        st = st.replace("casadi_sq(", "soa_sq(")
+        pos = src.index(st, pos)
+    assert "#pragma omp simd" in src
+    with pytest.raises(ValueError):
+        soa.soa_source("cartesian")
+    text = (generated_dir() / "c" / "auvpolar_kernels.c").read_text()
+    with pytest.raises(ValueError):   # a changed kernel shape is refused, not half-transformed
+        soa.soa_source("paper", source=text.replace("if (res[0]!=0) res[0][5]=", "res[0][5]="))
+
+
+def test_operation_count_from_banner():
+    ops, kinds = rk4_ops("paper")
+    assert ops == sum(kinds.values()) and kinds["atan2"] == 4 and kinds["sqrt"] == 4
