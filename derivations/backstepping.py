@@ -43,7 +43,19 @@ def _in_z(expr, spec):
         else expr.applyfunc(lambda c: c.xreplace(nu_to_z(spec)))
 
 
+_derived = {}
+
+
 def derive(spec, model):
+    """The derivation of one law under one model, computed once: the obligations and the
+    code generator share it (specs are named uniquely, models are frozen)."""
+    key = (spec.name, model)
+    if key not in _derived:
+        _derived[key] = _derive(spec, model)
+    return _derived[key]
+
+
+def _derive(spec, model):
     q = sp.Matrix(spec.coordinates)
     nu = sp.Matrix(sy.NU)
     q_dot = spec.kinematics(model)
