@@ -1,0 +1,242 @@
+"""The closed loop integrated with the generated functions only.
+
+    res = simulate.run(scn, "paper")          # scn: a validated scenario.Scenario
+    res.t, res.s                              # samples: times (n,) and states (n, 6)
+    cols = simulate.derived(res)              # e, theta, phi, tau, V, V_dot at every sample
+
+Backends:
+- `casadi`: CVODES (BDF, Newton with the exact Jacobian) on g.closed_loop_<law>, rtol and atol
+  from the scenario. It steps over the output grid (one sample every sample_dt) and, at the first
+  sample with e < e_stop, finds the crossing time by an Illinois root search over integrations from
+  the sample before, so the run ends at e = e_stop and never comes near the singular point e = 0.
+- `c`: the generated C library's fixed-step RK4 loop (clib), which watches its step with a
+  step-doubling error estimate and stops with status "stiff" (time, e, and the step needed) rather
+  than returning a trajectory it cannot vouch for. Its arrival time is the first step with e < e_stop.
+
+The polar laws divide by e: a run always stops at e < e_stop (>= 1e-12 m) and nothing is evaluated
+below it.
+"""
+import math
+from dataclasses import dataclass, field
+
+import casadi
+import numpy as np
+
+from . import generated as g
+
+COLUMNS = ("t", "x", "y", "psi", "u", "v", "r", "e", "theta", "phi", "tau_u", "tau_v", "tau_r", "V", "V_dot")
+CHUNK = 100                  # samples per CVODES call
+ROOT_XTOL = 1e-12            # s, arrival-time resolution of the casadi backend
+MAX_NUM_STEPS = 200_000      # CVODES steps per call before it gives up
+
+
+@dataclass
+class Result:
+    law: str
+    backend: str
+    t: np.ndarray             # (n,)
+    s: np.ndarray             # (n, 6): x, y, psi, u, v, r
+    status: str               # "arrived", "horizon", "stiff", "nonfinite", "solver_failed"
+    message: str
+    t_arrival: float | None   # s, when e < e_stop was reached
+    stiff: dict | None = None # with status "stiff": t, e, dt, dt_needed, error_estimate
+    stats: dict = field(default_factory=dict)
+
+    @property
+    def arrived(self):
+        return self.status == "arrived"
+
+    @property
+    def ok(self):
+        """True when the run ended as asked: at the target or at the horizon."""
+        return self.status in ("arrived", "horizon")
+
+
+def _args(law, scn):
+    """The extra arguments of g.<fn>_<law> after s: (p, k) or (p, k, psi_d)."""
+    return (scn.p, scn.k, scn.psi_d) if law == "cartesian" else (scn.p, scn.k)
+
+
+class _Cvodes:
+    """Time-scaled CVODES integrators of the autonomous closed loop: ds/dsigma = T f(s), sigma in [0, 1]."""
+
+    def __init__(self, law, scn):
+        s = casadi.SX.sym("s", 6)
+        n_par = 12 if law == "cartesian" else 11
+        par = casadi.SX.sym("par", n_par)
+        T = casadi.SX.sym("T")
+        args = [par[:6], par[6:11]] + ([par[11]] if law == "cartesian" else [])
+        ode = T * g.load(f"closed_loop_{law}")(s, *args)
+        dae = {"x": s, "p": casadi.vertcat(par, T), "ode": ode}
+        opts = {"reltol": scn.rtol, "abstol": scn.atol_value, "max_num_steps": MAX_NUM_STEPS}
+        self.grid = casadi.integrator("grid", "cvodes", dae, 0.0, list(np.arange(1, CHUNK + 1) / CHUNK), opts)
+        self.one = casadi.integrator("one", "cvodes", dae, 0.0, 1.0, opts)
+        self.par = list(scn.p) + list(scn.k) + ([scn.psi_d] if law == "cartesian" else [])
+
+    def chunk(self, s, span):
+        """States at span/CHUNK, 2 span/CHUNK, ..., span after s: (6, CHUNK)."""
+        return np.array(self.grid(x0=s, p=self.par + [span])["xf"])
+
+    def advance(self, s, h):
+        return np.array(self.one(x0=s, p=self.par + [h])["xf"]).ravel()
+
+
+def _distance(s):
+    return math.hypot(s[0], s[1])
+
+
+def _arrival(cv, s_prev, h, e_stop):
+    """The time tau in (0, h] after s_prev when e = e_stop, and the state there (Illinois method on log e)."""
+    f_lo = math.log(_distance(s_prev) / e_stop)          # > 0
+    s_hi = cv.advance(s_prev, h)
+    f_hi = math.log(_distance(s_hi) / e_stop)            # < 0
+    lo, hi, best = 0.0, h, (h, s_hi)
+    side = 0
+    for _ in range(100):
+        if hi - lo <= ROOT_XTOL:
+            break
+        tau = hi - f_hi * (hi - lo) / (f_hi - f_lo)
+        if not (lo < tau < hi):
+            tau = 0.5 * (lo + hi)
+        s_tau = cv.advance(s_prev, tau)
+        f = math.log(_distance(s_tau) / e_stop)
+        if f < 0:
+            hi, f_hi, best = tau, f, (tau, s_tau)
+            if side == -1:
+                f_lo *= 0.5
+            side = -1
+        elif f > 0:
+            lo, f_lo = tau, f
+            if side == 1:
+                f_hi *= 0.5
+            side = 1
+        else:
+            return tau, s_tau
+    return best
+
+
+def _run_casadi(law, scn):
+    cv = _Cvodes(law, scn)
+    h = scn.sample_dt
+    n_full = int(math.floor(scn.t_final / h + 1e-9))
+    ts, ss = [0.0], [np.asarray(scn.s0, dtype=float)]
+    status, t_arrival, message = "horizon", None, f"reached the horizon t_final = {scn.t_final:g} s"
+    j = 0
+    try:
+        while j < n_full:
+            m = min(CHUNK, n_full - j)
+            if m == CHUNK:
+                X = cv.chunk(ss[-1], CHUNK * h)
+            else:
+                X = np.empty((6, m))
+                x = ss[-1]
+                for i in range(m):
+                    x = cv.advance(x, h)
+                    X[:, i] = x
+            if not np.all(np.isfinite(X)):
+                bad = int(np.argmax(~np.all(np.isfinite(X), axis=0)))
+                X = X[:, :bad]
+                status, message = "nonfinite", f"the state became non-finite after t = {(j + bad) * h:g} s"
+            e = np.hypot(X[0], X[1])
+            below = np.nonzero(e < scn.e_stop)[0]
+            if below.size:
+                i = int(below[0])
+                for q in range(i):
+                    ts.append((j + q + 1) * h)
+                    ss.append(X[:, q])
+                tau, s_end = _arrival(cv, ss[-1], h, scn.e_stop)
+                t_arrival = ts[-1] + tau
+                ts.append(t_arrival)
+                ss.append(s_end)
+                status, message = "arrived", f"e < e_stop = {scn.e_stop:g} m at t = {t_arrival:.6g} s"
+                break
+            for q in range(X.shape[1]):
+                ts.append((j + q + 1) * h)
+                ss.append(X[:, q])
+            if status == "nonfinite":
+                break
+            j += m
+        else:
+            rest = scn.t_final - n_full * h
+            if rest > 1e-9 * h:
+                x = cv.advance(ss[-1], rest)
+                if _distance(x) < scn.e_stop:
+                    tau, x = _arrival(cv, ss[-1], rest, scn.e_stop)
+                    status, t_arrival = "arrived", ts[-1] + tau
+                    message = f"e < e_stop = {scn.e_stop:g} m at t = {t_arrival:.6g} s"
+                    ts.append(t_arrival)
+                else:
+                    ts.append(scn.t_final)
+                ss.append(x)
+    except RuntimeError as exc:      # CVODES gave up (too many steps, convergence failure)
+        status = "solver_failed"
+        message = f"CVODES failed after t = {ts[-1]:g} s (e = {_distance(ss[-1]):.3g} m): {str(exc).splitlines()[-1]}"
+    return Result(law, "casadi", np.array(ts), np.array(ss), status, message, t_arrival,
+                  stats={"rtol": scn.rtol, "atol": scn.atol_value, "integrator": "cvodes"})
+
+
+def _run_c(law, scn):
+    from . import clib
+    lib = clib.load()
+    out = lib.simulate(law, scn.s0, scn.p, scn.k, scn.psi_d, t_final=scn.t_final, dt=scn.dt, e_stop=scn.e_stop,
+                       sample_dt=scn.sample_dt, check_every=scn.check_every, check_rtol=scn.check_rtol)
+    t, s = out.samples[:, 0].copy(), out.samples[:, 1:].copy()
+    stiff = None
+    if out.status == 8:
+        status = "stiff"
+        stiff = {"t": out.t_end, "e": out.e_end, "dt": scn.dt, "dt_needed": out.dt_needed,
+                 "error_estimate": out.error_estimate}
+        message = (f"the C backend stopped at t = {out.t_end:.6g} s, e = {out.e_end:.3g} m: the RK4 step "
+                   f"dt = {scn.dt:g} s is too large for the dynamics there (step-doubling error "
+                   f"{out.error_estimate:.3g} x check_rtol = {scn.check_rtol:g}); it needs dt <= {out.dt_needed:.3g} s. "
+                   f"Use --backend casadi, or a smaller --dt.")
+    elif out.status == 7:
+        status, message = "nonfinite", f"the C backend's state became non-finite after t = {out.t_end:.6g} s"
+    elif out.arrived:
+        status, message = "arrived", f"e < e_stop = {scn.e_stop:g} m at t = {out.t_end:.6g} s"
+    else:
+        status, message = "horizon", f"reached the horizon t_final = {scn.t_final:g} s"
+    return Result(law, "c", t, s, status, message, out.t_end if out.arrived else None, stiff=stiff,
+                  stats={"dt": scn.dt, "n_steps": out.n_steps, "check_every": scn.check_every,
+                         "check_rtol": scn.check_rtol, "error_estimate": out.error_estimate,
+                         "arrival_resolution": scn.dt})
+
+
+def run(scn, law=None, backend=None):
+    """Integrate one law of a validated scenario; returns a Result (it never raises for a stiff stop)."""
+    law = law or scn.laws[0]
+    backend = backend or scn.backend
+    if law not in g.LAWS:
+        raise ValueError(f"law: unknown {law!r} (known: {', '.join(g.LAWS)})")
+    if backend == "casadi":
+        return _run_casadi(law, scn)
+    if backend == "c":
+        return _run_c(law, scn)
+    raise ValueError(f"backend: unknown {backend!r} (known: casadi, c)")
+
+
+def derived(res, scn):
+    """All CSV columns at every sample, computed with the generated functions mapped over the samples."""
+    n = len(res.t)
+    S = np.ascontiguousarray(res.s.T)                      # (6, n)
+    e, theta, phi = (np.array(a).ravel() for a in g.to_polar.map(n)(S))
+    args = _args(res.law, scn)
+    if res.law == "cartesian":
+        tau = np.array(g.tau_cartesian.map(n)(S, *args))
+    else:
+        xi = np.vstack([e, phi, S[3:]])
+        tau = np.array(g.load(f"tau_{res.law}").map(n)(xi, *args))
+    V, V_dot = (np.array(a).ravel() for a in g.load(f"lyapunov_{res.law}").map(n)(S, *args))
+    cols = {"t": res.t, "x": S[0], "y": S[1], "psi": S[2], "u": S[3], "v": S[4], "r": S[5], "e": e,
+            "theta": theta, "phi": phi, "tau_u": tau[0], "tau_v": tau[1], "tau_r": tau[2], "V": V, "V_dot": V_dot}
+    return {c: np.asarray(cols[c], dtype=float).ravel() for c in COLUMNS}
+
+
+def write_csv(path, cols):
+    table = np.column_stack([cols[c] for c in COLUMNS])
+    np.savetxt(path, table, delimiter=",", header=",".join(COLUMNS), comments="", fmt="%.17g")
+
+
+def read_csv(path):
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    return {c: data[:, i] for i, c in enumerate(COLUMNS)}
