@@ -6,7 +6,11 @@ estimate (generated/c/auvpolar.c): positions against e, velocities against |u|+|
 heading against 1, so that an error is judged against the size of what it is an error of, even
 at 1e-10 m from the target.
 """
+import ctypes
+
 import numpy as np
+
+PD = ctypes.POINTER(ctypes.c_double)
 
 # C RK4 (dt = 1e-3), CVODES (rtol 1e-10) and lambdify + solve_ivp (RK45, rtol 1e-8) at the
 # capture time of Section 4; measured agreement is ~1e-7 (CVODES) and ~3e-9 (solve_ivp)
@@ -36,3 +40,29 @@ def tau_error(a, b):
 def batch_agreement(s_a, steps_a, s_b, steps_b):
     """(all step counts equal, max scaled error) of two batches of final states."""
     return bool(np.array_equal(steps_a, steps_b)), float(scaled_error(s_a, s_b).max())
+
+# the inline sin, cos, atan2 of bench/c/fastmath.h against glibc's (which are within 1 ulp of
+# the true value): measured 1 ulp (sin, cos) and 2 ulp (atan2, cos near 1.6e6 rad)
+FASTMATH_ULP = 4
+
+
+def fastmath_ulps(fm, n, seed=0):
+    """max |inline - glibc| / ulp(glibc) over n random arguments per case (fm: clibs.fastmath())."""
+    rng = np.random.default_rng(seed)
+    cases = {
+        "sin_100": (0, rng.uniform(-100, 100, n), None),
+        "cos_100": (1, rng.uniform(-100, 100, n), None),
+        "sin_small": (0, rng.uniform(-1, 1, n) * 10.0 ** rng.uniform(-12, 0, n), None),
+        "cos_1.6e6": (1, rng.uniform(-1.6e6, 1.6e6, n), None),
+        "atan2": (2, rng.normal(size=n) * 10.0 ** rng.uniform(-12, 3, n), rng.normal(size=n) * 10.0 ** rng.uniform(-12, 3, n)),
+    }
+    out = {}
+    for name, (which, x, y) in cases.items():
+        y = x if y is None else y
+        a, b = np.zeros(n), np.zeros(n)
+        ptr = lambda v: v.ctypes.data_as(PD)
+        fm.bench_fm_eval(which, 1, n, ptr(x), ptr(y), ptr(a))
+        fm.bench_fm_eval(which, 0, n, ptr(x), ptr(y), ptr(b))
+        out[f"{name}_max_ulp"] = float((np.abs(a - b) / np.spacing(np.abs(b))).max())
+        out[f"{name}_fraction_differing"] = float(np.mean(a != b))
+    return out

@@ -24,10 +24,18 @@ PL = ctypes.POINTER(ctypes.c_long)
 PI = ctypes.POINTER(ctypes.c_int)
 L = ctypes.c_long
 
-HARNESS_FLAGS = tuple(clib.STRICT) + ("-pthread",)
+def _headers_key():
+    """clib.build hashes the sources it compiles; the bench headers go into the key as a flag."""
+    h = hashlib.sha256()
+    for f in sorted((HERE / "c").glob("*.h")):
+        h.update(f.name.encode() + f.read_bytes())
+    return "-DBENCH_HEADERS=0x" + h.hexdigest()[:12]
+
+
+HARNESS_FLAGS = tuple(clib.STRICT) + ("-pthread", _headers_key())
 SOA_FLAGS = ("-std=c99", "-O3", "-march=native", "-fopenmp-simd", "-fno-math-errno",
              "-fno-builtin-sin", "-fno-builtin-cos", "-fno-builtin-atan2",
-             "-Wall", "-Wextra", "-Werror", "-pedantic", "-pthread")
+             "-Wall", "-Wextra", "-Werror", "-pedantic", "-pthread", _headers_key())
 
 
 def ptr(a, t=PD):
@@ -35,8 +43,12 @@ def ptr(a, t=PD):
 
 
 def _sign(d):
+    d.bench_last_cpu.restype = D
+    d.bench_last_cpu.argtypes = []
     d.bench_tau_api.restype = D
     d.bench_tau_api.argtypes = [L, PD, PD, PD, PD, PL]
+    d.bench_tau_proto.restype = D
+    d.bench_tau_proto.argtypes = [L, PD, PD, PD, PD, PL]
     d.bench_tau_kernel.restype = D
     d.bench_tau_kernel.argtypes = [L, PD, PD, PD, PD]
     d.bench_rk4_kernel.restype = D
@@ -75,24 +87,52 @@ def soa_include_dir(law="paper"):
     return d
 
 
-def soa_flags():
-    return SOA_FLAGS + ("-I", str(soa_include_dir()), "-Wl,--no-as-needed", "-lmvec")
+def soa_flags(fastmath=False):
+    return SOA_FLAGS + (("-DSOA_FASTMATH",) if fastmath else ()) + ("-I", str(soa_include_dir()),
+                                                                    "-Wl,--no-as-needed", "-lmvec")
 
 
-def soa():
-    if "soa" not in _libs:
-        path = clib.build(flags=soa_flags(), extra_sources=[HERE / "c" / "harness.c", HERE / "c" / "batch_soa.c"])
+def soa(fastmath=False):
+    """The SoA batch: sin, cos, atan2 from libmvec, or (fastmath) inline from bench/c/fastmath.h."""
+    key = ("soa", fastmath)
+    if key not in _libs:
+        path = clib.build(flags=soa_flags(fastmath),
+                          extra_sources=[HERE / "c" / "harness.c", HERE / "c" / "batch_soa.c"])
         d = _sign(ctypes.CDLL(str(path)))
         d.bench_batch_soa.restype = D
         d.bench_batch_soa.argtypes = [L, PD, PD, PD, D, D, D, ctypes.c_int, PD, PL, PI]
         d.bench_soa_block.restype = ctypes.c_int
-        _libs["soa"] = (d, path)
-    return _libs["soa"][0]
+        d.bench_soa_last_cpu.restype = D
+        d.bench_soa_last_cpu.argtypes = []
+        _libs[key] = (d, path)
+    return _libs[key][0]
+
+
+def fastmath(flags=clib.STRICT):
+    """The generated C a second time, with sin, cos, atan2 inline (bench/c/fastmath.h), as fm_*."""
+    key = ("fm",) + tuple(flags)
+    if key not in _libs:
+        path = clib.build(flags=tuple(flags) + ("-pthread", _headers_key()),
+                          extra_sources=[HERE / "c" / "harness.c", HERE / "c" / "variant_fastmath.c"])
+        d = _sign(ctypes.CDLL(str(path)))
+        d.bench_fm_last_cpu.restype = D
+        d.bench_fm_last_cpu.argtypes = []
+        d.bench_fm_simulate.restype = D
+        d.bench_fm_simulate.argtypes = d.bench_simulate.argtypes
+        for f in (d.bench_fm_tau_api, d.bench_fm_tau_proto):
+            f.restype = D
+            f.argtypes = [L, PD, PD, PD, PD, PL]
+        d.bench_fm_tau_kernel.restype = D
+        d.bench_fm_tau_kernel.argtypes = [L, PD, PD, PD, PD]
+        d.bench_fm_eval.restype = None
+        d.bench_fm_eval.argtypes = [ctypes.c_int, ctypes.c_int, L, PD, PD, PD]
+        _libs[key] = (d, path)
+    return _libs[key][0]
 
 
 def batch_threads(d, s0, p, k, *, t_final, dt, e_stop, nthreads, law=0):
     """Each trajectory one auvpolar_simulate call, over nthreads POSIX threads.
-    Returns (seconds, s_end, n_steps, status)."""
+    Returns ((wall s, process cpu s), s_end, n_steps, status)."""
     s0 = np.ascontiguousarray(s0, dtype=float)
     n = len(s0)
     opt = clib.SimOptions(t_final, dt, e_stop, t_final, 0, 1e-6)
@@ -101,7 +141,7 @@ def batch_threads(d, s0, p, k, *, t_final, dt, e_stop, nthreads, law=0):
     secs = d.bench_batch_threads(law, n, ptr(s0), ptr(np.asarray(p, float)), ptr(np.asarray(k, float)),
                                  ctypes.byref(opt), nthreads, ptr(s_end), ptr(t_end), ptr(n_steps, PL),
                                  ptr(status, PI))
-    return secs, s_end, n_steps, status
+    return (secs, d.bench_last_cpu()), s_end, n_steps, status
 
 
 def batch_soa(d, s0, p, k, *, t_final, dt, e_stop, nthreads):
@@ -111,13 +151,13 @@ def batch_soa(d, s0, p, k, *, t_final, dt, e_stop, nthreads):
     n_steps, status = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int32)
     secs = d.bench_batch_soa(n, ptr(s0), ptr(np.asarray(p, float)), ptr(np.asarray(k, float)), t_final, dt, e_stop,
                              nthreads, ptr(s_end), ptr(n_steps, PL), ptr(status, PI))
-    return secs, s_end, n_steps, status
+    return (secs, d.bench_soa_last_cpu()), s_end, n_steps, status
 
 
 def variant(flags):
     """The generated C plus the harness built with other flags (to measure what flags buy)."""
     key = ("variant",) + tuple(flags)
     if key not in _libs:
-        path = clib.build(flags=tuple(flags) + ("-pthread",), extra_sources=[HERE / "c" / "harness.c"])
+        path = clib.build(flags=tuple(flags) + ("-pthread", _headers_key()), extra_sources=[HERE / "c" / "harness.c"])
         _libs[key] = (_sign(ctypes.CDLL(str(path))), path)
     return _libs[key][0]

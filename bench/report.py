@@ -9,132 +9,209 @@ def _f(x, nd=3):
     ax = abs(x)
     if ax == 0:
         return "0"
-    if ax >= 1000 or ax < 1e-3:
+    if ax >= 10000 or ax < 1e-3:
         return f"{x:.{nd - 1}e}"
     return f"{x:.{nd}g}"
 
 
-def _goal_line(g, key, label, unit=""):
-    v = g[key]
-    return f"| {label} | {_f(v['measured'])}{unit} | {v['goal']}{unit} | {'met' if v['met'] else '**not met**'} |"
+def _met(v):
+    return "met" if v else "**not met**"
 
 
 def markdown(r):
     m, c, s4, b, bd = r["machine"], r["controller"], r["section4"], r["batch"], r["bounds"]
-    g = r["goals"]
     L = []
     L.append("# Benchmarks (`make bench`)\n")
-    L.append(f"Written by `bench/run.py` ({r['mode']} run, {r['wall_s']:.0f} s) on {m['date_utc']}, commit "
-             f"{m['commit']}: {m['cpu']}, {m['cores']} cores, clock {m['clock_ghz_measured']:.2f} GHz measured "
-             f"({m['clock_method']}; /proc/cpuinfo says {m['cpuinfo_mhz']:.0f} MHz), {m['compiler']}, "
-             f"numpy {m['numpy']}, scipy {m['scipy']}, sympy {m['sympy']}, casadi {m['casadi']}. "
-             f"OPENBLAS_CORETYPE={m['OPENBLAS_CORETYPE'] or 'unset'}. Load average at start "
-             f"{', '.join(f'{x:.2f}' for x in m['load_average_at_start'])}: the machine is shared, so every "
-             "figure is a median over repeated runs and every ratio is of two medians of this run.\n")
+    L.append(f"Written by `bench/run.py` ({r['mode']} run, {r['wall_s']:.0f} s) on {m['date_utc']} at commit "
+             f"{m['commit']}. {m['cpu']}, {m['cores']} cores, clock {m['clock_ghz_measured']:.2f} GHz measured "
+             f"({m['clock_method']}; median {m['clock_ghz_median']:.2f}; /proc/cpuinfo says "
+             f"{m['cpuinfo_mhz']:.0f} MHz), {m['compiler']}, Python {m['python']}, numpy {m['numpy']}, "
+             f"scipy {m['scipy']}, sympy {m['sympy']}, casadi {m['casadi']}. "
+             f"OPENBLAS_CORETYPE: {m['OPENBLAS_CORETYPE'] or 'unset'} (irrelevant to this scalar code, recorded).\n")
+    L.append(f"The machine is shared: load average {', '.join(f'{x:.2f}' for x in m['load_average_at_start'])} at "
+             f"the start, {', '.join(f'{x:.2f}' for x in m['load_average_at_end'])} at the end. Every figure is a "
+             "median over repeated runs, the methods of a table measured round-robin (repeat r of each before "
+             "repeat r + 1 of any) so the load falls on all alike; every ratio is of two medians of this run. "
+             "**wall** is the elapsed time, **cpu** the CPU time of the measuring thread (of the process for "
+             "the Python baselines): the difference is time the scheduler gave to other processes.\n")
+
     L.append("## Goals\n")
-    L.append("| goal | measured | target | |\n|---|---|---|---|")
-    L.append(_goal_line(g, "section4_c_ms", "Section 4 in C (RK4 dt 1e-3, check_every 0)", " ms"))
-    L.append(_goal_line(g, "vs_lambdify_solve_ivp", "C vs lambdify + solve_ivp", "x"))
-    L.append(_goal_line(g, "vs_cvodes", "C vs CasADi CVODES", "x"))
-    L.append(_goal_line(g, "tau_ns", "one controller evaluation (C API)", " ns"))
-    L.append(_goal_line(g, "batch_s", "batch of 10^4 x 30 s, 2 cores (SoA prototype)", " s"))
-    L.append("")
+    L.append("| goal | target | library (wall / cpu) | | best prototype (wall / cpu) | |\n|---|---|---|---|---|---|")
+    names = {"section4_c_ms": ("Section 4 in C, ms", ""), "vs_lambdify_solve_ivp": ("C vs lambdify + solve_ivp", "x"),
+             "vs_cvodes": ("C vs CasADi CVODES", "x"), "tau_ns": ("one controller evaluation, ns", ""),
+             "batch_s": ("batch 10^4 x 30 s on 2 cores, s", "")}
+    gw, gc = r["goals"]["wall"], r["goals"]["cpu"]
+    for key, (label, unit) in names.items():
+        lw, pw = gw[key]
+        lc, pc = gc[key]
+        L.append(f"| {label} | {lw['goal']}{unit} | {_f(lw['measured'])} / {_f(lc['measured'])}{unit} | "
+                 f"{_met(lw['met'])} / {_met(lc['met'])} | {_f(pw['measured'])} / {_f(pc['measured'])}{unit} "
+                 f"(`{pw['by']}`) | {_met(pw['met'])} / {_met(pc['met'])} |")
+    L.append("\nThe prototypes live in bench/c/ and are described under *What the library could take*.\n")
 
     L.append("## One controller evaluation (paper law, Eq. 9)\n")
-    L.append(f"{c['n_states']} varied states (e in [0.1, 100], phi in (-pi, pi], u, v, r in [-3, 3]).\n")
-    L.append("| method | time per evaluation | vs C API |\n|---|---|---|")
-    ra = c["ratios"]
-    L.append(f"| C `auvpolar_tau_paper` (checks + kernel), one C loop | {_f(c['c_api_ns'])} ns | 1 |")
-    L.append(f"| C kernel `auvk_tau_paper` alone | {_f(c['c_kernel_ns'])} ns | {_f(1 / ra['c_api_over_kernel'])} |")
-    L.append(f"| CasADi `g.tau_paper` from Python, one call | {_f(c['casadi_one_call_us'])} us | "
-             f"{_f(ra['casadi_one_call_over_c'])} |")
-    L.append(f"| CasADi `Function.map({c['n_states']})` | {_f(c['casadi_map_ns'])} ns | {_f(ra['casadi_map_over_c'])} |")
-    L.append(f"| lambdify (numpy), one call | {_f(c['lambdify_one_call_us'])} us | "
-             f"{_f(ra['lambdify_one_call_over_c'])} |")
-    L.append(f"| lambdify (numpy), vectorized over {c['n_states']} | {_f(c['lambdify_vectorized_ns'])} ns | "
-             f"{_f(ra['lambdify_vectorized_over_c'])} |")
+    L.append(f"{c['n_states']} varied states (e in [0.1, 100] m, phi in (-pi, pi], u, v, r in [-3, 3]); the C "
+             "rows are one C loop over all of them, summing the forces so nothing is hoisted.\n")
+    L.append("| method | wall per evaluation | cpu | wall vs C API |\n|---|---|---|---|")
+    base = c["rows"]["c_api"]["wall"]
+    for name, row in c["rows"].items():
+        L.append(f"| `{name}`: {row['via']} | {_f(row['wall'])} ns | {_f(row['cpu'])} ns | {_f(row['wall'] / base)} |")
     ck = c["check"]
-    L.append(f"\nAgreement: C vs CasADi {_f(ck['c_vs_casadi'])}, lambdify vs CasADi {_f(ck['lambdify_vs_casadi'])} "
-             f"(max |difference| / max |tau| per state; tolerance {ck['tolerance']:g}): "
-             f"{'ok' if ck['ok'] else 'FAILED'}.\n")
+    L.append(f"\nAgreement (max |difference| / max |tau| per state): C vs CasADi {_f(ck['c_vs_casadi'])}, lambdify vs "
+             f"CasADi {_f(ck['lambdify_vs_casadi'])}, every C loop's sum vs CasADi's {_f(ck['c_loop_sums_vs_casadi'])}; "
+             f"tolerance {ck['tolerance']:g}: {'ok' if ck['ok'] else 'FAILED'}.\n")
 
-    L.append("## Section 4, paper law, 30 s horizon, capture radius 1e-10 m\n")
-    L.append(f"The C run arrives (e = {_f(s4['e_capture'])} m < 1e-10 m) at t* = {s4['t_capture']:.3f} s after "
-             f"{s4['n_steps']} RK4 steps; CVODES and solve_ivp integrate [0, t*] and the final states are compared.\n")
-    L.append("| method | median | steps | rhs evaluations | slower than C (check 0) |\n|---|---|---|---|---|")
-    base = s4["rows"]["c_rk4_check0"]["ms"]
-    for name, row in s4["rows"].items():
-        L.append(f"| `{name}`: {row['via']} | {_f(row['ms'])} ms | {row.get('n_steps', '-')} | "
-                 f"{row.get('n_rhs', '-') if 'n_rhs' in row else (4 * row['n_steps'] if 'n_steps' in row else '-')} | "
-                 f"{_f(row['ms'] / base)} |")
+    L.append("## Section 4: paper law, 30 s horizon, capture radius 1e-10 m\n")
+    L.append(f"The C run arrives (e = {_f(s4['e_capture'])} m) at t* = {s4['t_capture']:.3f} s after {s4['n_steps']} "
+             "RK4 steps of 1 ms; CVODES and solve_ivp integrate [0, t*] and the states at t* are compared.\n")
+    L.append("| method | wall | cpu | steps | rhs evaluations | wall vs library C | error vs library C |\n"
+             "|---|---|---|---|---|---|---|")
+    rr = s4["rows"]
+    base = rr["c_rk4_check0"]["wall"]
+    for name, row in rr.items():
+        err = row.get("scaled_error_vs_library", row.get("scaled_error_at_t_capture_vs_dt1e-3"))
+        L.append(f"| `{name}`: {row['via']} | {_f(row['wall'])} ms | {_f(row['cpu'])} ms | {row.get('n_steps', '-')} | "
+                 f"{row.get('n_rhs', '-')} | {_f(row['wall'] / base)} | {_f(err)} |")
     ck = s4["check"]
-    L.append(f"\nAgreement at t* (error weighed as in the library's step-doubling check: positions against e, "
-             f"velocities against |nu| + e, heading against 1): CVODES vs C {_f(ck['cvodes_vs_c'])}, solve_ivp vs C "
-             f"{_f(ck['solve_ivp_vs_c'])}, CVODES vs solve_ivp {_f(ck['cvodes_vs_solve_ivp'])}; tolerance "
-             f"{ck['tolerance']:g}: {'ok' if ck['ok'] else 'FAILED'}. Variant rows give their error against the "
-             "strict -O2 build (`scaled_error_vs_strict` in results.json); the dt rows their error at t* against "
-             "dt = 1e-3.\n")
-    ra = s4["ratios"]
-    L.append(f"Ratios: lambdify + solve_ivp / C = {_f(ra['lambdify_solve_ivp_over_c'])}, CVODES / C = "
-             f"{_f(ra['cvodes_over_c'])}; with the default check_every 10: {_f(ra['lambdify_solve_ivp_over_c_check10'])} "
-             f"and {_f(ra['cvodes_over_c_check10'])}. Per right-hand-side evaluation: lambdify + solve_ivp / C = "
-             f"{_f(ra['per_rhs_lambdify_over_c'])}, CVODES / C = {_f(ra['per_rhs_cvodes_over_c'])}.\n")
+    L.append(f"\nErrors are weighed as in the library's step-doubling check (positions against e, velocities "
+             f"against |nu| + e, heading against 1), so they mean something at 1e-10 m. At t*: CVODES vs C "
+             f"{_f(ck['cvodes_vs_c'])}, solve_ivp vs C {_f(ck['solve_ivp_vs_c'])}, CVODES vs solve_ivp "
+             f"{_f(ck['cvodes_vs_solve_ivp'])} (tolerance {ck['tolerance']:g}); the C variants vs the library "
+             f"at most {_f(ck['variants_vs_library'])} (tolerance {ck['variants_tolerance']:g}): "
+             f"{'ok' if ck['ok'] else 'FAILED'}. The dt rows give their error at t* against dt = 1e-3.\n")
+    for clk in ("wall", "cpu"):
+        ra = s4["ratios"][clk]
+        L.append(f"Ratios ({clk}): lambdify + solve_ivp / C = {_f(ra['lambdify_solve_ivp_over_c'])}, CVODES / C = "
+                 f"{_f(ra['cvodes_over_c'])} (with check_every 10: {_f(ra['lambdify_solve_ivp_over_c_check10'])} and "
+                 f"{_f(ra['cvodes_over_c_check10'])}); per right-hand-side evaluation: lambdify + solve_ivp / C = "
+                 f"{_f(ra['per_rhs_lambdify_over_c'])}, CVODES / C = {_f(ra['per_rhs_cvodes_over_c'])}.\n")
 
     L.append(f"## Batch: {b['n']} random initial states, {b['t_final']:g} s each, 2 threads\n")
-    L.append(f"{b['lane_steps']} RK4 steps in all (longest trajectory {b['max_steps']}); {b['arrived']} of {b['n']} "
-             "arrive within the horizon.\n")
-    L.append("| method | time for the batch | ns per trajectory-step | vs SoA |\n|---|---|---|---|")
-    soa = b["rows"]["c_soa_simd_2threads"]["s"]
+    L.append(f"e0 in [1, 100] m, bearing and heading uniform, u, v in [-3, 3] m/s, r in [-2, 2] rad/s (fixed seed); "
+             f"{b['lane_steps']} RK4 steps in all (longest trajectory {b['max_steps']}); {b['arrived']} of {b['n']} "
+             "reach e < 1e-10 m within the horizon and stop there.\n")
+    L.append("| method | wall for the batch | process cpu | wall ns per trajectory-step | vs best |\n|---|---|---|---|---|")
+    best = min(row["wall"] for row in b["rows"].values())
     for name, row in b["rows"].items():
-        per = row.get("ns_per_lane_step", row.get("ms_per_step", 0) * 1e6 / b["n"])
-        L.append(f"| `{name}`: {row['via']} | {_f(row['s'])} s | {_f(per)} | {_f(row['s'] / soa)} |")
+        L.append(f"| `{name}`: {row['via']} | {_f(row['wall'])} s | {_f(row['cpu'])} s | "
+                 f"{_f(row['ns_per_lane_step'])} | {_f(row['wall'] / best)} |")
     ck = b["check"]
-    L.append(f"\nAgreement: SoA vs scalar C {_f(ck['soa_vs_scalar'])} (same step counts: {ck['soa_vs_scalar_same_steps']}), "
-             f"numpy vs scalar C over {ck['numpy_horizon_s']:g} s {_f(ck['numpy_vs_scalar'])} (same step counts: "
-             f"{ck['numpy_vs_scalar_same_steps']}); tolerance {ck['tolerance']:g}: {'ok' if ck['ok'] else 'FAILED'}.\n")
+    L.append(f"\nAgreement, trajectory by trajectory: SoA (libmvec) vs scalar C {_f(ck['soa_vs_scalar'])} (same step "
+             f"counts: {ck['soa_vs_scalar_same_steps']}), SoA inline maths vs SoA libmvec "
+             f"{_f(ck['soa_inline_vs_soa_libmvec'])} ({ck['soa_inline_vs_soa_libmvec_same_steps']}), numpy vs scalar C "
+             f"over {ck['numpy_horizon_s']:g} s {_f(ck['numpy_vs_scalar'])} ({ck['numpy_vs_scalar_same_steps']}); "
+             f"tolerance {ck['tolerance']:g}: {'ok' if ck['ok'] else 'FAILED'}.\n")
 
     d = r["derive"]
     L.append("## `make derive` end to end\n")
-    L.append(f"{_f(d['s'])} s ({d['command']})\n" if "s" in d else f"skipped ({d['skipped']})\n")
+    L.append(f"{_f(d['wall'])} s wall, {_f(d['cpu'])} s cpu: {d['via']}.\n" if "wall" in d
+             else f"skipped ({d['skipped']})\n")
 
     L.append("## Operation count and lower bound\n")
-    L.append(f"One RK4 step of the paper law: {bd['rk4_step_ops']} operations (banner of "
+    L.append(f"One RK4 step of the paper law: **{bd['rk4_step_ops']} operations** (banner of "
              f"generated/c/auvpolar_kernels.c: {', '.join(f'{k} {v}' for k, v in bd['rk4_step_ops_by_kind'].items())}).\n")
-    L.append(f"Model: {bd['model']}.\n")
-    L.append("| | bound | measured | measured / bound |\n|---|---|---|---|")
-    L.append(f"| one RK4 step, 1 core, scalar | {_f(bd['rk4_step_bound_ns_scalar'])} ns | {_f(bd['rk4_step_measured_ns'])} ns "
-             f"| {_f(bd['rk4_step_measured_over_bound'])} |")
-    L.append(f"| Section 4 ({s4['n_steps']} steps) | {_f(bd['section4_bound_ms'])} ms | "
-             f"{_f(s4['rows']['c_rk4_check0']['ms'])} ms | {_f(bd['section4_measured_over_bound'])} |")
-    L.append(f"| batch, 2 cores x 8 AVX-512 lanes | {_f(bd['batch_bound_s_2cores_avx512'])} s | {_f(soa)} s | "
-             f"{_f(bd['batch_soa_measured_over_bound'])} |")
-    L.append(f"| batch, 2 cores scalar | {_f(bd['batch_bound_s_2cores_scalar'])} s | "
-             f"{_f(b['rows']['c_scalar_2threads']['s'])} s | {_f(bd['batch_scalar_measured_over_scalar_bound'])} |")
+    L.append(f"Model: {bd['model']}. This is a floor no implementation reaches: sin, cos, atan2 cost tens of "
+             "instructions each, a division 4 to 14 cycles of one port.\n")
+    mw, mc = bd["measured_over_bound"]["wall"], bd["measured_over_bound"]["cpu"]
+    L.append("| | bound | measured / bound (wall) | (cpu) |\n|---|---|---|---|")
+    L.append(f"| one RK4 step, 1 core | {_f(bd['rk4_step_bound_ns_scalar'])} ns | | |")
+    L.append(f"| Section 4, library | {_f(bd['section4_bound_ms'])} ms | {_f(mw['section4_library'])} | "
+             f"{_f(mc['section4_library'])} |")
+    L.append(f"| Section 4, best prototype | {_f(bd['section4_bound_ms'])} ms | {_f(mw['section4_best_prototype'])} | "
+             f"{_f(mc['section4_best_prototype'])} |")
+    L.append(f"| batch, 2 cores scalar, library | {_f(bd['batch_bound_s_2cores_scalar'])} s | "
+             f"{_f(mw['batch_scalar_library'])} | |")
+    for k_, v in mw.items():
+        if k_.startswith("batch_c_soa"):
+            L.append(f"| batch, 2 cores x 8 AVX-512 lanes, `{k_[6:]}` | {_f(bd['batch_bound_s_2cores_avx512'])} s | "
+                     f"{_f(v)} | |")
     lat = m["libm_latency_ns"]
-    L.append(f"\nMeasured latency of one call (chained, ns): {', '.join(f'{k} {_f(v)}' for k, v in lat.items())}.\n")
+    L.append(f"\nMeasured latency of one call, chained (ns): {', '.join(f'{k} {_f(v)}' for k, v in lat.items())}.\n")
 
     p = r["profile"]
     L.append("## Profile (callgrind, instructions)\n")
-    if "per_rk4_step_instructions" in p:
-        per = p["per_rk4_step_instructions"]
-        tot = sum(per.values())
-        L.append("| per RK4 step of Section 4 | instructions | share |\n|---|---|---|")
-        for k_, v in per.items():
-            L.append(f"| {k_} | {v:.0f} | {100 * v / tot:.0f}% |")
-        L.append(f"\n{p['note']}. Public tau API: {p['tau_api_instructions_per_call']:.0f} instructions per call "
-                 "outside the kernel (checks, copies).\n")
+    if "library" in p:
+        L.append(p["note"] + ".\n")
+        keys = list(p["library"]["per_rk4_step_check0"])
+        L.append("| per RK4 step of Section 4 | library | library, check_every 10 | inline maths prototype |\n"
+                 "|---|---|---|---|")
+        for k_ in keys:
+            vals = [p["library"]["per_rk4_step_check0"][k_], p["library"]["per_rk4_step_check10"][k_],
+                    p["inline math"]["per_rk4_step_check0"][k_]]
+            if any(vals):
+                L.append(f"| {k_} | {vals[0]:.0f} | {vals[1]:.0f} | {vals[2]:.0f} |")
+        L.append("\n| per evaluation of the forces | instructions |\n|---|---|")
+        for lib in ("library", "inline math"):
+            for fn, v in p[lib]["tau_per_call"].items():
+                L.append(f"| `{fn}` ({lib} build) | {v:.0f} |")
+        L.append("")
     else:
         L.append(f"skipped ({p['skipped']})\n")
+
+    a = r["accuracy"]
+    L.append("## Accuracy of the inline sin, cos, atan2 (bench/c/fastmath.h) against glibc\n")
+    L.append(", ".join(f"{k_[:-8]} {_f(v)} ulp" for k_, v in a.items() if k_.endswith("_max_ulp"))
+             + f" at most (10^6 random arguments each; tolerance {a['tolerance_ulp']} ulp): "
+             f"{'ok' if a['ok'] else 'FAILED'}.\n")
     L.append(f"All correctness checks: {'ok' if r['checks_ok'] else 'FAILED'}.\n")
-    if r.get("notes"):
-        L.append("## Notes\n")
-        L.extend(r["notes"])
+    L.append(analysis(r))
+    return "\n".join(L) + "\n"
+
+
+def analysis(r):
+    """Where the goals are missed and why, in the figures of this run."""
+    s4, c, b, p = r["section4"], r["controller"]["rows"], r["batch"], r["profile"]
+    rr = s4["rows"]
+    ra = s4["ratios"]["cpu"]
+    ivp, cv, lib = rr["lambdify_solve_ivp"], rr["cvodes"], rr["c_rk4_check0"]
+    L = ["## Where we fall short, and why\n"]
+    L.append(f"- **Section 4 against the baselines is a question of step count, not of speed per evaluation.** "
+             f"RK4 at dt = 1e-3 makes {lib['n_rhs']} right-hand-side evaluations; RK45 at rtol 1e-8 makes "
+             f"{ivp['n_rhs']} and CVODES (BDF, rtol 1e-10) {cv['n_rhs']}, for final states that agree to "
+             f"{_f(s4['check']['solve_ivp_vs_c'])} and {_f(s4['check']['cvodes_vs_c'])}. Per evaluation the C is "
+             f"{_f(ra['per_rhs_lambdify_over_c'])}x faster than lambdify + scipy and {_f(ra['per_rhs_cvodes_over_c'])}x "
+             f"faster than CasADi's CVODES (cpu), but per run only {_f(ra['lambdify_solve_ivp_over_c'])}x and "
+             f"{_f(ra['cvodes_over_c'])}x. The 120x and 3x goals need fewer steps: the dt = 5e-3 and 1e-2 rows "
+             "show the same trajectory (error at t* in the table) in a fifth and a tenth of the time. An adaptive "
+             "embedded pair in C (Dormand-Prince 5(4) or Bogacki-Shampine 3(2) with the same weighted error norm "
+             "as the step-doubling check) would pick such steps itself.")
+    if "library" in p:
+        lp, fp = p["library"]["per_rk4_step_check0"], p["inline math"]["per_rk4_step_check0"]
+        L.append(f"- **The RK4 step is dominated by libm and by what the calls cost around them.** Callgrind counts "
+                 f"{lp['total']:.0f} instructions per step for {r['bounds']['rk4_step_ops']} operations: "
+                 f"{lp['libm atan2']:.0f} in atan2 (4 calls), {lp['libm sin/cos/sincos']:.0f} in sin/cos, "
+                 f"{lp['generated kernel arithmetic (auvpolar_kernels.c)']:.0f} in the kernel itself, which is about "
+                 f"2 instructions per operation because every XMM register is caller-saved in the x86-64 ABI: each "
+                 f"of the 12 libm calls forces the live values to the stack and back. With sin, cos, atan2 inline "
+                 f"(bench/c/fastmath.h) the step is {fp['total']:.0f} instructions.")
+    best_s4 = min((n for n in rr if n.startswith("inline math")), key=lambda n: rr[n]["cpu"])
+    L.append(f"- **Section 4 in C** takes {_f(lib['wall'])} ms wall / {_f(lib['cpu'])} ms cpu; the best prototype "
+             f"(`{best_s4}`) {_f(rr[best_s4]['wall'])} / {_f(rr[best_s4]['cpu'])} ms, "
+             f"{_f(lib['cpu'] / rr[best_s4]['cpu'])}x faster (cpu) with the same trajectory to "
+             f"{_f(rr[best_s4]['scaled_error_vs_library'])}. The step-doubling check (check_every 10) costs "
+             f"{_f(100 * (s4['ratios']['cpu']['check10_over_check0'] - 1))}% more.")
+    best_tau = min((n for n in c if n.startswith("proto_fastpath")), key=lambda n: c[n]["cpu"])
+    L.append(f"- **One controller evaluation**: {_f(c['c_api']['cpu'])} ns (cpu) through the API, of which the kernel "
+             f"alone is {_f(c['c_kernel']['cpu'])} ns: the input checks cost as much as the arithmetic (callgrind: "
+             "the library's per-value isfinite and sign tests are ~220 instructions per call). A one-test fast "
+             f"path plus inline sin/cos (`{best_tau}`) gives {_f(c[best_tau]['cpu'])} ns with identical forces.")
+    soa = {n: row for n, row in b["rows"].items() if n.startswith("c_soa")}
+    best_b = min(soa, key=lambda n: soa[n]["wall"])
+    L.append(f"- **The batch** with the library as is (auvpolar_simulate per trajectory, 2 threads) takes "
+             f"{_f(b['rows']['c_scalar_2threads']['wall'])} s; laid out structure-of-arrays and vectorized across "
+             f"trajectories (`{best_b}`) {_f(soa[best_b]['wall'])} s, "
+             f"{_f(b['rows']['c_scalar_2threads']['wall'] / soa[best_b]['wall'])}x faster, the same trajectories "
+             f"to {_f(b['check']['soa_vs_scalar'])}; numpy vectorized would take {_f(b['rows']['numpy_vectorized']['wall'])} s.")
     return "\n".join(L) + "\n"
 
 
 def summary(r):
-    lines = ["goal                     measured      target"]
-    for k, v in r["goals"].items():
-        lines.append(f"{k:24s} {_f(v['measured']):>12s}  {v['goal']:10s} {'met' if v['met'] else 'NOT MET'}")
+    lines = ["goal                     library wall/cpu           best prototype wall/cpu"]
+    for key in r["goals"]["wall"]:
+        lw, pw = r["goals"]["wall"][key]
+        lc, pc = r["goals"]["cpu"][key]
+        lines.append(f"{key:24s} {_f(lw['measured']):>9s}/{_f(lc['measured']):<9s} {'met' if lc['met'] else 'NOT':4s} "
+                     f"{_f(pw['measured']):>9s}/{_f(pc['measured']):<9s} {'met' if pc['met'] else 'NOT':4s} "
+                     f"({lw['goal']}; {pw['by']})")
     lines.append(f"checks: {'ok' if r['checks_ok'] else 'FAILED'}")
     return "\n".join(lines)

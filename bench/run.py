@@ -50,25 +50,47 @@ def med(xs):
     return float(statistics.median(xs))
 
 
-def timed(fn, reps):
-    """(median seconds, all samples, last result) of reps calls of fn()."""
-    ts, out = [], None
-    for _ in range(reps):
-        t0 = time.perf_counter()
+def py_timed(fn):
+    """A callable for interleave(): fn() timed by wall clock and process CPU time."""
+    def run():
+        w, c = time.perf_counter(), time.process_time()
         out = fn()
-        ts.append(time.perf_counter() - t0)
-    return med(ts), ts, out
+        return (time.perf_counter() - w, time.process_time() - c), out
+    return run
+
+
+def interleave(fns, reps):
+    """Round-robin: rep r of every method before rep r + 1 of any, so that the load of the shared
+    machine falls on all of them alike. Each fn() returns ((wall, cpu), result).
+    Returns {name: {"wall": [...], "cpu": [...], "result": last result}}."""
+    out = {n: {"wall": [], "cpu": [], "result": None} for n in fns}
+    for _ in range(reps):
+        for n, fn in fns.items():
+            (w, c), res = fn()
+            out[n]["wall"].append(w)
+            out[n]["cpu"].append(c)
+            out[n]["result"] = res
+    return out
+
+
+def row(samples, scale=1.0, **extra):
+    """A results row: medians (and all samples) of wall and CPU time, times scale."""
+    r = {"wall": med(samples["wall"]) * scale, "cpu": med(samples["cpu"]) * scale,
+         "wall_all": [x * scale for x in samples["wall"]], "cpu_all": [x * scale for x in samples["cpu"]]}
+    r.update(extra)
+    return r
 
 
 def per_call(fn, calls, reps):
-    """Median over reps of the mean time of one call, from loops of `calls` calls."""
-    ts = []
+    """Median over reps of the mean time of one call, from loops of `calls` calls: (wall, cpu) in s."""
+    ws, cs = [], []
     for _ in range(reps):
-        t0 = time.perf_counter()
+        w, c = time.perf_counter(), time.process_time()
         for _ in range(calls):
             fn()
-        ts.append((time.perf_counter() - t0) / calls)
-    return med(ts), ts
+        ws.append((time.perf_counter() - w) / calls)
+        cs.append((time.process_time() - c) / calls)
+    return {"wall": ws, "cpu": cs}
 
 
 # ---------------------------------------------------------------- machine and operation count
@@ -86,7 +108,10 @@ def machine(h, cfg):
     n = 2 * 10**7 if cfg is QUICK else 10**8
     # the clock is a property of the core: time-sharing can only make the loop look slower, so
     # the fastest of the repeats estimates it (the median is recorded too)
-    clocks = [8 * n / h.bench_clock(n, ctypes.byref(sink)) / 1e9 for _ in range(7)]
+    clocks = []
+    for _ in range(7):
+        h.bench_clock(n, ctypes.byref(sink))
+        clocks.append(8 * n / h.bench_last_cpu() / 1e9)   # cycles over the thread's CPU time
     ghz = max(clocks)
     ds = ctypes.c_double()
     lat = {}
@@ -110,7 +135,7 @@ def machine(h, cfg):
     return {
         "cpu": cpu, "cores": os.cpu_count(), "cpuinfo_mhz": mhz, "clock_ghz_measured": ghz,
         "clock_ghz_median": med(clocks),
-        "clock_method": "a chain of dependent integer adds (1 cycle each) timed in C, fastest of 7",
+        "clock_method": "a chain of dependent integer adds (1 cycle each) over the thread's CPU time, fastest of 7",
         "libm_latency_ns": lat, "compiler": cc, "python": platform.python_version(),
         "numpy": np.__version__, "scipy": scipy.__version__, "sympy": sympy.__version__,
         "casadi": casadi.__version__, "commit": commit,
@@ -122,7 +147,20 @@ def machine(h, cfg):
 
 # ---------------------------------------------------------------- one controller evaluation
 
-def controller(h, cfg, s0, p, k):
+def c_tau_loop(d, fn, getter, n, xi, p, k, api=True):
+    """A callable for interleave(): one C loop of n evaluations; times per evaluation."""
+    acc, nerr = np.zeros(3), ctypes.c_long()
+
+    def run():
+        if api:
+            w = fn(n, ptr(xi), ptr(p), ptr(k), ptr(acc), ctypes.byref(nerr))
+        else:
+            w = fn(n, ptr(xi), ptr(p), ptr(k), ptr(acc))
+        return (w / n, getter() / n), (acc.copy(), nerr.value if api else 0)
+    return run
+
+
+def controller(h, fms, cfg, s0, p, k):
     import casadi as ca
 
     import auvpolar.generated as g
@@ -131,146 +169,170 @@ def controller(h, cfg, s0, p, k):
     rng = np.random.default_rng(7)
     xi = np.column_stack([rng.uniform(0.1, 100, n), rng.uniform(-math.pi, math.pi, n),
                           rng.uniform(-3, 3, (n, 3))])
-    acc, nerr = np.zeros(3), ctypes.c_long()
-    api = [h.bench_tau_api(n, ptr(xi), ptr(p), ptr(k), ptr(acc), ctypes.byref(nerr)) / n * 1e9
-           for _ in range(cfg["reps_c"])]
-    acc_api = acc.copy()
-    kern = [h.bench_tau_kernel(n, ptr(xi), ptr(p), ptr(k), ptr(acc)) / n * 1e9 for _ in range(cfg["reps_c"])]
-    out = {"n_states": n, "c_api_ns": med(api), "c_api_ns_all": api, "c_kernel_ns": med(kern),
-           "c_kernel_ns_all": kern, "c_errors": nerr.value}
+    fm, fm_fast = fms["-O2 strict"], fms["-O3 -march=native -ffp-contract=fast"]
+    loops = {
+        "c_api": (c_tau_loop(h, h.bench_tau_api, h.bench_last_cpu, n, xi, p, k),
+                  "`auvpolar_tau_paper` (library, -O2 strict): checks + kernel"),
+        "c_kernel": (c_tau_loop(h, h.bench_tau_kernel, h.bench_last_cpu, n, xi, p, k, api=False),
+                     "`auvk_tau_paper` kernel alone (no checks)"),
+        "proto_fastpath": (c_tau_loop(h, h.bench_tau_proto, h.bench_last_cpu, n, xi, p, k),
+                           "prototype: one-test fast path for the checks (bench/c/fastpath.h) + library kernel"),
+        "proto_inline_math": (c_tau_loop(fm, fm.bench_fm_tau_api, fm.bench_fm_last_cpu, n, xi, p, k),
+                              "prototype: library checks + kernel with inline sin/cos (bench/c/fastmath.h)"),
+        "proto_fastpath_inline_math": (c_tau_loop(fm, fm.bench_fm_tau_proto, fm.bench_fm_last_cpu, n, xi, p, k),
+                                       "prototype: fast path + inline sin/cos, -O2 strict"),
+        "proto_fastpath_inline_math_O3": (c_tau_loop(fm_fast, fm_fast.bench_fm_tau_proto, fm_fast.bench_fm_last_cpu,
+                                                     n, xi, p, k),
+                                          "prototype: fast path + inline sin/cos, -O3 -march=native -ffp-contract=fast"),
+        "proto_inline_math_kernel": (c_tau_loop(fm, fm.bench_fm_tau_kernel, fm.bench_fm_last_cpu, n, xi, p, k,
+                                                api=False), "prototype: kernel alone with inline sin/cos"),
+    }
+    res = interleave({name: fn for name, (fn, _) in loops.items()}, cfg["reps_c"])
+    out = {"n_states": n, "rows": {}}
+    for name, (_, via) in loops.items():
+        out["rows"][name] = row(res[name], 1e9, unit="ns", via=via)
+    acc_api, nerr = res["c_api"]["result"]
+    sums = {name: res[name]["result"][0] for name in loops}
 
     # CasADi from Python: one call, and n through Function.map
     f = g.tau_paper
     x1 = xi[0]
-    out["casadi_one_call_us"], _ = per_call(lambda: f(x1, p, k), cfg["single_calls"], cfg["reps_py"])
-    out["casadi_one_call_us"] *= 1e6
-    fm = f.map(n)
+    out["rows"]["casadi_one_call"] = row(per_call(lambda: f(x1, p, k), cfg["single_calls"], cfg["reps_py"]), 1e9,
+                                         unit="ns", via="CasADi `g.tau_paper(xi, p, k)` from Python, one call")
+    fmap = f.map(n)
     XI = ca.DM(xi.T)
-    tm, _, tau_cas = timed(lambda: fm(XI, p, k), cfg["reps_py"])
-    out["casadi_map_ns"] = tm / n * 1e9
-    tau_cas = np.array(tau_cas).T
-
-    # lambdify + numpy: one call, and vectorized over the n states
     lam = baselines.Lambdified()
     x1t = tuple(float(v) for v in x1)
     pt, kt = tuple(p), tuple(k)
-    out["lambdify_one_call_us"], _ = per_call(lambda: lam.tau(x1t, pt, kt), cfg["single_calls"], cfg["reps_py"])
-    out["lambdify_one_call_us"] *= 1e6
     cols = tuple(xi.T)
-    tl, _, tau_lam = timed(lambda: lam.tau(cols, pt, kt), cfg["reps_py"])
-    out["lambdify_vectorized_ns"] = tl / n * 1e9
-    tau_lam = np.asarray(tau_lam)[:, 0, :].T
+    out["rows"]["lambdify_one_call"] = row(per_call(lambda: lam.tau(x1t, pt, kt), cfg["single_calls"], cfg["reps_py"]),
+                                           1e9, unit="ns", via="SymPy `lambdify` (numpy), one call")
+    res = interleave({"casadi_map": py_timed(lambda: fmap(XI, p, k)),
+                      "lambdify_vectorized": py_timed(lambda: lam.tau(cols, pt, kt))}, cfg["reps_py"])
+    out["rows"]["casadi_map"] = row(res["casadi_map"], 1e9 / n, unit="ns", via=f"CasADi `Function.map({n})`, one call")
+    out["rows"]["lambdify_vectorized"] = row(res["lambdify_vectorized"], 1e9 / n, unit="ns",
+                                             via=f"`lambdify` (numpy), vectorized over the {n} states, one call")
+    tau_cas = np.array(res["casadi_map"]["result"]).T
+    tau_lam = np.asarray(res["lambdify_vectorized"]["result"])[:, 0, :].T
 
-    # agreement on every state: C (one call per state through ctypes on a sample), CasADi, lambdify
+    # agreement: C (through ctypes, on a sample of the states), CasADi, lambdify; the loop sums
     lib = clib.load()
     idx = np.linspace(0, n - 1, min(n, 2000)).astype(int)
     tau_c = np.array([lib.tau("paper", xi[i], p, k)[1] for i in idx])
+    ref_sum = tau_cas.sum(axis=0)
     out["check"] = {"c_vs_casadi": checks.tau_error(tau_c, tau_cas[idx]),
                     "lambdify_vs_casadi": checks.tau_error(tau_lam, tau_cas),
-                    "c_sum_vs_casadi_sum": float(np.abs(acc_api - tau_cas.sum(axis=0)).max()
-                                                 / np.abs(tau_cas.sum(axis=0)).max()),
-                    "tolerance": checks.TAU_TOL}
-    out["check"]["ok"] = bool(max(out["check"]["c_vs_casadi"], out["check"]["lambdify_vs_casadi"]) <= checks.TAU_TOL
-                              and nerr.value == 0)
-    out["ratios"] = {"lambdify_one_call_over_c": out["lambdify_one_call_us"] * 1e3 / out["c_api_ns"],
-                     "casadi_one_call_over_c": out["casadi_one_call_us"] * 1e3 / out["c_api_ns"],
-                     "casadi_map_over_c": out["casadi_map_ns"] / out["c_api_ns"],
-                     "lambdify_vectorized_over_c": out["lambdify_vectorized_ns"] / out["c_api_ns"],
-                     "c_api_over_kernel": out["c_api_ns"] / out["c_kernel_ns"]}
+                    "c_loop_sums_vs_casadi": max(float(np.abs(s_ - ref_sum).max() / np.abs(tau_cas).sum(axis=0).max())
+                                                 for s_ in sums.values()),
+                    "c_errors": int(nerr), "tolerance": checks.TAU_TOL}
+    out["check"]["ok"] = bool(max(out["check"]["c_vs_casadi"], out["check"]["lambdify_vs_casadi"],
+                                  out["check"]["c_loop_sums_vs_casadi"]) <= checks.TAU_TOL and nerr == 0)
     return out
 
 
 # ---------------------------------------------------------------- Section 4
 
-def c_simulate_in_c(d, s0, p, k, check_every, dt, reps):
+def c_sim(d, fn, getter, s0, p, k, check_every, dt):
+    """A callable for interleave(): one auvpolar_simulate-like call timed inside C."""
     opt = clib.SimOptions(T_FINAL, dt, E_STOP, 0.01, check_every, 1e-6)
     m = d.auvpolar_max_samples(ctypes.byref(opt))
     rows, res, rc = np.zeros((m, 7)), clib.SimResult(), ctypes.c_int()
-    ts = [d.bench_simulate(0, ptr(s0), ptr(p), ptr(k), 0.0, ctypes.byref(opt), ptr(rows), m, ctypes.byref(res),
-                           ctypes.byref(rc)) for _ in range(reps)]
-    return med(ts), ts, rows[res.n_samples - 1, 1:].copy(), res
+
+    def run():
+        w = fn(0, ptr(s0), ptr(p), ptr(k), 0.0, ctypes.byref(opt), ptr(rows), m, ctypes.byref(res), ctypes.byref(rc))
+        return (w, getter()), (rc.value, res.n_steps, rows[res.n_samples - 1, 1:].copy())
+    return run
 
 
-def section4(h, cfg, s0, p, k, variants):
+def section4(h, variants, fms, cfg, s0, p, k):
     lib = clib.load()
     out = {"t_final": T_FINAL, "dt": DT, "e_stop": E_STOP, "rows": {}}
-    reps = cfg["reps_s4_c"]
-    runs = {}
-    for ce in (0, 10):
-        t, ts, o = timed(lambda: lib.simulate("paper", s0, p, k, t_final=T_FINAL, dt=DT, e_stop=E_STOP,
-                                              sample_dt=0.01, check_every=ce), reps)
-        runs[ce] = o
-        out["rows"][f"c_rk4_check{ce}"] = {"ms": t * 1e3, "ms_all": [x * 1e3 for x in ts], "n_steps": o.n_steps,
-                                           "via": "auvpolar.clib.load().simulate (one ctypes call), -O2 strict",
-                                           "check_every": ce}
-    o = runs[0]
+    o = lib.simulate("paper", s0, p, k, t_final=T_FINAL, dt=DT, e_stop=E_STOP, sample_dt=0.01, check_every=0)
     if not (o.status == 0 and o.arrived):
         raise RuntimeError(f"Section 4 in C did not arrive: {o}")
     t_star, s_c = o.t_end, o.samples[-1, 1:].copy()
     out["t_capture"], out["e_capture"], out["n_steps"] = t_star, o.e_end, o.n_steps
-    t, ts, s_in, _ = c_simulate_in_c(h, s0, p, k, 0, DT, reps)
-    out["rows"]["c_rk4_check0_timed_in_c"] = {"ms": t * 1e3, "ms_all": [x * 1e3 for x in ts], "n_steps": o.n_steps,
-                                              "via": "auvpolar_simulate timed inside C (no ctypes)"}
 
-    # CVODES over the output grid of the C run, up to its capture time
+    def wrapper(ce, dt=DT):
+        return py_timed(lambda: lib.simulate("paper", s0, p, k, t_final=T_FINAL, dt=dt, e_stop=E_STOP,
+                                             sample_dt=0.01, check_every=ce))
+    c_rows = {
+        "c_rk4_check0": (wrapper(0), "library, `clib.load().simulate(...)` (one ctypes call), check_every 0"),
+        "c_rk4_check10": (wrapper(10), "library, `clib.load().simulate(...)`, check_every 10 (the default)"),
+        "c_rk4_check0_timed_in_c": (c_sim(h, h.bench_simulate, h.bench_last_cpu, s0, p, k, 0, DT),
+                                    "library `auvpolar_simulate` timed inside C, check_every 0"),
+    }
+    for name, d in variants.items():
+        c_rows[f"flags {name}"] = (c_sim(d, d.bench_simulate, d.bench_last_cpu, s0, p, k, 0, DT),
+                                   f"library C built {name}, timed inside C")
+    for name, d in fms.items():
+        c_rows[f"inline math {name}"] = (c_sim(d, d.bench_fm_simulate, d.bench_fm_last_cpu, s0, p, k, 0, DT),
+                                         f"prototype: inline sin/cos/atan2 (bench/c/fastmath.h), built {name}, timed inside C")
+    for dt in (5e-3, 1e-2):
+        c_rows[f"c_rk4_dt{dt:g}"] = (wrapper(10, dt), f"library, dt = {dt:g} s, check_every 10")
+    res = interleave({n_: fn for n_, (fn, _) in c_rows.items()}, cfg["reps_s4_c"])
+    for name, (_, via) in c_rows.items():
+        r = res[name]["result"]
+        if isinstance(r, tuple):
+            rc, n_steps, s_end = r
+        else:
+            rc, n_steps, s_end = r.status, r.n_steps, r.samples[-1, 1:]
+        extra = {"n_steps": int(n_steps), "n_rhs": 4 * int(n_steps), "via": via, "status": int(rc)}
+        if "dt" not in name:
+            extra["scaled_error_vs_library"] = float(checks.scaled_error(s_end, s_c)[0])
+        out["rows"][name] = row(res[name], 1e3, unit="ms", **extra)
+    for dt in (5e-3, 1e-2):
+        r = res[f"c_rk4_dt{dt:g}"]["result"]
+        row_ = out["rows"][f"c_rk4_dt{dt:g}"]
+        row_["t_capture"], row_["error_estimate"] = r.t_end, r.error_estimate
+        o3 = lib.simulate("paper", s0, p, k, t_final=t_star, dt=dt, e_stop=AUV_E_MIN, sample_dt=t_star, check_every=0)
+        if o3.status == 0 and abs(o3.t_end - t_star) < 1e-9:
+            row_["scaled_error_at_t_capture_vs_dt1e-3"] = float(checks.scaled_error(o3.samples[-1, 1:], s_c)[0])
+
+    # CVODES over the output grid of the C run, up to its capture time; lambdify + solve_ivp
     grid = np.append(np.arange(0.0, t_star - 1e-12, 0.01), t_star)
     t0 = time.perf_counter()
     F = baselines.cvodes(grid)
     build = time.perf_counter() - t0
-    t, ts, (s_cv, _) = timed(lambda: baselines.cvodes_run(F, s0, p, k), cfg["reps_cvodes"])
-    st = F.stats()
-    out["rows"]["cvodes"] = {"ms": t * 1e3, "ms_all": [x * 1e3 for x in ts], "construct_ms": build * 1e3,
-                             "n_steps": int(st.get("nsteps", -1)), "n_rhs": int(st.get("nfevals", -1)),
-                             "via": "casadi.integrator('cvodes', closed_loop_paper), rtol 1e-10, atol 1e-18, "
-                                    f"{len(grid)}-point output grid"}
-
-    # lambdify + solve_ivp RK45 rtol 1e-8 over [0, t*]
     lam = baselines.Lambdified()
-    t, ts, (s_ivp, sol) = timed(lambda: baselines.solve_ivp_run(lam, s0, p, k, t_star), cfg["reps_ivp"])
-    out["rows"]["lambdify_solve_ivp"] = {"ms": t * 1e3, "ms_all": [x * 1e3 for x in ts], "n_rhs": int(sol.nfev),
-                                         "n_steps": int(len(sol.t) - 1),
-                                         "via": "sympy.lambdify (numpy) + scipy solve_ivp RK45, rtol 1e-8, atol 1e-14"}
-
-    # what the library could do: the same C with other flags, and larger steps
-    for name, d in variants.items():
-        t, ts, s_v, res = c_simulate_in_c(d, s0, p, k, 0, DT, reps)
-        out["rows"][f"c_rk4_check0_{name}"] = {"ms": t * 1e3, "ms_all": [x * 1e3 for x in ts], "n_steps": res.n_steps,
-                                               "via": f"auvpolar_simulate timed inside C, built {name}",
-                                               "scaled_error_vs_strict": float(checks.scaled_error(s_v, s_c)[0])}
-    for dt in (5e-3, 1e-2):
-        t, ts, o2 = timed(lambda: lib.simulate("paper", s0, p, k, t_final=T_FINAL, dt=dt, e_stop=E_STOP,
-                                               sample_dt=0.01, check_every=10), reps)
-        # compared at the capture time of the dt = 1e-3 run, by CVODES's dense grid state nearest t*
-        row = {"ms": t * 1e3, "ms_all": [x * 1e3 for x in ts], "n_steps": o2.n_steps, "t_capture": o2.t_end,
-               "status": o2.message, "error_estimate": o2.error_estimate,
-               "via": f"auvpolar.clib simulate, dt = {dt:g}, check_every 10"}
-        if o2.status == 0:
-            o3 = lib.simulate("paper", s0, p, k, t_final=t_star, dt=dt, e_stop=AUV_E_MIN, sample_dt=t_star,
-                              check_every=0)
-            if o3.status == 0 and abs(o3.t_end - t_star) < 1e-9:
-                row["scaled_error_at_t_capture_vs_dt1e-3"] = float(checks.scaled_error(o3.samples[-1, 1:], s_c)[0])
-        out["rows"][f"c_rk4_dt{dt:g}"] = row
-
+    res = interleave({"cvodes": py_timed(lambda: baselines.cvodes_run(F, s0, p, k))}, cfg["reps_cvodes"])
+    res.update(interleave({"lambdify_solve_ivp": py_timed(lambda: baselines.solve_ivp_run(lam, s0, p, k, t_star))},
+                          cfg["reps_ivp"]))
+    st = F.stats()
+    s_cv = res["cvodes"]["result"][0]
+    s_ivp, sol = res["lambdify_solve_ivp"]["result"]
+    out["rows"]["cvodes"] = row(res["cvodes"], 1e3, unit="ms", construct_ms=build * 1e3,
+                                n_steps=int(st.get("nsteps", -1)), n_rhs=int(st.get("nfevals", -1)),
+                                via="CasADi `integrator('cvodes')` on `closed_loop_paper`, rtol 1e-10, atol 1e-18, "
+                                    f"{len(grid)}-point output grid")
+    out["rows"]["lambdify_solve_ivp"] = row(res["lambdify_solve_ivp"], 1e3, unit="ms", n_rhs=int(sol.nfev),
+                                            n_steps=int(len(sol.t) - 1),
+                                            via="SymPy `lambdify` (numpy) + scipy `solve_ivp` RK45, rtol 1e-8, "
+                                                "atol 1e-14")
     errs = {"cvodes_vs_c": float(checks.scaled_error(s_cv, s_c)[0]),
             "solve_ivp_vs_c": float(checks.scaled_error(s_ivp, s_c)[0]),
-            "cvodes_vs_solve_ivp": float(checks.scaled_error(s_cv, s_ivp)[0]),
-            "c_timed_in_c_vs_c": float(checks.scaled_error(s_in, s_c)[0])}
+            "cvodes_vs_solve_ivp": float(checks.scaled_error(s_cv, s_ivp)[0])}
+    variants_err = max(r_.get("scaled_error_vs_library", 0) for r_ in out["rows"].values())
     out["final_states"] = {"c": s_c.tolist(), "cvodes": s_cv.tolist(), "solve_ivp": s_ivp.tolist()}
-    out["check"] = {**errs, "tolerance": checks.SECTION4_TOL,
-                    "ok": bool(max(errs.values()) <= checks.SECTION4_TOL and o.e_end < 1e-9)}
-    c_ms = out["rows"]["c_rk4_check0"]["ms"]
-    out["ratios"] = {"lambdify_solve_ivp_over_c": out["rows"]["lambdify_solve_ivp"]["ms"] / c_ms,
-                     "cvodes_over_c": out["rows"]["cvodes"]["ms"] / c_ms,
-                     "lambdify_solve_ivp_over_c_check10": out["rows"]["lambdify_solve_ivp"]["ms"]
-                     / out["rows"]["c_rk4_check10"]["ms"],
-                     "cvodes_over_c_check10": out["rows"]["cvodes"]["ms"] / out["rows"]["c_rk4_check10"]["ms"],
-                     "check10_over_check0": out["rows"]["c_rk4_check10"]["ms"] / c_ms,
-                     # per right-hand-side evaluation: RK4 makes 4 per step
-                     "per_rhs_lambdify_over_c": (out["rows"]["lambdify_solve_ivp"]["ms"]
-                                                 / out["rows"]["lambdify_solve_ivp"]["n_rhs"])
-                     / (c_ms / (4 * o.n_steps)),
-                     "per_rhs_cvodes_over_c": (out["rows"]["cvodes"]["ms"] / max(out["rows"]["cvodes"]["n_rhs"], 1))
-                     / (c_ms / (4 * o.n_steps))}
+    out["check"] = {**errs, "variants_vs_library": variants_err, "tolerance": checks.SECTION4_TOL,
+                    "variants_tolerance": checks.BATCH_TOL}
+    out["check"]["ok"] = bool(max(errs.values()) <= checks.SECTION4_TOL and o.e_end < 1e-9
+                              and variants_err <= checks.BATCH_TOL)
+    rr = out["rows"]
+    out["ratios"] = {}
+    for clk in ("wall", "cpu"):
+        c_ms = rr["c_rk4_check0"][clk]
+        out["ratios"][clk] = {
+            "lambdify_solve_ivp_over_c": rr["lambdify_solve_ivp"][clk] / c_ms,
+            "cvodes_over_c": rr["cvodes"][clk] / c_ms,
+            "lambdify_solve_ivp_over_c_check10": rr["lambdify_solve_ivp"][clk] / rr["c_rk4_check10"][clk],
+            "cvodes_over_c_check10": rr["cvodes"][clk] / rr["c_rk4_check10"][clk],
+            "check10_over_check0": rr["c_rk4_check10"][clk] / c_ms,
+            "per_rhs_lambdify_over_c": (rr["lambdify_solve_ivp"][clk] / rr["lambdify_solve_ivp"]["n_rhs"])
+            / (c_ms / rr["c_rk4_check0"]["n_rhs"]),
+            "per_rhs_cvodes_over_c": (rr["cvodes"][clk] / max(rr["cvodes"]["n_rhs"], 1))
+            / (c_ms / rr["c_rk4_check0"]["n_rhs"]),
+        }
     return out
 
 
@@ -279,68 +341,76 @@ AUV_E_MIN = 1e-12
 
 # ---------------------------------------------------------------- batch of random initial states
 
-def batch(h, s, cfg, p, k):
+def batch(h, socs, cfg, p, k):
     n, T = cfg["n_batch"], cfg["t_batch"]
     s0 = baselines.random_states(n)
     out = {"n": n, "t_final": T, "dt": DT, "e_stop": E_STOP, "threads": 2, "rows": {}}
 
-    # SoA, vectorized across trajectories, 2 threads: the full batch
-    ts, res = [], None
-    for _ in range(cfg["reps_soa"]):
-        res = clibs.batch_soa(s, s0, p, k, t_final=T, dt=DT, e_stop=E_STOP, nthreads=2)
-        ts.append(res[0])
-        log(f"  soa batch {res[0]:.2f} s")
-    _, soa_end, soa_steps, soa_status = res
+    # SoA, vectorized across trajectories, 2 threads: the full batch, both maths
+    def soa_run(d):
+        def run():
+            r = clibs.batch_soa(d, s0, p, k, t_final=T, dt=DT, e_stop=E_STOP, nthreads=2)
+            log(f"  soa batch {r[0][0]:.2f} s")
+            return r[0], r[1:]
+        return run
+    res = interleave({name: soa_run(d) for name, d in socs.items()}, cfg["reps_soa"])
+    first = next(iter(socs))
+    soa_end, soa_steps, soa_status = res[first]["result"]
     lane_steps = int(soa_steps.sum())
     out["lane_steps"] = lane_steps
     out["max_steps"] = int(soa_steps.max())
     out["arrived"] = int((np.hypot(soa_end[:, 0], soa_end[:, 1]) < E_STOP).sum())
-    out["rows"]["c_soa_simd_2threads"] = {
-        "s": med(ts), "s_all": ts, "measured_on": n, "ns_per_lane_step": med(ts) / lane_steps * 1e9,
-        "via": f"bench/c/batch_soa.c: SoA blocks of {s.bench_soa_block()} trajectories, the generated RK4 kernel "
-               "body in a #pragma omp simd loop, libmvec, -O3 -march=native, 2 pthreads"}
+    blk = socs[first].bench_soa_block()
+    for name in socs:
+        out["rows"][name] = row(res[name], unit="s", measured_on=n,
+                                ns_per_lane_step=med(res[name]["wall"]) / lane_steps * 1e9,
+                                via=f"prototype bench/c/batch_soa.c: SoA blocks of {blk} trajectories, the generated "
+                                    f"RK4 kernel body in a `#pragma omp simd` loop, {name}, -O3 -march=native, "
+                                    "2 pthreads")
+    other = [nm for nm in socs if nm != first]
+    soa2_same, soa2_err = checks.batch_agreement(res[other[0]]["result"][0], res[other[0]]["result"][1],
+                                                 soa_end, soa_steps) if other else (True, 0.0)
 
     # scalar: each trajectory one auvpolar_simulate call, 2 pthreads, on the first n_scalar trajectories
     m = min(cfg["n_scalar"], n)
-    ts = []
-    for _ in range(cfg["reps_scalar"]):
+
+    def scalar_run():
         r = clibs.batch_threads(h, s0[:m], p, k, t_final=T, dt=DT, e_stop=E_STOP, nthreads=2)
-        ts.append(r[0])
-        log(f"  scalar batch of {m}: {r[0]:.2f} s")
-    _, sc_end, sc_steps, sc_status = r
+        log(f"  scalar batch of {m}: {r[0][0]:.2f} s")
+        return r[0], r[1:]
+    res = interleave({"scalar": scalar_run}, cfg["reps_scalar"])
+    sc_end, sc_steps, sc_status = res["scalar"]["result"]
     sub_steps = int(sc_steps.sum())
-    out["rows"]["c_scalar_2threads"] = {
-        "s": med(ts) * lane_steps / sub_steps, "s_all_measured": ts, "measured_on": m,
-        "ns_per_lane_step": med(ts) / sub_steps * 1e9,
-        "via": "auvpolar_simulate per trajectory (-O2 strict, the runtime build), 2 pthreads; "
-               f"measured on {m} trajectories, scaled to the batch by lane-steps"}
+    out["rows"]["c_scalar_2threads"] = row(res["scalar"], lane_steps / sub_steps, unit="s", measured_on=m,
+                                           ns_per_lane_step=med(res["scalar"]["wall"]) / sub_steps * 1e9,
+                                           via="library `auvpolar_simulate` per trajectory (-O2 strict, the runtime "
+                                               f"build), 2 pthreads; measured on {m} trajectories, scaled to the "
+                                               "batch by steps")
 
     # numpy vectorized RK4 (lambdify pieces) over the whole batch, a few steps, scaled by steps
     lam = baselines.Lambdified()
     steps = cfg["numpy_steps"]
     t_np = steps * DT
-    tn, tss, (np_end, np_steps) = timed(lambda: lam.batch_rk4(s0, p, k, t_final=t_np, dt=DT, e_stop=E_STOP),
-                                        cfg["reps_numpy"])
-    out["rows"]["numpy_vectorized"] = {
-        "s": tn / steps * out["max_steps"], "s_all_measured": tss, "measured_on": n, "measured_steps": steps,
-        "ms_per_step": tn / steps * 1e3,
-        "via": "lambdify (numpy) closed loop, RK4 vectorized over the batch (1 thread; numpy's ufuncs do not "
-               f"thread), {steps} steps measured, scaled to the {out['max_steps']} steps of the full batch"}
+    res = interleave({"numpy": py_timed(lambda: lam.batch_rk4(s0, p, k, t_final=t_np, dt=DT, e_stop=E_STOP))},
+                     cfg["reps_numpy"])
+    np_end, np_steps = res["numpy"]["result"]
+    out["rows"]["numpy_vectorized"] = row(res["numpy"], out["max_steps"] / steps, unit="s", measured_on=n,
+                                          measured_steps=steps,
+                                          ns_per_lane_step=med(res["numpy"]["wall"]) / (steps * n) * 1e9,
+                                          via="`lambdify` (numpy) closed loop, RK4 vectorized over the batch (one "
+                                              f"thread), {steps} steps measured, scaled to the {out['max_steps']} "
+                                              "steps of the full batch")
 
-    # agreement: SoA vs scalar over the scalar subset (full horizon); numpy vs scalar C over its horizon
     same_steps, err = checks.batch_agreement(soa_end[:m], soa_steps[:m], sc_end, sc_steps)
     c_short = clibs.batch_threads(h, s0, p, k, t_final=t_np, dt=DT, e_stop=E_STOP, nthreads=2)
     same_np, err_np = checks.batch_agreement(np_end, np_steps, c_short[1], c_short[2])
     out["check"] = {"soa_vs_scalar_same_steps": same_steps, "soa_vs_scalar": err,
+                    "soa_inline_vs_soa_libmvec_same_steps": soa2_same, "soa_inline_vs_soa_libmvec": soa2_err,
                     "numpy_vs_scalar_same_steps": same_np, "numpy_vs_scalar": err_np,
                     "numpy_horizon_s": t_np, "tolerance": checks.BATCH_TOL,
                     "nonfinite": int((soa_status != 0).sum() + (sc_status != 0).sum())}
-    out["check"]["ok"] = bool(same_steps and same_np and max(err, err_np) <= checks.BATCH_TOL
+    out["check"]["ok"] = bool(same_steps and same_np and soa2_same and max(err, err_np, soa2_err) <= checks.BATCH_TOL
                               and out["check"]["nonfinite"] == 0)
-    soa_s = out["rows"]["c_soa_simd_2threads"]["s"]
-    out["ratios"] = {"scalar_over_soa": out["rows"]["c_scalar_2threads"]["s"] / soa_s,
-                     "numpy_over_soa": out["rows"]["numpy_vectorized"]["s"] / soa_s,
-                     "numpy_over_scalar": out["rows"]["numpy_vectorized"]["s"] / out["rows"]["c_scalar_2threads"]["s"]}
     return out
 
 
@@ -349,60 +419,91 @@ def batch(h, s, cfg, p, k):
 def derive(cfg):
     if not cfg["reps_derive"]:
         return {"skipped": "quick mode"}
-    ts = []
+    import resource
+
     env = {**os.environ, "PYTHONHASHSEED": "0"}
-    for _ in range(cfg["reps_derive"]):
+
+    def run():
         with tempfile.TemporaryDirectory() as tmp:
+            c0 = resource.getrusage(resource.RUSAGE_CHILDREN)
             t0 = time.perf_counter()
             subprocess.run([sys.executable, "-m", "derivations.derive", "--out", tmp], cwd=ROOT, env=env,
                            check=True, capture_output=True)
-            ts.append(time.perf_counter() - t0)
-        log(f"  derive {ts[-1]:.1f} s")
-    return {"s": med(ts), "s_all": ts, "command": "python -m derivations.derive --out <tmp> (PYTHONHASHSEED=0)"}
+            w = time.perf_counter() - t0
+            c1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+            log(f"  derive {w:.1f} s")
+            return (w, (c1.ru_utime + c1.ru_stime) - (c0.ru_utime + c0.ru_stime)), None
+    res = interleave({"derive": run}, cfg["reps_derive"])
+    return row(res["derive"], unit="s", via="`python -m derivations.derive --out <tmp>` (PYTHONHASHSEED=0), "
+                                            "the command of `make derive`")
 
 
 # ---------------------------------------------------------------- the profile
 
+_LIBM = ("libm", "sysdeps", "w_atan2")
+
+
+def _annotate(cg, inclusive):
+    ann = subprocess.run(["callgrind_annotate", f"--inclusive={'yes' if inclusive else 'no'}", str(cg)],
+                         capture_output=True, text=True).stdout
+    rows = {}
+    for line in ann.splitlines():
+        mm = re.match(r"\s*([\d,]+) \([\s\d.]+%\)\s+(\S+):(\S+)", line)
+        if mm:
+            key = (mm.group(2), mm.group(3))
+            rows[key] = rows.get(key, 0) + int(mm.group(1).replace(",", ""))
+    return rows
+
+
+def _group(rows):
+    g = {"generated kernel arithmetic (auvpolar_kernels.c)": 0, "inline sin/cos/atan2 (bench/c/fastmath.h)": 0,
+         "libm atan2": 0, "libm sin/cos/sincos": 0, "auvpolar_simulate loop and checks (auvpolar.c)": 0, "other": 0}
+    for (f, fn), v in rows.items():
+        if f.endswith("auvpolar_kernels.c"):
+            g["generated kernel arithmetic (auvpolar_kernels.c)"] += v
+        elif f.endswith("fastmath.h"):
+            g["inline sin/cos/atan2 (bench/c/fastmath.h)"] += v
+        elif any(s in f for s in _LIBM) and "atan2" in fn:
+            g["libm atan2"] += v
+        elif any(s in f for s in _LIBM) and ("sin" in fn or "cos" in fn):
+            g["libm sin/cos/sincos"] += v
+        elif f.endswith("auvpolar.c"):
+            g["auvpolar_simulate loop and checks (auvpolar.c)"] += v
+        else:
+            g["other"] += v
+    return g
+
+
 def callgrind(cfg, n_steps):
     if not cfg["callgrind"]:
         return {"skipped": "quick mode"}
-    if not shutil.which("valgrind"):
+    if not shutil.which("valgrind") or not shutil.which("callgrind_annotate"):
         return {"skipped": "valgrind not found"}
-    src = ROOT / "generated" / "c"
-    out = {}
+    src, bc = ROOT / "generated" / "c", ROOT / "bench" / "c"
+    out = {"note": "instructions (Ir) counted by valgrind --tool=callgrind running bench/c/profile_main.c, "
+                   "built -O2 strict like the library; per RK4 step = the whole Section 4 run / its steps"}
     with tempfile.TemporaryDirectory() as tmp:
-        exe = Path(tmp) / "profile"
-        subprocess.run(["gcc", *clib.STRICT, "-g", "-I", str(src), str(ROOT / "bench" / "c" / "profile_main.c"),
-                        str(ROOT / "bench" / "c" / "harness.c"), str(src / "auvpolar.c"),
-                        str(src / "auvpolar_kernels.c"), "-pthread", "-lm", "-o", str(exe)], check=True)
-        for ce in (0, 10):
-            cg = Path(tmp) / f"cg{ce}.out"
-            subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={cg}", str(exe), str(ce)],
-                           check=True, capture_output=True)
-            ann = subprocess.run(["callgrind_annotate", "--inclusive=no", str(cg)], capture_output=True,
-                                 text=True).stdout
-            funcs = {}
-            for line in ann.splitlines():
-                mm = re.match(r"\s*([\d,]+) \([\s\d.]+%\)\s+(\S+):(\S+)", line)
-                if mm:
-                    name = mm.group(3)
-                    funcs[name] = funcs.get(name, 0) + int(mm.group(1).replace(",", ""))
-            out[f"check_every_{ce}"] = funcs
-    # group per RK4 step of Section 4 (the profile program also evaluates tau 10^5 times, twice)
-    f0 = out["check_every_0"]
-    groups = {"kernel auvk_rk4_step_paper": ("auvk_rk4_step_paper",),
-              "atan2 (libm)": ("atan2", "__ieee754_atan2_fma", "__atan2_fma"),
-              "sin, cos, sincos (libm)": ("__sincos_fma", "__sin_fma", "__cos_fma", "sincos", "sin", "cos"),
-              "auvpolar_simulate, step (loop, checks)": ("auvpolar_simulate", "step")}
-    per = {}
-    for g, names in groups.items():
-        per[g] = sum(v for kk, v in f0.items() if kk in names) / n_steps
-    out["per_rk4_step_instructions"] = per
-    out["tau_api_instructions_per_call"] = (f0.get("bench_tau_api", 0) + f0.get("tau_polar", 0)
-                                            + f0.get("auvpolar_tau_paper", 0) + f0.get("all_finite", 0)
-                                            + f0.get("check_params", 0)) / 1e5
-    out["note"] = ("Instruction counts (Ir) by callgrind of bench/c/profile_main.c; libm's functions are "
-                   "attributed by name, the tau loops run 10^5 evaluations each")
+        for name, extra in (("library", []), ("inline math", ["-DPROFILE_FM", str(bc / "variant_fastmath.c")])):
+            exe = Path(tmp) / ("profile_fm" if extra else "profile")
+            subprocess.run(["gcc", *clib.STRICT, "-g", "-I", str(src), str(bc / "profile_main.c"), str(bc / "harness.c"),
+                            str(src / "auvpolar.c"), str(src / "auvpolar_kernels.c"), *extra, "-pthread", "-lm",
+                            "-o", str(exe)], check=True)
+            res = {}
+            for mode in (["sim", "0"], ["sim", "10"], ["tau"]):
+                cg = Path(tmp) / f"cg-{exe.name}-{'-'.join(mode)}.out"
+                subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={cg}", str(exe), *mode],
+                               check=True, capture_output=True)
+                if mode[0] == "sim":
+                    incl = _annotate(cg, True)
+                    total = max(v for (f, fn), v in incl.items() if fn in ("auvpolar_simulate", "fm_simulate"))
+                    res[f"per_rk4_step_check{mode[1]}"] = {"total": total / n_steps,
+                                                          **{k: v / n_steps for k, v in _group(_annotate(cg, False)).items()}}
+                else:
+                    incl = _annotate(cg, True)
+                    res["tau_per_call"] = {fn: v / 1e5 for (f, fn), v in incl.items()
+                                           if fn.startswith("bench_") and "tau" in fn}
+            out[name] = res
+            log(f"  callgrind {name} done")
     return out
 
 
@@ -411,38 +512,56 @@ def callgrind(cfg, n_steps):
 def bounds(mach, s4, bat):
     ops, by_kind = rk4_ops()
     ghz = mach["clock_ghz_measured"]
-    fp_per_cycle = 2      # two FMA/FP ports per core on this core (scalar: one op each per cycle)
+    fp_per_cycle = 2      # two FMA/FP ports per core: at best 2 scalar (or 2 vector) FP instructions per cycle
     lanes = 8             # AVX-512: 8 doubles per vector instruction
     step_ns = ops / (fp_per_cycle * ghz)
     s4_bound_ms = s4["n_steps"] * step_ns * 1e-6
     batch_bound_s = bat["lane_steps"] * ops / (2 * fp_per_cycle * lanes * ghz * 1e9)
     batch_scalar_bound_s = bat["lane_steps"] * ops / (2 * fp_per_cycle * ghz * 1e9)
-    measured_step = s4["rows"]["c_rk4_check0_timed_in_c"]["ms"] * 1e6 / s4["n_steps"]
-    return {
-        "rk4_step_ops": ops, "rk4_step_ops_by_kind": by_kind,
-        "model": f"time >= ops / (cores x {fp_per_cycle} FP ops per cycle x lanes x clock), every op (even sin, "
-                 f"atan2) counted as one instruction, clock {ghz:.2f} GHz measured",
-        "rk4_step_bound_ns_scalar": step_ns, "rk4_step_measured_ns": measured_step,
-        "rk4_step_measured_over_bound": measured_step / step_ns,
-        "section4_bound_ms": s4_bound_ms, "section4_measured_over_bound": s4["rows"]["c_rk4_check0"]["ms"] / s4_bound_ms,
-        "batch_bound_s_2cores_avx512": batch_bound_s,
-        "batch_soa_measured_over_bound": bat["rows"]["c_soa_simd_2threads"]["s"] / batch_bound_s,
-        "batch_bound_s_2cores_scalar": batch_scalar_bound_s,
-        "batch_scalar_measured_over_scalar_bound": bat["rows"]["c_scalar_2threads"]["s"] / batch_scalar_bound_s,
-    }
+    rows = s4["rows"]
+    out = {"rk4_step_ops": ops, "rk4_step_ops_by_kind": by_kind, "clock_ghz": ghz,
+           "model": f"time >= operations / (cores x {fp_per_cycle} FP instructions per cycle x lanes x clock), every "
+                    f"operation of the banner (even sin, atan2) counted as one instruction; clock {ghz:.2f} GHz "
+                    "measured; scalar code has 1 lane, AVX-512 8",
+           "rk4_step_bound_ns_scalar": step_ns, "section4_bound_ms": s4_bound_ms,
+           "batch_bound_s_2cores_avx512": batch_bound_s, "batch_bound_s_2cores_scalar": batch_scalar_bound_s,
+           "measured_over_bound": {}}
+    for clk in ("wall", "cpu"):
+        m = out["measured_over_bound"][clk] = {}
+        m["section4_library"] = rows["c_rk4_check0_timed_in_c"][clk] / s4_bound_ms
+        best = min((r_ for n_, r_ in rows.items() if n_.startswith("inline math")), key=lambda r_: r_[clk])
+        m["section4_best_prototype"] = best[clk] / s4_bound_ms
+        m["batch_scalar_library"] = bat["rows"]["c_scalar_2threads"][clk if clk == "wall" else "wall"] / batch_scalar_bound_s
+        for n_, r_ in bat["rows"].items():
+            if n_.startswith("c_soa"):
+                m[f"batch_{n_}"] = r_["wall"] / batch_bound_s
+    return out
 
 
 def goals(res):
-    s4, c = res["section4"], res["controller"]
-    r = {
-        "section4_c_ms": (s4["rows"]["c_rk4_check0"]["ms"], "<=", GOALS["section4_c_ms"]),
-        "vs_lambdify_solve_ivp": (s4["ratios"]["lambdify_solve_ivp_over_c"], ">=", GOALS["vs_lambdify_solve_ivp"]),
-        "vs_cvodes": (s4["ratios"]["cvodes_over_c"], ">=", GOALS["vs_cvodes"]),
-        "tau_ns": (c["c_api_ns"], "<=", GOALS["tau_ns"]),
-        "batch_s": (res["batch"]["rows"]["c_soa_simd_2threads"]["s"], "<=", GOALS["batch_s"]),
-    }
-    return {k: {"measured": v, "goal": f"{op} {g}", "met": bool(v <= g if op == "<=" else v >= g)}
-            for k, (v, op, g) in r.items()}
+    s4, c, b = res["section4"], res["controller"]["rows"], res["batch"]["rows"]
+    rr = s4["rows"]
+    out = {}
+    for clk in ("wall", "cpu"):
+        best_s4 = min((n_ for n_ in rr if n_.startswith("inline math")), key=lambda n_: rr[n_][clk])
+        best_tau = min((n_ for n_ in c if n_.startswith("proto_fastpath")), key=lambda n_: c[n_][clk])
+        best_batch = min((n_ for n_ in b if n_.startswith("c_soa")), key=lambda n_: b[n_]["wall"])
+        ivp, cv = rr["lambdify_solve_ivp"][clk], rr["cvodes"][clk]
+        g = {
+            "section4_c_ms": [(rr["c_rk4_check0"][clk], "library"), (rr[best_s4][clk], best_s4)],
+            "vs_lambdify_solve_ivp": [(ivp / rr["c_rk4_check0"][clk], "library"), (ivp / rr[best_s4][clk], best_s4)],
+            "vs_cvodes": [(cv / rr["c_rk4_check0"][clk], "library"), (cv / rr[best_s4][clk], best_s4)],
+            "tau_ns": [(c["c_api"][clk], "library"), (c[best_tau][clk], best_tau)],
+            # the batch runs 2 threads: its CPU time is not its duration, the wall time is used for both
+            "batch_s": [(b["c_scalar_2threads"]["wall"], "library, scalar"), (b[best_batch]["wall"], best_batch)],
+        }
+        out[clk] = {}
+        for key, vals in g.items():
+            goal = GOALS[key]
+            op = ">=" if key.startswith("vs_") else "<="
+            out[clk][key] = [{"measured": v, "by": who, "goal": f"{op} {goal}",
+                              "met": bool(v >= goal if op == ">=" else v <= goal)} for v, who in vals]
+    return out
 
 
 def main(argv=None):
@@ -455,20 +574,27 @@ def main(argv=None):
     t_start = time.perf_counter()
     log("building the C")
     h = clibs.harness()
-    s = clibs.soa()
-    variants = {"-O3 -march=native": clibs.variant(("-std=c99", "-O3", "-march=native")),
-                "-O3 -march=native -ffast-math": clibs.variant(("-std=c99", "-O3", "-march=native", "-ffast-math"))}
+    native = ("-std=c99", "-O3", "-march=native")
+    variants = {"-O3 -march=native": clibs.variant(native),
+                "-O3 -march=native -ffast-math": clibs.variant(native + ("-ffast-math",))}
+    fms = {"-O2 strict": clibs.fastmath(),
+           "-O3 -march=native": clibs.fastmath(native),
+           "-O3 -march=native -ffp-contract=fast": clibs.fastmath(native + ("-ffp-contract=fast",))}
+    socs = {"c_soa_libmvec": clibs.soa(), "c_soa_inline_math": clibs.soa(fastmath=True)}
     s0, p, k = baselines.scenario()
     res = {"mode": "quick" if a.quick else "full", "config": cfg}
     log("machine");        res["machine"] = machine(h, cfg)
-    log("controller");     res["controller"] = controller(h, cfg, s0, p, k)
-    log("section 4");      res["section4"] = section4(h, cfg, s0, p, k, variants)
-    log("batch");          res["batch"] = batch(h, s, cfg, p, k)
+    log("controller");     res["controller"] = controller(h, fms, cfg, s0, p, k)
+    log("section 4");      res["section4"] = section4(h, variants, fms, cfg, s0, p, k)
+    log("batch");          res["batch"] = batch(h, socs, cfg, p, k)
     log("derive");         res["derive"] = derive(cfg)
     log("profile");        res["profile"] = callgrind(cfg, res["section4"]["n_steps"])
     res["bounds"] = bounds(res["machine"], res["section4"], res["batch"])
     res["goals"] = goals(res)
-    res["checks_ok"] = all(res[s_]["check"]["ok"] for s_ in ("controller", "section4", "batch"))
+    res["accuracy"] = accuracy(fms["-O2 strict"])
+    res["checks_ok"] = all(res[s_]["check"]["ok"] for s_ in ("controller", "section4", "batch")) and \
+        res["accuracy"]["ok"]
+    res["machine"]["load_average_at_end"] = os.getloadavg()
     res["wall_s"] = time.perf_counter() - t_start
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "results.json").write_text(json.dumps(res, indent=1, default=float) + "\n")
@@ -476,6 +602,14 @@ def main(argv=None):
     log(f"wrote {out_dir / 'results.json'} and {out_dir / 'RESULTS.md'} in {res['wall_s']:.0f} s")
     print(report.summary(res))
     return 0 if res["checks_ok"] else 1
+
+
+def accuracy(fm, n=10**6):
+    """The inline sin, cos, atan2 of bench/c/fastmath.h against glibc's, in ulp."""
+    out = checks.fastmath_ulps(fm, n)
+    out["ok"] = bool(max(v for k_, v in out.items() if k_.endswith("max_ulp")) <= checks.FASTMATH_ULP)
+    out["tolerance_ulp"] = checks.FASTMATH_ULP
+    return out
 
 
 if __name__ == "__main__":

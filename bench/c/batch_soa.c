@@ -8,8 +8,16 @@
 #include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
+#define BENCH_CPU_CLOCK CLOCK_PROCESS_CPUTIME_ID
+#include "timing.h"
 
+#ifdef SOA_FASTMATH
+/* sin, cos, atan2 inline and branch-free (fastmath.h): the loop vectorizes with no calls */
+#include "fastmath.h"
+#define sin am_sin
+#define cos am_cos
+#define atan2 am_atan2
+#else
 /* The vector variants of libmvec (_ZGV*_sin, ...): glibc's <math.h> declares them only under
  * -ffast-math, which we do not want for the arithmetic, so we declare them here. */
 #pragma omp declare simd notinbranch
@@ -18,6 +26,7 @@ double sin(double);
 double cos(double);
 #pragma omp declare simd notinbranch
 double atan2(double, double);
+#endif
 
 #include "soa_kernel.inc"
 
@@ -25,11 +34,7 @@ double atan2(double, double);
 #define SOA_BLOCK 64
 #endif
 
-static double now(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
+BENCH_CPU_GETTER(bench_soa_last_cpu)
 
 typedef struct {
   long n, first, stride;      /* blocks first, first + stride, ... */
@@ -100,15 +105,15 @@ double bench_batch_soa(long n, const double *s0, const double *p, const double *
   pthread_t th[64];
   soa_job jobs[64];
   int t;
-  double t0;
+  double t0[2];
   if (nthreads < 1) nthreads = 1;
   if (nthreads > 64) nthreads = 64;
-  t0 = now();
+  BENCH_START(t0);
   for (t = 0; t < nthreads; ++t) {
     soa_job j = {n, t, nthreads, s0, p, k, t_final, dt, e_stop, s_end, n_steps, status};
     jobs[t] = j;
     pthread_create(&th[t], 0, soa_worker, &jobs[t]);
   }
   for (t = 0; t < nthreads; ++t) pthread_join(th[t], 0);
-  return now() - t0;
+  return BENCH_STOP(t0);
 }

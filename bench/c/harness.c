@@ -7,72 +7,83 @@
 #include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 #include "auvpolar.h"
 #include "auvpolar_kernels.h"
+#include "fastpath.h"
 
-static double now(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+#define BENCH_CPU_CLOCK CLOCK_THREAD_CPUTIME_ID
+#include "timing.h"
+BENCH_CPU_GETTER(bench_last_cpu)
+
+/* n evaluations of fn over the states xi (n rows of 5); acc gets the sum of the forces, nerr the
+ * number of non-zero codes. */
+#define TAU_LOOP(fn)                                                     \
+  do {                                                                   \
+    double tau[3], a0 = 0, a1 = 0, a2 = 0, t0[2], wall;                  \
+    long i, bad = 0;                                                     \
+    BENCH_START(t0);                                                     \
+    for (i = 0; i < n; ++i) {                                            \
+      if (fn(xi + 5 * i, p, k, tau)) { ++bad; continue; }                \
+      a0 += tau[0]; a1 += tau[1]; a2 += tau[2];                          \
+    }                                                                    \
+    wall = BENCH_STOP(t0);                                               \
+    acc[0] = a0; acc[1] = a1; acc[2] = a2;                               \
+    *nerr = bad;                                                         \
+    return wall;                                                         \
+  } while (0)
+
+/* ... through auvpolar_tau_paper, the public API with its input checks */
+double bench_tau_api(long n, const double *xi, const double *p, const double *k, double acc[3], long *nerr) {
+  TAU_LOOP(auvpolar_tau_paper);
 }
 
-/* n evaluations of auvpolar_tau_paper (the public API, with its input checks) over the states
- * xi (n rows of 5); acc gets the sum of the forces, nerr the number of non-zero codes. */
-double bench_tau_api(long n, const double *xi, const double *p, const double *k, double acc[3], long *nerr) {
-  double tau[3], a0 = 0, a1 = 0, a2 = 0, t0;
-  long i, bad = 0;
-  t0 = now();
-  for (i = 0; i < n; ++i) {
-    if (auvpolar_tau_paper(xi + 5 * i, p, k, tau)) { ++bad; continue; }
-    a0 += tau[0]; a1 += tau[1]; a2 += tau[2];
-  }
-  t0 = now() - t0;
-  acc[0] = a0; acc[1] = a1; acc[2] = a2;
-  *nerr = bad;
-  return t0;
+/* ... through the prototype fast path of fastpath.h (same codes, one test in the common case) */
+FASTPATH_TAU(proto_tau_paper, auvk_tau_paper, auvpolar_tau_paper)
+double bench_tau_proto(long n, const double *xi, const double *p, const double *k, double acc[3], long *nerr) {
+  TAU_LOOP(proto_tau_paper);
 }
 
 /* The same over the CasADi kernel auvk_tau_paper alone (no checks): the arithmetic's share. */
 double bench_tau_kernel(long n, const double *xi, const double *p, const double *k, double acc[3]) {
-  double tau[3], a0 = 0, a1 = 0, a2 = 0, t0;
+  double tau[3], a0 = 0, a1 = 0, a2 = 0, t0[2], wall;
   const double *arg[3];
   double *res[1];
   long i;
   arg[1] = p; arg[2] = k; res[0] = tau;
-  t0 = now();
+  BENCH_START(t0);
   for (i = 0; i < n; ++i) {
     arg[0] = xi + 5 * i;
     auvk_tau_paper(arg, res, 0, 0, 0);
     a0 += tau[0]; a1 += tau[1]; a2 += tau[2];
   }
-  t0 = now() - t0;
+  wall = BENCH_STOP(t0);
   acc[0] = a0; acc[1] = a1; acc[2] = a2;
-  return t0;
+  return wall;
 }
 
 /* n chained RK4 steps of the paper law through the kernel alone (s is updated in place). */
 double bench_rk4_kernel(long n, double s[6], const double *p, const double *k, double dt) {
-  double next[6], t0;
+  double next[6], t0[2];
   const double *arg[4];
   double *res[1];
   long i;
   arg[0] = s; arg[1] = p; arg[2] = k; arg[3] = &dt; res[0] = next;
-  t0 = now();
+  BENCH_START(t0);
   for (i = 0; i < n; ++i) {
     auvk_rk4_step_paper(arg, res, 0, 0, 0);
     memcpy(s, next, sizeof next);
   }
-  return now() - t0;
+  return BENCH_STOP(t0);
 }
 
 /* One auvpolar_simulate call, timed inside C. */
 double bench_simulate(int law, const double s0[6], const double p[6], const double k[5], double psi_d,
                       const auvpolar_sim_options *opt, double *samples, long max_samples,
                       auvpolar_sim_result *res, int *rc) {
-  double t0 = now();
+  double t0[2];
+  BENCH_START(t0);
   *rc = auvpolar_simulate(law, s0, p, k, psi_d, opt, samples, max_samples, res);
-  return now() - t0;
+  return BENCH_STOP(t0);
 }
 
 /* The clock: n iterations of a chain of 8 dependent integer adds (1 cycle each on any x86 core
@@ -80,23 +91,24 @@ double bench_simulate(int law, const double s0[6], const double p[6], const doub
 double bench_clock(long n, long *sink) {
   volatile long seed = 1;
   long a = seed, i;
-  double t0 = now();
+  double t0[2], wall;
+  BENCH_START(t0);
   for (i = 0; i < n; ++i) {
     __asm__ volatile("add %1, %0\n\tadd %1, %0\n\tadd %1, %0\n\tadd %1, %0\n\t"
                      "add %1, %0\n\tadd %1, %0\n\tadd %1, %0\n\tadd %1, %0" : "+r"(a) : "r"(i));
   }
-  t0 = now() - t0;
+  wall = BENCH_STOP(t0);
   *sink = a;
-  return t0;
+  return wall;
 }
 
 /* Latency of one libm call or FP operation, chained so each depends on the previous result:
  * which = 0 sin, 1 cos, 2 atan2, 3 sqrt, 4 div, 5 sincos (sin and cos of one argument). */
 double bench_libm(int which, long n, double *sink) {
   volatile double seed = 0.5;
-  double a = seed, b = 0.7, t0;
+  double a = seed, b = 0.7, t0[2], wall;
   long i;
-  t0 = now();
+  BENCH_START(t0);
   switch (which) {
     case 0: for (i = 0; i < n; ++i) a = sin(a + 0.5); break;
     case 1: for (i = 0; i < n; ++i) a = cos(a); break;
@@ -105,9 +117,9 @@ double bench_libm(int which, long n, double *sink) {
     case 4: for (i = 0; i < n; ++i) a = b / (a + 0.5); break;
     default: for (i = 0; i < n; ++i) { double c = cos(a), s = sin(a); a = 0.5 * (c + s); } break;
   }
-  t0 = now() - t0;
+  wall = BENCH_STOP(t0);
   *sink = a;
-  return t0;
+  return wall;
 }
 
 /* A batch of n trajectories (s0: n rows of 6), each one auvpolar_simulate call, spread over
@@ -145,15 +157,17 @@ double bench_batch_threads(int law, long n, const double *s0, const double *p, c
   pthread_t th[64];
   batch_job jobs[64];
   int t;
-  double t0;
+  double t0[2];
   if (nthreads < 1) nthreads = 1;
   if (nthreads > 64) nthreads = 64;
-  t0 = now();
+  t0[0] = bench_clock_s(CLOCK_MONOTONIC);
+  t0[1] = bench_clock_s(CLOCK_PROCESS_CPUTIME_ID);
   for (t = 0; t < nthreads; ++t) {
     batch_job j = {law, t, nthreads, n, s0, p, k, opt, s_end, t_end, n_steps, status};
     jobs[t] = j;
     pthread_create(&th[t], 0, batch_worker, &jobs[t]);
   }
   for (t = 0; t < nthreads; ++t) pthread_join(th[t], 0);
-  return now() - t0;
+  last_cpu_s = bench_clock_s(CLOCK_PROCESS_CPUTIME_ID) - t0[1];  /* all threads of the process */
+  return bench_clock_s(CLOCK_MONOTONIC) - t0[0];
 }

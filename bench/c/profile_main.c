@@ -1,14 +1,30 @@
 /* Benchmark-only C: the program bench/run.py runs under valgrind --tool=callgrind (perf needs
- * hardware counters this VM does not expose) to count instructions per function: Section 4
- * with the paper's law (argv[1] = check_every), then PROFILE_TAU evaluations of the forces
- * through the public API and through the kernel alone. */
+ * hardware counters this VM does not expose) to count instructions per function.
+ *   profile sim <check_every>   Section 4 with the paper's law, 30 s, e_stop 1e-10
+ *   profile tau                 PROFILE_TAU evaluations of the forces by each path
+ * Built against the library, or with -DPROFILE_FM against the inline-maths prototype. */
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 #include "auvpolar.h"
 
 #define PROFILE_TAU 100000L
-double bench_tau_api(long n, const double *xi, const double *p, const double *k, double acc[3], long *nerr);
-double bench_tau_kernel(long n, const double *xi, const double *p, const double *k, double acc[3]);
+typedef double (*tau_loop)(long, const double *, const double *, const double *, double *, long *);
+double bench_tau_api(long, const double *, const double *, const double *, double *, long *);
+double bench_tau_proto(long, const double *, const double *, const double *, double *, long *);
+#ifdef PROFILE_FM
+int fm_simulate(int, const double *, const double *, const double *, double, const auvpolar_sim_options *,
+                double *, long, auvpolar_sim_result *);
+double bench_fm_tau_api(long, const double *, const double *, const double *, double *, long *);
+double bench_fm_tau_proto(long, const double *, const double *, const double *, double *, long *);
+#define SIMULATE fm_simulate
+#define TAU_A bench_fm_tau_api
+#define TAU_B bench_fm_tau_proto
+#else
+#define SIMULATE auvpolar_simulate
+#define TAU_A bench_tau_api
+#define TAU_B bench_tau_proto
+#endif
 
 int main(int argc, char **argv) {
   static double rows[7 * 3100], xi[5 * PROFILE_TAU];
@@ -20,17 +36,21 @@ int main(int argc, char **argv) {
   double acc[3];
   long i, nerr;
   int rc;
-  o.check_every = argc > 1 ? atoi(argv[1]) : 0;
-  rc = auvpolar_simulate(AUVPOLAR_LAW_PAPER, s0, p, k, 0.0, &o, rows, 3100, &r);
-  for (i = 0; i < PROFILE_TAU; ++i) {
-    xi[5 * i] = 1.0 + (double)(i % 997);
-    xi[5 * i + 1] = -3.0 + 6.0 * (double)(i % 1009) / 1009.0;
-    xi[5 * i + 2] = 0.5 + 1e-3 * (double)(i % 101);
-    xi[5 * i + 3] = -1.0 + 1e-3 * (double)(i % 103);
-    xi[5 * i + 4] = 0.25 - 1e-3 * (double)(i % 107);
+  if (argc > 1 && strcmp(argv[1], "tau") == 0) {
+    for (i = 0; i < PROFILE_TAU; ++i) {
+      xi[5 * i] = 1.0 + (double)(i % 997);
+      xi[5 * i + 1] = -3.0 + 6.0 * (double)(i % 1009) / 1009.0;
+      xi[5 * i + 2] = 0.5 + 1e-3 * (double)(i % 101);
+      xi[5 * i + 3] = -1.0 + 1e-3 * (double)(i % 103);
+      xi[5 * i + 4] = 0.25 - 1e-3 * (double)(i % 107);
+    }
+    TAU_A(PROFILE_TAU, xi, p, k, acc, &nerr);
+    TAU_B(PROFILE_TAU, xi, p, k, acc, &nerr);
+    printf("tau_sum %.6e errors %ld\n", acc[0] + acc[1] + acc[2], nerr);
+    return nerr != 0;
   }
-  bench_tau_api(PROFILE_TAU, xi, p, k, acc, &nerr);
-  bench_tau_kernel(PROFILE_TAU, xi, p, k, acc);
-  printf("status %d steps %ld e_end %.3e tau_sum %.6e\n", rc, r.n_steps, r.e_end, acc[0] + acc[1] + acc[2]);
+  o.check_every = argc > 2 ? atoi(argv[2]) : 0;
+  rc = SIMULATE(AUVPOLAR_LAW_PAPER, s0, p, k, 0.0, &o, rows, 3100, &r);
+  printf("status %d steps %ld e_end %.3e\n", rc, r.n_steps, r.e_end);
   return rc;
 }
