@@ -149,3 +149,59 @@ def test_soa_kernel_is_the_generated_kernel():
 def test_operation_count_from_banner():
     ops, kinds = rk4_ops("paper")
     assert ops == sum(kinds.values()) and kinds["atan2"] == 4 and kinds["sqrt"] == 4
+
+
+@pytest.fixture(scope="module")
+def fm():
+    return clibs.fastmath()
+
+
+def test_inline_math_within_a_few_ulp_of_glibc(fm):
+    ulps = checks.fastmath_ulps(fm, 20000)
+    assert max(v for name, v in ulps.items() if name.endswith("max_ulp")) <= checks.FASTMATH_ULP
+
+
+def test_inline_math_section4_same_trajectory(scenario, fm):
+    from bench.run import c_sim
+    s0, p, k = scenario
+    (_, _), (rc_lib, n_lib, s_lib) = c_sim(fm, fm.bench_simulate, fm.bench_last_cpu, s0, p, k, 0, DT)()
+    (_, _), (rc_fm, n_fm, s_fm) = c_sim(fm, fm.bench_fm_simulate, fm.bench_fm_last_cpu, s0, p, k, 0, DT)()
+    assert rc_lib == rc_fm == 0 and n_lib == n_fm == 28555
+    assert checks.scaled_error(s_fm, s_lib)[0] <= checks.BATCH_TOL
+
+
+@pytest.mark.parametrize("case", ["ok", "nan_xi", "inf_p", "e_small", "mass", "gain", "nan_k", "overflow"])
+def test_fastpath_returns_the_library_codes(scenario, harness, fm, case):
+    """The fast path changes the cost of the checks, never their outcome: same code, same forces,
+    outputs untouched on error."""
+    _, p, k = scenario
+    xi, p, k = np.array([10.0, 0.3, 1.0, -0.5, 0.2]), p.copy(), k.copy()
+    if case == "nan_xi":
+        xi[3] = np.nan
+    elif case == "inf_p":
+        p[4] = np.inf
+    elif case == "e_small":
+        xi[0] = 1e-13
+    elif case == "mass":
+        p[1] = -1.0
+    elif case == "gain":
+        k[2] = 0.0
+    elif case == "nan_k":
+        k[0] = np.nan
+    elif case == "overflow":
+        xi[2] = xi[3] = 1e300                 # u v overflows in tau_r
+    outs = []
+    for fn in (harness.auvpolar_tau_paper, harness.proto_tau_paper, fm.fm_tau_paper, fm.fm_proto_tau_paper):
+        fn.argtypes = [clibs.PD] * 4
+        tau = np.full(3, 7.0)
+        rc = fn(clibs.ptr(xi), clibs.ptr(p), clibs.ptr(k), clibs.ptr(tau))
+        outs.append((rc, tau))
+    assert len({rc for rc, _ in outs}) == 1
+    assert (outs[0][0] == 0) == (case == "ok")
+    if case == "ok":
+        for _, tau in outs[1:]:
+            assert np.abs(tau - outs[0][1]).max() <= 4e-16 * np.abs(outs[0][1]).max()
+        assert np.array_equal(outs[0][1], outs[1][1])      # same kernel: bit for bit
+    else:
+        for _, tau in outs:
+            assert (tau == 7.0).all()
