@@ -1,0 +1,94 @@
+"""One simulation per value of one scenario key: where does a law stop working?
+
+    key, values = sweep.parse_vary("k4=1.0:3.0:21")
+    rows = sweep.run(scn, "paper", key, values)   # one dict of summary figures per value
+    sweep.write_csv(rows, path)
+"""
+import csv
+import math
+import numpy as np
+
+from . import scenario, simulate, summary
+
+FIELDS = ("value", "status", "arrived", "arrival_time", "time_to_1pct_e0", "t_end", "e_end", "phi_end", "e_rate",
+          "phi_rate", "u_end", "v_end", "r_end", "peak_tau", "tau_sq_integral", "V_dot_max", "all_limits_met")
+MAX_COUNT = 1000
+
+
+def parse_vary(text):
+    """'key=start:stop:count' -> (key, [count values from start to stop inclusive])."""
+    if "=" not in text:
+        raise scenario.ScenarioError("vary", f"expected key=start:stop:count, got {text!r}")
+    key, spec = (t.strip() for t in text.split("=", 1))
+    if key not in scenario.NUMERIC_KEYS:
+        raise scenario.ScenarioError("vary", f"{key!r} is not a numeric scenario key (known: "
+                                     f"{', '.join(scenario.NUMERIC_KEYS)})")
+    parts = spec.split(":")
+    if len(parts) != 3:
+        raise scenario.ScenarioError("vary", f"expected {key}=start:stop:count, got {text!r}")
+    start = scenario.parse_number(key, parts[0])
+    stop = scenario.parse_number(key, parts[1])
+    try:
+        count = int(parts[2])
+    except ValueError:
+        raise scenario.ScenarioError("vary", f"count must be an integer in [1, {MAX_COUNT}], got {parts[2]!r}") from None
+    if not 1 <= count <= MAX_COUNT:
+        raise scenario.ScenarioError("vary", f"count must be an integer in [1, {MAX_COUNT}], got {count}")
+    if not (math.isfinite(start) and math.isfinite(stop)):
+        raise scenario.ScenarioError(key, f"start and stop must be finite, got {parts[0]!r}:{parts[1]!r}")
+    return key, [float(v) for v in np.linspace(start, stop, count)]
+
+
+def scenarios(base, law, key, values):
+    """A validated scenario per value (raises ScenarioError naming `key` for the first bad one)."""
+    out = []
+    for v in values:
+        vals = base.values()
+        vals["law"] = law
+        vals[key] = v
+        out.append(scenario.validate(vals, source=base.source, overrides=(*base.overrides, f"{key}={v!r}")))
+    return out
+
+
+def reference(base, key):
+    """The value of `key` where a polar law's z stops decaying faster than e (k3/m_u = k1 or k4/m_v = k1)."""
+    g, p = base.gains, base.params
+    table = {"k3": (g["k1"] * p["m_u"], "k3 = k1 m_u"), "k4": (g["k1"] * p["m_v"], "k4 = k1 m_v"),
+             "k1": (min(g["k3"] / p["m_u"], g["k4"] / p["m_v"]), "k1 = min(k3/m_u, k4/m_v)"),
+             "m_u": (g["k3"] / g["k1"], "m_u = k3/k1"), "m_v": (g["k4"] / g["k1"], "m_v = k4/k1")}
+    return table.get(key)
+
+
+def row(value, res, summ):
+    return {"value": value, "status": res.status, "arrived": res.arrived, "arrival_time": res.t_arrival,
+            "time_to_1pct_e0": summ["time_to_1pct_e0"], "t_end": summ["t_end"], "e_end": summ["final_polar"]["e"],
+            "phi_end": summ["phi_end"], "e_rate": summ["decay_rate"]["e"], "phi_rate": summ["decay_rate"]["phi"],
+            "u_end": summ["final_state"]["u"], "v_end": summ["final_state"]["v"], "r_end": summ["final_state"]["r"],
+            "peak_tau": summ["peak_abs_tau"]["norm"], "tau_sq_integral": summ["tau_sq_integral"],
+            "V_dot_max": summ["lyapunov"]["V_dot_max"], "all_limits_met": summ["all_limits_met"]}
+
+
+def run(base, law, key, values, progress=True):
+    scns = scenarios(base, law, key, values)
+    from tqdm import tqdm
+    rows = []
+    for v, scn in tqdm(list(zip(values, scns)), desc=f"sweep {key} ({law}, {base.backend})", unit="run",
+                       disable=not progress):
+        res = simulate.run(scn, law)
+        cols = simulate.derived(res, scn)
+        rows.append(row(v, res, summary.summarize(res, cols, scn)))
+    return rows
+
+
+def write_csv(rows, path):
+    with open(path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=FIELDS)
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: ("" if r[k] is None else repr(r[k]) if isinstance(r[k], float) else r[k]) for k in FIELDS})
+
+
+def read_csv(path):
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
