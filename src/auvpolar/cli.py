@@ -39,7 +39,7 @@ def _register_optional():
         from . import commands
     except ImportError:
         return
-    COMMANDS.extend(commands.REGISTER)
+    COMMANDS.extend(add for add in commands.REGISTER if add not in COMMANDS)   # main() may run twice in-process
 
 
 def main(argv=None):
