@@ -178,3 +178,15 @@ def test_sweep_validation_errors(tmp_path, capsys, args, key):
     assert run("sweep", *args, "--no-progress", "--out", out) == 2
     assert f"error: {key}:" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_runtime_never_imports_sympy(tmp_path):
+    """simulate, sweep, figures and report run on generated/ alone."""
+    code = ("import sys; from auvpolar import cli; "
+            f"a = cli.main(['simulate', '--law', 'paper,cartesian', '--t-final', '0.5', '--out', {str(tmp_path / 'a')!r}]); "
+            f"b = cli.main(['sweep', '--law', 'paper', '--vary', 'k4=2:3:2', '--t-final', '0.5', '--no-progress', "
+            f"'--backend', 'c', '--out', {str(tmp_path / 'b')!r}]); "
+            "assert (a, b) == (0, 0); assert 'sympy' not in sys.modules, 'sympy was imported'")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / "a" / "fig7_path.png").is_file() and (tmp_path / "b" / "sweep_k4_paper.png").is_file()
