@@ -190,3 +190,18 @@ def test_runtime_never_imports_sympy(tmp_path):
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
     assert proc.returncode == 0, proc.stderr
     assert (tmp_path / "a" / "fig7_path.png").is_file() and (tmp_path / "b" / "sweep_k4_paper.png").is_file()
+
+
+def test_report_states_the_cascade_condition(tmp_path):
+    out = tmp_path / "o"
+    assert run("simulate", "--law", "paper", "--set", "k4=1.5", "--no-plots", "--out", out) == 0
+    report = (out / "REPORT.md").read_text()
+    assert "k4/m_v = 0.7936/s" in report and "<= k1" in report and "stalls" in report
+
+
+def test_cvodes_giving_up_is_reported(monkeypatch, tmp_path, capsys):
+    monkeypatch.setattr(sim, "MAX_NUM_STEPS", 5)
+    out = tmp_path / "o"
+    assert run("simulate", "--law", "corrected", "--t-final", "2", "--no-plots", "--out", out) == 1
+    assert "CVODES failed after t = 0 s" in capsys.readouterr().err
+    assert json.loads((out / "summary.json").read_text())["status"] == "solver_failed"

@@ -112,6 +112,29 @@ def claims_section(summaries):
     return lines
 
 
+def cascade_section(summaries):
+    """The paper's law needs z to decay faster than e (thm2-e-cascade): the condition for this run's
+    gains, the phi tail rate it predicts (k4/m_v - k1 when z_v is the slower error), and the measured one."""
+    lines = []
+    for s in summaries:
+        if s["law"] != "paper":
+            continue
+        g, p = s["settings"]["gains"], s["settings"]["params"]
+        ru, rv = g["k3"] / p["m_u"], g["k4"] / p["m_v"]
+        slow = min(ru, rv)
+        held = slow > g["k1"]
+        lines += ["## The paper's law: does z decay faster than e?", "",
+                  f"Under Eq. (10) z_u decays at k3/m_u = {ru:.4g}/s and z_v at k4/m_v = {rv:.4g}/s; e decays at "
+                  f"k1 = {g['k1']:.4g}/s only while z is the faster (see `thm2-e-cascade`). Here min(k3/m_u, k4/m_v) = {slow:.4g} "
+                  + (f"> k1: phi should decay at about {slow - g['k1']:.3g}/s on the tail; measured "
+                     f"{_g(s['decay_rate']['phi'])}/s, phi = {_g(s['phi_end'])} rad at the end."
+                     if held else
+                     f"<= k1: e follows z at about {slow:.3g}/s (measured {_g(s['decay_rate']['e'])}/s) and phi "
+                     f"stalls (measured tail rate {_g(s['decay_rate']['phi'])}/s, phi = {_g(s['phi_end'])} rad at the "
+                     f"end)."), ""]
+    return lines
+
+
 def figure_section(figures):
     lines = ["## Figures (the paper's Figures 3-7, the laws side by side)", ""]
     for name in figures:
@@ -154,6 +177,7 @@ def write(out_dir, summaries, figures, command=None):
     if command:
         lines += [f"Command: `{command}`", ""]
     lines += proof_section(proofs.load()) + [""] + claims_section(summaries) + [""] + run_section(summaries) + [""]
+    lines += cascade_section(summaries)
     lines += figure_section(figures) + sweep_section(out_dir)
     path = out_dir / "REPORT.md"
     path.write_text("\n".join(lines).rstrip() + "\n")
