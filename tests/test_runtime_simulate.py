@@ -212,3 +212,35 @@ def test_cartesian_law_converges_from_random_starts(start, psi_d):
     assert math.hypot(c["tau_u"][-1], c["tau_v"][-1], c["tau_r"][-1]) < 1e-4
     assert abs(math.remainder(c["psi"][-1] - psi_d, 2 * math.pi)) < 1e-6
     assert np.all(c["V_dot"] <= 0)
+
+
+def _spectral_radius(law, scn, res):
+    import auvpolar.generated as g
+    n = len(res.t)
+    args = (scn.p, scn.k, scn.psi_d) if law == "cartesian" else (scn.p, scn.k)
+    J = np.array(g.load(f"jac_closed_loop_{law}").map(n)(res.s.T, *args))          # 6 x 6n
+    return np.array([np.max(np.abs(np.linalg.eigvals(J[:, 6 * i:6 * i + 6]))) for i in range(n)])
+
+
+def test_corrected_law_stiffens_like_one_over_e():
+    """Near the target the corrected law's extra term -phi cos(phi)/e in M z_dot couples phi and v into an
+    oscillation with omega^2 = 1/(m_v e^2): the Jacobian's spectral radius is 1/(sqrt(m_v) e), so RK4's
+    largest stable step (imaginary-axis limit 2 sqrt(2)) shrinks like 2 sqrt(2 m_v) e."""
+    scn = S.section4(e_stop=1e-4)
+    res = sim.run(scn, "corrected")
+    e = np.hypot(res.s[:, 0], res.s[:, 1])
+    near = e < 1e-2
+    assert near.sum() > 100
+    rho = _spectral_radius("corrected", scn, res)
+    assert np.allclose(rho[near] * e[near], 1 / math.sqrt(scn.params["m_v"]), rtol=3e-3)
+
+
+@pytest.mark.parametrize("law", ["paper", "cartesian"])
+def test_paper_and_cartesian_spectra_stay_bounded(law):
+    """Along the Section 4 run down to e = 1e-9 m the spectral radius stays below 7/s (measured 6.27 and 6.37):
+    no stiffening, and the C backend's RK4 at dt = 1e-3 runs to the end without a stiff stop."""
+    scn = S.section4(e_stop=1e-9, backend="c")
+    res = sim.run(scn, law)
+    assert res.status == "arrived"
+    rho = _spectral_radius(law, scn, res)
+    assert np.max(rho) < 7 and np.max(rho[-100:]) > 6
