@@ -83,6 +83,16 @@ def test_bad_value_names_key_and_range(key, value, fragment):
     assert fragment in str(info.value)
 
 
+def test_c_backend_limits():
+    with pytest.raises(S.ScenarioError, match="at least dt") as info:
+        S.load(None, overrides=["backend=c", "sample_dt=1e-4"])
+    assert info.value.key == "sample_dt"
+    with pytest.raises(S.ScenarioError, match="steps") as info:
+        S.load(None, overrides=["backend=c", "t_final=1e4", "dt=1e-6", "sample_dt=1"])
+    assert info.value.key == "dt"
+    S.load(None, overrides=["sample_dt=1e-4"])          # CVODES samples anywhere
+
+
 def test_unknown_keys_and_derived_m_uv():
     for text, key in [("k6=1", "k6"), ("m_uv=-0.76", "m_uv"), ("k1", "set"), ("k1=", "k1")]:
         with pytest.raises(S.ScenarioError) as info:

@@ -146,7 +146,8 @@ def cmd_sweep(args):
 def add_simulate(sub):
     p = sub.add_parser("simulate", help="integrate the closed loop, write trajectories, summaries, figures, REPORT.md",
                        description="Integrate the closed loop (Section 4 unless --scenario) and write "
-                                   "trajectory.csv, summary.json, the paper's Figures 3-7 and REPORT.md. "
+                                   "trajectory.csv, summary.json, the paper's Figures 3-7 and REPORT.md (with several laws: "
+                                   "trajectory_LAW.csv and summary_LAW.json each, summary.json holding them all). "
                                    "Exit 0: done; 1: a run was stopped (stiff, non-finite); 2: bad input, nothing written.")
     _common(p)
     p.set_defaults(func=cmd_simulate)

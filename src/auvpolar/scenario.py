@@ -27,7 +27,8 @@ CARTESIAN_KEYS = ("x0", "y0", "psi0")
 VELOCITY_KEYS = ("u0", "v0", "r0")
 LIMIT_KEYS = ("limit_e", "limit_phi", "limit_u", "limit_v", "limit_r", "limit_tau")
 E_MIN = 1e-12          # AUVPOLAR_E_MIN of the generated C: the polar laws are not evaluated below it
-MAX_SAMPLES = 10_000_000
+MAX_SAMPLES = 2_000_000   # output rows per run
+MAX_STEPS = 1_000_000_000 # fixed RK4 steps per run of the c backend
 
 # The paper's Section 4, as printed (and as scenarios/paper.toml holds it).
 SECTION4 = {
@@ -250,6 +251,13 @@ def validate(values, source="Section 4 of the paper", overrides=()):
     laws = _laws(v["law"])
     if v["backend"] not in BACKENDS:
         raise ScenarioError("backend", f"must be one of {', '.join(BACKENDS)}, got {v['backend']!r}")
+    if v["backend"] == "c":
+        if num["sample_dt"] < num["dt"]:
+            raise ScenarioError("sample_dt", f"must be at least dt = {num['dt']!r} with the c backend (it samples "
+                                f"at its steps), got {num['sample_dt']!r}")
+        if num["t_final"] / num["dt"] > MAX_STEPS:
+            raise ScenarioError("dt", f"t_final / dt must be at most {MAX_STEPS:.0e} steps with the c backend, got "
+                                f"{num['t_final'] / num['dt']:.3g}")
     initial = {k: num[k] for k in (POLAR_KEYS if frame == "polar" else CARTESIAN_KEYS) + VELOCITY_KEYS}
     scn = Scenario(params={k: num[k] for k in PARAM_KEYS}, gains={k: num[k] for k in GAIN_KEYS},
                    initial=initial, frame=frame, laws=laws, backend=v["backend"], t_final=num["t_final"],
