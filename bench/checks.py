@@ -15,9 +15,10 @@ PD = ctypes.POINTER(ctypes.c_double)
 # C RK4 (dt = 1e-3), CVODES (rtol 1e-10) and lambdify + solve_ivp (RK45, rtol 1e-8) at the
 # capture time of Section 4; measured agreement is ~1e-7 (CVODES) and ~3e-9 (solve_ivp)
 SECTION4_TOL = 1e-6
-# the structure-of-arrays batch (libmvec sin/cos/atan2, <= 4 ulp) and the numpy batch against
-# the scalar C, trajectory by trajectory; measured ~1e-12 over 30 s
-BATCH_TOL = 1e-9
+# C built other ways (libmvec or inline sin/cos/atan2, a few ulp; reciprocals; FMA) against the
+# library, trajectory by trajectory: ulp-level differences, grown along 30 s by the transient of
+# a few of 10^4 random trajectories: measured up to 1.6e-9 (Section 4 itself: 5e-14)
+BATCH_TOL = 1e-7
 # one evaluation of the forces: C, CasADi and lambdify, relative to the largest force component
 TAU_TOL = 1e-12
 

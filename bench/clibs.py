@@ -76,27 +76,28 @@ def harness():
     return _libs["harness"][0]
 
 
-def soa_include_dir(law="paper"):
-    """A folder named by the content of the kernel it holds, so clib's cache key follows it."""
-    text = soa_mod.soa_source(law)
-    d = clib.cache_dir() / "bench-soa" / hashlib.sha256(text.encode()).hexdigest()[:16]
+def _content_dir(name, text):
+    """A folder named by the content of the one file it holds, so clib's cache key (which sees
+    the folder in the flags) follows the content."""
+    d = clib.cache_dir() / "bench-gen" / hashlib.sha256((name + text).encode()).hexdigest()[:16]
     d.mkdir(parents=True, exist_ok=True)
-    f = d / "soa_kernel.inc"
+    f = d / name
     if not f.is_file() or f.read_text() != text:
         f.write_text(text)
     return d
 
 
-def soa_flags(fastmath=False):
-    return SOA_FLAGS + (("-DSOA_FASTMATH",) if fastmath else ()) + ("-I", str(soa_include_dir()),
-                                                                    "-Wl,--no-as-needed", "-lmvec")
+def soa_flags(fastmath=False, recip=False):
+    inc = _content_dir("soa_kernel.inc", soa_mod.soa_source("paper", recip=recip))
+    return SOA_FLAGS + (("-DSOA_FASTMATH",) if fastmath else ()) + ("-I", str(inc), "-Wl,--no-as-needed", "-lmvec")
 
 
-def soa(fastmath=False):
-    """The SoA batch: sin, cos, atan2 from libmvec, or (fastmath) inline from bench/c/fastmath.h."""
-    key = ("soa", fastmath)
+def soa(fastmath=False, recip=False):
+    """The SoA batch: sin, cos, atan2 from libmvec, or (fastmath) inline from bench/c/fastmath.h;
+    recip: the kernel's divisions by masses and by e as products with reciprocals."""
+    key = ("soa", fastmath, recip)
     if key not in _libs:
-        path = clib.build(flags=soa_flags(fastmath),
+        path = clib.build(flags=soa_flags(fastmath, recip),
                           extra_sources=[HERE / "c" / "harness.c", HERE / "c" / "batch_soa.c"])
         d = _sign(ctypes.CDLL(str(path)))
         d.bench_batch_soa.restype = D
@@ -108,11 +109,15 @@ def soa(fastmath=False):
     return _libs[key][0]
 
 
-def fastmath(flags=clib.STRICT):
-    """The generated C a second time, with sin, cos, atan2 inline (bench/c/fastmath.h), as fm_*."""
-    key = ("fm",) + tuple(flags)
+def fastmath(flags=clib.STRICT, recip=False, libm=False):
+    """The generated C a second time, as fm_*, with sin, cos, atan2 inline (bench/c/fastmath.h)
+    unless libm, and with the RK4 kernel's divisions rewritten as products if recip."""
+    key = ("fm", tuple(flags), recip, libm)
     if key not in _libs:
-        path = clib.build(flags=tuple(flags) + ("-pthread", _headers_key()),
+        extra = ("-DFM_LIBM",) if libm else ()
+        if recip:
+            extra += ("-I", str(_content_dir("auvpolar_kernels.c", soa_mod.kernels_with_reciprocals("paper"))))
+        path = clib.build(flags=tuple(flags) + extra + ("-pthread", _headers_key()),
                           extra_sources=[HERE / "c" / "harness.c", HERE / "c" / "variant_fastmath.c"])
         d = _sign(ctypes.CDLL(str(path)))
         d.bench_fm_last_cpu.restype = D

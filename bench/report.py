@@ -96,9 +96,11 @@ def markdown(r):
         L.append(f"| `{name}`: {row['via']} | {_f(row['wall'])} s | {_f(row['cpu'])} s | "
                  f"{_f(row['ns_per_lane_step'])} | {_f(row['wall'] / best)} |")
     ck = b["check"]
-    L.append(f"\nAgreement, trajectory by trajectory: SoA (libmvec) vs scalar C {_f(ck['soa_vs_scalar'])} (same step "
-             f"counts: {ck['soa_vs_scalar_same_steps']}), SoA inline maths vs SoA libmvec "
-             f"{_f(ck['soa_inline_vs_soa_libmvec'])} ({ck['soa_inline_vs_soa_libmvec_same_steps']}), numpy vs scalar C "
+    key = next(k_ for k_ in ck if k_.startswith("soa_variants_vs_"))
+    var = "; ".join(f"`{nm}` {_f(v['error'])} ({v['same_steps']})" for nm, v in ck[key].items())
+    L.append(f"\nAgreement, trajectory by trajectory: SoA (libmvec) vs scalar C {_f(ck['soa_vs_scalar'])} on the scalar "
+             f"subset (same step counts: {ck['soa_vs_scalar_same_steps']}); against `{key[16:]}` over the whole batch: "
+             f"{var}; numpy vs scalar C "
              f"over {ck['numpy_horizon_s']:g} s {_f(ck['numpy_vs_scalar'])} ({ck['numpy_vs_scalar_same_steps']}); "
              f"tolerance {ck['tolerance']:g}: {'ok' if ck['ok'] else 'FAILED'}.\n")
 
@@ -133,15 +135,16 @@ def markdown(r):
     if "library" in p:
         L.append(p["note"] + ".\n")
         keys = list(p["library"]["per_rk4_step_check0"])
-        L.append("| per RK4 step of Section 4 | library | library, check_every 10 | inline maths prototype |\n"
-                 "|---|---|---|---|")
+        L.append("| per RK4 step of Section 4 | library | library, check_every 10 | inline maths | inline maths + "
+                 "reciprocals |\n|---|---|---|---|---|")
+        keys = ["total"] + [k_ for k_ in keys if k_ != "total"]
         for k_ in keys:
             vals = [p["library"]["per_rk4_step_check0"][k_], p["library"]["per_rk4_step_check10"][k_],
-                    p["inline math"]["per_rk4_step_check0"][k_]]
+                    p["inline maths"]["per_rk4_step_check0"][k_], p["inline maths + reciprocals"]["per_rk4_step_check0"][k_]]
             if any(vals):
-                L.append(f"| {k_} | {vals[0]:.0f} | {vals[1]:.0f} | {vals[2]:.0f} |")
+                L.append(f"| {k_} | {' | '.join(f'{v:.0f}' for v in vals)} |")
         L.append("\n| per evaluation of the forces | instructions |\n|---|---|")
-        for lib in ("library", "inline math"):
+        for lib in ("library", "inline maths"):
             for fn, v in p[lib]["tau_per_call"].items():
                 L.append(f"| `{fn}` ({lib} build) | {v:.0f} |")
         L.append("")
@@ -155,6 +158,7 @@ def markdown(r):
              f"{'ok' if a['ok'] else 'FAILED'}.\n")
     L.append(f"All correctness checks: {'ok' if r['checks_ok'] else 'FAILED'}.\n")
     L.append(analysis(r))
+    L.append(library_changes(r))
     return "\n".join(L) + "\n"
 
 
@@ -176,15 +180,16 @@ def analysis(r):
              "embedded pair in C (Dormand-Prince 5(4) or Bogacki-Shampine 3(2) with the same weighted error norm "
              "as the step-doubling check) would pick such steps itself.")
     if "library" in p:
-        lp, fp = p["library"]["per_rk4_step_check0"], p["inline math"]["per_rk4_step_check0"]
+        lp, fp = p["library"]["per_rk4_step_check0"], p["inline maths + reciprocals"]["per_rk4_step_check0"]
         L.append(f"- **The RK4 step is dominated by libm and by what the calls cost around them.** Callgrind counts "
                  f"{lp['total']:.0f} instructions per step for {r['bounds']['rk4_step_ops']} operations: "
                  f"{lp['libm atan2']:.0f} in atan2 (4 calls), {lp['libm sin/cos/sincos']:.0f} in sin/cos, "
                  f"{lp['generated kernel arithmetic (auvpolar_kernels.c)']:.0f} in the kernel itself, which is about "
                  f"2 instructions per operation because every XMM register is caller-saved in the x86-64 ABI: each "
                  f"of the 12 libm calls forces the live values to the stack and back. With sin, cos, atan2 inline "
-                 f"(bench/c/fastmath.h) the step is {fp['total']:.0f} instructions.")
-    best_s4 = min((n for n in rr if n.startswith("inline math")), key=lambda n: rr[n]["cpu"])
+                 f"(bench/c/fastmath.h) and the divisions by masses and e as products (bench/soa.py) the step is "
+                 f"{fp['total']:.0f} instructions.")
+    best_s4 = min((n for n in rr if n.startswith("proto ")), key=lambda n: rr[n]["cpu"])
     L.append(f"- **Section 4 in C** takes {_f(lib['wall'])} ms wall / {_f(lib['cpu'])} ms cpu; the best prototype "
              f"(`{best_s4}`) {_f(rr[best_s4]['wall'])} / {_f(rr[best_s4]['cpu'])} ms, "
              f"{_f(lib['cpu'] / rr[best_s4]['cpu'])}x faster (cpu) with the same trajectory to "
@@ -202,6 +207,64 @@ def analysis(r):
              f"trajectories (`{best_b}`) {_f(soa[best_b]['wall'])} s, "
              f"{_f(b['rows']['c_scalar_2threads']['wall'] / soa[best_b]['wall'])}x faster, the same trajectories "
              f"to {_f(b['check']['soa_vs_scalar'])}; numpy vectorized would take {_f(b['rows']['numpy_vectorized']['wall'])} s.")
+    return "\n".join(L) + "\n"
+
+
+def library_changes(r):
+    """What the generator could take from bench/c/, each with the gain measured in this run."""
+    s4, c, b = r["section4"]["rows"], r["controller"]["rows"], r["batch"]["rows"]
+    acc = r["accuracy"]
+    L = ["## What the library could take\n",
+         "Each item was prototyped in bench/c/ against the generated sources without editing them, and is "
+         "checked by tests/test_bench_correctness.py. Gains are ratios of this run (cpu medians; wall in "
+         "results.json).\n"]
+    soa = {n: row for n, row in b.items() if n.startswith("c_soa")}
+    best_b = min(soa, key=lambda n: soa[n]["wall"])
+    L.append(f"1. **A batch API laid out structure-of-arrays** (bench/soa.py + bench/c/batch_soa.c): the body of "
+             "`auvk_rk4_step_<law>` inside `#pragma omp simd for (i = 0; i < n; ++i)`, reading `s_j[i]` from six "
+             "arrays and p, k, dt as uniforms, in its own translation unit built with `-O3 -fopenmp-simd "
+             "-fno-math-errno`; and `auvpolar_simulate_batch(law, n, s0[n][6], p, k, psi_d, opt, s_end[n][6], "
+             "n_steps[n], status[n])` stepping blocks of 64 trajectories with auvpolar_simulate's rules (a "
+             "trajectory freezes when e < e_stop or its step is not finite). The generator can print the loop "
+             "from the SX graph as it prints the scalar kernel. "
+             f"Measured: the batch in {_f(soa[best_b]['wall'])} s against {_f(b['c_scalar_2threads']['wall'])} s "
+             f"through auvpolar_simulate per trajectory ({_f(b['c_scalar_2threads']['wall'] / soa[best_b]['wall'])}x, "
+             "wall, both on 2 threads), the same trajectories to "
+             f"{_f(r['batch']['check']['soa_vs_scalar'])}. sin, cos, atan2 then come either from glibc's libmvec "
+             "(`#pragma omp declare simd` on their declarations, since glibc declares the vector variants only "
+             "under -ffast-math; link -lmvec; glibc only) or inline (item 2), which needs no library at all.")
+    lib, fm2 = s4["c_rk4_check0_timed_in_c"], s4["proto inline maths, -O2 strict"]
+    rec, both = s4["proto reciprocals (libm), -O2 strict"], s4["proto inline maths + reciprocals, -O2 strict"]
+    fmf = s4["proto inline maths + reciprocals, -O3 -march=native -ffp-contract=fast"]
+    L.append(f"2. **Inline, branch-free sin, cos and atan2** (bench/c/fastmath.h, fdlibm's kernels as selects): "
+             "emit `auvpolar_math.h` and have the kernels call `auvpolar_sin/cos/atan2` (or `#define` them "
+             "before the CasADi code, as bench/c/variant_fastmath.c does). No call means no caller-saved "
+             f"spills around it. Measured, same flags (-O2 strict): Section 4 {_f(lib['cpu'])} -> {_f(fm2['cpu'])} "
+             f"ms ({_f(lib['cpu'] / fm2['cpu'])}x); the kernel of the forces {_f(c['c_kernel']['cpu'])} -> "
+             f"{_f(c['proto_inline_math_kernel']['cpu'])} ns. Accuracy: at most "
+             f"{_f(max(v for k, v in acc.items() if k.endswith('max_ulp')))} ulp from glibc; trajectories agree to "
+             f"{_f(fm2['scaled_error_vs_library'])}. Limit: the Cody-Waite reduction is exact for |x| < 1.6e6 rad; "
+             "the library version needs a libm fallback above it (a branch in the scalar build, a masked call or "
+             "a wrapped heading in the batch), and atan2(0, 0) is not defined (never asked: e >= AUVPOLAR_E_MIN).")
+    L.append(f"3. **A one-test fast path for the input checks** (bench/c/fastpath.h): `sum(x_i * 0) == 0` tests the "
+             "finiteness of p, k and xi at once, masses and gains through their minimum; only on failure the "
+             "existing checks run, to name the error, so every code and the untouched-outputs rule stay as they "
+             f"are (tested case by case). Measured: the forces through the API {_f(c['c_api']['cpu'])} -> "
+             f"{_f(c['proto_fastpath']['cpu'])} ns; with item 2 {_f(c['proto_fastpath_inline_math']['cpu'])} ns, and "
+             f"built -O3 -march=native -ffp-contract=fast {_f(c['proto_fastpath_inline_math_O3']['cpu'])} ns. The "
+             "same applies to check_step_args and the per-step `all_finite(out, 6)` of auvpolar_simulate.")
+    L.append(f"4. **Flags, as an option of generated/c/Makefile, not the default**: -O3 -march=native "
+             f"-ffp-contract=fast with item 2 gives Section 4 in {_f(fmf['cpu'])} ms ({_f(lib['cpu'] / fmf['cpu'])}x "
+             f"the library), trajectories equal to {_f(fmf['scaled_error_vs_library'])}; -ffast-math alone buys "
+             f"{_f(lib['cpu'] / s4['flags -O3 -march=native -ffast-math']['cpu'])}x and is not needed.")
+    d5, d10 = s4["c_rk4_dt0.005"], s4["c_rk4_dt0.01"]
+    L.append(f"5. **Fewer steps** (the only way to the Section 4 ratio goals): the step-doubling check already "
+             f"passes at dt = 1e-2 ({_f(d10['cpu'])} ms, error at t* {_f(d10.get('scaled_error_at_t_capture_vs_dt1e-3'))} "
+             f"against dt = 1e-3) and 5e-3 ({_f(d5['cpu'])} ms, {_f(d5.get('scaled_error_at_t_capture_vs_dt1e-3'))}). "
+             "An embedded pair (Dormand-Prince 5(4)) in auvpolar_simulate, with the step-doubling check's "
+             "weighted norm, would choose the step and make the check free; the check as it is (two half steps "
+             f"every check_every steps) costs {_f(100 * (r['section4']['ratios']['cpu']['check10_over_check0'] - 1))}% at "
+             "check_every 10, about a tenth of that at 100.")
     return "\n".join(L) + "\n"
 
 

@@ -32,7 +32,7 @@ ROOT = Path(__file__).resolve().parent.parent
 GOALS = {"section4_c_ms": 4.5, "vs_lambdify_solve_ivp": 120.0, "vs_cvodes": 3.0, "tau_ns": 40.0, "batch_s": 15.0}
 
 FULL = dict(n_eval=10**6, reps_c=11, reps_py=5, single_calls=2000, reps_s4_c=21, reps_cvodes=11, reps_ivp=5,
-            n_batch=10**4, t_batch=30.0, reps_soa=3, n_scalar=2000, reps_scalar=3, numpy_steps=500,
+            n_batch=10**4, t_batch=30.0, reps_soa=3, n_scalar=1000, reps_scalar=3, numpy_steps=500,
             reps_numpy=3, reps_derive=3, callgrind=True)
 QUICK = dict(n_eval=10**4, reps_c=3, reps_py=3, single_calls=200, reps_s4_c=3, reps_cvodes=1, reps_ivp=1,
              n_batch=64, t_batch=1.0, reps_soa=1, n_scalar=64, reps_scalar=1, numpy_steps=50,
@@ -266,8 +266,9 @@ def section4(h, variants, fms, cfg, s0, p, k):
         c_rows[f"flags {name}"] = (c_sim(d, d.bench_simulate, d.bench_last_cpu, s0, p, k, 0, DT),
                                    f"library C built {name}, timed inside C")
     for name, d in fms.items():
-        c_rows[f"inline math {name}"] = (c_sim(d, d.bench_fm_simulate, d.bench_fm_last_cpu, s0, p, k, 0, DT),
-                                         f"prototype: inline sin/cos/atan2 (bench/c/fastmath.h), built {name}, timed inside C")
+        c_rows[f"proto {name}"] = (c_sim(d, d.bench_fm_simulate, d.bench_fm_last_cpu, s0, p, k, 0, DT),
+                                   f"prototype: {name} (bench/c/fastmath.h: inline sin/cos/atan2; bench/soa.py "
+                                   "reciprocals: divisions by masses and e as products), timed inside C")
     for dt in (5e-3, 1e-2):
         c_rows[f"c_rk4_dt{dt:g}"] = (wrapper(10, dt), f"library, dt = {dt:g} s, check_every 10")
     res = interleave({n_: fn for n_, (fn, _) in c_rows.items()}, cfg["reps_s4_c"])
@@ -367,9 +368,8 @@ def batch(h, socs, cfg, p, k):
                                 via=f"prototype bench/c/batch_soa.c: SoA blocks of {blk} trajectories, the generated "
                                     f"RK4 kernel body in a `#pragma omp simd` loop, {name}, -O3 -march=native, "
                                     "2 pthreads")
-    other = [nm for nm in socs if nm != first]
-    soa2_same, soa2_err = checks.batch_agreement(res[other[0]]["result"][0], res[other[0]]["result"][1],
-                                                 soa_end, soa_steps) if other else (True, 0.0)
+    soa_vs_first = {nm: checks.batch_agreement(res[nm]["result"][0], res[nm]["result"][1], soa_end, soa_steps)
+                    for nm in socs if nm != first}
 
     # scalar: each trajectory one auvpolar_simulate call, 2 pthreads, on the first n_scalar trajectories
     m = min(cfg["n_scalar"], n)
@@ -405,10 +405,12 @@ def batch(h, socs, cfg, p, k):
     c_short = clibs.batch_threads(h, s0, p, k, t_final=t_np, dt=DT, e_stop=E_STOP, nthreads=2)
     same_np, err_np = checks.batch_agreement(np_end, np_steps, c_short[1], c_short[2])
     out["check"] = {"soa_vs_scalar_same_steps": same_steps, "soa_vs_scalar": err,
-                    "soa_inline_vs_soa_libmvec_same_steps": soa2_same, "soa_inline_vs_soa_libmvec": soa2_err,
+                    "soa_variants_vs_" + first: {nm: {"same_steps": s_, "error": e_} for nm, (s_, e_) in soa_vs_first.items()},
                     "numpy_vs_scalar_same_steps": same_np, "numpy_vs_scalar": err_np,
                     "numpy_horizon_s": t_np, "tolerance": checks.BATCH_TOL,
                     "nonfinite": int((soa_status != 0).sum() + (sc_status != 0).sum())}
+    soa2_same = all(s_ for s_, _ in soa_vs_first.values())
+    soa2_err = max([e_ for _, e_ in soa_vs_first.values()] + [0.0])
     out["check"]["ok"] = bool(same_steps and same_np and soa2_same and max(err, err_np, soa2_err) <= checks.BATCH_TOL
                               and out["check"]["nonfinite"] == 0)
     return out
@@ -483,11 +485,15 @@ def callgrind(cfg, n_steps):
     out = {"note": "instructions (Ir) counted by valgrind --tool=callgrind running bench/c/profile_main.c, "
                    "built -O2 strict like the library; per RK4 step = the whole Section 4 run / its steps"}
     with tempfile.TemporaryDirectory() as tmp:
-        for name, extra in (("library", []), ("inline math", ["-DPROFILE_FM", str(bc / "variant_fastmath.c")])):
-            exe = Path(tmp) / ("profile_fm" if extra else "profile")
-            subprocess.run(["gcc", *clib.STRICT, "-g", "-I", str(src), str(bc / "profile_main.c"), str(bc / "harness.c"),
-                            str(src / "auvpolar.c"), str(src / "auvpolar_kernels.c"), *extra, "-pthread", "-lm",
-                            "-o", str(exe)], check=True)
+        recip_dir = clibs._content_dir("auvpolar_kernels.c", clibs.soa_mod.kernels_with_reciprocals("paper"))
+        fm_src = [str(bc / "variant_fastmath.c")]
+        for i, (name, flags, extra) in enumerate((("library", [], []), ("inline maths", ["-DPROFILE_FM"], fm_src),
+                                                  ("inline maths + reciprocals", ["-DPROFILE_FM", "-I", str(recip_dir)],
+                                                   fm_src))):
+            exe = Path(tmp) / f"profile{i}"
+            subprocess.run(["gcc", *clib.STRICT, "-g", *flags, "-I", str(src), str(bc / "profile_main.c"),
+                            str(bc / "harness.c"), str(src / "auvpolar.c"), str(src / "auvpolar_kernels.c"), *extra,
+                            "-pthread", "-lm", "-o", str(exe)], check=True)
             res = {}
             for mode in (["sim", "0"], ["sim", "10"], ["tau"]):
                 cg = Path(tmp) / f"cg-{exe.name}-{'-'.join(mode)}.out"
@@ -495,13 +501,17 @@ def callgrind(cfg, n_steps):
                                check=True, capture_output=True)
                 if mode[0] == "sim":
                     incl = _annotate(cg, True)
-                    total = max(v for (f, fn), v in incl.items() if fn in ("auvpolar_simulate", "fm_simulate"))
+                    # inlined code is listed once per source file it comes from: sum over files
+                    total = sum(v for (f, fn), v in incl.items() if fn == ("fm_simulate" if flags else "auvpolar_simulate"))
                     res[f"per_rk4_step_check{mode[1]}"] = {"total": total / n_steps,
                                                           **{k: v / n_steps for k, v in _group(_annotate(cg, False)).items()}}
                 else:
                     incl = _annotate(cg, True)
-                    res["tau_per_call"] = {fn: v / 1e5 for (f, fn), v in incl.items()
-                                           if fn.startswith("bench_") and "tau" in fn}
+                    per = {}
+                    for (f, fn), v in incl.items():
+                        if fn.startswith("bench_") and "tau" in fn:
+                            per[fn] = per.get(fn, 0) + v / 1e5
+                    res["tau_per_call"] = per
             out[name] = res
             log(f"  callgrind {name} done")
     return out
@@ -529,7 +539,7 @@ def bounds(mach, s4, bat):
     for clk in ("wall", "cpu"):
         m = out["measured_over_bound"][clk] = {}
         m["section4_library"] = rows["c_rk4_check0_timed_in_c"][clk] / s4_bound_ms
-        best = min((r_ for n_, r_ in rows.items() if n_.startswith("inline math")), key=lambda r_: r_[clk])
+        best = min((r_ for n_, r_ in rows.items() if n_.startswith("proto ")), key=lambda r_: r_[clk])
         m["section4_best_prototype"] = best[clk] / s4_bound_ms
         m["batch_scalar_library"] = bat["rows"]["c_scalar_2threads"][clk if clk == "wall" else "wall"] / batch_scalar_bound_s
         for n_, r_ in bat["rows"].items():
@@ -543,7 +553,7 @@ def goals(res):
     rr = s4["rows"]
     out = {}
     for clk in ("wall", "cpu"):
-        best_s4 = min((n_ for n_ in rr if n_.startswith("inline math")), key=lambda n_: rr[n_][clk])
+        best_s4 = min((n_ for n_ in rr if n_.startswith("proto ")), key=lambda n_: rr[n_][clk])
         best_tau = min((n_ for n_ in c if n_.startswith("proto_fastpath")), key=lambda n_: c[n_][clk])
         best_batch = min((n_ for n_ in b if n_.startswith("c_soa")), key=lambda n_: b[n_]["wall"])
         ivp, cv = rr["lambdify_solve_ivp"][clk], rr["cvodes"][clk]
@@ -577,15 +587,20 @@ def main(argv=None):
     native = ("-std=c99", "-O3", "-march=native")
     variants = {"-O3 -march=native": clibs.variant(native),
                 "-O3 -march=native -ffast-math": clibs.variant(native + ("-ffast-math",))}
-    fms = {"-O2 strict": clibs.fastmath(),
-           "-O3 -march=native": clibs.fastmath(native),
-           "-O3 -march=native -ffp-contract=fast": clibs.fastmath(native + ("-ffp-contract=fast",))}
-    socs = {"c_soa_libmvec": clibs.soa(), "c_soa_inline_math": clibs.soa(fastmath=True)}
+    fma = native + ("-ffp-contract=fast",)
+    fms = {"-O2 strict": clibs.fastmath(), "-O3 -march=native -ffp-contract=fast": clibs.fastmath(fma)}
+    protos = {"inline maths, -O2 strict": fms["-O2 strict"],
+              "reciprocals (libm), -O2 strict": clibs.fastmath(recip=True, libm=True),
+              "inline maths + reciprocals, -O2 strict": clibs.fastmath(recip=True),
+              "inline maths, -O3 -march=native -ffp-contract=fast": fms["-O3 -march=native -ffp-contract=fast"],
+              "inline maths + reciprocals, -O3 -march=native -ffp-contract=fast": clibs.fastmath(fma, recip=True)}
+    socs = {"c_soa_libmvec": clibs.soa(), "c_soa_inline_math": clibs.soa(fastmath=True),
+            "c_soa_inline_math_reciprocals": clibs.soa(fastmath=True, recip=True)}
     s0, p, k = baselines.scenario()
     res = {"mode": "quick" if a.quick else "full", "config": cfg}
     log("machine");        res["machine"] = machine(h, cfg)
     log("controller");     res["controller"] = controller(h, fms, cfg, s0, p, k)
-    log("section 4");      res["section4"] = section4(h, variants, fms, cfg, s0, p, k)
+    log("section 4");      res["section4"] = section4(h, variants, protos, cfg, s0, p, k)
     log("batch");          res["batch"] = batch(h, socs, cfg, p, k)
     log("derive");         res["derive"] = derive(cfg)
     log("profile");        res["profile"] = callgrind(cfg, res["section4"]["n_steps"])

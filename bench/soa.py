@@ -27,11 +27,73 @@ def kernel_body(law="paper", source=None):
     raise ValueError(f"no auvk_rk4_step_{law} in the generated kernels")
 
 
-def soa_source(law="paper", source=None):
+_ASSIGN = re.compile(r"^(\s*)(a\d+)=(.*);$")
+_DIV = re.compile(r"^\((a\d+)/(a\d+)\)$")
+_P_LOAD = re.compile(r"^arg\[1\]\? arg\[1\]\[(\d+)\] : 0$")
+
+
+def reciprocals(body):
+    """The kernel with its divisions by a mass (p[0..2]) or by e (a sqrt) turned into products
+    with a reciprocal computed once: 24 of the paper step's 26 divisions become 4 (one 1/e per
+    stage) plus 3 per call (1/m). Each quotient changes by at most an ulp or so.
+    Returns (new body, number of divisions replaced)."""
+    kind, inv_of, out, n_rep, used_p, fresh = {}, {}, [], 0, set(), 0
+    for line in body.split("\n"):
+        m = _ASSIGN.match(line)
+        if not m:
+            out.append(line)
+            continue
+        ind, var, expr = m.groups()
+        d = _DIV.match(expr)
+        if d and kind.get(d.group(2)):
+            num, den = d.groups()
+            k_ = kind[den]
+            if k_[0] == "p":
+                name = f"rp{k_[1]}"
+                used_p.add(k_[1])
+            else:
+                if den not in inv_of:
+                    fresh += 1
+                    inv_of[den] = f"inv{fresh}"
+                    out.append(f"{ind}casadi_real {inv_of[den]}=(1./{den});")
+                name = inv_of[den]
+            line = f"{ind}{var}=({num}*{name});"
+            n_rep += 1
+        # what var holds from now on
+        inv_of.pop(var, None)
+        pm = _P_LOAD.match(expr)
+        if pm and int(pm.group(1)) < 3:
+            kind[var] = ("p", int(pm.group(1)))
+        elif expr.startswith("sqrt("):
+            kind[var] = ("sqrt",)
+        else:
+            kind.pop(var, None)
+        out.append(line)
+    head = "".join(f"  casadi_real rp{j}=(1./(arg[1]? arg[1][{j}] : 0));\n" for j in sorted(used_p))
+    # the reciprocals of the masses go after the declarations of a00...
+    lines = "\n".join(out).split("\n")
+    last_decl = max(i for i, l in enumerate(lines) if l.strip().startswith("casadi_real a"))
+    lines.insert(last_decl + 1, head.rstrip("\n"))
+    return "\n".join(lines), n_rep
+
+
+def kernels_with_reciprocals(law="paper", source=None):
+    """generated/c/auvpolar_kernels.c with the RK4 kernel of `law` rewritten by reciprocals()."""
+    text = source if source is not None else (generated_dir() / "c" / "auvpolar_kernels.c").read_text()
+    body = kernel_body(law, text)
+    new, _ = reciprocals(body)
+    return ("/* Written by bench/soa.py: generated/c/auvpolar_kernels.c with the divisions of "
+            f"auvk_rk4_step_{law} by masses and by e as products with reciprocals. Do not edit. */\n"
+            + text.replace(body, new, 1))
+
+
+def soa_source(law="paper", source=None, recip=False):
     """C source of `static inline void soa_rk4_<law>(long n, S, O, p, k, dt)`: O[j][i] = step(S[.][i])."""
     if law == "cartesian":
         raise ValueError("the prototype covers the polar laws (s, p, k, dt); the Cartesian one also takes psi_d")
     body = kernel_body(law, source)
+    if recip:
+        body, _ = reciprocals(body)
     n_in = {0: 6, 1: 6, 2: 5, 3: 1}
 
     def arg(m):
@@ -46,10 +108,12 @@ def soa_source(law="paper", source=None):
         raise ValueError("the generated kernel no longer has the shape this transform expects")
     body = body.replace("casadi_real", "double").replace("casadi_sq(", "soa_sq(")
     body = "\n".join("    " + line for line in body.rstrip("\n").split("\n"))
+    name = f"soa_rk4_{law}" + ("_recip" if recip else "")
     return f"""/* Written by bench/soa.py from auvk_rk4_step_{law} in generated/c/auvpolar_kernels.c. Do not edit. */
+#define SOA_KERNEL {name}
 static inline double soa_sq(double x) {{ return x * x; }}
 
-static inline void soa_rk4_{law}(long n,
+static inline void {name}(long n,
     const double *restrict s0, const double *restrict s1, const double *restrict s2,
     const double *restrict s3, const double *restrict s4, const double *restrict s5,
     double *restrict o0, double *restrict o1, double *restrict o2,

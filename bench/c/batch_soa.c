@@ -59,7 +59,7 @@ static void run_block(const soa_job *j, long lo, long m) {
     if (t >= j->t_final) break;
     h = j->dt;
     if (t + h > j->t_final) h = j->t_final - t;
-    soa_rk4_paper(SOA_BLOCK, s[0], s[1], s[2], s[3], s[4], s[5], o[0], o[1], o[2], o[3], o[4], o[5],
+    SOA_KERNEL(SOA_BLOCK, s[0], s[1], s[2], s[3], s[4], s[5], o[0], o[1], o[2], o[3], o[4], o[5],
                   j->p, j->k, h);
     n_active = 0;
 #pragma omp simd reduction(+ : n_active)

@@ -86,9 +86,9 @@ static inline double am_atan2(double y, double x) {
   double ax = fabs(x), ay = fabs(y);
   int swap = ay > ax;
   double lo = swap ? ax : ay, hi = swap ? ay : ax;
-  double t = lo / hi;
-  int mid = t > tan_pi8;
-  double u = mid ? (lo - hi) / (lo + hi) : t;
+  /* one division: above tan(pi/8), u = (lo - hi)/(lo + hi) = tan(atan(lo/hi) - pi/4) */
+  int mid = lo > tan_pi8 * hi;
+  double u = (mid ? lo - hi : lo) / (mid ? lo + hi : hi);
   double z = u * u, w = z * z;
   double s1 = z * (aT0 + w * (aT2 + w * (aT4 + w * (aT6 + w * (aT8 + w * aT10)))));
   double s2 = w * (aT1 + w * (aT3 + w * (aT5 + w * (aT7 + w * aT9))));

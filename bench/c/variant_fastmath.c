@@ -7,9 +7,13 @@
 #define BENCH_CPU_CLOCK CLOCK_THREAD_CPUTIME_ID
 #include "timing.h"
 
+#ifndef FM_LIBM            /* -DFM_LIBM: keep libm's, to measure another change alone */
 #define sin am_sin
 #define cos am_cos
 #define atan2 am_atan2
+#endif
+/* auvpolar_kernels.c is found through -I: generated/c's, or a rewritten copy (bench/soa.py's
+ * kernels_with_reciprocals) in a folder put first on the include path */
 /* every kernel entry point static, internal symbols prefixed: no clash with the library's */
 #define CASADI_SYMBOL_EXPORT static
 #define CASADI_CODEGEN_PREFIX
