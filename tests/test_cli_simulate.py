@@ -205,3 +205,13 @@ def test_cvodes_giving_up_is_reported(monkeypatch, tmp_path, capsys):
     assert run("simulate", "--law", "corrected", "--t-final", "2", "--no-plots", "--out", out) == 1
     assert "CVODES failed after t = 0 s" in capsys.readouterr().err
     assert json.loads((out / "summary.json").read_text())["status"] == "solver_failed"
+
+
+def test_plots_without_matplotlib_exit_2_before_writing(monkeypatch, tmp_path, capsys):
+    import importlib.util
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "matplotlib" else real(name, *a))
+    out = tmp_path / "o"
+    assert run("simulate", "--t-final", "1", "--out", out) == 2
+    assert "error: plots:" in capsys.readouterr().err and not out.exists()
+    assert run("simulate", "--t-final", "1", "--no-plots", "--out", out) == 0

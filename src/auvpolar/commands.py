@@ -37,6 +37,11 @@ def _scenario(args):
     return scenario.load(args.scenario, overrides=args.overrides, **settings)
 
 
+def _have(module):
+    import importlib.util
+    return importlib.util.find_spec(module) is not None
+
+
 def _usage_error(cmd, exc):
     print(f"auvpolar {cmd}: error: {exc}", file=sys.stderr)
     return EXIT_USAGE
@@ -68,6 +73,9 @@ def cmd_simulate(args):
         out = _check_out(args.out)
     except scenario.ScenarioError as exc:
         return _usage_error("simulate", exc)
+    if args.plots and not _have("matplotlib"):
+        return _usage_error("simulate", "plots: the figures need matplotlib (pip install 'auvpolar[plot]'), "
+                                        "or pass --no-plots")
     rc = _prepare_backend(scn, "simulate")
     if rc is not None:
         return rc
@@ -115,6 +123,9 @@ def cmd_sweep(args):
     except scenario.ScenarioError as exc:
         return _usage_error("sweep", exc)
     del scns
+    if args.plots and not _have("matplotlib"):
+        return _usage_error("sweep", "plots: the plot needs matplotlib (pip install 'auvpolar[plot]'), "
+                                     "or pass --no-plots")
     rc = _prepare_backend(scn, "sweep")
     if rc is not None:
         return rc

@@ -70,7 +70,11 @@ def row(value, res, summ):
 
 def run(base, law, key, values, progress=True):
     scns = scenarios(base, law, key, values)
-    from tqdm import tqdm
+    try:
+        from tqdm import tqdm
+    except ImportError:                  # tqdm is optional: no bar without it
+        def tqdm(items, **_):
+            return items
     rows = []
     for v, scn in tqdm(list(zip(values, scns)), desc=f"sweep {key} ({law}, {base.backend})", unit="run",
                        disable=not progress):
