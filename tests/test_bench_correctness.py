@@ -205,3 +205,31 @@ def test_fastpath_returns_the_library_codes(scenario, harness, fm, case):
     else:
         for _, tau in outs:
             assert (tau == 7.0).all()
+
+
+def test_reciprocal_rewrite_of_the_kernel(scenario, harness):
+    """bench/soa.py's rewrite: only divisions by a mass or by e become products, and the RK4
+    step stays the library's to within rounding."""
+    import re
+    body = soa.kernel_body("paper")
+    new, n = soa.reciprocals(body)
+    assert n == 24
+    assert len(re.findall(r"=\(a\d+/a\d+\);", new)) == 2          # dt/6 and dt/2 are left
+    assert new.count("=(1./") == 4 + 3                              # 1/e per stage, 1/m_u, 1/m_v, 1/m_r
+    s0, p, k = scenario
+    d = clibs.fastmath(recip=True, libm=True)
+    from bench.run import c_sim
+    (_, _), (rc, n_steps, s_rec) = c_sim(d, d.bench_fm_simulate, d.bench_fm_last_cpu, s0, p, k, 0, DT)()
+    (_, _), (rc0, n0, s_lib) = c_sim(harness, harness.bench_simulate, harness.bench_last_cpu, s0, p, k, 0, DT)()
+    assert rc == rc0 == 0 and n_steps == n0
+    assert 0 < checks.scaled_error(s_rec, s_lib)[0] <= checks.BATCH_TOL
+
+
+def test_soa_reciprocals_inline_maths_agree(scenario, harness):
+    _, p, k = scenario
+    d = clibs.soa(fastmath=True, recip=True)
+    s0 = baselines.random_states(70, seed=8)
+    a = clibs.batch_threads(harness, s0, p, k, t_final=0.2, dt=DT, e_stop=E_STOP, nthreads=2)
+    b = clibs.batch_soa(d, s0, p, k, t_final=0.2, dt=DT, e_stop=E_STOP, nthreads=2)
+    same, err = checks.batch_agreement(b[1], b[2], a[1], a[2])
+    assert same and err <= checks.BATCH_TOL
