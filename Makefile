@@ -24,7 +24,9 @@ verify: $(STAMP)
 test: $(STAMP)
 	$(PY) -m pytest -q
 
+# the k4 sweep shows where the paper's law stops converging (k4 < k1 m_v); REPORT.md includes it
 run: verify
+	$(PY) -m auvpolar sweep --law paper --vary k4=1.0:3.0:21 --out out --no-progress
 	$(PY) -m auvpolar simulate --law paper,corrected,cartesian --out out
 
 bench: $(STAMP)

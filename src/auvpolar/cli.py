@@ -1,4 +1,4 @@
-"""The `auvpolar` command line. Each subcommand registers itself in COMMANDS."""
+"""The `auvpolar` command line: verify, simulate, sweep."""
 import argparse
 import json
 import sys
@@ -30,23 +30,16 @@ def add_verify(sub):
     p.set_defaults(func=cmd_verify)
 
 
-COMMANDS = [add_verify]
-
-
-def _register_optional():
-    """Subcommands that live in their own modules (simulate, sweep)."""
-    try:
-        from . import commands
-    except ImportError:
-        return
-    COMMANDS.extend(add for add in commands.REGISTER if add not in COMMANDS)   # main() may run twice in-process
+def commands():
+    """verify here; simulate and sweep live in commands.py."""
+    from . import commands as runtime_commands
+    return [add_verify, *runtime_commands.REGISTER]
 
 
 def main(argv=None):
-    _register_optional()
     ap = argparse.ArgumentParser(prog="auvpolar", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="command", required=True)
-    for add in COMMANDS:
+    for add in commands():
         add(sub)
     args = ap.parse_args(argv)
     return args.func(args)

@@ -1,4 +1,4 @@
-"""The `simulate` and `sweep` subcommands (registered by cli._register_optional).
+"""The `simulate` and `sweep` subcommands (registered by cli.commands).
 
 Exit status: 0 when every run ended as asked (at the target or at the horizon); 1 when a run was
 stopped (a stiff stop of the C backend, a non-finite state, CVODES giving up), with the files written
