@@ -121,6 +121,9 @@ def markdown(r):
              f"{_f(mc['section4_library'])} |")
     L.append(f"| Section 4, best prototype | {_f(bd['section4_bound_ms'])} ms | {_f(mw['section4_best_prototype'])} | "
              f"{_f(mc['section4_best_prototype'])} |")
+    L.append(f"| Section 4, library, against the latency chain estimate ({bd['chain_model']}) | "
+             f"{_f(bd['section4_chain_estimate_ms'])} ms ({_f(bd['rk4_step_chain_estimate_ns'])} ns per step) | "
+             f"{_f(mw['section4_library_over_chain_estimate'])} | {_f(mc['section4_library_over_chain_estimate'])} |")
     L.append(f"| batch, 2 cores scalar, library | {_f(bd['batch_bound_s_2cores_scalar'])} s | "
              f"{_f(mw['batch_scalar_library'])} | |")
     for k_, v in mw.items():
@@ -128,7 +131,7 @@ def markdown(r):
             L.append(f"| batch, 2 cores x 8 AVX-512 lanes, `{k_[6:]}` | {_f(bd['batch_bound_s_2cores_avx512'])} s | "
                      f"{_f(v)} | |")
     lat = m["libm_latency_ns"]
-    L.append(f"\nMeasured latency of one call, chained (ns): {', '.join(f'{k} {_f(v)}' for k, v in lat.items())}.\n")
+    L.append(f"\nMeasured latency of one call, chained, cpu time (ns): {', '.join(f'{k} {_f(v)}' for k, v in lat.items())}.\n")
 
     p = r["profile"]
     L.append("## Profile (callgrind, instructions)\n")
@@ -175,10 +178,14 @@ def analysis(r):
              f"{_f(s4['check']['solve_ivp_vs_c'])} and {_f(s4['check']['cvodes_vs_c'])}. Per evaluation the C is "
              f"{_f(ra['per_rhs_lambdify_over_c'])}x faster than lambdify + scipy and {_f(ra['per_rhs_cvodes_over_c'])}x "
              f"faster than CasADi's CVODES (cpu), but per run only {_f(ra['lambdify_solve_ivp_over_c'])}x and "
-             f"{_f(ra['cvodes_over_c'])}x. The 120x and 3x goals need fewer steps: the dt = 5e-3 and 1e-2 rows "
-             "show the same trajectory (error at t* in the table) in a fifth and a tenth of the time. An adaptive "
-             "embedded pair in C (Dormand-Prince 5(4) or Bogacki-Shampine 3(2) with the same weighted error norm "
-             "as the step-doubling check) would pick such steps itself.")
+             f"{_f(ra['cvodes_over_c'])}x. RK4 at dt = 1e-3 is also far more accurate than either: its own error "
+             f"is ~{_f(s4['rk4_dt1e-3_error_estimate'])} (Richardson, from the dt = 1e-2 run's "
+             f"{_f(rr['c_rk4_dt0.01'].get('scaled_error_at_t_capture_vs_dt1e-3'))}). The same library at dt = 1e-2 "
+             f"(check passes) takes {_f(rr['c_rk4_dt0.01']['cpu'])} ms cpu: "
+             f"{_f(ra['lambdify_solve_ivp_over_c_rk4_dt0.01'])}x faster than lambdify + solve_ivp and "
+             f"{_f(ra['cvodes_over_c_rk4_dt0.01'])}x faster than CVODES, and still more accurate than CVODES. "
+             "So the 4.5 ms, 120x and 3x goals are met by the step, not by the code: an adaptive embedded pair in "
+             "C (Dormand-Prince 5(4) with the step-doubling check's weighted norm) would choose such steps itself.")
     if "library" in p:
         lp, fp = p["library"]["per_rk4_step_check0"], p["inline maths + reciprocals"]["per_rk4_step_check0"]
         L.append(f"- **The RK4 step is dominated by libm and by what the calls cost around them.** Callgrind counts "
@@ -189,6 +196,13 @@ def analysis(r):
                  f"of the 12 libm calls forces the live values to the stack and back. With sin, cos, atan2 inline "
                  f"(bench/c/fastmath.h) and the divisions by masses and e as products (bench/soa.py) the step is "
                  f"{fp['total']:.0f} instructions.")
+    bd = r["bounds"]
+    L.append(f"- **One trajectory is latency-bound, not throughput-bound.** The {bd['rk4_step_ops']} operations of a "
+             f"step would take {_f(bd['rk4_step_bound_ns_scalar'])} ns at 2 per cycle, but each of the 4 stages "
+             f"waits for the last through sin/cos, atan2 and two divisions: {_f(bd['rk4_step_chain_estimate_ns'])} ns per "
+             f"step at the latencies measured here, {_f(bd['section4_chain_estimate_ms'])} ms for Section 4, against "
+             f"{_f(rr['c_rk4_check0_timed_in_c']['cpu'])} ms measured (cpu). The 4.5 ms goal asks for 158 ns per step; "
+             "only shorter chains (inline maths, reciprocals) or fewer steps get there.")
     best_s4 = min((n for n in rr if n.startswith("proto ")), key=lambda n: rr[n]["cpu"])
     L.append(f"- **Section 4 in C** takes {_f(lib['wall'])} ms wall / {_f(lib['cpu'])} ms cpu; the best prototype "
              f"(`{best_s4}`) {_f(rr[best_s4]['wall'])} / {_f(rr[best_s4]['cpu'])} ms, "

@@ -116,7 +116,11 @@ def machine(h, cfg):
     ds = ctypes.c_double()
     lat = {}
     for i, name in enumerate(("sin", "cos", "atan2", "sqrt", "div", "sin_and_cos")):
-        lat[name] = med([h.bench_libm(i, 10**6, ctypes.byref(ds)) * 1e3 for _ in range(5)])  # ns per call
+        ts = []
+        for _ in range(5):
+            h.bench_libm(i, 10**6, ctypes.byref(ds))
+            ts.append(h.bench_last_cpu() * 1e3)      # ns per call, on the thread's CPU time
+        lat[name] = med(ts)
     cpu = ""
     try:
         cpu = next(l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name"))
@@ -199,6 +203,9 @@ def controller(h, fms, cfg, s0, p, k):
     x1 = xi[0]
     out["rows"]["casadi_one_call"] = row(per_call(lambda: f(x1, p, k), cfg["single_calls"], cfg["reps_py"]), 1e9,
                                          unit="ns", via="CasADi `g.tau_paper(xi, p, k)` from Python, one call")
+    xd, pd_, kd = ca.DM(x1), ca.DM(p), ca.DM(k)
+    out["rows"]["casadi_one_call_dm"] = row(per_call(lambda: f(xd, pd_, kd), cfg["single_calls"], cfg["reps_py"]),
+                                            1e9, unit="ns", via="the same with casadi.DM arguments made beforehand")
     fmap = f.map(n)
     XI = ca.DM(xi.T)
     lam = baselines.Lambdified()
@@ -334,6 +341,13 @@ def section4(h, variants, fms, cfg, s0, p, k):
             "per_rhs_cvodes_over_c": (rr["cvodes"][clk] / max(rr["cvodes"]["n_rhs"], 1))
             / (c_ms / rr["c_rk4_check0"]["n_rhs"]),
         }
+        for dt in (5e-3, 1e-2):
+            name = f"c_rk4_dt{dt:g}"
+            out["ratios"][clk][f"lambdify_solve_ivp_over_{name}"] = rr["lambdify_solve_ivp"][clk] / rr[name][clk]
+            out["ratios"][clk][f"cvodes_over_{name}"] = rr["cvodes"][clk] / rr[name][clk]
+    # RK4's own error at dt = 1e-3, by Richardson from the dt = 1e-2 run (global error ~ dt^4)
+    e2 = rr["c_rk4_dt0.01"].get("scaled_error_at_t_capture_vs_dt1e-3")
+    out["rk4_dt1e-3_error_estimate"] = e2 / (10**4 - 1) if e2 is not None else None
     return out
 
 
@@ -529,7 +543,17 @@ def bounds(mach, s4, bat):
     batch_bound_s = bat["lane_steps"] * ops / (2 * fp_per_cycle * lanes * ghz * 1e9)
     batch_scalar_bound_s = bat["lane_steps"] * ops / (2 * fp_per_cycle * ghz * 1e9)
     rows = s4["rows"]
-    out = {"rk4_step_ops": ops, "rk4_step_ops_by_kind": by_kind, "clock_ghz": ghz,
+    # a second estimate, for one trajectory: each RK4 stage waits for the previous one through
+    # sin/cos(psi) -> (cos phi, sin phi) / e -> atan2 -> tau -> / mass -> next stage, so a step
+    # is at least 4 x (sin and cos + atan2 + 2 divisions), at the latencies measured here
+    lat = mach["libm_latency_ns"]
+    chain_ns = 4 * (lat["sin_and_cos"] + lat["atan2"] + 2 * lat["div"])
+    out_chain = {"rk4_step_chain_estimate_ns": chain_ns,
+                 "chain_model": "4 stages x (sin and cos + atan2 + 2 divisions), each at its latency measured by a "
+                                "chained loop (libm_latency_ns, cpu time): the dependent chain of a stage, the "
+                                "other arithmetic assumed to overlap with it",
+                 "section4_chain_estimate_ms": chain_ns * s4["n_steps"] * 1e-6}
+    out = {"rk4_step_ops": ops, **out_chain, "rk4_step_ops_by_kind": by_kind, "clock_ghz": ghz,
            "model": f"time >= operations / (cores x {fp_per_cycle} FP instructions per cycle x lanes x clock), every "
                     f"operation of the banner (even sin, atan2) counted as one instruction; clock {ghz:.2f} GHz "
                     "measured; scalar code has 1 lane, AVX-512 8",
@@ -539,6 +563,7 @@ def bounds(mach, s4, bat):
     for clk in ("wall", "cpu"):
         m = out["measured_over_bound"][clk] = {}
         m["section4_library"] = rows["c_rk4_check0_timed_in_c"][clk] / s4_bound_ms
+        m["section4_library_over_chain_estimate"] = rows["c_rk4_check0_timed_in_c"][clk] / out["section4_chain_estimate_ms"]
         best = min((r_ for n_, r_ in rows.items() if n_.startswith("proto ")), key=lambda r_: r_[clk])
         m["section4_best_prototype"] = best[clk] / s4_bound_ms
         m["batch_scalar_library"] = bat["rows"]["c_scalar_2threads"][clk if clk == "wall" else "wall"] / batch_scalar_bound_s
