@@ -60,7 +60,7 @@ def sample(n=N_POINTS, seed=SEED):
     """Random inputs in sensible ranges, one row per point (float64 arrays).
 
     s: e log-uniform in [1e-3, 1e2] at a uniform bearing, psi in [-3 pi, 3 pi], u, v in [-3, 3],
-    r in [-2, 2]; xi: the same e, phi in (-pi, pi); masses log-uniform in [0.1, 10], damping in
+    r in [-2, 2]; xi: e drawn as above, phi in (-pi, pi), nu as above; masses log-uniform in [0.1, 10], damping in
     [1e-3, 1], gains in [0.1, 10]; psi_d in [-pi, pi]; tau in [-10, 10]; dt log-uniform in
     [1e-4, 1e-2] but at most 0.05 e / (1 + |nu|) and at most 0.05 / (the fastest rate of the
     linear part), so a step moves the vehicle a fraction of its distance to the target.
@@ -94,8 +94,9 @@ def _lambdify(args, exprs):
 
 
 def _coords(name):
-    """(q, q of s): the law's coordinates besides nu, and their expressions in s (wrap left out:
-    it adds a constant), and the symbols of q that are not in s (given numerically, wrapped)."""
+    """(q, q of s, extra): the law's coordinates besides nu, their expressions in s (wrap left
+    out: it adds a constant, so the derivatives are those of the wrapped angle), and the symbols
+    of q that are not in s (given numerically, wrapped)."""
     if name in POLAR_LAWS:
         return (_E, _PHI), (sp.sqrt(sy.x**2 + sy.y**2), sy.psi - sp.atan2(-sy.y, -sy.x)), (_E, _PHI)
     return (sy.x, sy.y, sy.psi, sy.eps), (sy.x, sy.y, sy.psi, sy.psi - sy.psi_d), (sy.eps,)

@@ -68,7 +68,7 @@ def test_c_matches_mpmath_reference(outputs, function):
                       f"got {got[i]}, reference {ref[i]}, scale {scale[i]}")
 
 
-def test_rk4_step_moves_the_state(outputs):
+def test_rk4_step_moves_the_state():
     """Guards the rk4 comparison against a vacuous pass: the steps change the state by far more
     than the tolerance, so a step that returned its input would fail the comparison above."""
     s = R.sample()["s"]
