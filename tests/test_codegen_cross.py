@@ -246,3 +246,16 @@ def test_kernel_banner_counts_operations():
     for name in ("to_polar", "plant", "tau_paper", "tau_corrected", "tau_cartesian",
                  "rk4_step_paper", "rk4_step_corrected", "rk4_step_cartesian"):
         assert re.search(rf"auvk_{name}: \d+ ops \(", head), name
+
+
+@pytest.mark.skipif(shutil.which("nm") is None, reason="binutils' nm not found")
+def test_host_single_kernels_call_no_double_math(tmp_path):
+    """With the host gcc (glibc's <tgmath.h> works), the float kernels call only float maths."""
+    src = generated_dir() / "c"
+    obj = tmp_path / "k.o"
+    subprocess.run(["gcc", "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic", *SINGLE, "-I", str(src),
+                    "-c", str(src / "auvpolar_kernels.c"), "-o", str(obj)], check=True, capture_output=True)
+    out = subprocess.run(["nm", "-u", str(obj)], capture_output=True, text=True, check=True).stdout
+    calls = {line.split()[-1] for line in out.splitlines() if line.strip()}
+    assert not {c for c in calls if DOUBLE_MATH.match(c)}, calls
+    assert {"sinf", "cosf", "atan2f", "sqrtf"} & calls
