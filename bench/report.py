@@ -146,10 +146,11 @@ def markdown(r):
                     p["inline maths"]["per_rk4_step_check0"][k_], p["inline maths + reciprocals"]["per_rk4_step_check0"][k_]]
             if any(vals):
                 L.append(f"| {k_} | {' | '.join(f'{v:.0f}' for v in vals)} |")
-        L.append("\n| per evaluation of the forces | instructions |\n|---|---|")
+        L.append("\n| per evaluation of the forces, loop included | through the API | through the fast path | "
+                 "kernel alone |\n|---|---|---|---|")
         for lib in ("library", "inline maths"):
-            for fn, v in p[lib]["tau_per_call"].items():
-                L.append(f"| `{fn}` ({lib} build) | {v:.0f} |")
+            tp = p[lib]["tau_per_call"]
+            L.append(f"| {lib} build | {tp['api']:.0f} | {tp['proto']:.0f} | {tp['kernel']:.0f} |")
         L.append("")
     else:
         L.append(f"skipped ({p['skipped']})\n")
@@ -210,10 +211,18 @@ def analysis(r):
              f"{_f(rr[best_s4]['scaled_error_vs_library'])}. The step-doubling check (check_every 10) costs "
              f"{_f(100 * (s4['ratios']['cpu']['check10_over_check0'] - 1))}% more.")
     best_tau = min((n for n in c if n.startswith("proto_fastpath")), key=lambda n: c[n]["cpu"])
+    tau_ins = ""
+    if "library" in p:
+        tp = p["library"]["tau_per_call"]
+        tau_ins = (f" (callgrind, per call with the loop: {tp['api']:.0f} instructions through the API, "
+                   f"{tp['kernel']:.0f} for the kernel alone, {tp['proto']:.0f} through the fast path)")
     L.append(f"- **One controller evaluation**: {_f(c['c_api']['cpu'])} ns (cpu) through the API, of which the kernel "
-             f"alone is {_f(c['c_kernel']['cpu'])} ns: the input checks cost as much as the arithmetic (callgrind: "
-             "the library's per-value isfinite and sign tests are ~220 instructions per call). A one-test fast "
-             f"path plus inline sin/cos (`{best_tau}`) gives {_f(c[best_tau]['cpu'])} ns with identical forces.")
+             f"alone is {_f(c['c_kernel']['cpu'])} ns: the input checks cost about half as much again as the "
+             f"arithmetic{tau_ins}. The one-test fast path gives {_f(c['proto_fastpath']['cpu'])} ns; with inline "
+             f"sin/cos too {_f(c['proto_fastpath_inline_math']['cpu'])} ns, and built -O3 -march=native "
+             f"-ffp-contract=fast (`{best_tau}`) {_f(c[best_tau]['cpu'])} ns, with identical forces. A single scalar evaluation near 40 ns is what "
+             "the latency of one sincos, the products and the division by e allow; below that only a batch "
+             "(item 1, vectorized across states) goes.")
     soa = {n: row for n, row in b["rows"].items() if n.startswith("c_soa")}
     best_b = min(soa, key=lambda n: soa[n]["wall"])
     L.append(f"- **The batch** with the library as is (auvpolar_simulate per trajectory, 2 threads) takes "

@@ -26,7 +26,7 @@ import numpy as np
 from auvpolar import clib
 
 from . import baselines, checks, clibs, report
-from .clibs import PD, PL, ptr
+from .clibs import ptr
 
 ROOT = Path(__file__).resolve().parent.parent
 GOALS = {"section4_c_ms": 4.5, "vs_lambdify_solve_ivp": 120.0, "vs_cvodes": 3.0, "tau_ns": 40.0, "batch_s": 15.0}
@@ -351,7 +351,17 @@ def section4(h, variants, fms, cfg, s0, p, k):
     return out
 
 
-AUV_E_MIN = 1e-12
+def _e_min():
+    """AUVPOLAR_E_MIN of the double build, read from generated/c/auvpolar.h."""
+    text = (ROOT / "generated" / "c" / "auvpolar.h").read_text()
+    m = re.search(r"#else\s*\n#define AUVPOLAR_E_MIN ([0-9.eE+-]+)", text)
+    if not m:
+        raise RuntimeError("no AUVPOLAR_E_MIN for double in generated/c/auvpolar.h")
+    return float(m.group(1))
+
+
+AUV_E_MIN = _e_min()
+assert AUV_E_MIN <= E_STOP < 1e-9, "the capture radius must be below 1e-9 m and at least AUVPOLAR_E_MIN"
 
 
 # ---------------------------------------------------------------- batch of random initial states
@@ -472,8 +482,11 @@ def _annotate(cg, inclusive):
 
 
 def _group(rows):
+    """Exclusive instruction counts by where the code comes from; main() and the C start-up
+    count as "other"."""
     g = {"generated kernel arithmetic (auvpolar_kernels.c)": 0, "inline sin/cos/atan2 (bench/c/fastmath.h)": 0,
-         "libm atan2": 0, "libm sin/cos/sincos": 0, "auvpolar_simulate loop and checks (auvpolar.c)": 0, "other": 0}
+         "libm atan2": 0, "libm sin/cos/sincos": 0, "auvpolar_simulate loop and checks (auvpolar.c)": 0,
+         "benchmark loop and fast path (bench/c)": 0, "other": 0}
     for (f, fn), v in rows.items():
         if f.endswith("auvpolar_kernels.c"):
             g["generated kernel arithmetic (auvpolar_kernels.c)"] += v
@@ -485,6 +498,8 @@ def _group(rows):
             g["libm sin/cos/sincos"] += v
         elif f.endswith("auvpolar.c"):
             g["auvpolar_simulate loop and checks (auvpolar.c)"] += v
+        elif f.endswith(("harness.c", "variant_fastmath.c", "fastpath.h")):
+            g["benchmark loop and fast path (bench/c)"] += v
         else:
             g["other"] += v
     return g
@@ -508,24 +523,18 @@ def callgrind(cfg, n_steps):
             subprocess.run(["gcc", *clib.STRICT, "-g", *flags, "-I", str(src), str(bc / "profile_main.c"),
                             str(bc / "harness.c"), str(src / "auvpolar.c"), str(src / "auvpolar_kernels.c"), *extra,
                             "-pthread", "-lm", "-o", str(exe)], check=True)
-            res = {}
-            for mode in (["sim", "0"], ["sim", "10"], ["tau"]):
+            res = {"tau_per_call": {}}
+            for mode in (["sim", "0"], ["sim", "10"], ["tau", "api"], ["tau", "proto"], ["tau", "kernel"]):
                 cg = Path(tmp) / f"cg-{exe.name}-{'-'.join(mode)}.out"
                 subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={cg}", str(exe), *mode],
                                check=True, capture_output=True)
+                groups = _group(_annotate(cg, False))
                 if mode[0] == "sim":
-                    incl = _annotate(cg, True)
-                    # inlined code is listed once per source file it comes from: sum over files
-                    total = sum(v for (f, fn), v in incl.items() if fn == ("fm_simulate" if flags else "auvpolar_simulate"))
-                    res[f"per_rk4_step_check{mode[1]}"] = {"total": total / n_steps,
-                                                          **{k: v / n_steps for k, v in _group(_annotate(cg, False)).items()}}
+                    res[f"per_rk4_step_check{mode[1]}"] = {"total": sum(groups.values()) / n_steps,
+                                                          **{k: v / n_steps for k, v in groups.items()}}
                 else:
-                    incl = _annotate(cg, True)
-                    per = {}
-                    for (f, fn), v in incl.items():
-                        if fn.startswith("bench_") and "tau" in fn:
-                            per[fn] = per.get(fn, 0) + v / 1e5
-                    res["tau_per_call"] = per
+                    # everything but main() (which fills the states) and the start-up ("other")
+                    res["tau_per_call"][mode[1]] = (sum(groups.values()) - groups["other"]) / 1e5
             out[name] = res
             log(f"  callgrind {name} done")
     return out
@@ -619,8 +628,7 @@ def main(argv=None):
               "inline maths + reciprocals, -O2 strict": clibs.fastmath(recip=True),
               "inline maths, -O3 -march=native -ffp-contract=fast": fms["-O3 -march=native -ffp-contract=fast"],
               "inline maths + reciprocals, -O3 -march=native -ffp-contract=fast": clibs.fastmath(fma, recip=True)}
-    socs = {"c_soa_libmvec": clibs.soa(), "c_soa_inline_math": clibs.soa(fastmath=True),
-            "c_soa_inline_math_reciprocals": clibs.soa(fastmath=True, recip=True)}
+    socs = {"c_soa_libmvec": clibs.soa(), "c_soa_inline_math_reciprocals": clibs.soa(fastmath=True, recip=True)}
     s0, p, k = baselines.scenario()
     res = {"mode": "quick" if a.quick else "full", "config": cfg}
     log("machine");        res["machine"] = machine(h, cfg)

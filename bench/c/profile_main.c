@@ -1,7 +1,8 @@
 /* Benchmark-only C: the program bench/run.py runs under valgrind --tool=callgrind (perf needs
  * hardware counters this VM does not expose) to count instructions per function.
  *   profile sim <check_every>   Section 4 with the paper's law, 30 s, e_stop 1e-10
- *   profile tau                 PROFILE_TAU evaluations of the forces by each path
+ *   profile tau api|proto|kernel  PROFILE_TAU evaluations of the forces through the API, the
+ *                               prototype fast path, or the kernel alone
  * Built against the library, or with -DPROFILE_FM against the inline-maths prototype. */
 #include <stdio.h>
 #include <stdlib.h>
@@ -12,18 +13,22 @@
 typedef double (*tau_loop)(long, const double *, const double *, const double *, double *, long *);
 double bench_tau_api(long, const double *, const double *, const double *, double *, long *);
 double bench_tau_proto(long, const double *, const double *, const double *, double *, long *);
+double bench_tau_kernel(long, const double *, const double *, const double *, double *);
 #ifdef PROFILE_FM
 int fm_simulate(int, const double *, const double *, const double *, double, const auvpolar_sim_options *,
                 double *, long, auvpolar_sim_result *);
 double bench_fm_tau_api(long, const double *, const double *, const double *, double *, long *);
 double bench_fm_tau_proto(long, const double *, const double *, const double *, double *, long *);
+double bench_fm_tau_kernel(long, const double *, const double *, const double *, double *);
 #define SIMULATE fm_simulate
 #define TAU_A bench_fm_tau_api
 #define TAU_B bench_fm_tau_proto
+#define TAU_K bench_fm_tau_kernel
 #else
 #define SIMULATE auvpolar_simulate
 #define TAU_A bench_tau_api
 #define TAU_B bench_tau_proto
+#define TAU_K bench_tau_kernel
 #endif
 
 int main(int argc, char **argv) {
@@ -44,8 +49,10 @@ int main(int argc, char **argv) {
       xi[5 * i + 3] = -1.0 + 1e-3 * (double)(i % 103);
       xi[5 * i + 4] = 0.25 - 1e-3 * (double)(i % 107);
     }
-    TAU_A(PROFILE_TAU, xi, p, k, acc, &nerr);
-    TAU_B(PROFILE_TAU, xi, p, k, acc, &nerr);
+    nerr = 0;
+    if (argc > 2 && strcmp(argv[2], "proto") == 0) TAU_B(PROFILE_TAU, xi, p, k, acc, &nerr);
+    else if (argc > 2 && strcmp(argv[2], "kernel") == 0) TAU_K(PROFILE_TAU, xi, p, k, acc);
+    else TAU_A(PROFILE_TAU, xi, p, k, acc, &nerr);
     printf("tau_sum %.6e errors %ld\n", acc[0] + acc[1] + acc[2], nerr);
     return nerr != 0;
   }
