@@ -87,17 +87,19 @@ def _content_dir(name, text):
     return d
 
 
-def soa_flags(fastmath=False, recip=False):
+def soa_flags(fastmath=False, recip=False, fma=False):
     inc = _content_dir("soa_kernel.inc", soa_mod.soa_source("paper", recip=recip))
-    return SOA_FLAGS + (("-DSOA_FASTMATH",) if fastmath else ()) + ("-I", str(inc), "-Wl,--no-as-needed", "-lmvec")
+    return (SOA_FLAGS + (("-DSOA_FASTMATH",) if fastmath else ()) + (("-ffp-contract=fast",) if fma else ())
+            + ("-I", str(inc), "-Wl,--no-as-needed", "-lmvec"))
 
 
-def soa(fastmath=False, recip=False):
+def soa(fastmath=False, recip=False, fma=False):
     """The SoA batch: sin, cos, atan2 from libmvec, or (fastmath) inline from bench/c/fastmath.h;
-    recip: the kernel's divisions by masses and by e as products with reciprocals."""
-    key = ("soa", fastmath, recip)
+    recip: the kernel's divisions by masses and by e as products with reciprocals; fma:
+    -ffp-contract=fast (a*b+c fused: last-bit differences, no reassociation)."""
+    key = ("soa", fastmath, recip, fma)
     if key not in _libs:
-        path = clib.build(flags=soa_flags(fastmath, recip),
+        path = clib.build(flags=soa_flags(fastmath, recip, fma),
                           extra_sources=[HERE / "c" / "harness.c", HERE / "c" / "batch_soa.c"])
         d = _sign(ctypes.CDLL(str(path)))
         d.bench_batch_soa.restype = D

@@ -246,7 +246,7 @@ def library_changes(r):
     L.append(f"1. **A batch API laid out structure-of-arrays** (bench/soa.py + bench/c/batch_soa.c): the body of "
              "`auvk_rk4_step_<law>` inside `#pragma omp simd for (i = 0; i < n; ++i)`, reading `s_j[i]` from six "
              "arrays and p, k, dt as uniforms, in its own translation unit built with `-O3 -fopenmp-simd "
-             "-fno-math-errno`; and `auvpolar_simulate_batch(law, n, s0[n][6], p, k, psi_d, opt, s_end[n][6], "
+             "-fno-math-errno` (here also -march=native and, for the fastest row, -ffp-contract=fast); and `auvpolar_simulate_batch(law, n, s0[n][6], p, k, psi_d, opt, s_end[n][6], "
              "n_steps[n], status[n])` stepping blocks of 64 trajectories with auvpolar_simulate's rules (a "
              "trajectory freezes when e < e_stop or its step is not finite). The generator can print the loop "
              "from the SX graph as it prints the scalar kernel. "

@@ -390,8 +390,10 @@ def batch(h, socs, cfg, p, k):
         out["rows"][name] = row(res[name], unit="s", measured_on=n,
                                 ns_per_lane_step=med(res[name]["wall"]) / lane_steps * 1e9,
                                 via=f"prototype bench/c/batch_soa.c: SoA blocks of {blk} trajectories, the generated "
-                                    f"RK4 kernel body in a `#pragma omp simd` loop, {name}, -O3 -march=native, "
-                                    "2 pthreads")
+                                    "RK4 kernel body in a `#pragma omp simd` loop, -O3 -march=native, 2 pthreads; "
+                                    + ("sin, cos, atan2 from libmvec" if name == "c_soa_libmvec" else
+                                       "inline sin, cos, atan2 (fastmath.h), divisions by masses and e as products, "
+                                       "-ffp-contract=fast"))
     soa_vs_first = {nm: checks.batch_agreement(res[nm]["result"][0], res[nm]["result"][1], soa_end, soa_steps)
                     for nm in socs if nm != first}
 
@@ -628,7 +630,8 @@ def main(argv=None):
               "inline maths + reciprocals, -O2 strict": clibs.fastmath(recip=True),
               "inline maths, -O3 -march=native -ffp-contract=fast": fms["-O3 -march=native -ffp-contract=fast"],
               "inline maths + reciprocals, -O3 -march=native -ffp-contract=fast": clibs.fastmath(fma, recip=True)}
-    socs = {"c_soa_libmvec": clibs.soa(), "c_soa_inline_math_reciprocals": clibs.soa(fastmath=True, recip=True)}
+    socs = {"c_soa_libmvec": clibs.soa(),
+            "c_soa_inline_maths_reciprocals_fma": clibs.soa(fastmath=True, recip=True, fma=True)}
     s0, p, k = baselines.scenario()
     res = {"mode": "quick" if a.quick else "full", "config": cfg}
     log("machine");        res["machine"] = machine(h, cfg)

@@ -227,7 +227,7 @@ def test_reciprocal_rewrite_of_the_kernel(scenario, harness):
 
 def test_soa_reciprocals_inline_maths_agree(scenario, harness):
     _, p, k = scenario
-    d = clibs.soa(fastmath=True, recip=True)
+    d = clibs.soa(fastmath=True, recip=True, fma=True)
     s0 = baselines.random_states(70, seed=8)
     a = clibs.batch_threads(harness, s0, p, k, t_final=0.2, dt=DT, e_stop=E_STOP, nthreads=2)
     b = clibs.batch_soa(d, s0, p, k, t_final=0.2, dt=DT, e_stop=E_STOP, nthreads=2)
