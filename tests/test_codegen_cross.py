@@ -60,10 +60,7 @@ ARM_FLAGS = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic", "-mc
 SINGLE = ["-DAUVPOLAR_SINGLE", "-fsingle-precision-constant"]
 needs_arm = pytest.mark.skipif(ARM_CC is None, reason="arm-none-eabi-gcc not found: install Debian's "
                                "gcc-arm-none-eabi (.ci/run does) to run the Cortex-M4F cross-compile checks")
-TGMATH = ("generated/c/auvpolar_types.h includes <tgmath.h> for AUVPOLAR_SINGLE; newlib's complex.h declares "
-          "ccosl/csinl/cpowl only for Cygwin, so every sin/cos/pow in auvpolar.c and auvpolar_kernels.c fails "
-          "to compile with arm-none-eabi-gcc ('ccosl' undeclared)")
-BUILDS = [pytest.param("double"), pytest.param("single", marks=pytest.mark.xfail(strict=True, reason=TGMATH))]
+BUILDS = ["double", "single"]
 HEAP_NAMES = {"malloc", "calloc", "realloc", "free", "sbrk", "_sbrk", "_malloc_r", "_calloc_r", "_realloc_r",
               "_free_r", "_sbrk_r", "aligned_alloc", "memalign", "posix_memalign"}
 
@@ -159,7 +156,6 @@ DOUBLE_MATH = re.compile(r"^(sin|cos|tan|atan2|atan|sqrt|ceil|floor|fabs|pow|exp
 
 
 @needs_arm
-@pytest.mark.xfail(strict=True, reason=TGMATH)
 def test_arm_single_kernels_call_no_double_math(arm_dir):
     """In the float build the kernels call only the f-suffixed maths and no soft-double helper."""
     _, obj, _ = _objects("single", arm_dir)["auvpolar_kernels"]

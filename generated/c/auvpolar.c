@@ -138,13 +138,15 @@ static int step(int law, const auvpolar_real s[6], const auvpolar_real p[6], con
   return AUVPOLAR_OK;
 }
 
+/* dt arrives as auvpolar_real, so a double step that rounds to 0 in a float build is refused. */
 static int check_step_args(int law, const auvpolar_real s[6], const auvpolar_real p[6], const auvpolar_real k[5],
-                           auvpolar_real psi_d, double dt) {
+                           auvpolar_real psi_d, auvpolar_real dt) {
   int rc = check_params(p, k);
   if (rc) return rc;
   if (!s) return AUVPOLAR_ERR_ARG;
   if (law < AUVPOLAR_LAW_PAPER || law > AUVPOLAR_LAW_CARTESIAN) return AUVPOLAR_ERR_LAW;
-  if (!all_finite(s, 6) || !isfinite(psi_d) || !isfinite(dt)) return AUVPOLAR_ERR_NONFINITE_INPUT;
+  if (!all_finite(s, 6) || !isfinite(dt)) return AUVPOLAR_ERR_NONFINITE_INPUT;
+  if (law == AUVPOLAR_LAW_CARTESIAN && !isfinite(psi_d)) return AUVPOLAR_ERR_NONFINITE_INPUT;
   if (!(dt > 0)) return AUVPOLAR_ERR_STEP;
   if (is_polar(law) && !(distance(s) >= AUVPOLAR_E_MIN)) return AUVPOLAR_ERR_E_SMALL;
   return AUVPOLAR_OK;
@@ -200,11 +202,12 @@ int auvpolar_simulate(int law, const auvpolar_real s0[6], const auvpolar_real p[
   long n_step = 0, n_rows = 0, next_row = 1;
   int rc;
   if (!opt || !samples || !res) return AUVPOLAR_ERR_ARG;
-  rc = check_step_args(law, s0, p, k, psi_d, opt->dt);
+  rc = check_step_args(law, s0, p, k, psi_d, (auvpolar_real)opt->dt);
   if (rc) return rc;
   if (!isfinite(opt->t_final) || !isfinite(opt->e_stop) || !isfinite(opt->sample_dt) || !isfinite(opt->check_rtol))
     return AUVPOLAR_ERR_NONFINITE_INPUT;
   if (!(opt->t_final > 0) || !(opt->sample_dt > 0)) return AUVPOLAR_ERR_STEP;
+  if (opt->t_final / opt->dt > AUVPOLAR_MAX_STEPS) return AUVPOLAR_ERR_STEP;   /* a run must end */
   if (opt->check_every < 0 || (opt->check_every > 0 && !(opt->check_rtol > 0))) return AUVPOLAR_ERR_ARG;
   if (is_polar(law) && !(opt->e_stop >= AUVPOLAR_E_MIN)) return AUVPOLAR_ERR_E_SMALL;
   if (max_samples < auvpolar_max_samples(opt)) return AUVPOLAR_ERR_ARG;

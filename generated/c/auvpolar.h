@@ -31,12 +31,17 @@ extern "C" {
 #endif
 #endif
 
+/* auvpolar_simulate refuses runs of more RK4 steps than this (t_final / dt). */
+#ifndef AUVPOLAR_MAX_STEPS
+#define AUVPOLAR_MAX_STEPS 1e9
+#endif
+
 enum auvpolar_status {
   AUVPOLAR_OK = 0,
   AUVPOLAR_ERR_NONFINITE_INPUT = 1,  /* an input is NaN or infinite */
   AUVPOLAR_ERR_MASS = 2,             /* a mass m_u, m_v or m_r is <= 0 */
   AUVPOLAR_ERR_GAIN = 3,             /* a gain k1..k5 is <= 0 */
-  AUVPOLAR_ERR_STEP = 4,             /* dt (or t_final, sample_dt) is <= 0 */
+  AUVPOLAR_ERR_STEP = 4,             /* dt (or t_final, sample_dt) is <= 0, or t_final/dt > AUVPOLAR_MAX_STEPS */
   AUVPOLAR_ERR_E_SMALL = 5,          /* e < AUVPOLAR_E_MIN for a polar law */
   AUVPOLAR_ERR_LAW = 6,              /* unknown law */
   AUVPOLAR_ERR_NONFINITE_RESULT = 7, /* the result overflowed or is NaN */
@@ -70,7 +75,7 @@ int auvpolar_tau_cartesian(const auvpolar_real s[6], const auvpolar_real p[6], c
 int auvpolar_plant(const auvpolar_real s[6], const auvpolar_real tau[3], const auvpolar_real p[6], auvpolar_real s_dot[6]);
 
 /* One classical RK4 step of length dt (s) of the closed loop under `law`, in place. psi_d is
- * read by the Cartesian law only. Polar laws need e(s) >= AUVPOLAR_E_MIN. */
+ * read (and checked) by the Cartesian law only. Polar laws need e(s) >= AUVPOLAR_E_MIN. */
 int auvpolar_rk4_step(int law, auvpolar_real s[6], const auvpolar_real p[6], const auvpolar_real k[5],
                       auvpolar_real psi_d, auvpolar_real dt);
 
