@@ -219,6 +219,9 @@ def simulate_cases(lib):
         ("t_final=0", "ERR_STEP", dict(t_final=0.0)),
         ("sample_dt=-1", "ERR_STEP", dict(sample_dt=-1.0)),
         ("dt=0", "ERR_STEP", dict(dt=0.0)),
+        # more than AUVPOLAR_MAX_STEPS steps; in float 1e-50 also rounds to 0
+        ("t_final/dt > AUVPOLAR_MAX_STEPS", "ERR_STEP", dict(t_final=1e6, dt=1e-4, rows=16, max_samples=16)),
+        ("dt=1e-50", "ERR_STEP", dict(dt=1e-50)),
         ("t_final=nan", "ERR_NONFINITE_INPUT", dict(t_final=NAN)),
         ("e_stop=inf", "ERR_NONFINITE_INPUT", dict(e_stop=INF)),
         ("s0[0]=nan", "ERR_NONFINITE_INPUT", dict(s0=with_(S, 0, NAN))),
@@ -268,6 +271,8 @@ def test_good_inputs_succeed(lib):
           tau_cartesian(lib, [0.0, 0.0] + S[2:], P, K, 0.2)]
     ok += [rk4(lib, law, S, P, K, 0.2, 0.01) for law in LAWS.values()]
     ok.append(rk4(lib, LAWS["cartesian"], [0.0, 0.0] + S[2:], P, K, 0.2, 0.01))
+    # psi_d is read by the Cartesian law only: the polar laws ignore a NaN there
+    ok += [rk4(lib, LAWS[name], S, P, K, NAN, 0.01) for name in ("paper", "corrected")]
     for call in ok:
         assert call.rc == CODES["OK"] and not call.untouched and np.all(np.isfinite(call.output))
     sim = Simulate(lib)
