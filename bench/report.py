@@ -33,7 +33,9 @@ def markdown(r):
              "median over repeated runs, the methods of a table measured round-robin (repeat r of each before "
              "repeat r + 1 of any) so the load falls on all alike; every ratio is of two medians of this run. "
              "**wall** is the elapsed time, **cpu** the CPU time of the measuring thread (of the process for "
-             "the Python baselines): the difference is time the scheduler gave to other processes.\n")
+             "the Python baselines): the difference is time the scheduler gave to other processes. This is a "
+             "virtual machine, and time the host takes the vCPU away still counts as CPU time inside it, so cpu is "
+             "less noisy than wall, not free of noise.\n")
 
     L.append("## Goals\n")
     L.append("| goal | target | library (wall / cpu) | | best prototype (wall / cpu) | |\n|---|---|---|---|---|---|")
@@ -228,9 +230,19 @@ def analysis(r):
     L.append(f"- **The batch** with the library as is (auvpolar_simulate per trajectory, 2 threads) takes "
              f"{_f(b['rows']['c_scalar_2threads']['wall'])} s; laid out structure-of-arrays and vectorized across "
              f"trajectories (`{best_b}`) {_f(soa[best_b]['wall'])} s, "
-             f"{_f(b['rows']['c_scalar_2threads']['wall'] / soa[best_b]['wall'])}x faster, the same trajectories "
-             f"to {_f(b['check']['soa_vs_scalar'])}; numpy vectorized would take {_f(b['rows']['numpy_vectorized']['wall'])} s.")
+             f"{_f(b['rows']['c_scalar_2threads']['wall'] / soa[best_b]['wall'])}x faster; {_soa_agreement(r)}; numpy "
+             f"vectorized would take {_f(b['rows']['numpy_vectorized']['wall'])} s. The SoA row's process cpu "
+             f"({_f(soa[best_b]['cpu'])} s) is below twice its wall: its two threads were not always both on a core, "
+             "so on a quiet machine it would be shorter still.")
     return "\n".join(L) + "\n"
+
+
+def _soa_agreement(r):
+    ck = r["batch"]["check"]
+    key = next(k_ for k_ in ck if k_.startswith("soa_variants_vs_"))
+    parts = [f"the libmvec SoA agrees with the scalar C to {_f(ck['soa_vs_scalar'])} on the scalar subset"]
+    parts += [f"`{nm}` with it to {_f(v['error'])} over the whole batch" for nm, v in ck[key].items()]
+    return ", ".join(parts) + " (same step counts; scaled errors)"
 
 
 def library_changes(r):
@@ -243,6 +255,7 @@ def library_changes(r):
          "results.json).\n"]
     soa = {n: row for n, row in b.items() if n.startswith("c_soa")}
     best_b = min(soa, key=lambda n: soa[n]["wall"])
+    agree = _soa_agreement(r)
     L.append(f"1. **A batch API laid out structure-of-arrays** (bench/soa.py + bench/c/batch_soa.c): the body of "
              "`auvk_rk4_step_<law>` inside `#pragma omp simd for (i = 0; i < n; ++i)`, reading `s_j[i]` from six "
              "arrays and p, k, dt as uniforms, in its own translation unit built with `-O3 -fopenmp-simd "
@@ -252,8 +265,7 @@ def library_changes(r):
              "from the SX graph as it prints the scalar kernel. "
              f"Measured: the batch in {_f(soa[best_b]['wall'])} s against {_f(b['c_scalar_2threads']['wall'])} s "
              f"through auvpolar_simulate per trajectory ({_f(b['c_scalar_2threads']['wall'] / soa[best_b]['wall'])}x, "
-             "wall, both on 2 threads), the same trajectories to "
-             f"{_f(r['batch']['check']['soa_vs_scalar'])}. sin, cos, atan2 then come either from glibc's libmvec "
+             f"wall, both on 2 threads); {agree}. sin, cos, atan2 then come either from glibc's libmvec "
              "(`#pragma omp declare simd` on their declarations, since glibc declares the vector variants only "
              "under -ffast-math; link -lmvec; glibc only) or inline (item 2), which needs no library at all.")
     lib, fm2 = s4["c_rk4_check0_timed_in_c"], s4["proto inline maths, -O2 strict"]
@@ -269,8 +281,10 @@ def library_changes(r):
              f"{_f(fm2['scaled_error_vs_library'])}. Limit: the Cody-Waite reduction is exact for |x| < 1.6e6 rad; "
              "the library version needs a libm fallback above it (a branch in the scalar build, a masked call or "
              "a wrapped heading in the batch), and atan2(0, 0) is not defined (never asked: e >= AUVPOLAR_E_MIN).")
-    L.append(f"3. **A one-test fast path for the input checks** (bench/c/fastpath.h): `sum(x_i * 0) == 0` tests the "
-             "finiteness of p, k and xi at once, masses and gains through their minimum; only on failure the "
+    L.append(f"3. **A one-test fast path for the input checks** (bench/c/fastpath.h): `(sum of p, k, xi) * 0 == 0` "
+             "tests the finiteness of all 16 inputs at once (an inf or NaN makes it NaN; an overflowing sum of "
+             "finite values only sends the call down the slow path), masses and gains through their minimum, in "
+             "straight-line code; only on failure the "
              "existing checks run, to name the error, so every code and the untouched-outputs rule stay as they "
              f"are (tested case by case). Measured: the forces through the API {_f(c['c_api']['cpu'])} -> "
              f"{_f(c['proto_fastpath']['cpu'])} ns; with item 2 {_f(c['proto_fastpath_inline_math']['cpu'])} ns, and "

@@ -1,7 +1,11 @@
 """`make bench`: the generated code against what users would use instead.
 
     .venv/bin/python -m bench.run            # full run, writes bench/results.json and bench/RESULTS.md
-    .venv/bin/python -m bench.run --quick    # smoke run (small sizes), writes out/bench-quick.{json,md}
+    .venv/bin/python -m bench.run --quick    # smoke run (small sizes), writes out/bench-quick/
+    .venv/bin/python -m bench.run --report bench/results.json   # RESULTS.md again, nothing measured
+
+What is measured and why is in bench/RESULTS.md; the C under test is the generated library
+(auvpolar.clib.build) plus bench/c/ (timing loops and the prototypes of library changes).
 
 Every figure is a median over repeated runs; every ratio is of two medians measured in this
 run. The machine is shared and noisy: compare ratios, not absolute figures across runs.
@@ -273,9 +277,10 @@ def section4(h, variants, fms, cfg, s0, p, k):
         c_rows[f"flags {name}"] = (c_sim(d, d.bench_simulate, d.bench_last_cpu, s0, p, k, 0, DT),
                                    f"library C built {name}, timed inside C")
     for name, d in fms.items():
+        parts = (["inline sin/cos/atan2 (bench/c/fastmath.h)"] if "inline" in name else []) + \
+                (["divisions by masses and e as products (bench/soa.py reciprocals)"] if "reciprocals" in name else [])
         c_rows[f"proto {name}"] = (c_sim(d, d.bench_fm_simulate, d.bench_fm_last_cpu, s0, p, k, 0, DT),
-                                   f"prototype: {name} (bench/c/fastmath.h: inline sin/cos/atan2; bench/soa.py "
-                                   "reciprocals: divisions by masses and e as products), timed inside C")
+                                   f"prototype: {' + '.join(parts)}, built {name.split(', ', 1)[1]}, timed inside C")
     for dt in (5e-3, 1e-2):
         c_rows[f"c_rk4_dt{dt:g}"] = (wrapper(10, dt), f"library, dt = {dt:g} s, check_every 10")
     res = interleave({n_: fn for n_, (fn, _) in c_rows.items()}, cfg["reps_s4_c"])
@@ -614,7 +619,14 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="smoke run: small sizes, no derive, no profile")
     ap.add_argument("--out", type=Path, default=None, help="folder for results.json and RESULTS.md")
+    ap.add_argument("--report", type=Path, metavar="RESULTS_JSON",
+                    help="only write RESULTS.md (next to it) again from a results.json; measure nothing")
     a = ap.parse_args(argv)
+    if a.report:
+        res = json.loads(a.report.read_text())
+        (a.report.parent / "RESULTS.md").write_text(report.markdown(res))
+        print(report.summary(res))
+        return 0
     cfg = QUICK if a.quick else FULL
     out_dir = a.out or (ROOT / "out" / "bench-quick" if a.quick else ROOT / "bench")
     t_start = time.perf_counter()
