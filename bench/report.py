@@ -202,10 +202,11 @@ def analysis(r):
     bd = r["bounds"]
     L.append(f"- **One trajectory is latency-bound, not throughput-bound.** The {bd['rk4_step_ops']} operations of a "
              f"step would take {_f(bd['rk4_step_bound_ns_scalar'])} ns at 2 per cycle, but each of the 4 stages "
-             f"waits for the last through sin/cos, atan2 and two divisions: {_f(bd['rk4_step_chain_estimate_ns'])} ns per "
-             f"step at the latencies measured here, {_f(bd['section4_chain_estimate_ms'])} ms for Section 4, against "
-             f"{_f(rr['c_rk4_check0_timed_in_c']['cpu'])} ms measured (cpu). The 4.5 ms goal asks for 158 ns per step; "
-             "only shorter chains (inline maths, reciprocals) or fewer steps get there.")
+             f"waits for the last through sin/cos, atan2 and two divisions: about {_f(bd['rk4_step_chain_estimate_ns'])} "
+             f"ns per step at the latencies measured here, {_f(bd['section4_chain_estimate_ms'])} ms for Section 4, "
+             f"against {_f(rr['c_rk4_check0_timed_in_c']['cpu'])} ms measured (cpu): the chain, not the operation "
+             "count, sets the pace. The 4.5 ms goal asks for 158 ns per step; only shorter chains (inline maths, "
+             "reciprocals) or fewer steps get there.")
     best_s4 = min((n for n in rr if n.startswith("proto ")), key=lambda n: rr[n]["cpu"])
     L.append(f"- **Section 4 in C** takes {_f(lib['wall'])} ms wall / {_f(lib['cpu'])} ms cpu; the best prototype "
              f"(`{best_s4}`) {_f(rr[best_s4]['wall'])} / {_f(rr[best_s4]['cpu'])} ms, "
@@ -231,9 +232,11 @@ def analysis(r):
              f"{_f(b['rows']['c_scalar_2threads']['wall'])} s; laid out structure-of-arrays and vectorized across "
              f"trajectories (`{best_b}`) {_f(soa[best_b]['wall'])} s, "
              f"{_f(b['rows']['c_scalar_2threads']['wall'] / soa[best_b]['wall'])}x faster; {_soa_agreement(r)}; numpy "
-             f"vectorized would take {_f(b['rows']['numpy_vectorized']['wall'])} s. The SoA row's process cpu "
-             f"({_f(soa[best_b]['cpu'])} s) is below twice its wall: its two threads were not always both on a core, "
-             "so on a quiet machine it would be shorter still.")
+             f"vectorized would take {_f(b['rows']['numpy_vectorized']['wall'])} s."
+             + (f" The SoA row's process cpu ({_f(soa[best_b]['cpu'])} s) is well below twice its wall: its two "
+                "threads were not always both on a core, so on a quiet machine it would be shorter still."
+                if soa[best_b]["cpu"] < 1.8 * soa[best_b]["wall"] else
+                f" Its process cpu ({_f(soa[best_b]['cpu'])} s) is twice its wall: both threads ran throughout."))
     return "\n".join(L) + "\n"
 
 
@@ -281,7 +284,15 @@ def library_changes(r):
              f"{_f(fm2['scaled_error_vs_library'])}. Limit: the Cody-Waite reduction is exact for |x| < 1.6e6 rad; "
              "the library version needs a libm fallback above it (a branch in the scalar build, a masked call or "
              "a wrapped heading in the batch), and atan2(0, 0) is not defined (never asked: e >= AUVPOLAR_E_MIN).")
-    L.append(f"3. **A one-test fast path for the input checks** (bench/c/fastpath.h): `(sum of p, k, xi) * 0 == 0` "
+    L.append(f"3. **Divisions by the masses and by e as products with reciprocals** (bench/soa.py `reciprocals()`, a "
+             "rewrite of the generated text; kernels_with_reciprocals() builds the whole kernels file with it): 24 of "
+             "the RK4 step's 26 divisions become products, with 1/m_u, 1/m_v, 1/m_r once per call and 1/e once per "
+             "stage. CasADi folds x * (1/e) back into x / e, so the generator would do this on the printed C, or "
+             "pass the reciprocals as kernel inputs. Each quotient moves by an ulp at most. Measured (-O2 strict): "
+             f"Section 4 {_f(lib['cpu'])} -> {_f(rec['cpu'])} ms alone, {_f(fm2['cpu'])} -> {_f(both['cpu'])} ms on top "
+             f"of item 2 (same instruction count: the gain is latency, a division is 4 to 14 cycles on the chain); "
+             f"trajectories agree to {_f(both['scaled_error_vs_library'])}.")
+    L.append(f"4. **A one-test fast path for the input checks** (bench/c/fastpath.h): `(sum of p, k, xi) * 0 == 0` "
              "tests the finiteness of all 16 inputs at once (an inf or NaN makes it NaN; an overflowing sum of "
              "finite values only sends the call down the slow path), masses and gains through their minimum, in "
              "straight-line code; only on failure the "
@@ -290,12 +301,12 @@ def library_changes(r):
              f"{_f(c['proto_fastpath']['cpu'])} ns; with item 2 {_f(c['proto_fastpath_inline_math']['cpu'])} ns, and "
              f"built -O3 -march=native -ffp-contract=fast {_f(c['proto_fastpath_inline_math_O3']['cpu'])} ns. The "
              "same applies to check_step_args and the per-step `all_finite(out, 6)` of auvpolar_simulate.")
-    L.append(f"4. **Flags, as an option of generated/c/Makefile, not the default**: -O3 -march=native "
-             f"-ffp-contract=fast with item 2 gives Section 4 in {_f(fmf['cpu'])} ms ({_f(lib['cpu'] / fmf['cpu'])}x "
+    L.append(f"5. **Flags, as an option of generated/c/Makefile, not the default**: -O3 -march=native "
+             f"-ffp-contract=fast with items 2 and 3 gives Section 4 in {_f(fmf['cpu'])} ms ({_f(lib['cpu'] / fmf['cpu'])}x "
              f"the library), trajectories equal to {_f(fmf['scaled_error_vs_library'])}; -ffast-math alone buys "
              f"{_f(lib['cpu'] / s4['flags -O3 -march=native -ffast-math']['cpu'])}x and is not needed.")
     d5, d10 = s4["c_rk4_dt0.005"], s4["c_rk4_dt0.01"]
-    L.append(f"5. **Fewer steps** (the only way to the Section 4 ratio goals): the step-doubling check already "
+    L.append(f"6. **Fewer steps** (the only way to the Section 4 ratio goals): the step-doubling check already "
              f"passes at dt = 1e-2 ({_f(d10['cpu'])} ms, error at t* {_f(d10.get('scaled_error_at_t_capture_vs_dt1e-3'))} "
              f"against dt = 1e-3) and 5e-3 ({_f(d5['cpu'])} ms, {_f(d5.get('scaled_error_at_t_capture_vs_dt1e-3'))}). "
              "An embedded pair (Dormand-Prince 5(4)) in auvpolar_simulate, with the step-doubling check's "
