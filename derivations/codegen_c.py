@@ -10,6 +10,7 @@ import sympy as sp
 from . import section4
 from .casadi_functions import op_count
 from .report import BANNER, GENERATOR
+from .soa_c import soa_kernel
 
 TEMPLATES = Path(__file__).parent / "c_templates"
 KERNEL_PREFIX = "auvk_"
@@ -71,6 +72,13 @@ def _example():
     return _fill("example.c", P=p, K=k, S0=s0)
 
 
+def _batch(specs):
+    by_name = {s.name: s for s in specs}
+    kernels = "\n".join(soa_kernel(by_name[f"rk4_step_{law}"].function(), f"soa_rk4_step_{law}")
+                         for law in ("paper", "corrected", "cartesian"))
+    return _fill("auvpolar_batch.c", KERNELS=kernels)
+
+
 def c_files(specs):
     kernels_c, kernels_h = _kernels(specs)
     return {
@@ -79,6 +87,7 @@ def c_files(specs):
         "c/auvpolar_types.h": _fill("auvpolar_types.h"),
         "c/auvpolar.h": _fill("auvpolar.h"),
         "c/auvpolar.c": _fill("auvpolar.c"),
+        "c/auvpolar_batch.c": _batch(specs),
         "c/example.c": _example(),
         "c/Makefile": _fill("Makefile"),
     }

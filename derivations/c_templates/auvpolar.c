@@ -171,14 +171,9 @@ long auvpolar_max_samples(const auvpolar_sim_options *opt) {
 /* Step-doubling: |one step - two half steps| * 16/15 estimates the error of the full step.
  * Each component is weighed against its own scale: positions against e, velocities against
  * |nu| + e, the heading against 1, so the estimate shrinks with the state near the target. */
-static double doubling_error(int law, const auvpolar_real s[6], const auvpolar_real full[6], const auvpolar_real p[6],
-                             const auvpolar_real k[5], auvpolar_real psi_d, auvpolar_real h, double rtol) {
-  auvpolar_real half[6], two[6];
-  double e, vel, worst = 0, sc, d;
+double auvpolar_doubling_norm(const auvpolar_real full[6], const auvpolar_real two[6], double rtol) {
+  double e = distance(full), vel = fabs(full[3]) + fabs(full[4]) + fabs(full[5]), worst = 0, sc, d;
   int i;
-  if (step(law, s, p, k, psi_d, h / 2, half) || step(law, half, p, k, psi_d, h / 2, two)) return INFINITY;
-  e = distance(full);
-  vel = fabs(full[3]) + fabs(full[4]) + fabs(full[5]);
   for (i = 0; i < 6; ++i) {
     sc = i < 2 ? e : (i == 2 ? 1.0 : vel + e);
     d = fabs((double)full[i] - (double)two[i]) * 16.0 / 15.0 / (rtol * sc + DBL_MIN);
@@ -187,10 +182,32 @@ static double doubling_error(int law, const auvpolar_real s[6], const auvpolar_r
   return worst;
 }
 
+static double doubling_error(int law, const auvpolar_real s[6], const auvpolar_real full[6], const auvpolar_real p[6],
+                             const auvpolar_real k[5], auvpolar_real psi_d, auvpolar_real h, double rtol) {
+  auvpolar_real half[6], two[6];
+  if (step(law, s, p, k, psi_d, h / 2, half) || step(law, half, p, k, psi_d, h / 2, two)) return INFINITY;
+  return auvpolar_doubling_norm(full, two, rtol);
+}
+
 static void put_sample(double *row, double t, const auvpolar_real s[6]) {
   int i;
   row[0] = t;
   for (i = 0; i < 6; ++i) row[1 + i] = (double)s[i];
+}
+
+int auvpolar_check_run(int law, const auvpolar_real s0[6], const auvpolar_real p[6], const auvpolar_real k[5],
+                       auvpolar_real psi_d, const auvpolar_sim_options *opt) {
+  int rc;
+  if (!opt) return AUVPOLAR_ERR_ARG;
+  rc = check_step_args(law, s0, p, k, psi_d, (auvpolar_real)opt->dt);
+  if (rc) return rc;
+  if (!isfinite(opt->t_final) || !isfinite(opt->e_stop) || !isfinite(opt->sample_dt) || !isfinite(opt->check_rtol))
+    return AUVPOLAR_ERR_NONFINITE_INPUT;
+  if (!(opt->t_final > 0) || !(opt->sample_dt > 0)) return AUVPOLAR_ERR_STEP;
+  if (opt->t_final / opt->dt > AUVPOLAR_MAX_STEPS) return AUVPOLAR_ERR_STEP;   /* a run must end */
+  if (opt->check_every < 0 || (opt->check_every > 0 && !(opt->check_rtol > 0))) return AUVPOLAR_ERR_ARG;
+  if (is_polar(law) && !(opt->e_stop >= AUVPOLAR_E_MIN)) return AUVPOLAR_ERR_E_SMALL;
+  return AUVPOLAR_OK;
 }
 
 int auvpolar_simulate(int law, const auvpolar_real s0[6], const auvpolar_real p[6], const auvpolar_real k[5],
@@ -202,14 +219,8 @@ int auvpolar_simulate(int law, const auvpolar_real s0[6], const auvpolar_real p[
   long n_step = 0, n_rows = 0, next_row = 1;
   int rc;
   if (!opt || !samples || !res) return AUVPOLAR_ERR_ARG;
-  rc = check_step_args(law, s0, p, k, psi_d, (auvpolar_real)opt->dt);
+  rc = auvpolar_check_run(law, s0, p, k, psi_d, opt);
   if (rc) return rc;
-  if (!isfinite(opt->t_final) || !isfinite(opt->e_stop) || !isfinite(opt->sample_dt) || !isfinite(opt->check_rtol))
-    return AUVPOLAR_ERR_NONFINITE_INPUT;
-  if (!(opt->t_final > 0) || !(opt->sample_dt > 0)) return AUVPOLAR_ERR_STEP;
-  if (opt->t_final / opt->dt > AUVPOLAR_MAX_STEPS) return AUVPOLAR_ERR_STEP;   /* a run must end */
-  if (opt->check_every < 0 || (opt->check_every > 0 && !(opt->check_rtol > 0))) return AUVPOLAR_ERR_ARG;
-  if (is_polar(law) && !(opt->e_stop >= AUVPOLAR_E_MIN)) return AUVPOLAR_ERR_E_SMALL;
   if (max_samples < auvpolar_max_samples(opt)) return AUVPOLAR_ERR_ARG;
 
   memset(&out, 0, sizeof out);

@@ -6,12 +6,19 @@ ifeq ($(SINGLE),1)
 CFLAGS += -DAUVPOLAR_SINGLE -fsingle-precision-constant
 endif
 AR ?= ar
-OBJS = auvpolar.o auvpolar_kernels.o
+# The batch kernels vectorize across trajectories with OpenMP's simd pragma (no threads, no
+# runtime): no errno from sqrt, and sin/cos not fused into sincos, which has no vector variant.
+# `make NATIVE=-march=native` uses this CPU's full vector width (AVX2, AVX-512) for the batch.
+SIMD_FLAGS ?= -fopenmp-simd -DAUVPOLAR_OMP_SIMD -fno-math-errno -fno-builtin-sin -fno-builtin-cos $(NATIVE)
+OBJS = auvpolar.o auvpolar_kernels.o auvpolar_batch.o
 
 all: libauvpolar.a example
 
 %.o: %.c auvpolar.h auvpolar_kernels.h auvpolar_types.h
 	$(CC) $(CFLAGS) -c $< -o $@
+
+auvpolar_batch.o: auvpolar_batch.c auvpolar.h auvpolar_types.h
+	$(CC) $(CFLAGS) $(SIMD_FLAGS) -c $< -o $@
 
 libauvpolar.a: $(OBJS)
 	$(AR) rcs $@ $(OBJS)

@@ -108,6 +108,31 @@ int auvpolar_simulate(int law, const auvpolar_real s0[6], const auvpolar_real p[
                       auvpolar_real psi_d, const auvpolar_sim_options *opt,
                       double *samples, long max_samples, auvpolar_sim_result *res);
 
+/* The checks auvpolar_simulate makes of its arguments (all but the sample buffer), as a status. */
+int auvpolar_check_run(int law, const auvpolar_real s0[6], const auvpolar_real p[6], const auvpolar_real k[5],
+                       auvpolar_real psi_d, const auvpolar_sim_options *opt);
+
+/* The step-doubling estimate of a full step `full` against two half steps `two`, over rtol
+ * (1 = at the tolerance): positions weighed against e, velocities against |nu| + e, psi against 1. */
+double auvpolar_doubling_norm(const auvpolar_real full[6], const auvpolar_real two[6], double rtol);
+
+/* A batch of n trajectories under one law and one (p, k, psi_d), each run as auvpolar_simulate
+ * runs one (same RK4 steps, same stop at e < e_stop, same last short step, same step-doubling
+ * check), without samples. s0 and s_end hold n rows of 6 (s_end may alias s0). For each i:
+ * status[i] is AUVPOLAR_OK, AUVPOLAR_ERR_NONFINITE_RESULT or AUVPOLAR_ERR_STIFF (the state is
+ * the last accepted one), t_end[i] the time it stopped (arrived when e(s_end) < e_stop).
+ * Trajectories go through the kernels AUVPOLAR_BLOCK at a time, laid out structure-of-arrays so
+ * the compiler vectorizes across them: build auvpolar_batch.c with the SIMD_FLAGS of the Makefile
+ * beside this file (then sin, cos, atan2 come from glibc's libmvec; the Cartesian kernel's ceil
+ * keeps it scalar on baseline x86-64). Reentrant: split a large
+ * batch across threads. Returns the first argument error (nothing written) or AUVPOLAR_OK. */
+#ifndef AUVPOLAR_BLOCK
+#define AUVPOLAR_BLOCK 64
+#endif
+int auvpolar_simulate_batch(int law, long n, const auvpolar_real *s0, const auvpolar_real p[6], const auvpolar_real k[5],
+                            auvpolar_real psi_d, const auvpolar_sim_options *opt,
+                            auvpolar_real *s_end, double *t_end, int *status);
+
 #ifdef __cplusplus
 }
 #endif

@@ -10,6 +10,7 @@ different flag set builds anew; a build never happens in generated/ itself.
 import ctypes
 import hashlib
 import os
+import platform
 import shutil
 import subprocess
 import tempfile
@@ -23,9 +24,17 @@ from .paths import generated_dir
 LAW_CODES = {"paper": 0, "corrected": 1, "cartesian": 2}
 STATUS = {0: "ok", 1: "nonfinite input", 2: "mass not > 0", 3: "gain not > 0", 4: "step not > 0",
           5: "e below AUVPOLAR_E_MIN", 6: "unknown law", 7: "nonfinite result", 8: "stiff", 9: "bad argument"}
-SOURCES = ("auvpolar.c", "auvpolar_kernels.c")
+SOURCES = ("auvpolar.c", "auvpolar_kernels.c", "auvpolar_batch.c")
 HEADERS = ("auvpolar.h", "auvpolar_kernels.h", "auvpolar_types.h")
 STRICT = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic")
+# auvpolar_batch.c alone vectorizes across trajectories under OpenMP's simd pragma (no threads):
+# no errno from sqrt, and sin/cos kept apart (GCC would fuse them into sincos, which has no
+# vector variant) so that libmvec's vector sin, cos and atan2 are called. The arithmetic is IEEE.
+SIMD = ("-fopenmp-simd", "-DAUVPOLAR_OMP_SIMD", "-fno-math-errno", "-fno-builtin-sin", "-fno-builtin-cos")
+# The batch is built for this machine's vector width (AVX2/AVX-512 lanes instead of SSE2's two);
+# without FMA contraction (ISO C mode), so only libmvec's variants differ, by ulps.
+NATIVE = ("-O3", "-march=native")
+BATCH = "auvpolar_batch.c"
 
 
 class SimOptions(ctypes.Structure):
@@ -43,12 +52,24 @@ def cache_dir():
     return Path(os.environ.get("AUVPOLAR_CACHE", Path.home() / ".cache" / "auvpolar"))
 
 
-def build(cc="gcc", flags=STRICT, single=False, extra_sources=(), out_dir=None):
-    """Compile the generated C (plus any extra sources) into a shared library; return its path."""
+def _cpu():
+    """What -march=native depends on, for the cache key: a library built for one CPU is not
+    loaded on another."""
+    try:
+        info = Path("/proc/cpuinfo").read_text()
+    except OSError:
+        return platform.machine()
+    flags = next((line for line in info.splitlines() if line.startswith(("flags", "Features"))), "")
+    return platform.machine() + flags
+
+
+def build(cc="gcc", flags=STRICT, single=False, extra_sources=(), out_dir=None, simd=SIMD + NATIVE):
+    """Compile the generated C (plus any extra sources) into a shared library; return its path.
+    `flags` go to every file, `simd` to auvpolar_batch.c only."""
     src = generated_dir() / "c"
     flags = list(flags) + (["-DAUVPOLAR_SINGLE", "-fsingle-precision-constant"] if single else [])
     files = [src / n for n in SOURCES + HEADERS] + [Path(p) for p in extra_sources]
-    h = hashlib.sha256(" ".join([cc, *flags]).encode())
+    h = hashlib.sha256(" ".join([cc, *flags, "|", *simd, "|", _cpu()]).encode())
     for f in files:
         h.update(f.name.encode() + f.read_bytes())
     out = Path(out_dir) if out_dir else cache_dir() / h.hexdigest()[:16]
@@ -56,15 +77,24 @@ def build(cc="gcc", flags=STRICT, single=False, extra_sources=(), out_dir=None):
     if lib.is_file():
         return lib
     out.mkdir(parents=True, exist_ok=True)
+    sources = [src / n for n in SOURCES] + [Path(p) for p in extra_sources]
     with tempfile.TemporaryDirectory(dir=out) as tmp:
+        objects = []
+        for i, c_file in enumerate(sources):
+            obj = Path(tmp) / f"{i}_{c_file.stem}.o"
+            own = list(simd) if c_file.name == BATCH else []
+            _run([cc, *flags, *own, "-fPIC", "-I", str(src), "-c", str(c_file), "-o", str(obj)])
+            objects.append(str(obj))
         tmp_lib = Path(tmp) / lib.name
-        cmd = [cc, *flags, "-fPIC", "-shared", "-I", str(src), *[str(src / n) for n in SOURCES],
-               *[str(p) for p in extra_sources], "-lm", "-o", str(tmp_lib)]
-        proc = subprocess.run(cmd, capture_output=True, text=True)
-        if proc.returncode != 0:
-            raise RuntimeError(f"building the generated C failed:\n{' '.join(cmd)}\n{proc.stderr}")
+        _run([cc, *flags, "-shared", *objects, "-lm", "-o", str(tmp_lib)])
         shutil.move(str(tmp_lib), lib)   # atomic: a half-built library is never loaded
     return lib
+
+
+def _run(cmd):
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise RuntimeError(f"building the generated C failed:\n{' '.join(cmd)}\n{proc.stderr}")
 
 
 _R = ctypes.POINTER(ctypes.c_double)
@@ -107,6 +137,8 @@ class CLib:
         d.auvpolar_max_samples.argtypes = [ctypes.POINTER(SimOptions)]
         d.auvpolar_simulate.argtypes = [ctypes.c_int, R, R, R, c_real, ctypes.POINTER(SimOptions),
                                         _R, ctypes.c_long, ctypes.POINTER(SimResult)]
+        d.auvpolar_simulate_batch.argtypes = [ctypes.c_int, ctypes.c_long, R, R, R, c_real, ctypes.POINTER(SimOptions),
+                                              R, _R, ctypes.POINTER(ctypes.c_int)]
         self._R = R
 
     def arr(self, values, n):
@@ -164,6 +196,37 @@ class CLib:
             raise ValueError(f"auvpolar_simulate: {self.strerror(rc)} (status {rc})")
         return SimOutcome(rc, self.strerror(rc), bool(res.arrived), res.t_end, res.e_end, res.n_steps,
                           res.error_estimate, res.dt_needed, rows[: res.n_samples].copy())
+
+
+    def simulate_batch(self, law, s0, p, k, psi_d=0.0, *, t_final, dt, e_stop, check_every=10,
+                       check_rtol=1e-6, threads=1):
+        """n trajectories (s0: n x 6) in C, split over `threads` threads (ctypes releases the GIL).
+        Returns (s_end n x 6, t_end n, status n)."""
+        from concurrent.futures import ThreadPoolExecutor
+
+        s0 = np.ascontiguousarray(s0, dtype=self.real)
+        if s0.ndim != 2 or s0.shape[1] != 6:
+            raise ValueError(f"s0 must be n x 6, got shape {s0.shape}")
+        n = s0.shape[0]
+        s_end, t_end, status = np.empty_like(s0), np.empty(n), np.empty(n, dtype=np.intc)
+        opt = SimOptions(t_final, dt, e_stop, t_final, check_every, check_rtol)
+        code = LAW_CODES[law] if isinstance(law, str) else law
+        p_, k_ = self.arr(p, 6), self.arr(k, 5)
+        # chunks of whole blocks, one per thread
+        bounds = np.linspace(0, n, threads + 1).astype(int)
+
+        def run(lo, hi):
+            return self.dll.auvpolar_simulate_batch(
+                code, hi - lo, self.ptr(s0[lo:]), self.ptr(p_), self.ptr(k_), psi_d, ctypes.byref(opt),
+                self.ptr(s_end[lo:]), t_end[lo:].ctypes.data_as(_R),
+                status[lo:].ctypes.data_as(ctypes.POINTER(ctypes.c_int)))
+
+        with ThreadPoolExecutor(max_workers=threads) as pool:
+            codes = list(pool.map(run, bounds[:-1], bounds[1:]))
+        bad = [c for c in codes if c != 0]
+        if bad:
+            raise ValueError(f"auvpolar_simulate_batch: {self.strerror(bad[0])} (status {bad[0]})")
+        return s_end, t_end, status
 
 
 _loaded = {}
