@@ -27,6 +27,8 @@
 #define auvpolar_rk4_step fm_rk4_step
 #define auvpolar_max_samples fm_max_samples
 #define auvpolar_simulate fm_simulate
+#define auvpolar_check_run fm_check_run
+#define auvpolar_doubling_norm fm_doubling_norm
 #if defined(__GNUC__)
 #pragma GCC diagnostic ignored "-Wunused-function"
 #endif
