@@ -42,6 +42,21 @@ def batch_agreement(s_a, steps_a, s_b, steps_b):
     """(all step counts equal, max scaled error) of two batches of final states."""
     return bool(np.array_equal(steps_a, steps_b)), float(scaled_error(s_a, s_b).max())
 
+
+def steps_of(t_end, dt):
+    """Step counts of auvpolar_simulate_batch's trajectories, which report t_end = n_steps * dt
+    (t_final after a last short step) rather than n_steps."""
+    return np.rint(np.asarray(t_end) / dt).astype(np.int64)
+
+
+def library_batch_agreement(lib_out, dt, s_ref, steps_ref, status_ref):
+    """auvpolar_simulate_batch's (s_end, t_end, status) against per-trajectory auvpolar_simulate
+    results: {same_steps, same_status, error} (error as batch_agreement's)."""
+    s_end, t_end, status = lib_out
+    same, err = batch_agreement(s_end, steps_of(t_end, dt), s_ref, steps_ref)
+    return {"same_steps": same, "same_status": bool(np.array_equal(status, status_ref)), "error": err}
+
+
 # the inline sin, cos, atan2 of bench/c/fastmath.h against glibc's (which are within 1 ulp of
 # the true value): measured 1 ulp (sin, cos) and 2 ulp (atan2, cos near 1.6e6 rad)
 FASTMATH_ULP = 4

@@ -137,12 +137,12 @@ def fastmath(flags=clib.STRICT, recip=False, libm=False):
     return _libs[key][0]
 
 
-def batch_threads(d, s0, p, k, *, t_final, dt, e_stop, nthreads, law=0):
+def batch_threads(d, s0, p, k, *, t_final, dt, e_stop, nthreads, law=0, check_every=0):
     """Each trajectory one auvpolar_simulate call, over nthreads POSIX threads.
     Returns ((wall s, process cpu s), s_end, n_steps, status)."""
     s0 = np.ascontiguousarray(s0, dtype=float)
     n = len(s0)
-    opt = clib.SimOptions(t_final, dt, e_stop, t_final, 0, 1e-6)
+    opt = clib.SimOptions(t_final, dt, e_stop, t_final, check_every, 1e-6)
     s_end, t_end = np.zeros((n, 6)), np.zeros(n)
     n_steps, status = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int32)
     secs = d.bench_batch_threads(law, n, ptr(s0), ptr(np.asarray(p, float)), ptr(np.asarray(k, float)),

@@ -383,7 +383,21 @@ def batch(h, socs, cfg, p, k):
             log(f"  soa batch {r[0][0]:.2f} s")
             return r[0], r[1:]
         return run
-    res = interleave({name: soa_run(d) for name, d in socs.items()}, cfg["reps_soa"])
+    # the library's batch: clib.load().simulate_batch (auvpolar_simulate_batch, SoA blocks built
+    # -O3 -march=native with libmvec), the batch split over 2 threads, without and with the check
+    lib = clib.load()
+    lib_batch = {"c_lib_batch_check0": 0, "c_lib_batch_check10": 10}
+
+    def lib_run(ce):
+        def run():
+            (w, c), r = py_timed(lambda: lib.simulate_batch("paper", s0, p, k, t_final=T, dt=DT, e_stop=E_STOP,
+                                                            check_every=ce, threads=2))()
+            log(f"  library batch, check_every {ce}: {w:.2f} s")
+            return (w, c), r
+        return run
+    fns = {name: soa_run(d) for name, d in socs.items()}
+    fns.update({name: lib_run(ce) for name, ce in lib_batch.items()})
+    res = interleave(fns, cfg["reps_soa"])
     first = next(iter(socs))
     soa_end, soa_steps, soa_status = res[first]["result"]
     lane_steps = int(soa_steps.sum())
@@ -399,6 +413,15 @@ def batch(h, socs, cfg, p, k):
                                     + ("sin, cos, atan2 from libmvec" if name == "c_soa_libmvec" else
                                        "inline sin, cos, atan2 (fastmath.h), divisions by masses and e as products, "
                                        "-ffp-contract=fast"))
+    for name, ce in lib_batch.items():
+        out["rows"][name] = row(res[name], unit="s", measured_on=n, check_every=ce,
+                                ns_per_lane_step=med(res[name]["wall"]) / lane_steps * 1e9,
+                                via=f"library `clib.load().simulate_batch(..., threads=2, check_every={ce})`: "
+                                    "auvpolar_simulate_batch (SoA blocks of 64, kernels printed by "
+                                    "derivations/soa_c.py, -O3 -march=native, libmvec), the batch split in 2 "
+                                    "Python threads" + (", step-doubling check every 10 steps (the default)"
+                                                        if ce else ", no step-doubling check"))
+    lib_out = {name: res[name]["result"] for name in lib_batch}
     soa_vs_first = {nm: checks.batch_agreement(res[nm]["result"][0], res[nm]["result"][1], soa_end, soa_steps)
                     for nm in socs if nm != first}
 
@@ -432,6 +455,16 @@ def batch(h, socs, cfg, p, k):
                                               f"thread), {steps} steps measured, scaled to the {out['max_steps']} "
                                               "steps of the full batch")
 
+    # the library batch against auvpolar_simulate per trajectory (the same check_every) on the
+    # scalar subset, and check_every 0 against the libmvec prototype over the whole batch
+    sc10 = clibs.batch_threads(h, s0[:m], p, k, t_final=T, dt=DT, e_stop=E_STOP, nthreads=2, check_every=10)
+    lib_vs_scalar = {
+        "c_lib_batch_check0": checks.library_batch_agreement([a[:m] for a in lib_out["c_lib_batch_check0"]], DT,
+                                                             sc_end, sc_steps, sc_status),
+        "c_lib_batch_check10": checks.library_batch_agreement([a[:m] for a in lib_out["c_lib_batch_check10"]], DT,
+                                                              sc10[1], sc10[2], sc10[3])}
+    lib_vs_soa = checks.library_batch_agreement(lib_out["c_lib_batch_check0"], DT, soa_end, soa_steps, soa_status)
+    lib_stiff = int((lib_out["c_lib_batch_check10"][2] == 8).sum())
     same_steps, err = checks.batch_agreement(soa_end[:m], soa_steps[:m], sc_end, sc_steps)
     c_short = clibs.batch_threads(h, s0, p, k, t_final=t_np, dt=DT, e_stop=E_STOP, nthreads=2)
     same_np, err_np = checks.batch_agreement(np_end, np_steps, c_short[1], c_short[2])
@@ -439,11 +472,16 @@ def batch(h, socs, cfg, p, k):
                     "soa_variants_vs_" + first: {nm: {"same_steps": s_, "error": e_} for nm, (s_, e_) in soa_vs_first.items()},
                     "numpy_vs_scalar_same_steps": same_np, "numpy_vs_scalar": err_np,
                     "numpy_horizon_s": t_np, "tolerance": checks.BATCH_TOL,
-                    "nonfinite": int((soa_status != 0).sum() + (sc_status != 0).sum())}
+                    "library_batch_vs_scalar": lib_vs_scalar, "library_batch_check0_vs_" + first: lib_vs_soa,
+                    "library_batch_check10_stiff": lib_stiff,
+                    "nonfinite": int((soa_status != 0).sum() + (sc_status != 0).sum()
+                                     + (lib_out["c_lib_batch_check0"][2] != 0).sum())}
     soa2_same = all(s_ for s_, _ in soa_vs_first.values())
     soa2_err = max([e_ for _, e_ in soa_vs_first.values()] + [0.0])
+    lib_ok = all(v["same_steps"] and v["same_status"] and v["error"] <= checks.BATCH_TOL
+                 for v in [*lib_vs_scalar.values(), lib_vs_soa])
     out["check"]["ok"] = bool(same_steps and same_np and soa2_same and max(err, err_np, soa2_err) <= checks.BATCH_TOL
-                              and out["check"]["nonfinite"] == 0)
+                              and lib_ok and out["check"]["nonfinite"] == 0)
     return out
 
 
@@ -584,7 +622,7 @@ def bounds(mach, s4, bat):
         m["section4_best_prototype"] = best[clk] / s4_bound_ms
         m["batch_scalar_library"] = bat["rows"]["c_scalar_2threads"][clk if clk == "wall" else "wall"] / batch_scalar_bound_s
         for n_, r_ in bat["rows"].items():
-            if n_.startswith("c_soa"):
+            if n_.startswith(("c_soa", "c_lib_batch")):
                 m[f"batch_{n_}"] = r_["wall"] / batch_bound_s
     return out
 
@@ -604,7 +642,8 @@ def goals(res):
             "vs_cvodes": [(cv / rr["c_rk4_check0"][clk], "library"), (cv / rr[best_s4][clk], best_s4)],
             "tau_ns": [(c["c_api"][clk], "library"), (c[best_tau][clk], best_tau)],
             # the batch runs 2 threads: its CPU time is not its duration, the wall time is used for both
-            "batch_s": [(b["c_scalar_2threads"]["wall"], "library, scalar"), (b[best_batch]["wall"], best_batch)],
+            "batch_s": [(b["c_lib_batch_check0"]["wall"], "library, simulate_batch, check_every 0"),
+                        (b[best_batch]["wall"], best_batch)],
         }
         out[clk] = {}
         for key, vals in g.items():

@@ -2,8 +2,8 @@
 
 What `make bench` times must compute the same thing: the generated C, CasADi and the lambdify
 baseline give the same forces; C RK4, CVODES and lambdify + solve_ivp reach the same state at
-Section 4's capture time; the structure-of-arrays batch prototype, the scalar C and the numpy
-batch give the same trajectories, step for step.
+Section 4's capture time; the library's batch (`simulate_batch`), the structure-of-arrays batch
+prototype, the scalar C and the numpy batch give the same trajectories, step for step.
 """
 import math
 
@@ -126,6 +126,44 @@ def test_batch_nonfinite_is_flagged(scenario, harness, soa_lib):
     assert a[3][1] == 7 and b[3][1] == 7
     assert a[3][0] == b[3][0] == a[3][2] == b[3][2] == 0
     assert np.isfinite(b[1]).all()                  # the last finite state is kept
+
+
+@pytest.mark.parametrize("check_every", [0, 10])
+def test_library_batch_agrees_with_scalar(scenario, harness, check_every):
+    """clib.load().simulate_batch over 2 threads, as make bench times it: the whole 30 s with the
+    capture rule, against auvpolar_simulate per trajectory with the same check_every."""
+    s0, p, k = scenario
+    batch = np.vstack([s0, baselines.random_states(12, seed=11)])
+    a = clibs.batch_threads(harness, batch, p, k, t_final=T_FINAL, dt=DT, e_stop=E_STOP, nthreads=2,
+                            check_every=check_every)
+    out = clib.load().simulate_batch("paper", batch, p, k, t_final=T_FINAL, dt=DT, e_stop=E_STOP,
+                                     check_every=check_every, threads=2)
+    assert a[2][0] == 28555 and (np.hypot(a[1][:, 0], a[1][:, 1]) < E_STOP).any()
+    assert (a[3] == 0).all()
+    agree = checks.library_batch_agreement(out, DT, a[1], a[2], a[3])
+    assert agree["same_steps"] and agree["same_status"] and agree["error"] <= checks.BATCH_TOL
+
+
+def test_library_batch_agrees_with_soa_prototype(scenario, soa_lib):
+    _, p, k = scenario
+    s0 = baselines.random_states(70, seed=8)        # more than a block, not a multiple of it
+    b = clibs.batch_soa(soa_lib, s0, p, k, t_final=0.2, dt=DT, e_stop=E_STOP, nthreads=2)
+    out = clib.load().simulate_batch("paper", s0, p, k, t_final=0.2, dt=DT, e_stop=E_STOP, check_every=0, threads=2)
+    agree = checks.library_batch_agreement(out, DT, b[1], b[2], b[3])
+    assert agree["same_steps"] and agree["same_status"] and agree["error"] <= checks.BATCH_TOL
+    assert (checks.steps_of(out[1], DT) == 200).all()
+
+
+def test_library_batch_nonfinite_is_flagged(scenario, harness):
+    _, p, k = scenario
+    s0 = baselines.random_states(3, seed=2)
+    s0[1, 3] = 1e200                                # overflows within a step
+    a = clibs.batch_threads(harness, s0, p, k, t_final=0.01, dt=DT, e_stop=E_STOP, nthreads=1)
+    s_end, t_end, status = clib.load().simulate_batch("paper", s0, p, k, t_final=0.01, dt=DT, e_stop=E_STOP,
+                                                      check_every=0, threads=2)
+    assert list(status) == list(a[3]) == [0, 7, 0]
+    assert np.isfinite(s_end).all()                 # the last finite state is kept
+    assert np.array_equal(checks.steps_of(t_end, DT)[[0, 2]], a[2][[0, 2]])
 
 
 def test_soa_kernel_is_the_generated_kernel():
