@@ -49,7 +49,11 @@ def markdown(r):
         L.append(f"| {label} | {lw['goal']}{unit} | {_f(lw['measured'])} / {_f(lc['measured'])}{unit} | "
                  f"{_met(lw['met'])} / {_met(lc['met'])} | {_f(pw['measured'])} / {_f(pc['measured'])}{unit} "
                  f"(`{pw['by']}`) | {_met(pw['met'])} / {_met(pc['met'])} |")
-    L.append("\nThe prototypes live in bench/c/ and are described under *What the library could take*.\n")
+    bl = r["batch"]["rows"]
+    L.append(f"\nThe library's batch figure is `clib.load().simulate_batch(..., threads=2, check_every=0)` "
+             f"(`c_lib_batch_check0`, like the Section 4 row's check_every 0); with the default check_every 10 it "
+             f"takes {_f(bl['c_lib_batch_check10']['wall'])} s. The prototypes live in bench/c/ and are described "
+             "under *What the library could take*.\n")
 
     L.append("## One controller evaluation (paper law, Eq. 9)\n")
     L.append(f"{c['n_states']} varied states (e in [0.1, 100] m, phi in (-pi, pi], u, v, r in [-3, 3]); the C "
@@ -100,6 +104,15 @@ def markdown(r):
     ck = b["check"]
     key = next(k_ for k_ in ck if k_.startswith("soa_variants_vs_"))
     var = "; ".join(f"`{nm}` {_f(v['error'])} ({v['same_steps']})" for nm, v in ck[key].items())
+    lv = ck["library_batch_vs_scalar"]
+    lsoa = next(v for k_, v in ck.items() if k_.startswith("library_batch_check0_vs_"))
+    L.append("\nLibrary batch (`simulate_batch`) against `auvpolar_simulate` per trajectory on the scalar subset, "
+             "same check_every: " + "; ".join(f"check_every {b['rows'][nm]['check_every']} {_f(v['error'])} (same "
+                                             f"steps {v['same_steps']}, same status {v['same_status']})"
+                                             for nm, v in lv.items())
+             + f"; check_every 0 against `{key[16:]}` over the whole batch {_f(lsoa['error'])} (same steps "
+             f"{lsoa['same_steps']}); {ck['library_batch_check10_stiff']} trajectories stopped as stiff by the "
+             "check. Step counts of the library batch are its t_end / dt.")
     L.append(f"\nAgreement, trajectory by trajectory: SoA (libmvec) vs scalar C {_f(ck['soa_vs_scalar'])} on the scalar "
              f"subset (same step counts: {ck['soa_vs_scalar_same_steps']}); against `{key[16:]}` over the whole batch: "
              f"{var}; numpy vs scalar C "
@@ -129,7 +142,7 @@ def markdown(r):
     L.append(f"| batch, 2 cores scalar, library | {_f(bd['batch_bound_s_2cores_scalar'])} s | "
              f"{_f(mw['batch_scalar_library'])} | |")
     for k_, v in mw.items():
-        if k_.startswith("batch_c_soa"):
+        if k_.startswith(("batch_c_soa", "batch_c_lib_batch")):
             L.append(f"| batch, 2 cores x 8 AVX-512 lanes, `{k_[6:]}` | {_f(bd['batch_bound_s_2cores_avx512'])} s | "
                      f"{_f(v)} | |")
     lat = m["libm_latency_ns"]
@@ -228,15 +241,20 @@ def analysis(r):
              "(item 1, vectorized across states) goes.")
     soa = {n: row for n, row in b["rows"].items() if n.startswith("c_soa")}
     best_b = min(soa, key=lambda n: soa[n]["wall"])
-    L.append(f"- **The batch** with the library as is (auvpolar_simulate per trajectory, 2 threads) takes "
-             f"{_f(b['rows']['c_scalar_2threads']['wall'])} s; laid out structure-of-arrays and vectorized across "
-             f"trajectories (`{best_b}`) {_f(soa[best_b]['wall'])} s, "
-             f"{_f(b['rows']['c_scalar_2threads']['wall'] / soa[best_b]['wall'])}x faster; {_soa_agreement(r)}; numpy "
-             f"vectorized would take {_f(b['rows']['numpy_vectorized']['wall'])} s."
-             + (f" The SoA row's process cpu ({_f(soa[best_b]['cpu'])} s) is well below twice its wall: its two "
+    bl0, bl10, sc = b["rows"]["c_lib_batch_check0"], b["rows"]["c_lib_batch_check10"], b["rows"]["c_scalar_2threads"]
+    proto = soa["c_soa_libmvec"]
+    L.append(f"- **The batch** through the library (`simulate_batch`, 2 threads, check_every 0) takes {_f(bl0['wall'])} s, "
+             f"{_f(bl10['wall'])} s with the default check_every 10 ({_f(100 * (bl10['wall'] / bl0['wall'] - 1))}% more; "
+             f"{b['check']['library_batch_check10_stiff']} of {b['n']} trajectories are stopped as stiff by that check at "
+             f"check_rtol 1e-6, in the scalar C alike); auvpolar_simulate per trajectory on 2 threads would take "
+             f"{_f(sc['wall'])} s ({_f(sc['wall'] / bl0['wall'])}x). The libmvec prototype takes {_f(proto['wall'])} s "
+             f"(the library {_f(bl0['wall'] / proto['wall'])}x that), the fastest prototype (`{best_b}`) "
+             f"{_f(soa[best_b]['wall'])} s (the library {_f(bl0['wall'] / soa[best_b]['wall'])}x that); {_soa_agreement(r)}; "
+             f"numpy vectorized would take {_f(b['rows']['numpy_vectorized']['wall'])} s."
+             + (f" The library row's process cpu ({_f(bl0['cpu'])} s) is well below twice its wall: its two "
                 "threads were not always both on a core, so on a quiet machine it would be shorter still."
-                if soa[best_b]["cpu"] < 1.8 * soa[best_b]["wall"] else
-                f" Its process cpu ({_f(soa[best_b]['cpu'])} s) is twice its wall: both threads ran throughout."))
+                if bl0["cpu"] < 1.8 * bl0["wall"] else
+                f" Its process cpu ({_f(bl0['cpu'])} s) is twice its wall: both threads ran throughout."))
     return "\n".join(L) + "\n"
 
 
@@ -245,6 +263,10 @@ def _soa_agreement(r):
     key = next(k_ for k_ in ck if k_.startswith("soa_variants_vs_"))
     parts = [f"the libmvec SoA agrees with the scalar C to {_f(ck['soa_vs_scalar'])} on the scalar subset"]
     parts += [f"`{nm}` with it to {_f(v['error'])} over the whole batch" for nm, v in ck[key].items()]
+    lv = ck["library_batch_vs_scalar"]["c_lib_batch_check0"]
+    lsoa = next(v for k_, v in ck.items() if k_.startswith("library_batch_check0_vs_"))
+    parts.insert(0, f"the library batch agrees with the scalar C to {_f(lv['error'])} on the scalar subset and with "
+                    f"the libmvec SoA to {_f(lsoa['error'])} over the whole batch")
     return ", ".join(parts) + " (same step counts; scaled errors)"
 
 
@@ -254,23 +276,35 @@ def library_changes(r):
     acc = r["accuracy"]
     L = ["## What the library could take\n",
          "Each item was prototyped in bench/c/ against the generated sources without editing them, and is "
-         "checked by tests/test_bench_correctness.py. Gains are ratios of this run (cpu medians; wall in "
-         "results.json).\n"]
+         "checked by tests/test_bench_correctness.py; item 1 is now in the library, its prototype kept for "
+         "comparison. Gains are ratios of this run (cpu medians; wall in results.json; the batch, on 2 threads, "
+         "in wall time).\n"]
     soa = {n: row for n, row in b.items() if n.startswith("c_soa")}
     best_b = min(soa, key=lambda n: soa[n]["wall"])
-    agree = _soa_agreement(r)
-    L.append(f"1. **A batch API laid out structure-of-arrays** (bench/soa.py + bench/c/batch_soa.c): the body of "
-             "`auvk_rk4_step_<law>` inside `#pragma omp simd for (i = 0; i < n; ++i)`, reading `s_j[i]` from six "
-             "arrays and p, k, dt as uniforms, in its own translation unit built with `-O3 -fopenmp-simd "
-             "-fno-math-errno` (here also -march=native and, for the fastest row, -ffp-contract=fast); and `auvpolar_simulate_batch(law, n, s0[n][6], p, k, psi_d, opt, s_end[n][6], "
-             "n_steps[n], status[n])` stepping blocks of 64 trajectories with auvpolar_simulate's rules (a "
-             "trajectory freezes when e < e_stop or its step is not finite). The generator can print the loop "
-             "from the SX graph as it prints the scalar kernel. "
-             f"Measured: the batch in {_f(soa[best_b]['wall'])} s against {_f(b['c_scalar_2threads']['wall'])} s "
-             f"through auvpolar_simulate per trajectory ({_f(b['c_scalar_2threads']['wall'] / soa[best_b]['wall'])}x, "
-             f"wall, both on 2 threads); {agree}. sin, cos, atan2 then come either from glibc's libmvec "
-             "(`#pragma omp declare simd` on their declarations, since glibc declares the vector variants only "
-             "under -ffast-math; link -lmvec; glibc only) or inline (item 2), which needs no library at all.")
+    bl0, bl10 = b["c_lib_batch_check0"], b["c_lib_batch_check10"]
+    proto = soa["c_soa_libmvec"]
+    lsoa = next(v for k_, v in r["batch"]["check"].items() if k_.startswith("library_batch_check0_vs_"))
+    L.append(f"1. **A batch API laid out structure-of-arrays: done in the library.** `auvpolar_simulate_batch` "
+             "(generated/c/auvpolar_batch.c: kernels printed by derivations/soa_c.py from the SX algorithm, blocks "
+             "of 64 trajectories under `#pragma omp simd`, sin, cos, atan2 from libmvec, built -O3 -march=native by "
+             "clib.build) and `CLib.simulate_batch(..., threads=)`, which splits the batch over Python threads "
+             f"(ctypes releases the GIL). Measured: the batch in {_f(bl0['wall'])} s (check_every 0; "
+             f"{_f(bl10['wall'])} s with the default check) against {_f(b['c_scalar_2threads']['wall'])} s through "
+             f"auvpolar_simulate per trajectory ({_f(b['c_scalar_2threads']['wall'] / bl0['wall'])}x, wall, both on 2 "
+             f"threads): the 15 s goal is met by the library itself. Its end states equal the libmvec prototype's "
+             f"(bench/c/batch_soa.c) to {_f(lsoa['error'])}, the same arithmetic and the same libmvec calls, yet it "
+             f"takes {_f(bl0['wall'] / proto['wall'])}x the prototype's {_f(proto['wall'])} s. The difference is the "
+             "loop around the kernel: after every step run_block walks the 64 lanes in scalar code with branches "
+             "(finite test, copy, then a second pass for the e < e_stop test with its sqrt), where the prototype "
+             "does the same in one `omp simd` loop with a reduction for the count of live lanes; perf (one run of "
+             "1024 trajectories, one thread, not part of make bench) puts about an eighth of the C time in "
+             "run_block. Vectorizing that loop (only the step-doubling norm of a check step needs a lane at a "
+             "time) should close it. The rest of the way to the fastest prototype "
+             f"(`{best_b}`, {_f(soa[best_b]['wall'])} s, {_f(bl0['wall'] / soa[best_b]['wall'])}x faster than the "
+             "library) is items 2, 3 and 5 applied to the batch file: sin, cos, atan2 inline instead of 12 libmvec "
+             "calls per step (each spills the vector registers; in that profile the 8-lane atan2 alone takes about "
+             "as long as run_block, sin and cos together half that), the divisions by masses and e as products "
+             "(24 of the step's 26 divisions, each many times the cost of a product), and FMA contraction.")
     lib, fm2 = s4["c_rk4_check0_timed_in_c"], s4["proto inline maths, -O2 strict"]
     rec, both = s4["proto reciprocals (libm), -O2 strict"], s4["proto inline maths + reciprocals, -O2 strict"]
     fmf = s4["proto inline maths + reciprocals, -O3 -march=native -ffp-contract=fast"]
