@@ -87,3 +87,16 @@ def test_the_paper_kernel_is_vectorized(lib):
     import subprocess
     syms = subprocess.run(["nm", "-D", "--undefined-only", str(lib.path)], capture_output=True, text=True).stdout
     assert "_ZGV" in syms and "atan2" in syms, syms
+
+
+def test_threads_get_whole_blocks(lib):
+    """clib.BLOCK is the header's AUVPOLAR_BLOCK, and a split over threads gives the same result."""
+    import re
+    from auvpolar.paths import generated_dir
+    header = (generated_dir() / "c" / "auvpolar.h").read_text()
+    assert int(re.search(r"#define AUVPOLAR_BLOCK (\d+)", header)[1]) == clib.BLOCK
+    s0 = random_states(130, seed=5)
+    one = lib.simulate_batch("paper", s0, P, K, t_final=2.0, dt=1e-2, e_stop=1e-3, threads=1)
+    two = lib.simulate_batch("paper", s0, P, K, t_final=2.0, dt=1e-2, e_stop=1e-3, threads=3)
+    for a, b in zip(one, two):
+        assert np.array_equal(a, b)

@@ -35,6 +35,7 @@ SIMD = ("-fopenmp-simd", "-DAUVPOLAR_OMP_SIMD", "-fno-math-errno", "-fno-builtin
 # without FMA contraction (ISO C mode), so only libmvec's variants differ, by ulps.
 NATIVE = ("-O3", "-march=native")
 BATCH = "auvpolar_batch.c"
+BLOCK = 64   # AUVPOLAR_BLOCK of auvpolar.h: trajectories per vectorized block
 
 
 class SimOptions(ctypes.Structure):
@@ -212,8 +213,9 @@ class CLib:
         opt = SimOptions(t_final, dt, e_stop, t_final, check_every, check_rtol)
         code = LAW_CODES[law] if isinstance(law, str) else law
         p_, k_ = self.arr(p, 6), self.arr(k, 5)
-        # chunks of whole blocks, one per thread
-        bounds = np.linspace(0, n, threads + 1).astype(int)
+        # one chunk per thread, cut at whole blocks so no thread runs a half-empty block
+        blocks = -(-n // BLOCK)
+        bounds = np.minimum(np.linspace(0, blocks, threads + 1).astype(int) * BLOCK, n)
 
         def run(lo, hi):
             return self.dll.auvpolar_simulate_batch(
