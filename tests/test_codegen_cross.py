@@ -72,8 +72,13 @@ def arm(tool):
 _arm_cache = {}
 
 
+# The batch's blocks are sized for a host's vector unit (64 trajectories, 13 KB of stack); on a
+# microcontroller it is built with AUVPOLAR_BLOCK 2, which its header allows.
+ARM_BATCH = ["-DAUVPOLAR_BLOCK=2"]
+
+
 def arm_build(build, out_root):
-    """Compile auvpolar.c and auvpolar_kernels.c; {source stem: (CompletedProcess, object, .su file)}."""
+    """Compile every generated C file; {source stem: (CompletedProcess, object, .su file)}."""
     if build not in _arm_cache:
         out = Path(out_root) / build
         out.mkdir(parents=True, exist_ok=True)
@@ -81,8 +86,8 @@ def arm_build(build, out_root):
         res = {}
         for name in clib.SOURCES:
             obj = out / name.replace(".c", ".o")
-            cmd = [ARM_CC, *ARM_FLAGS, *(SINGLE if build == "single" else []), "-I", str(src), str(src / name),
-                   "-o", str(obj)]
+            cmd = [ARM_CC, *ARM_FLAGS, *(SINGLE if build == "single" else []),
+                   *(ARM_BATCH if name == clib.BATCH else []), "-I", str(src), str(src / name), "-o", str(obj)]
             res[obj.stem] = (subprocess.run(cmd, capture_output=True, text=True), obj, obj.with_suffix(".su"))
         _arm_cache[build] = res
     return _arm_cache[build]
@@ -142,7 +147,8 @@ def test_arm_no_heap_no_static_state(build, arm_dir):
 @pytest.mark.parametrize("build", BUILDS)
 def test_arm_stack_frames_are_static_and_small(build, arm_dir):
     """Every frame is of a size known at compile time ('static', no VLA or alloca), the largest
-    under 1 KiB (measured: 472 bytes in auvk_rk4_step_corrected, double build)."""
+    under 1 KiB (measured: 472 bytes in auvk_rk4_step_corrected, double build; the batch's
+    run_block with AUVPOLAR_BLOCK 2: 656 bytes)."""
     frames = [f for _, _, su in _objects(build, arm_dir).values() for f in stack_frames(su)]
     assert frames
     dynamic = [f for f in frames if f[2] != "static"]

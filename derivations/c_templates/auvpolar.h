@@ -127,7 +127,7 @@ double auvpolar_doubling_norm(const auvpolar_real full[6], const auvpolar_real t
  * keeps it scalar on baseline x86-64). Reentrant: split a large
  * batch across threads. Returns the first argument error (nothing written) or AUVPOLAR_OK. */
 #ifndef AUVPOLAR_BLOCK
-#define AUVPOLAR_BLOCK 64
+#define AUVPOLAR_BLOCK 64   /* about 13 KB of stack in double; define it 2 on a microcontroller */
 #endif
 int auvpolar_simulate_batch(int law, long n, const auvpolar_real *s0, const auvpolar_real p[6], const auvpolar_real k[5],
                             auvpolar_real psi_d, const auvpolar_sim_options *opt,
