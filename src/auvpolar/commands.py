@@ -122,14 +122,13 @@ def cmd_sweep(args):
         out = _check_out(args.out)
     except scenario.ScenarioError as exc:
         return _usage_error("sweep", exc)
-    del scns
     if args.plots and not _have("matplotlib"):
         return _usage_error("sweep", "plots: the plot needs matplotlib (pip install 'auvpolar[plot]'), "
                                      "or pass --no-plots")
     rc = _prepare_backend(scn, "sweep")
     if rc is not None:
         return rc
-    rows = sweep.run(scn, law, key, values, progress=args.progress)
+    rows = sweep.run(scn, law, key, values, progress=args.progress, scns=scns)
     out.mkdir(parents=True, exist_ok=True)
     stem = f"sweep_{key}_{law}"
     sweep.write_csv(rows, out / f"{stem}.csv")

@@ -68,8 +68,9 @@ def row(value, res, summ):
             "V_dot_max": summ["lyapunov"]["V_dot_max"], "all_limits_met": summ["all_limits_met"]}
 
 
-def run(base, law, key, values, progress=True):
-    scns = scenarios(base, law, key, values)
+def run(base, law, key, values, progress=True, scns=None):
+    """`scns`: the scenarios(base, law, key, values) a caller has already validated."""
+    scns = scenarios(base, law, key, values) if scns is None else scns
     try:
         from tqdm import tqdm
     except ImportError:                  # tqdm is optional: no bar without it
