@@ -2,6 +2,8 @@
 
 Convention (DESIGN.md): x = -e cos(theta), y = -e sin(theta), phi = wrap(psi - theta).
 """
+from functools import lru_cache
+
 import sympy as sp
 
 from . import symbols as sy
@@ -19,6 +21,7 @@ def polar_substitution(phi_of_psi_theta):
     return {sy.x: -sy.e * sp.cos(theta_sol), sy.y: -sy.e * sp.sin(theta_sol)}
 
 
+@lru_cache(maxsize=None)   # models are frozen: the obligations and both polar laws share one derivation
 def polar_kinematics(model, phi_of_psi_theta=sy.psi - sy.theta):
     """(e_dot, phi_dot) in (e, phi, u, v, r), derived by the chain rule along Eq. (1).
 
@@ -38,7 +41,7 @@ def polar_kinematics(model, phi_of_psi_theta=sy.psi - sy.theta):
         # psi drops out for the true model; under a perturbed model it stays, and the
         # comparison with Eq. (5) then fails, as it should
         out.append(canonical(expr.subs(sub)))
-    return sp.Matrix(out)
+    return sp.ImmutableMatrix(out)   # cached: callers must not mutate it
 
 
 def eq4_phi_relation():
