@@ -13,24 +13,8 @@
 
 #define BENCH_CPU_CLOCK CLOCK_THREAD_CPUTIME_ID
 #include "timing.h"
+#include "tau_loops.h"
 BENCH_CPU_GETTER(bench_last_cpu)
-
-/* n evaluations of fn over the states xi (n rows of 5); acc gets the sum of the forces, nerr the
- * number of non-zero codes. */
-#define TAU_LOOP(fn)                                                     \
-  do {                                                                   \
-    double tau[3], a0 = 0, a1 = 0, a2 = 0, t0[2], wall;                  \
-    long i, bad = 0;                                                     \
-    BENCH_START(t0);                                                     \
-    for (i = 0; i < n; ++i) {                                            \
-      if (fn(xi + 5 * i, p, k, tau)) { ++bad; continue; }                \
-      a0 += tau[0]; a1 += tau[1]; a2 += tau[2];                          \
-    }                                                                    \
-    wall = BENCH_STOP(t0);                                               \
-    acc[0] = a0; acc[1] = a1; acc[2] = a2;                               \
-    *nerr = bad;                                                         \
-    return wall;                                                         \
-  } while (0)
 
 /* ... through auvpolar_tau_paper, the public API with its input checks */
 double bench_tau_api(long n, const double *xi, const double *p, const double *k, double acc[3], long *nerr) {
@@ -45,20 +29,7 @@ double bench_tau_proto(long n, const double *xi, const double *p, const double *
 
 /* The same over the CasADi kernel auvk_tau_paper alone (no checks): the arithmetic's share. */
 double bench_tau_kernel(long n, const double *xi, const double *p, const double *k, double acc[3]) {
-  double tau[3], a0 = 0, a1 = 0, a2 = 0, t0[2], wall;
-  const double *arg[3];
-  double *res[1];
-  long i;
-  arg[1] = p; arg[2] = k; res[0] = tau;
-  BENCH_START(t0);
-  for (i = 0; i < n; ++i) {
-    arg[0] = xi + 5 * i;
-    auvk_tau_paper(arg, res, 0, 0, 0);
-    a0 += tau[0]; a1 += tau[1]; a2 += tau[2];
-  }
-  wall = BENCH_STOP(t0);
-  acc[0] = a0; acc[1] = a1; acc[2] = a2;
-  return wall;
+  TAU_KERNEL_LOOP();
 }
 
 /* n chained RK4 steps of the paper law through the kernel alone (s is updated in place). */

@@ -6,6 +6,7 @@
 #include "fastmath.h"
 #define BENCH_CPU_CLOCK CLOCK_THREAD_CPUTIME_ID
 #include "timing.h"
+#include "tau_loops.h"
 
 #ifndef FM_LIBM            /* -DFM_LIBM: keep libm's, to measure another change alone */
 #define sin am_sin
@@ -65,42 +66,14 @@ double bench_fm_simulate(int law, const double s0[6], const double p[6], const d
 #include "fastpath.h"
 FASTPATH_TAU(fm_proto_tau_paper, auvk_tau_paper, fm_tau_paper)
 
-#define FM_TAU_LOOP(fn)                                                  \
-  do {                                                                   \
-    double tau[3], a0 = 0, a1 = 0, a2 = 0, t0[2], wall;                  \
-    long i, bad = 0;                                                     \
-    BENCH_START(t0);                                                     \
-    for (i = 0; i < n; ++i) {                                            \
-      if (fn(xi + 5 * i, p, k, tau)) { ++bad; continue; }                \
-      a0 += tau[0]; a1 += tau[1]; a2 += tau[2];                          \
-    }                                                                    \
-    wall = BENCH_STOP(t0);                                               \
-    acc[0] = a0; acc[1] = a1; acc[2] = a2;                               \
-    *nerr = bad;                                                         \
-    return wall;                                                         \
-  } while (0)
-
 double bench_fm_tau_api(long n, const double *xi, const double *p, const double *k, double acc[3], long *nerr) {
-  FM_TAU_LOOP(fm_tau_paper);
+  TAU_LOOP(fm_tau_paper);
 }
 
 double bench_fm_tau_proto(long n, const double *xi, const double *p, const double *k, double acc[3], long *nerr) {
-  FM_TAU_LOOP(fm_proto_tau_paper);
+  TAU_LOOP(fm_proto_tau_paper);
 }
 
 double bench_fm_tau_kernel(long n, const double *xi, const double *p, const double *k, double acc[3]) {
-  double tau[3], a0 = 0, a1 = 0, a2 = 0, t0[2], wall;
-  const double *arg[3];
-  double *res[1];
-  long i;
-  arg[1] = p; arg[2] = k; res[0] = tau;
-  BENCH_START(t0);
-  for (i = 0; i < n; ++i) {
-    arg[0] = xi + 5 * i;
-    auvk_tau_paper(arg, res, 0, 0, 0);
-    a0 += tau[0]; a1 += tau[1]; a2 += tau[2];
-  }
-  wall = BENCH_STOP(t0);
-  acc[0] = a0; acc[1] = a1; acc[2] = a2;
-  return wall;
+  TAU_KERNEL_LOOP();
 }
