@@ -66,3 +66,21 @@ def test_polynomial_bound_holds_and_is_tight(kind, bound):
     sampled = _sampled(kind)
     assert sampled <= proved <= 3 * sampled, (kind, sampled, proved)
     assert proved < 2 ** -56   # what the ulp budget of issue 10 leaves the polynomial
+
+
+def test_the_c_kernels_meet_the_proved_bound_where_no_reduction_rounds():
+    """|x| <= pi/4: am_reduce's k is 0 and y = x exactly, so the C's error against mpmath must stay
+    within the polynomial plus evaluation bounds (relative, in u)."""
+    from bench import clibs
+    fm = clibs.fastmath()
+    rng = np.random.default_rng(10)
+    x = np.concatenate([rng.uniform(2 ** -26, np.pi / 4, 6000), 2.0 ** rng.uniform(-26, -1, 2000),
+                        np.nextafter(np.pi / 4, 0) - np.arange(200) * 2 ** -53])
+    x = np.concatenate([x, -x])
+    out = np.empty_like(x)
+    mp.mp.dps = 30
+    for which, fn, bound in ((0, mp.sin, proof.sin_poly_error() / proof.U + proof.sin_eval_error()),
+                             (1, mp.cos, proof.cos_poly_error() / proof.U + proof.cos_eval_error())):
+        fm.bench_fm_eval(which, 1, len(x), clibs.ptr(x), clibs.ptr(x), clibs.ptr(out))
+        worst = max(abs(mp.mpf(float(o)) - fn(mp.mpf(float(v)))) / abs(fn(mp.mpf(float(v)))) for o, v in zip(out, x))
+        assert float(worst) * 2 ** 53 <= float(bound), (which, float(worst) * 2 ** 53, float(bound))

@@ -13,8 +13,10 @@ Proved here:
   its exact Taylor expansion at each piece's midpoint (a polynomial's expansion is finite: no
   remainder). Relative to the result: |y|/|sin y| <= 1/(1 - Y^2/6) and cos y >= 1 - Y^2/2.
 
-Not proved (so the inline maths stay a proposal): the floating-point evaluation error of the
-Horner schemes, the rounding of am_reduce's two last subtractions (about 2u relative, which with the
+- `sin_eval_error` / `cos_eval_error`: the rounding errors of the two kernels for an exact double y
+  on 2^-26 <= |y| <= Y, a priori, monomial by monomial with Higham's gamma_n (exact rationals).
+
+Not proved (so the inline maths stay a proposal): the rounding of am_reduce's two last subtractions (about 2u relative, which with the
 final rounding leaves no room under 3 ulp: the reduction needs a double-double tail as fdlibm's
 __kernel_sin(x, y, iy) takes), the lower bound of |x - k pi/2| over the doubles of each binade
 (continued fractions of 2^e/pi) that turns the pi/2 tail's absolute error into ulps, the round-to-
@@ -103,12 +105,48 @@ def cos_poly_error(pieces=64, path=HEADER):
     return (_sup(coeffs, z_max, pieces) + tail) / (1 - z_max / 2)
 
 
+def gamma(n):
+    """Higham's gamma_n = n u / (1 - n u): |prod of n factors (1 + d_i)^(+-1) - 1| <= gamma_n."""
+    return n * U / (1 - n * U)
+
+
+def sin_eval_error():
+    """An a-priori bound, relative to |sin y| in units of u, of am_sin_poly's rounding errors (with the
+    polynomial's error only in the last rounding's second-order term) for
+    an exact double y with 2^-26 <= |y| <= Y_MAX (no underflow there). The scheme
+    y + ((y z) (S1 + z r)), z = fl(y^2), r = Horner(S2..S6): the monomial S_i y^(2i+1) of the sum T
+    carries at most 2 (z, y z) + (i - 1) (z's powers) + 2 (i - 1) (Horner) + 2 (S1 + z r, the product)
+    roundings, so |T_hat - T| <= sum gamma_(n_i) |S_i| Y^(2i+1) / |y| per |y|; the last add rounds once.
+    The bound is at its largest at |y| = Y_MAX (each term grows with z), divided by sin y / y >= 1 - Y^2/6."""
+    c = constants()
+    z = Y_MAX ** 2
+    t = sum(gamma(2 + (i - 1) + 2 * (i - 1) + 2) * abs(c[f"S{i}"]) * z ** i for i in range(1, 7))
+    # |fl(v) - sin y| <= |fl(v) - v| + |T_hat - T| + |poly - sin y|, v = y + T_hat, |fl(v) - v| <= u |v|
+    t_rel, pe = t / (1 - z / 6), sin_poly_error()
+    return (t_rel + U * (1 + t_rel + pe)) / U
+
+
+def cos_eval_error():
+    """The same for am_cos_poly, relative to cos y: hz = z/2 (exact), w = fl(1 - hz), e = (1 - w) - hz
+    exact (Sterbenz, then the representable rounding error), z r with the C_i monomials carrying
+    1 (z) + i (powers of z) + 2 i (Horner and z r) roundings, fl(e + z r) one more (relative to
+    |e| + |z r| <= u + Y^4 max), fl(w + .) the last; z = fl(y^2) puts u y^2 / 2 into hz."""
+    c = constants()
+    z = Y_MAX ** 2
+    zr = sum(gamma(1 + i + 2 * i + 1) * abs(c[f"C{i}"]) * z ** (i + 1) for i in range(1, 7))
+    zr_abs = sum(abs(c[f"C{i}"]) * z ** (i + 1) for i in range(1, 7)) * (1 + gamma(20))
+    rel, pe = (zr + U * (U + zr_abs) + U * z / 2) / (1 - z / 2), cos_poly_error()
+    return (rel + U * (1 + rel + pe)) / U
+
+
 def main():
     parts = reduction_products_exact()
     print("k * C exact for |k| < 2^20:", ", ".join(f"{n} has {b} significant bits" for n, b in parts.items()))
     for name, fn in (("sin", sin_poly_error), ("cos", cos_poly_error)):
         b = fn()
         print(f"{name}: polynomial error <= {float(b):.3e} relative = {float(b / U):.4f} u on |y| <= {float(Y_MAX)}")
+    for name, fn in (("sin", sin_eval_error), ("cos", cos_eval_error)):
+        print(f"{name}: evaluation error (exact y) <= {float(fn()):.4f} u relative")
 
 
 if __name__ == "__main__":
