@@ -239,7 +239,10 @@ def registry(spec):
         "row": 1 + len(model.states), "n_k_max": n_k_max, "n_in_max": n_in_max,
         "states": states, "parameters": [d.name for d in model.parameters], "param_checks": param_checks,
         "polar": polar, "laws": laws, "functions": sorted(exported),
-        "headers": [f"{stem}.h", f"{stem}_private.h", f"{stem}_kernels.h"] + (truth["headers"] if truth else []),
+        "headers": [f"{stem}.h", f"{stem}_private.h", f"{stem}_kernels.h"] + (truth["headers"] if truth else [])
+        + [f"{stem}_fastmath.h"],
+        # issue 10: the inline sin and cos every kernels file includes (derivations/fastmath.py)
+        "fastmath_header": f"{stem}_fastmath.h",
         "truth": truth,
         "methods": methods, "sim_options": fields(SIM_OPTIONS), "sim_result": fields(SIM_RESULT),
     }

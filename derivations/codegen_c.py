@@ -2,6 +2,7 @@
 code generator, the plain API around them rendered from the Jinja templates of
 derivations/templates/ fed by derivations.c_api.registry (the template holds the layout, the
 spec the names, as SymForce renders its C++)."""
+import math
 import os
 from pathlib import Path
 import tempfile
@@ -14,7 +15,7 @@ from .casadi_functions import op_count
 from .report import BANNER, GENERATOR
 from .section4 import read_defaults
 from .soa_c import soa_kernel
-from . import tableaus
+from . import fastmath, tableaus
 
 TEMPLATES = Path(__file__).parent / "templates"
 
@@ -68,6 +69,7 @@ def _kernels(reg, by_name, name=None, kernel_functions=None):
     name = name or reg["stem"] + "_kernels"   # CasADi prefixes its non-static helpers with it
     cg = ca.CodeGenerator(name, {"with_header": True, "verbose": False})
     cg.add_include(reg["private_header"], True)
+    cg.add_include(reg["fastmath_header"], True)   # inline sin and cos (issue 10), proved in fastmath.py
     lines = []
     for fn_name, cname in kernel_functions or _kernel_functions(reg):
         fn = _dense(by_name[fn_name].function(), cname)
@@ -122,6 +124,13 @@ def _example(spec, ctx, reg):
     return {"p": p, "s0": s0, "k": k, "inputs": inputs, "k_ptrs": k_ptrs, "in_ptrs": in_ptrs}
 
 
+def _fastmath():
+    """What fastmath.h.j2 prints: the constants and the proved bound (prove() raises if it fails)."""
+    b = fastmath.prove()
+    return {"c": fastmath.c_literals(), "ulp": f"{math.ceil(float(b['ulp_bound']) * 100) / 100:.2f}",
+            "x_max": fastmath.X_MAX, "part_bits": fastmath.PART_BITS, "k_bits": fastmath.K_BITS}
+
+
 def c_files(spec, ctx, fn_specs, reg):
     """{path: text} of the C library: header, private header, kernels, API, batch, example, Makefile."""
     by_name = {f.name: f for f in fn_specs}
@@ -136,7 +145,7 @@ def c_files(spec, ctx, fn_specs, reg):
               "spec_name": spec.name, "spec_file": Path(spec.path).name if spec.path else spec.name,
               "model_source": spec.model.source or spec.model.name,
               "forces": [d.name for d in spec.model.forces], "scale": scale, "kernels": soa,
-              "example": _example(spec, ctx, reg),
+              "example": _example(spec, ctx, reg), "fm": _fastmath(),
               "t": {name.lower(): _tableau_literals(getattr(tableaus, name))
                     for name in ("DOPRI5", "DOP853", "RODAS4", "CONTROLLER")}}
 
@@ -158,6 +167,7 @@ def c_files(spec, ctx, fn_specs, reg):
         f"c/{stem}_kernels.h": kernels_h,
         f"c/{reg['header']}": render("api.h.j2"),
         f"c/{reg['private_header']}": render("private.h.j2"),
+        f"c/{reg['fastmath_header']}": render("fastmath.h.j2"),
         f"c/{reg['sources'][0]}": render("api.c.j2"),
         f"c/{reg['batch_source']}": render("batch.c.j2"),
         f"c/{reg['adaptive_source']}": render("adaptive.c.j2"),

@@ -31,6 +31,7 @@ extern "C" {
 
 #include <math.h>
 #include "auvpolar_private.h"
+#include "auvpolar_fastmath.h"
 
 #ifndef casadi_real
 #define casadi_real double

@@ -31,6 +31,7 @@ extern "C" {
 
 #include <math.h>
 #include "bluerov2_private.h"
+#include "bluerov2_fastmath.h"
 
 #ifndef casadi_real
 #define casadi_real double

@@ -1,0 +1,279 @@
+"""Inline sin and cos for the generated kernels (issue 10), and their proof: within 3 ulp of the true
+value for every double x with 2^-26 <= |x| <= X_MAX, so within 4 ulp of glibc, whose sin and cos on
+x86_64 are within 1 ulp (glibc manual, "Known Maximum Errors in Math Functions"). Outside that
+range (and for NaN, Inf) the C calls libm. The constants are written once, here; the template
+fastmath.h.j2 prints them and `make derive` runs `prove()` (a failed bound stops the derivation).
+
+The C (fastmath.h.j2): k = nearest(x 2/pi) (the 1.5 2^52 trick), t = x - k P1, (y, e) = TwoSum(t,
+-k P2), y_tail = e - k P3; then fdlibm's kernels (Sun Microsystems 1993, their published minimax
+coefficients) on y with the tail's first-order terms: sin(y + yl) ~ y + (T + (yl - z/2 yl)),
+cos(y + yl) ~ w + (((1 - w) - z/2) + (z r - y yl)).
+
+The proof, in exact rational arithmetic (u = 2^-53, round to nearest, no underflow in the range):
+1. k: fl(x c) is within |x| |c - 2/pi| + u |x c| of x 2/pi, the trick rounds it to an integer, so
+   |x 2/pi - k| <= 1/2 + delta and |k| <= K_MAX < 2^K_BITS; the reduced |r| = |x - k pi/2| <= Y_MAX.
+2. P1, P2 are pi/2 truncated to PART_BITS significant bits, so k P1 and k P2 are exact (PART_BITS +
+   K_BITS <= 53); t = x - k P1 is exact: for |x| < 1/2, k = 0; else x is a multiple of 2^-53, k P1
+   of 2^-(PART_BITS-1), and |t| < 1, so t is a multiple of 2^-53 below 1 (53 bits). TwoSum is exact
+   (Knuth, TAOCP 2, 4.2.2 Thm B). So r = y + e - k P3 - k T3 with T3 = pi/2 - P1 - P2 - P3, and
+   y + yl is within E_abs = |k| |T3| + u |k P3| + u (u |y| + (1 + u) |k P3|) of r.
+3. The least |r| for k != 0: for each binade 2^b <= |x| < 2^(b+1), x = m 2^(b-52) with m < 2^53,
+   |x - k pi/2| = pi/2 |m alpha - k|, alpha = 2^(b-51)/pi, and |m alpha - k| >= |q alpha - p| for the
+   last convergent p/q of alpha with q < 2^53 (best approximation). The continued fraction is
+   taken from rational bounds of pi (mpmath at 700 bits, +-2^-690), only its terms common to both.
+4. The polynomials' approximation error: fastmath-free series arithmetic on exact rationals (see
+   poly_error); the kernels' rounding errors: Higham's gamma_n per monomial.
+"""
+from fractions import Fraction
+from functools import lru_cache
+from math import factorial
+
+import mpmath
+
+U = Fraction(1, 2 ** 53)
+K_BITS = 10                       # |k| < 2^K_BITS: what the exact products k P1, k P2 allow
+PART_BITS = 53 - K_BITS           # significant bits of P1 and P2
+X_MAX = 1024                      # the inline range's end, rad (|k| <= 652 there)
+TINY = Fraction(1, 2 ** 26)       # below it libm (sin x = x there; keeps -0 and subnormals exact)
+Y_MAX = Fraction(7854, 10000)     # above pi/4 + the rounding of k: the reduced interval's end
+SERIES_TERMS = 16                 # terms of the sin/cos series kept exactly; the rest is the tail
+ULP_BUDGET = 3                    # against the true value: glibc's own 1 ulp makes it 4 against glibc
+GLIBC_ULP = 1
+
+# fdlibm's __kernel_sin / __kernel_cos coefficients (k_sin.c, k_cos.c), as printed there
+SIN_COEFFS = ("-1.66666666666666324348e-01", "8.33333333332248946124e-03", "-1.98412698298579493134e-04",
+              "2.75573137070700676789e-06", "-2.50507602534068634195e-08", "1.58969099521155010221e-10")
+COS_COEFFS = ("4.16666666666666019037e-02", "-1.38888888888741095749e-03", "2.48015872894767294178e-05",
+              "-2.75573143513906633035e-07", "2.08757232129817482790e-09", "-1.13596475577881948265e-11")
+
+
+def _pi_bounds():
+    with mpmath.workprec(700):
+        man, exp = mpmath.mpf(mpmath.pi).man_exp
+    mid = Fraction(man) * Fraction(2) ** exp
+    eps = Fraction(1, 2 ** 690)
+    return mid - eps, mid + eps
+
+
+PI_LO, PI_HI = _pi_bounds()
+
+
+def _double(q):
+    """The double nearest the rational q, exactly (as a Fraction) and as a float."""
+    f = float(q)               # correctly rounded for a Fraction
+    return Fraction(f), f
+
+
+def _truncate(q, bits):
+    """q > 0 truncated to `bits` significant bits."""
+    e = q.numerator.bit_length() - q.denominator.bit_length()
+    while Fraction(2) ** e > q:
+        e -= 1
+    while Fraction(2) ** (e + 1) <= q:
+        e += 1
+    scale = Fraction(2) ** (bits - 1 - e)
+    return Fraction((q * scale).numerator // (q * scale).denominator) / scale
+
+
+def constants():
+    """The C's constants as exact values: {name: Fraction}, each a double."""
+    half_pi = PI_LO / 2     # within 2^-690 of pi/2: the parts are the same for both bounds
+    p1 = _truncate(half_pi, PART_BITS)
+    p2 = _truncate(half_pi - p1, PART_BITS)
+    p3, _ = _double(half_pi - p1 - p2)
+    c, _ = _double(2 / PI_LO)
+    assert (p1, p2, p3) == (_truncate(PI_HI / 2, PART_BITS), _truncate(PI_HI / 2 - p1, PART_BITS),
+                            _double(PI_HI / 2 - p1 - p2)[0]), "pi's bounds too wide for the parts"
+    out = {"INVPIO2": c, "PIO2_1": p1, "PIO2_2": p2, "PIO2_3": p3}
+    out.update({f"S{i + 1}": Fraction(float(v)) for i, v in enumerate(SIN_COEFFS)})
+    out.update({f"C{i + 1}": Fraction(float(v)) for i, v in enumerate(COS_COEFFS)})
+    return out
+
+
+def c_literals():
+    """{name: C literal} for the template: repr of each double, which reads back exactly."""
+    lits = {n: repr(float(v)) for n, v in constants().items()}
+    lits.update(X_MAX=repr(float(X_MAX)), TINY=repr(float(TINY)), BIG=repr(float(3 * 2 ** 51)))
+    return lits
+
+
+def significant_bits(q):
+    num = abs(q.numerator)
+    assert q.denominator & (q.denominator - 1) == 0, "a double is dyadic"
+    return num.bit_length() - (num & -num).bit_length() + 1
+
+
+def gamma(n):
+    """Higham's gamma_n = n u / (1 - n u)."""
+    return n * U / (1 - n * U)
+
+
+# -- 1, 2: the reduction -------------------------------------------------------------------
+def k_bound():
+    """(delta, K_MAX): |x 2/pi - fl(x c)| <= delta on |x| <= X_MAX, and the largest |k|."""
+    c = constants()["INVPIO2"]
+    delta = X_MAX * abs(c - 2 / PI_LO) + X_MAX * abs(c - 2 / PI_HI) + U * X_MAX * c
+    k_max = int(X_MAX * 2 / PI_LO + Fraction(1, 2) + delta)
+    return delta, k_max
+
+
+def reduction_facts():
+    """The facts of step 2, each checked exactly; returns what the bounds below use."""
+    c = constants()
+    delta, k_max = k_bound()
+    assert k_max < 2 ** K_BITS
+    bits = {n: significant_bits(c[n]) for n in ("PIO2_1", "PIO2_2")}
+    assert all(b + K_BITS <= 53 for b in bits.values()), bits
+    # the reduced argument: |r| <= (1/2 + delta) pi/2 < Y_MAX
+    r_max = (Fraction(1, 2) + delta) * PI_HI / 2
+    assert r_max < Y_MAX
+    # t = x - k P1 exact for |x| >= 1/2: k P1 is a multiple of P1's last bit >= 2^-53 and |t| < 1
+    assert Fraction(1, c["PIO2_1"].denominator) >= Fraction(1, 2 ** 53)   # P1's last bit
+    assert r_max + k_max * (PI_HI / 2 - c["PIO2_1"]) < 1                  # |t| < 1
+    # |x| < 1/2 gives k = 0: fl(x c) < 1/2 there
+    assert Fraction(1, 2) * c["INVPIO2"] * (1 + U) < Fraction(1, 2)
+    t3 = max(abs(PI_LO / 2 - c["PIO2_1"] - c["PIO2_2"] - c["PIO2_3"]),
+             abs(PI_HI / 2 - c["PIO2_1"] - c["PIO2_2"] - c["PIO2_3"]))
+    return {"k_max": k_max, "delta": delta, "r_max": r_max, "t3": t3, "p3": c["PIO2_3"], "bits": bits}
+
+
+def _cf_common(lo, hi, nmax=400):
+    terms = []
+    for _ in range(nmax):
+        a, b = lo.numerator // lo.denominator, hi.numerator // hi.denominator
+        if a != b:
+            break
+        terms.append(a)
+        lo, hi = lo - a, hi - a
+        if lo == 0 or hi == 0:
+            break
+        lo, hi = 1 / hi, 1 / lo
+    return terms
+
+
+def least_reduced(b):
+    """A lower bound of |x - k pi/2| over the doubles 2^b <= |x| < 2^(b+1) and every integer k
+    (k = 0 included, which only makes it smaller)."""
+    s = Fraction(2) ** (b - 51)
+    terms = _cf_common(s / PI_HI, s / PI_LO)
+    p0, q0, p1, q1 = 1, 0, terms[0], 1
+    for a in terms[1:]:
+        p2, q2 = a * p1 + p0, a * q1 + q0
+        if q2 >= 2 ** 53:
+            break
+        p0, q0, p1, q1 = p1, q1, p2, q2
+    else:
+        raise AssertionError(f"binade {b}: the continued fraction of 2^(b-51)/pi ran out of common terms")
+    return PI_LO / 2 * min(abs(q1 * s / PI_HI - p1), abs(q1 * s / PI_LO - p1))
+
+
+def r_min():
+    """The least |r| when k != 0: such x have |x| >= pi/4 - ..., so binades from 2^-1 to X_MAX."""
+    return min(least_reduced(b) for b in range(-1, X_MAX.bit_length()))
+
+
+# -- 4: the kernels --------------------------------------------------------------------------
+def _taylor_bound(coeffs, lo, hi):
+    """An upper bound of |sum coeffs[i] z^i| on [lo, hi]: its exact expansion at the midpoint."""
+    m, r = (lo + hi) / 2, (hi - lo) / 2
+    n = len(coeffs)
+    total = Fraction(0)
+    for j in range(n):
+        dj = sum(Fraction(factorial(i) // (factorial(j) * factorial(i - j))) * coeffs[i] * m ** (i - j)
+                 for i in range(j, n))
+        total += abs(dj) * r ** j
+    return total
+
+
+def _sup(coeffs, pieces=64):
+    z_max = Y_MAX ** 2
+    return max(_taylor_bound(coeffs, z_max * i / pieces, z_max * (i + 1) / pieces) for i in range(pieces))
+
+
+def poly_error():
+    """(sin, cos): bounds of |poly - f| / |f| on |y| <= Y_MAX. With z = y^2, poly(y)/y - sin(y)/y and
+    poly_c(y) - cos(y) are series in z: exact coefficients up to z^15, then an alternating tail with
+    decreasing terms (z < 1) bounded by its first term; |y|/|sin y| <= 1/(1 - z/6), cos y >= 1 - z/2."""
+    c = constants()
+    z = Y_MAX ** 2
+    s = [Fraction(0)] + [(c[f"S{i}"] if i <= 6 else 0) - Fraction((-1) ** i, factorial(2 * i + 1))
+                         for i in range(1, SERIES_TERMS)]
+    sin_err = (_sup(s) + z ** SERIES_TERMS / factorial(2 * SERIES_TERMS + 1)) / (1 - z / 6)
+    co = [Fraction(0), Fraction(0)] + [(c[f"C{i}"] if i <= 6 else 0) - Fraction((-1) ** (i + 1), factorial(2 * i + 2))
+                                       for i in range(1, SERIES_TERMS - 1)]
+    cos_err = (_sup(co) + z ** SERIES_TERMS / factorial(2 * SERIES_TERMS)) / (1 - z / 2)
+    return sin_err, cos_err
+
+
+def _worst(monomials, lo, hi):
+    """An upper bound of sum c |y|^p over lo <= |y| <= hi (each term is monotone in |y|)."""
+    return sum(max(c * lo ** p, c * hi ** p) for c, p in monomials)
+
+
+@lru_cache(maxsize=1)
+def prove():
+    """The bounds, in ulp of the true result (a relative error of n u is at most n ulp), each an
+    exact rational; raises if one exceeds the budget. The tail: |yl| <= a |y| + B."""
+    red = reduction_facts()
+    c = constants()
+    z, k, rmin, Y = Y_MAX ** 2, red["k_max"], r_min(), Y_MAX
+    kp3, kt3 = k * red["p3"], k * red["t3"]
+    a, B = (1 + U) * U, (1 + U) ** 2 * kp3              # yl = fl(e - fl(k P3)), |e| <= u |y|
+    # y + e - k P3 - k T3 = r, so |y| >= (|r| - |k| (|P3| + |T3|)) / (1 + u) >= y_min when k != 0
+    y_min = (rmin - kp3 - kt3) / (1 + U)
+    e_abs = lambda y: kt3 + U * kp3 + U * (U * y + (1 + U) * kp3)      # |y + yl - r|
+    pe_sin, pe_cos = poly_error()
+    S = [abs(c[f"S{i}"]) for i in range(1, 7)]
+    C = [abs(c[f"C{i}"]) for i in range(1, 7)]
+    # sin(y + yl) ~ y + (T + (yl - hz yl)); terms relative to |y|, y_min <= |y| <= Y (k = 0: |y| >= TINY
+    # and B = 0, which the same bound covers: every term in B only grows it)
+    lo = min(y_min, TINY)
+    sin_terms = (
+        [(gamma(4 + 3 * i) * S[i], 2 * i + 2) for i in range(6)]                     # T's roundings
+        + [(U * a, 0), (U * B, -1), (gamma(3) * a / 2, 2), (gamma(3) * B / 2, 1)]     # yl - hz yl
+        + [(a / 24, 4), (B / 24, 3)]                                                  # yl (cos y - 1 + z/2)
+        + [(a * a / 2, 1), (a * B, 0), (B * B / 2, -1)]                               # yl^2 / 2
+        + [(U * (1 + gamma(20)) * S[i], 2 * i + 2) for i in range(6)]                # fl(T + V)
+        + [(U * (1 + gamma(3)) * a, 0), (U * (1 + gamma(3)) * B, -1),
+           (U * (1 + gamma(3)) * a / 2, 2), (U * (1 + gamma(3)) * B / 2, 1)])
+    lead = 1 / ((1 - a - B / lo) * (1 - z / 6))          # |y| / |sin(y + yl)|
+    sin_kernel = lead * (_worst(sin_terms, lo, Y) + pe_sin)
+    # |sin rho - sin r| / |sin r| for k != 0: e_abs(y) / |r| with |y| <= (|r| + |k| (|P3| + |T3|)) / (1 - u)
+    sin_red = ((e_abs(0) / rmin + U * U * (1 + (kp3 + kt3) / rmin) / (1 - U))) / (1 - z / 6)
+    sin_total = (sin_kernel + U * (1 + sin_kernel)) * (1 + sin_red) + sin_red
+    # cos(y + yl) ~ w + (((1 - w) - hz) + (z r - y yl)); absolute terms, largest at |y| = Y
+    yl_max = a * Y + B
+    zr = sum(gamma(2 + 3 * (i + 1)) * C[i] * z ** (i + 2) for i in range(6))
+    zr_abs = sum(C[i] * z ** (i + 2) for i in range(6)) * (1 + gamma(20))
+    y_yl = Y * yl_max * (1 + U)
+    cos_abs = (U * z / 2 + zr + U * y_yl + yl_max * Y ** 3 / 6 + yl_max ** 2 / 2
+               + U * (zr_abs + y_yl) + U * (U + zr_abs + y_yl))
+    cos_floor = 1 - z / 2                                 # cos(y + yl) >= cos(Y)
+    cos_kernel = cos_abs / cos_floor + pe_cos * (1 + yl_max / cos_floor)
+    cos_red = e_abs(Y) / cos_floor
+    cos_total = (cos_kernel + U * (1 + cos_kernel)) * (1 + cos_red) + cos_red
+    # odd quadrants: sin is +-cos and cos is -+sin, so each function's bound is the worse of the two
+    worst = max(sin_total, cos_total) / U
+    if worst > ULP_BUDGET:
+        raise AssertionError(f"inline sin/cos: proved only {float(worst):.3f} ulp, budget {ULP_BUDGET}")
+    return {"ulp_sin_kernel": sin_total / U, "ulp_cos_kernel": cos_total / U, "ulp_bound": worst,
+            "k_max": k, "r_min": rmin, "reduction_relative": sin_red, "poly_sin": pe_sin, "poly_cos": pe_cos,
+            "part_bits": red["bits"], "y_max": Y_MAX, "x_max": X_MAX, "tiny": TINY}
+
+
+def proof_markdown(b):
+    """PROOFS.md's section on the inline maths, with the bounds proved."""
+    f = float
+    return "\n".join([
+        "", "## Inline sin and cos (issue 10): **holds**", "",
+        f"For every double x with 2^-26 <= |x| <= {X_MAX} the inline sin and cos of the kernels "
+        f"({'`'}fastmath.h{'`'}, derivations/fastmath.py) are within **{f(b['ulp_bound']):.3f} ulp** of the true value "
+        f"(sin kernel {f(b['ulp_sin_kernel']):.3f}, cos kernel {f(b['ulp_cos_kernel']):.3f}), so within "
+        f"{f(b['ulp_bound']) + GLIBC_ULP:.3f} ulp of glibc (documented within {GLIBC_ULP} ulp on x86_64); libm outside "
+        "that range and for NaN and Inf. Proved in exact rationals at every `make derive`:", "",
+        f"- k = nearest(x 2/pi): |k| <= {b['k_max']} < 2^{K_BITS}; P1, P2 have {b['part_bits']['PIO2_1']}, "
+        f"{b['part_bits']['PIO2_2']} significant bits, so k P1 and k P2 are exact; |r| <= {f(Y_MAX)};",
+        f"- least |x - k pi/2| over the doubles up to {X_MAX} (continued fractions): {f(b['r_min']):.4e}; "
+        f"the reduction's relative error there {f(b['reduction_relative']):.3e};",
+        f"- polynomial error on |y| <= {f(Y_MAX)}: sin {f(b['poly_sin']):.3e}, cos {f(b['poly_cos']):.3e} (relative);",
+        "- the kernels' rounding errors: Higham's gamma_n per monomial.", ""])
