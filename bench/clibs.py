@@ -2,6 +2,7 @@
 
 - `harness()`: the generated C with the library's strict flags (-O2, what the runtime loads) plus
   bench/c/harness.c (timing loops over the public call and the bare kernel, the clock);
+  `harness(libm=True)` the same with libm's sin and cos in the kernels, as CasADi generates them;
 - `fastmath()`: the same plus the proposal bench/proposals/variant_fastmath.c (the kernels again,
   with the inline sin, cos, atan2 of bench/proposals/fastmath.h).
 """
@@ -36,17 +37,21 @@ def _sig(d, name, restype, *argtypes):
 _libs = {}
 
 
-def harness():
-    if "harness" not in _libs:
-        path = clib.build(flags=tuple(clib.STRICT) + ("-I", str(HERE / "c"), _headers_key()),
+def harness(libm=False):
+    """libm: the library built with -D<PREFIX>LIBM_MATHS, its kernels calling libm's sin and cos as
+    CasADi writes them (the default build inlines the proven ones, derivations/fastmath.py)."""
+    key = "harness_libm" if libm else "harness"
+    if key not in _libs:
+        flags = ("-DAUVPOLAR_LIBM_MATHS",) if libm else ()
+        path = clib.build(flags=tuple(clib.STRICT) + flags + ("-I", str(HERE / "c"), _headers_key()),
                           extra_sources=[HERE / "c" / "harness.c"])
         d = ctypes.CDLL(str(path))
         _sig(d, "bench_last_cpu", D)
         _sig(d, "bench_tau_api", D, L, PD, PD, PD, PD, PL)
         _sig(d, "bench_tau_kernel", D, L, PD, PD, PD, PD)
         _sig(d, "bench_clock", D, L, PL)
-        _libs["harness"] = d
-    return _libs["harness"]
+        _libs[key] = d
+    return _libs[key]
 
 
 def fastmath():

@@ -2,7 +2,9 @@
 
 Each C row is one C loop over n varied states, summing the forces so nothing is hoisted; the
 time per evaluation is the loop's thread CPU time over n. The bare kernel is CasADi's own
-generated code (auvpolar_k_tau_paper): the public call adds the input checks and the output test.
+generated code (auvpolar_k_tau_paper with libm's sin and cos, the build -DAUVPOLAR_LIBM_MATHS);
+the public call adds the input checks and the output test to the same kernel with the proven
+inline sin and cos (derivations/fastmath.py), which is timed alone too.
 """
 import ctypes
 import math
@@ -31,16 +33,20 @@ def states(n, seed=7):
 def measure(cfg, p, k):
     import auvpolar.generated as g
 
-    h, fm = clibs.harness(), clibs.fastmath()
+    h, hl, fm = clibs.harness(), clibs.harness(libm=True), clibs.fastmath()
     n = cfg["n_eval"]
     xi = states(n)
     loops = {
         "c_api": (_loop(h.bench_tau_api, h.bench_last_cpu, n, xi, p, k, True),
-                  "`auvpolar_tau_paper`, the public call: checks (fast path) + kernel"),
-        "c_kernel": (_loop(h.bench_tau_kernel, h.bench_last_cpu, n, xi, p, k, False),
-                     "`auvpolar_k_tau_paper`, CasADi's generated kernel alone (no checks)"),
+                  "`auvpolar_tau_paper`, the public call: checks (fast path) + its kernel with the proven inline sin/cos"),
+        "c_api_kernel": (_loop(h.bench_tau_kernel, h.bench_last_cpu, n, xi, p, k, False),
+                         "the public call's own kernel alone: `auvpolar_k_tau_paper` with the inline sin/cos"),
+        "c_kernel": (_loop(hl.bench_tau_kernel, hl.bench_last_cpu, n, xi, p, k, False),
+                     "`auvpolar_k_tau_paper` as CasADi generates it (libm's sin/cos), alone (no checks)"),
+        "c_api_libm": (_loop(hl.bench_tau_api, hl.bench_last_cpu, n, xi, p, k, True),
+                       "the public call built with -DAUVPOLAR_LIBM_MATHS (libm's sin/cos)"),
         "proposal_inline_maths_kernel": (_loop(fm.bench_fm_tau_kernel, fm.bench_fm_last_cpu, n, xi, p, k, False),
-                                         "proposal: the kernel with inline sin/cos/atan2 (bench/proposals/)"),
+                                         "proposal: the kernel with fdlibm-style sin/cos/atan2 (bench/proposals/)"),
     }
     res = interleave({name: fn for name, (fn, _) in loops.items()}, cfg["reps_c"])
     out = {"n_states": n, "rows": {name: row(res[name], 1e9, unit="ns", via=via) for name, (_, via) in loops.items()}}
@@ -49,7 +55,7 @@ def measure(cfg, p, k):
     ref, scale = tau.sum(axis=1), np.abs(tau).sum(axis=1).max()
     err = max(float(np.abs(res[name]["result"][0] - ref).max() / scale) for name in loops)
     ulps = checks.fastmath_ulps(fm, cfg["n_ulp"])
-    out["check"] = {"loop_sums_vs_casadi": err, "tolerance": checks.TAU_TOL, "c_api_errors": res["c_api"]["result"][1],
-                    "proposal_max_ulp_sampled": ulps, "ok": bool(err <= checks.TAU_TOL
-                                                               and res["c_api"]["result"][1] == 0)}
+    api_errors = res["c_api"]["result"][1] + res["c_api_libm"]["result"][1]
+    out["check"] = {"loop_sums_vs_casadi": err, "tolerance": checks.TAU_TOL, "c_api_errors": api_errors,
+                    "proposal_max_ulp_sampled": ulps, "ok": bool(err <= checks.TAU_TOL and api_errors == 0)}
     return out

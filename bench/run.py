@@ -73,7 +73,7 @@ def goals_at(res, clk):
                      f"{dfx[0]} / {lib[0]}"))
     out.append(_goal("controller call, public API / bare kernel", 1, ctl["c_api"][clk] / ctl["c_kernel"][clk],
                      "c_api / c_kernel", "<="))
-    out.append(_goal("controller call, public API, ns", 20, ctl["c_api"][clk], "c_api (no proven inline maths)", "<="))
+    out.append(_goal("controller call, public API, ns", 20, ctl["c_api"][clk], "c_api (proven inline sin/cos)", "<="))
     return out
 
 

@@ -8,6 +8,7 @@
 #include "timing.h"
 #include "tau_loops.h"
 
+#define AUVPOLAR_LIBM_MATHS   /* the library's own inline sin/cos off: these are the proposal's */
 #define sin am_sin
 #define cos am_cos
 #define atan2 am_atan2
