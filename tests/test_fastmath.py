@@ -115,3 +115,22 @@ def test_within_the_proved_bound_of_mpmath(probe):
             true = fn(mp.mpf(float(v)))
             ulp = mp.mpf(float(ulp_of(np.array([float(true)]))[0]))
             assert abs(mp.mpf(float(g)) - true) <= bound * ulp, (which, v)
+
+
+def test_the_proof_fails_where_it_should(monkeypatch):
+    """Not vacuous: past 2^10 the products k P1 are no longer exact, and a coefficient off by
+    1e-12 (a wrong polynomial) breaks the ulp budget."""
+    fastmath.prove.cache_clear()
+    try:
+        monkeypatch.setattr(fastmath, "X_MAX", 4096)
+        with pytest.raises(AssertionError):
+            fastmath.prove()
+        monkeypatch.setattr(fastmath, "X_MAX", 1024)
+        fastmath.prove.cache_clear()
+        wrong = list(fastmath.SIN_COEFFS)
+        wrong[1] = repr(float(wrong[1]) + 1e-12)
+        monkeypatch.setattr(fastmath, "SIN_COEFFS", tuple(wrong))
+        with pytest.raises(AssertionError, match="budget"):
+            fastmath.prove()
+    finally:
+        fastmath.prove.cache_clear()
