@@ -291,8 +291,9 @@ def test_step_underflow_returns_with_where(lib):
 @pytest.mark.parametrize("method", ["dopri5", "dop853", "rodas4", "auto"])
 def test_batch_equals_scalar(lib, method):
     """simulate_batch with an adaptive method: each trajectory's end, time and status are those of
-    simulate from the same start (arrivals, horizons and a max_steps stop among them); DOPRI5 runs
-    per lane in the structure-of-arrays kernels (2 blocks here, the second partly masked)."""
+    simulate from the same start (arrivals, horizons and a max_steps stop among them); the explicit
+    pairs (and auto) run per lane in the structure-of-arrays kernels (more trajectories than lanes:
+    refilled), RODAS4 one trajectory after the other."""
     rng = np.random.default_rng(10)
     n = 2 * clib.BLOCK - 9
     e0 = rng.uniform(0.5, 20, n)
@@ -305,7 +306,7 @@ def test_batch_equals_scalar(lib, method):
     for i in range(n):
         one = lib.simulate("paper", s0[i], P, K, sample_dt=kw["t_final"], **kw)
         assert status[i] == one.status, i
-        if method == "dopri5":   # the SoA lanes: the same steps, with the vector sin/cos/atan2 of libmvec
+        if method != "rodas4":   # the SoA lanes: the same steps, with the vector sin/cos/atan2 of libmvec
             assert abs(t_end[i] - one.t_end) < 1e-9 and scaled_error(s_end[i], one.samples[-1, 1:]) < 1e-8, i
         else:                    # one trajectory after the other through simulate's own loop: bit for bit
             assert t_end[i] == one.t_end and np.array_equal(s_end[i], one.samples[-1, 1:]), i

@@ -39,6 +39,9 @@ double atan2(double, double);
 #pragma omp declare simd notinbranch
 double hypot(double, double);
 #endif
+/* the PI controller computes in double in both builds */
+#pragma omp declare simd notinbranch
+double pow(double, double);
 #endif
 #else
 #define SIMD_LOOP
@@ -3018,158 +3021,560 @@ typedef void (*block_rhs)(bluerov2_real s[BLUEROV2_NS][BLUEROV2_BLOCK], bluerov2
                           const bluerov2_real *p, const bluerov2_real *k, const bluerov2_real *in);
 static const block_rhs RHS[BLUEROV2_NLAWS] = {soa_rhs_paper, soa_rhs_corrected, soa_rhs_cartesian};
 
-/* DOPRI5 in the structure-of-arrays kernels (the tableau and controller of derivations/tableaus.py,
- * the rules of bluerov2_adaptive.c): every lane its own t and h, accepted or rejected by its own
- * error, a finished lane masked (its step set to 0, so its stages stay finite and unused). */
-static const double B5_A[7][7] = {
-  {0},
-  {0.2},
-  {0.075, 0.225},
-  {0.9777777777777777, -3.7333333333333334, 3.5555555555555554},
-  {2.9525986892242035, -11.595793324188385, 9.822892851699436, -0.2908093278463649},
-  {2.8462752525252526, -10.757575757575758, 8.906422717743473, 0.2784090909090909, -0.2735313036020583},
-  {0.09114583333333333, 0.0, 0.44923629829290207, 0.6510416666666666, -0.322376179245283, 0.13095238095238096},
-};
-static const double B5_E[7] = {0.0012326388888888888, 0.0, -0.0042527702905061394, 0.03697916666666667, -0.05086379716981132, 0.0419047619047619, -0.025};
-static const int B_SCALE[BLUEROV2_NS] = {0, 0, 1, 2, 2, 2};
-#define B_ALPHA (1.0 / 5 - 0.75 * 0.04)
+/* The explicit pairs per lane, DOPRI5 and DOP853 (the tableaus and the PI controller of
+ * derivations/tableaus.py, the stepping rules of bluerov2_adaptive.c), over a thread's whole
+ * share of the batch:
+ * - every lane holds one trajectory with its own t, h, controller memory and attempt count; the
+ *   stages, the error norm, accept/reject, the PI proposal, the t and h updates and the arrival
+ *   test run as vector loops over the block, with masks;
+ * - the rare events go to bluerov2_simulate's own loop (bluerov2_i_adaptive_advance) from the lane's
+ *   state at the start of the step: an arrival (e < e_stop at the step's end, or e not finite), a
+ *   value that is not finite, the stiffness test about to fire (auto: RODAS4 from there), an
+ *   underflowing step, max_steps reached. That loop redoes the step with the scalar maths and
+ *   finishes the trajectory as bluerov2_simulate would from there (sample_dt = t_final: only the
+ *   end is kept, so no sampling instant lies inside a step);
+ * - a lane whose trajectory ended takes the share's next one (its first attempt, Hairer's initial
+ *   step among it, on the scalar loop too), so the lanes stay busy until the share runs dry.
+ * A trajectory's arithmetic never reads another lane's, so its result depends neither on its lane
+ * nor on the split over threads. */
+#define PAIR_MAX_K 13
+typedef struct {
+  bluerov2_real s[BLUEROV2_NS][BLUEROV2_BLOCK], y[BLUEROV2_NS][BLUEROV2_BLOCK], sn[BLUEROV2_NS][BLUEROV2_BLOCK];
+  bluerov2_real kk[PAIR_MAX_K][BLUEROV2_NS][BLUEROV2_BLOCK];   /* the stages; kk[0] = f(s) (FSAL) */
+  double t[BLUEROV2_BLOCK], h[BLUEROV2_BLOCK], hs[BLUEROV2_BLOCK], err_old[BLUEROV2_BLOCK];
+  double err[BLUEROV2_BLOCK], h_lambda[BLUEROV2_BLOCK], nf[BLUEROV2_BLOCK], e_new[BLUEROV2_BLOCK];   /* the step's verdict */
+  /* integers as wide as a double, so that the vector loops mix no widths */
+  long idx[BLUEROV2_BLOCK], att[BLUEROV2_BLOCK];   /* the trajectory in the lane (-1: none), its attempts */
+  long rej[BLUEROV2_BLOCK], stiff[BLUEROV2_BLOCK], calm[BLUEROV2_BLOCK], last[BLUEROV2_BLOCK];
+  long ev[BLUEROV2_BLOCK];   /* after a step: 0 stepping on, EV_SCALAR, EV_DONE */
+  long commit[BLUEROV2_BLOCK];
+} lanes;
+/* fmax and fmin as choices, which gcc vectorizes (fmax's NaN rule stops it): the same values for
+ * the finite numbers they see here (a lane with a NaN goes scalar) */
+#define MAX2(a, b) ((a) > (b) ? (a) : (b))
+#define MIN2(a, b) ((a) < (b) ? (a) : (b))
+#define EV_SCALAR 1   /* to bluerov2_simulate's loop from the start of the step */
+#define EV_DONE 2     /* t_final reached */
 
-/* Hairer's RMS error norm of lane j with the weights of bluerov2_adaptive.c */
-static double lane_norm(const bluerov2_sim_options *opt, bluerov2_real a[BLUEROV2_NS][BLUEROV2_BLOCK],
-                        bluerov2_real b[BLUEROV2_NS][BLUEROV2_BLOCK], double d[BLUEROV2_NS][BLUEROV2_BLOCK], int j) {
-  double ea = hypot((double)a[0][j], (double)a[1][j]), eb = hypot((double)b[0][j], (double)b[1][j]);
-  double va = 0, vb = 0, S, q, sum = 0;
-  int c;
-  for (c = 0; c < BLUEROV2_NS; ++c)
-    if (B_SCALE[c] == 2) { va += fabs((double)a[c][j]); vb += fabs((double)b[c][j]); }
+/* dopri5: the 6 stages from (s, kk[0]) with step hs, s_new in sn, f(s_new) in kk[6]; y keeps the
+ * last stage's argument (c = 1) for the stiffness test. */
+static void stages_dopri5(lanes *L, block_rhs f, const bluerov2_real *p, const bluerov2_real *k, const bluerov2_real *in) {
+  int j, c;
   for (c = 0; c < BLUEROV2_NS; ++c) {
-    S = B_SCALE[c] == 0 ? fmax(ea, eb) : (B_SCALE[c] == 1 ? 1.0 : fmax(va + ea, vb + eb));
-    q = d[c][j] / (opt->atol + opt->rtol * S);
-    sum += q * q;
+    SIMD_LOOP
+    for (j = 0; j < BLUEROV2_BLOCK; ++j)
+      L->y[c][j] = (bluerov2_real)((double)L->s[c][j] + L->hs[j] * (0.2 * (double)L->kk[0][c][j]));
   }
-  return sqrt(sum / BLUEROV2_NS);
+  f(L->y, L->kk[1], p, k, in);
+  for (c = 0; c < BLUEROV2_NS; ++c) {
+    SIMD_LOOP
+    for (j = 0; j < BLUEROV2_BLOCK; ++j)
+      L->y[c][j] = (bluerov2_real)((double)L->s[c][j] + L->hs[j] * (0.075 * (double)L->kk[0][c][j] + 0.225 * (double)L->kk[1][c][j]));
+  }
+  f(L->y, L->kk[2], p, k, in);
+  for (c = 0; c < BLUEROV2_NS; ++c) {
+    SIMD_LOOP
+    for (j = 0; j < BLUEROV2_BLOCK; ++j)
+      L->y[c][j] = (bluerov2_real)((double)L->s[c][j] + L->hs[j] * (0.9777777777777777 * (double)L->kk[0][c][j] + -3.7333333333333334 * (double)L->kk[1][c][j] + 3.5555555555555554 * (double)L->kk[2][c][j]));
+  }
+  f(L->y, L->kk[3], p, k, in);
+  for (c = 0; c < BLUEROV2_NS; ++c) {
+    SIMD_LOOP
+    for (j = 0; j < BLUEROV2_BLOCK; ++j)
+      L->y[c][j] = (bluerov2_real)((double)L->s[c][j] + L->hs[j] * (2.9525986892242035 * (double)L->kk[0][c][j] + -11.595793324188385 * (double)L->kk[1][c][j] + 9.822892851699436 * (double)L->kk[2][c][j] + -0.2908093278463649 * (double)L->kk[3][c][j]));
+  }
+  f(L->y, L->kk[4], p, k, in);
+  for (c = 0; c < BLUEROV2_NS; ++c) {
+    SIMD_LOOP
+    for (j = 0; j < BLUEROV2_BLOCK; ++j)
+      L->y[c][j] = (bluerov2_real)((double)L->s[c][j] + L->hs[j] * (2.8462752525252526 * (double)L->kk[0][c][j] + -10.757575757575758 * (double)L->kk[1][c][j] + 8.906422717743473 * (double)L->kk[2][c][j] + 0.2784090909090909 * (double)L->kk[3][c][j] + -0.2735313036020583 * (double)L->kk[4][c][j]));
+  }
+  f(L->y, L->kk[5], p, k, in);
+  for (c = 0; c < BLUEROV2_NS; ++c) {
+    SIMD_LOOP
+    for (j = 0; j < BLUEROV2_BLOCK; ++j)
+      L->sn[c][j] = (bluerov2_real)((double)L->s[c][j] + L->hs[j] * (0.09114583333333333 * (double)L->kk[0][c][j] + 0.44923629829290207 * (double)L->kk[2][c][j] + 0.6510416666666666 * (double)L->kk[3][c][j] + -0.322376179245283 * (double)L->kk[4][c][j] + 0.13095238095238096 * (double)L->kk[5][c][j]));
+  }
+  f(L->sn, L->kk[6], p, k, in);
 }
 
-static void run_block_dopri5(int law, long m, const bluerov2_real *s0, const bluerov2_real *p, const bluerov2_real *k,
-                             const bluerov2_real *in, const bluerov2_sim_options *opt, bluerov2_real *s_end,
-                             double *t_end, int *status) {
-  const block_rhs f = RHS[law];
-  const long limit = opt->max_steps > 0 ? opt->max_steps : (long)BLUEROV2_MAX_STEPS;
-  bluerov2_real s[BLUEROV2_NS][BLUEROV2_BLOCK], y[BLUEROV2_NS][BLUEROV2_BLOCK], kk[7][BLUEROV2_NS][BLUEROV2_BLOCK];
-  bluerov2_real lane_k[7][BLUEROV2_NS], lane_old[BLUEROV2_NS], lane_s[BLUEROV2_NS];
-  double d[BLUEROV2_NS][BLUEROV2_BLOCK], t[BLUEROV2_BLOCK], h[BLUEROV2_BLOCK], hs[BLUEROV2_BLOCK], err_old[BLUEROV2_BLOCK];
-  double err, fac, e, dnf, dny, der2, h1, hm;
-  int live[BLUEROV2_BLOCK], st[BLUEROV2_BLOCK], rej[BLUEROV2_BLOCK], last[BLUEROV2_BLOCK], n_live = 0, j, c, i, l;
-  long it;
+/* dopri5: each lane's error norm (as bluerov2_adaptive.c's explicit_step), its verdict and, for the lanes
+ * that step on, the PI controller's next step and the state committed. watch: auto's stiffness test. */
+static void judge_dopri5(lanes *L, const bluerov2_sim_options *opt, long watch) {
+  const double alpha = 1.0 / 5 - 0.75 * 0.04;
+  int j, c;
+  SIMD_LOOP
   for (j = 0; j < BLUEROV2_BLOCK; ++j) {
-    const bluerov2_real *row = s0 + BLUEROV2_NS * (j < m ? j : 0);
-    for (c = 0; c < BLUEROV2_NS; ++c) s[c][j] = row[c];
-    t[j] = 0; h[j] = opt->h0; hs[j] = 0; err_old[j] = 0.0001; rej[j] = 0; last[j] = 0;
-    st[j] = BLUEROV2_OK;
-    e = hypot((double)s[0][j], (double)s[1][j]);
-    live[j] = j < m && isfinite(e) && !(e < opt->e_stop);
-    if (j < m && !isfinite(e)) st[j] = BLUEROV2_ERR_NONFINITE_RESULT;
+    const double hs = L->hs[j];
+    /* e as sqrt(x^2 + y^2): gcc maps no vector hypot (a builtin); where the squares overflow, e
+     * is not finite and the lane goes scalar, where the squares underflow, e < e_stop does too */
+    const double xa = L->s[0][j], ya = L->s[1][j], xb = L->sn[0][j], yb = L->sn[1][j];
+    const double ea = sqrt(xa * xa + ya * ya), eb = sqrt(xb * xb + yb * yb);
+    double va = 0, vb = 0, sc, q, d, num = 0, den = 0, z = 0, err, hl;
+    double sum = 0;
+    va += fabs((double)L->s[3][j]); vb += fabs((double)L->sn[3][j]);
+    va += fabs((double)L->s[4][j]); vb += fabs((double)L->sn[4][j]);
+    va += fabs((double)L->s[5][j]); vb += fabs((double)L->sn[5][j]);
+    sc = opt->atol + opt->rtol * MAX2(ea, eb);
+    q = hs * (0.0012326388888888888 * (double)L->kk[0][0][j] + -0.0042527702905061394 * (double)L->kk[2][0][j] + 0.03697916666666667 * (double)L->kk[3][0][j] + -0.05086379716981132 * (double)L->kk[4][0][j] + 0.0419047619047619 * (double)L->kk[5][0][j] + -0.025 * (double)L->kk[6][0][j]) / sc;
+    sum += q * q;
+    sc = opt->atol + opt->rtol * MAX2(ea, eb);
+    q = hs * (0.0012326388888888888 * (double)L->kk[0][1][j] + -0.0042527702905061394 * (double)L->kk[2][1][j] + 0.03697916666666667 * (double)L->kk[3][1][j] + -0.05086379716981132 * (double)L->kk[4][1][j] + 0.0419047619047619 * (double)L->kk[5][1][j] + -0.025 * (double)L->kk[6][1][j]) / sc;
+    sum += q * q;
+    sc = opt->atol + opt->rtol * 1.0;
+    q = hs * (0.0012326388888888888 * (double)L->kk[0][2][j] + -0.0042527702905061394 * (double)L->kk[2][2][j] + 0.03697916666666667 * (double)L->kk[3][2][j] + -0.05086379716981132 * (double)L->kk[4][2][j] + 0.0419047619047619 * (double)L->kk[5][2][j] + -0.025 * (double)L->kk[6][2][j]) / sc;
+    sum += q * q;
+    sc = opt->atol + opt->rtol * MAX2(va + ea, vb + eb);
+    q = hs * (0.0012326388888888888 * (double)L->kk[0][3][j] + -0.0042527702905061394 * (double)L->kk[2][3][j] + 0.03697916666666667 * (double)L->kk[3][3][j] + -0.05086379716981132 * (double)L->kk[4][3][j] + 0.0419047619047619 * (double)L->kk[5][3][j] + -0.025 * (double)L->kk[6][3][j]) / sc;
+    sum += q * q;
+    sc = opt->atol + opt->rtol * MAX2(va + ea, vb + eb);
+    q = hs * (0.0012326388888888888 * (double)L->kk[0][4][j] + -0.0042527702905061394 * (double)L->kk[2][4][j] + 0.03697916666666667 * (double)L->kk[3][4][j] + -0.05086379716981132 * (double)L->kk[4][4][j] + 0.0419047619047619 * (double)L->kk[5][4][j] + -0.025 * (double)L->kk[6][4][j]) / sc;
+    sum += q * q;
+    sc = opt->atol + opt->rtol * MAX2(va + ea, vb + eb);
+    q = hs * (0.0012326388888888888 * (double)L->kk[0][5][j] + -0.0042527702905061394 * (double)L->kk[2][5][j] + 0.03697916666666667 * (double)L->kk[3][5][j] + -0.05086379716981132 * (double)L->kk[4][5][j] + 0.0419047619047619 * (double)L->kk[5][5][j] + -0.025 * (double)L->kk[6][5][j]) / sc;
+    sum += q * q;
+    err = sqrt(sum / BLUEROV2_NS);
+    /* Hairer's h |lambda| from the last stage (y, at c = 1) and s_new; a value that is not finite
+     * anywhere in the step makes z (their sum) not finite */
+    d = (double)L->kk[6][0][j] - (double)L->kk[5][0][j];
+    num += d * d;
+    d = (double)L->sn[0][j] - (double)L->y[0][j];
+    den += d * d;
+    z += (double)L->sn[0][j] + (double)L->kk[1][0][j] + (double)L->kk[2][0][j] + (double)L->kk[3][0][j] + (double)L->kk[4][0][j] + (double)L->kk[5][0][j] + (double)L->kk[6][0][j];
+    d = (double)L->kk[6][1][j] - (double)L->kk[5][1][j];
+    num += d * d;
+    d = (double)L->sn[1][j] - (double)L->y[1][j];
+    den += d * d;
+    z += (double)L->sn[1][j] + (double)L->kk[1][1][j] + (double)L->kk[2][1][j] + (double)L->kk[3][1][j] + (double)L->kk[4][1][j] + (double)L->kk[5][1][j] + (double)L->kk[6][1][j];
+    d = (double)L->kk[6][2][j] - (double)L->kk[5][2][j];
+    num += d * d;
+    d = (double)L->sn[2][j] - (double)L->y[2][j];
+    den += d * d;
+    z += (double)L->sn[2][j] + (double)L->kk[1][2][j] + (double)L->kk[2][2][j] + (double)L->kk[3][2][j] + (double)L->kk[4][2][j] + (double)L->kk[5][2][j] + (double)L->kk[6][2][j];
+    d = (double)L->kk[6][3][j] - (double)L->kk[5][3][j];
+    num += d * d;
+    d = (double)L->sn[3][j] - (double)L->y[3][j];
+    den += d * d;
+    z += (double)L->sn[3][j] + (double)L->kk[1][3][j] + (double)L->kk[2][3][j] + (double)L->kk[3][3][j] + (double)L->kk[4][3][j] + (double)L->kk[5][3][j] + (double)L->kk[6][3][j];
+    d = (double)L->kk[6][4][j] - (double)L->kk[5][4][j];
+    num += d * d;
+    d = (double)L->sn[4][j] - (double)L->y[4][j];
+    den += d * d;
+    z += (double)L->sn[4][j] + (double)L->kk[1][4][j] + (double)L->kk[2][4][j] + (double)L->kk[3][4][j] + (double)L->kk[4][4][j] + (double)L->kk[5][4][j] + (double)L->kk[6][4][j];
+    d = (double)L->kk[6][5][j] - (double)L->kk[5][5][j];
+    num += d * d;
+    d = (double)L->sn[5][j] - (double)L->y[5][j];
+    den += d * d;
+    z += (double)L->sn[5][j] + (double)L->kk[1][5][j] + (double)L->kk[2][5][j] + (double)L->kk[3][5][j] + (double)L->kk[4][5][j] + (double)L->kk[5][5][j] + (double)L->kk[6][5][j];
+    hl = hs * sqrt(num / (den > 0 ? den : 1));
+    L->h_lambda[j] = den > 0 ? hl : 0;
+    L->err[j] = err;
+    L->nf[j] = (z - z) + (err - err) + (ea - ea) + (eb - eb);   /* 0 when all is finite, NaN else */
+    L->e_new[j] = eb;
   }
-  f(s, kk[0], p, k, in);
-  /* the first step: h0, or Hairer's hinit lane by lane (one more block evaluation) */
+  SIMD_LOOP
   for (j = 0; j < BLUEROV2_BLOCK; ++j) {
-    for (c = 0; c < BLUEROV2_NS && live[j]; ++c)
-      if (!isfinite(kk[0][c][j])) { live[j] = 0; st[j] = BLUEROV2_ERR_NONFINITE_RESULT; }
-    for (c = 0; c < BLUEROV2_NS; ++c) d[c][j] = (double)kk[0][c][j];
-    dnf = lane_norm(opt, s, s, d, j);
-    for (c = 0; c < BLUEROV2_NS; ++c) d[c][j] = (double)s[c][j];
-    dny = lane_norm(opt, s, s, d, j);
-    hm = (dnf <= 1e-5 || dny <= 1e-5) ? 1e-6 : 0.01 * dny / dnf;
-    hs[j] = live[j] ? fmin(hm, opt->t_final) : 0;
-    for (c = 0; c < BLUEROV2_NS; ++c) y[c][j] = (bluerov2_real)((double)s[c][j] + hs[j] * (double)kk[0][c][j]);
+    const double hs = L->hs[j], err = L->err[j], hl = L->h_lambda[j];
+    double eg, pw, fac, fac_rej, h_acc, h_min, h_rej, t_new, eo;
+    long act = (L->idx[j] >= 0) & (L->ev[j] == 0), fin, ok, acc, rejd, stiff_now, ns, nc, to_scalar, cm, done;
+    /* the verdicts, as masks; every candidate value is computed in every lane, then chosen (the
+     * quiet comparisons, isgreater..., never trap: gcc may then compute them in every lane) */
+    fin = L->nf[j] == 0;
+    ok = act & fin;
+    acc = ok & (islessequal(err, 1.0) != 0);
+    rejd = ok & (acc == 0);
+    eg = ok & (isgreater(err, 0.0) != 0) ? err : 1.0;    /* pow's argument stays finite and positive in every lane */
+    pw = pow(eg, -alpha);
+    fac_rej = MAX2(0.2, 0.9 * pw);
+    fac = 0.9 * pw * pow(L->err_old[j], 0.04);
+    fac = err == 0 ? 10.0 : fac;
+    fac = MIN2(10.0, MAX2(0.2, fac));
+    /* (no floating-point operation inside a choice: -ftrapping-math would keep it a branch) */
+    h_acc = hs * fac;
+    h_min = MIN2(h_acc, hs);
+    h_acc = L->rej[j] ? h_min : h_acc;
+    h_rej = hs * fac_rej;
+    t_new = L->t[j] + hs;
+    t_new = L->last[j] ? opt->t_final : t_new;
+    eo = MAX2(err, 0.0001);
+    stiff_now = isgreater(hl, 3.25) != 0;
+    ns = L->stiff[j] + stiff_now;
+    nc = stiff_now ? 0 : L->calm[j] + 1;
+    ns = (stiff_now == 0) & (nc >= 6) ? 0 : ns;
+    to_scalar = act & ((fin == 0) | (acc & (isgreaterequal(L->e_new[j], opt->e_stop) == 0)) | (acc & watch & stiff_now & (ns >= 15)));
+    ns = ns >= 15 ? 0 : ns;   /* as the scalar loop counts (auto has gone scalar) */
+    cm = acc & (to_scalar == 0);
+    done = cm & (isgreaterequal(t_new, opt->t_final) != 0);
+    L->commit[j] = cm;
+    L->ev[j] = to_scalar ? EV_SCALAR : (done ? EV_DONE : L->ev[j]);
+    L->h[j] = rejd ? h_rej : (cm ? h_acc : L->h[j]);
+    L->err_old[j] = cm ? eo : L->err_old[j];
+    L->rej[j] = rejd ? 1 : (cm ? 0 : L->rej[j]);
+    L->att[j] += rejd | cm;
+    L->t[j] = cm ? t_new : L->t[j];
+    L->stiff[j] = cm ? ns : L->stiff[j];
+    L->calm[j] = cm ? nc : L->calm[j];
   }
-  if (!(opt->h0 > 0)) {
-    f(y, kk[1], p, k, in);
+  for (c = 0; c < BLUEROV2_NS; ++c) {
+    SIMD_LOOP
     for (j = 0; j < BLUEROV2_BLOCK; ++j) {
-      if (!live[j]) continue;
-      for (c = 0; c < BLUEROV2_NS; ++c) d[c][j] = ((double)kk[1][c][j] - (double)kk[0][c][j]) / hs[j];
-      der2 = lane_norm(opt, s, s, d, j);
-      for (c = 0; c < BLUEROV2_NS; ++c) d[c][j] = (double)kk[0][c][j];
-      dnf = lane_norm(opt, s, s, d, j);
-      der2 = fmax(der2, dnf);
-      h1 = der2 <= 1e-15 ? fmax(1e-6, hs[j] * 1e-3) : pow(0.01 / der2, 1.0 / 5);
-      h[j] = fmin(fmin(100 * hs[j], h1), opt->t_final);
-      if (!(isfinite(h[j]) && h[j] > 0)) h[j] = fmin(1e-6, opt->t_final);
+      L->s[c][j] = L->commit[j] ? L->sn[c][j] : L->s[c][j];
+      L->kk[0][c][j] = L->commit[j] ? L->kk[6][c][j] : L->kk[0][c][j];
     }
   }
-  for (j = 0; j < BLUEROV2_BLOCK; ++j) n_live += live[j];
-  /* each iteration is one attempt of every live lane: `it` bounds them as max_steps does */
-  for (it = 0; n_live > 0 && it <= limit; ++it) {
+}
+/* dop853: the 12 stages from (s, kk[0]) with step hs, s_new in sn, f(s_new) in kk[12]; y keeps the
+ * last stage's argument (c = 1) for the stiffness test. */
+static void stages_dop853(lanes *L, block_rhs f, const bluerov2_real *p, const bluerov2_real *k, const bluerov2_real *in) {
+  int j, c;
+  for (c = 0; c < BLUEROV2_NS; ++c) {
+    SIMD_LOOP
+    for (j = 0; j < BLUEROV2_BLOCK; ++j)
+      L->y[c][j] = (bluerov2_real)((double)L->s[c][j] + L->hs[j] * (0.05260015195876773 * (double)L->kk[0][c][j]));
+  }
+  f(L->y, L->kk[1], p, k, in);
+  for (c = 0; c < BLUEROV2_NS; ++c) {
+    SIMD_LOOP
+    for (j = 0; j < BLUEROV2_BLOCK; ++j)
+      L->y[c][j] = (bluerov2_real)((double)L->s[c][j] + L->hs[j] * (0.0197250569845379 * (double)L->kk[0][c][j] + 0.0591751709536137 * (double)L->kk[1][c][j]));
+  }
+  f(L->y, L->kk[2], p, k, in);
+  for (c = 0; c < BLUEROV2_NS; ++c) {
+    SIMD_LOOP
+    for (j = 0; j < BLUEROV2_BLOCK; ++j)
+      L->y[c][j] = (bluerov2_real)((double)L->s[c][j] + L->hs[j] * (0.02958758547680685 * (double)L->kk[0][c][j] + 0.08876275643042054 * (double)L->kk[2][c][j]));
+  }
+  f(L->y, L->kk[3], p, k, in);
+  for (c = 0; c < BLUEROV2_NS; ++c) {
+    SIMD_LOOP
+    for (j = 0; j < BLUEROV2_BLOCK; ++j)
+      L->y[c][j] = (bluerov2_real)((double)L->s[c][j] + L->hs[j] * (0.2413651341592667 * (double)L->kk[0][c][j] + -0.8845494793282861 * (double)L->kk[2][c][j] + 0.924834003261792 * (double)L->kk[3][c][j]));
+  }
+  f(L->y, L->kk[4], p, k, in);
+  for (c = 0; c < BLUEROV2_NS; ++c) {
+    SIMD_LOOP
+    for (j = 0; j < BLUEROV2_BLOCK; ++j)
+      L->y[c][j] = (bluerov2_real)((double)L->s[c][j] + L->hs[j] * (0.037037037037037035 * (double)L->kk[0][c][j] + 0.17082860872947386 * (double)L->kk[3][c][j] + 0.12546768756682242 * (double)L->kk[4][c][j]));
+  }
+  f(L->y, L->kk[5], p, k, in);
+  for (c = 0; c < BLUEROV2_NS; ++c) {
+    SIMD_LOOP
+    for (j = 0; j < BLUEROV2_BLOCK; ++j)
+      L->y[c][j] = (bluerov2_real)((double)L->s[c][j] + L->hs[j] * (0.037109375 * (double)L->kk[0][c][j] + 0.17025221101954405 * (double)L->kk[3][c][j] + 0.06021653898045596 * (double)L->kk[4][c][j] + -0.017578125 * (double)L->kk[5][c][j]));
+  }
+  f(L->y, L->kk[6], p, k, in);
+  for (c = 0; c < BLUEROV2_NS; ++c) {
+    SIMD_LOOP
+    for (j = 0; j < BLUEROV2_BLOCK; ++j)
+      L->y[c][j] = (bluerov2_real)((double)L->s[c][j] + L->hs[j] * (0.03709200011850479 * (double)L->kk[0][c][j] + 0.17038392571223998 * (double)L->kk[3][c][j] + 0.10726203044637328 * (double)L->kk[4][c][j] + -0.015319437748624402 * (double)L->kk[5][c][j] + 0.008273789163814023 * (double)L->kk[6][c][j]));
+  }
+  f(L->y, L->kk[7], p, k, in);
+  for (c = 0; c < BLUEROV2_NS; ++c) {
+    SIMD_LOOP
+    for (j = 0; j < BLUEROV2_BLOCK; ++j)
+      L->y[c][j] = (bluerov2_real)((double)L->s[c][j] + L->hs[j] * (0.6241109587160757 * (double)L->kk[0][c][j] + -3.3608926294469414 * (double)L->kk[3][c][j] + -0.868219346841726 * (double)L->kk[4][c][j] + 27.59209969944671 * (double)L->kk[5][c][j] + 20.154067550477894 * (double)L->kk[6][c][j] + -43.48988418106996 * (double)L->kk[7][c][j]));
+  }
+  f(L->y, L->kk[8], p, k, in);
+  for (c = 0; c < BLUEROV2_NS; ++c) {
+    SIMD_LOOP
+    for (j = 0; j < BLUEROV2_BLOCK; ++j)
+      L->y[c][j] = (bluerov2_real)((double)L->s[c][j] + L->hs[j] * (0.47766253643826434 * (double)L->kk[0][c][j] + -2.4881146199716677 * (double)L->kk[3][c][j] + -0.590290826836843 * (double)L->kk[4][c][j] + 21.230051448181193 * (double)L->kk[5][c][j] + 15.279233632882423 * (double)L->kk[6][c][j] + -33.28821096898486 * (double)L->kk[7][c][j] + -0.020331201708508627 * (double)L->kk[8][c][j]));
+  }
+  f(L->y, L->kk[9], p, k, in);
+  for (c = 0; c < BLUEROV2_NS; ++c) {
+    SIMD_LOOP
+    for (j = 0; j < BLUEROV2_BLOCK; ++j)
+      L->y[c][j] = (bluerov2_real)((double)L->s[c][j] + L->hs[j] * (-0.9371424300859873 * (double)L->kk[0][c][j] + 5.186372428844064 * (double)L->kk[3][c][j] + 1.0914373489967295 * (double)L->kk[4][c][j] + -8.149787010746927 * (double)L->kk[5][c][j] + -18.52006565999696 * (double)L->kk[6][c][j] + 22.739487099350505 * (double)L->kk[7][c][j] + 2.4936055526796523 * (double)L->kk[8][c][j] + -3.0467644718982196 * (double)L->kk[9][c][j]));
+  }
+  f(L->y, L->kk[10], p, k, in);
+  for (c = 0; c < BLUEROV2_NS; ++c) {
+    SIMD_LOOP
+    for (j = 0; j < BLUEROV2_BLOCK; ++j)
+      L->y[c][j] = (bluerov2_real)((double)L->s[c][j] + L->hs[j] * (2.273310147516538 * (double)L->kk[0][c][j] + -10.53449546673725 * (double)L->kk[3][c][j] + -2.0008720582248625 * (double)L->kk[4][c][j] + -17.9589318631188 * (double)L->kk[5][c][j] + 27.94888452941996 * (double)L->kk[6][c][j] + -2.8589982771350235 * (double)L->kk[7][c][j] + -8.87285693353063 * (double)L->kk[8][c][j] + 12.360567175794303 * (double)L->kk[9][c][j] + 0.6433927460157636 * (double)L->kk[10][c][j]));
+  }
+  f(L->y, L->kk[11], p, k, in);
+  for (c = 0; c < BLUEROV2_NS; ++c) {
+    SIMD_LOOP
+    for (j = 0; j < BLUEROV2_BLOCK; ++j)
+      L->sn[c][j] = (bluerov2_real)((double)L->s[c][j] + L->hs[j] * (0.054293734116568765 * (double)L->kk[0][c][j] + 4.450312892752409 * (double)L->kk[5][c][j] + 1.8915178993145003 * (double)L->kk[6][c][j] + -5.801203960010585 * (double)L->kk[7][c][j] + 0.3111643669578199 * (double)L->kk[8][c][j] + -0.1521609496625161 * (double)L->kk[9][c][j] + 0.20136540080403034 * (double)L->kk[10][c][j] + 0.04471061572777259 * (double)L->kk[11][c][j]));
+  }
+  f(L->sn, L->kk[12], p, k, in);
+}
+
+/* dop853: each lane's error norm (as bluerov2_adaptive.c's explicit_step), its verdict and, for the lanes
+ * that step on, the PI controller's next step and the state committed. watch: auto's stiffness test. */
+static void judge_dop853(lanes *L, const bluerov2_sim_options *opt, long watch) {
+  const double alpha = 1.0 / 8 - 0.75 * 0.04;
+  int j, c;
+  SIMD_LOOP
+  for (j = 0; j < BLUEROV2_BLOCK; ++j) {
+    const double hs = L->hs[j];
+    /* e as sqrt(x^2 + y^2): gcc maps no vector hypot (a builtin); where the squares overflow, e
+     * is not finite and the lane goes scalar, where the squares underflow, e < e_stop does too */
+    const double xa = L->s[0][j], ya = L->s[1][j], xb = L->sn[0][j], yb = L->sn[1][j];
+    const double ea = sqrt(xa * xa + ya * ya), eb = sqrt(xb * xb + yb * yb);
+    double va = 0, vb = 0, sc, q, d, num = 0, den = 0, z = 0, err, hl;
+    double n5 = 0, n3 = 0;
+    va += fabs((double)L->s[3][j]); vb += fabs((double)L->sn[3][j]);
+    va += fabs((double)L->s[4][j]); vb += fabs((double)L->sn[4][j]);
+    va += fabs((double)L->s[5][j]); vb += fabs((double)L->sn[5][j]);
+    sc = opt->atol + opt->rtol * MAX2(ea, eb);
+    q = (0.01312004499419488 * (double)L->kk[0][0][j] + -1.2251564463762044 * (double)L->kk[5][0][j] + -0.4957589496572502 * (double)L->kk[6][0][j] + 1.6643771824549864 * (double)L->kk[7][0][j] + -0.35032884874997366 * (double)L->kk[8][0][j] + 0.3341791187130175 * (double)L->kk[9][0][j] + 0.08192320648511571 * (double)L->kk[10][0][j] + -0.022355307863886294 * (double)L->kk[11][0][j]) / sc;
+    n5 += q * q;
+    q = (-0.18980075407240762 * (double)L->kk[0][0][j] + 4.450312892752409 * (double)L->kk[5][0][j] + 1.8915178993145003 * (double)L->kk[6][0][j] + -5.801203960010585 * (double)L->kk[7][0][j] + -0.4226823213237919 * (double)L->kk[8][0][j] + -0.1521609496625161 * (double)L->kk[9][0][j] + 0.20136540080403034 * (double)L->kk[10][0][j] + 0.02265179219836082 * (double)L->kk[11][0][j]) / sc;
+    n3 += q * q;
+    sc = opt->atol + opt->rtol * MAX2(ea, eb);
+    q = (0.01312004499419488 * (double)L->kk[0][1][j] + -1.2251564463762044 * (double)L->kk[5][1][j] + -0.4957589496572502 * (double)L->kk[6][1][j] + 1.6643771824549864 * (double)L->kk[7][1][j] + -0.35032884874997366 * (double)L->kk[8][1][j] + 0.3341791187130175 * (double)L->kk[9][1][j] + 0.08192320648511571 * (double)L->kk[10][1][j] + -0.022355307863886294 * (double)L->kk[11][1][j]) / sc;
+    n5 += q * q;
+    q = (-0.18980075407240762 * (double)L->kk[0][1][j] + 4.450312892752409 * (double)L->kk[5][1][j] + 1.8915178993145003 * (double)L->kk[6][1][j] + -5.801203960010585 * (double)L->kk[7][1][j] + -0.4226823213237919 * (double)L->kk[8][1][j] + -0.1521609496625161 * (double)L->kk[9][1][j] + 0.20136540080403034 * (double)L->kk[10][1][j] + 0.02265179219836082 * (double)L->kk[11][1][j]) / sc;
+    n3 += q * q;
+    sc = opt->atol + opt->rtol * 1.0;
+    q = (0.01312004499419488 * (double)L->kk[0][2][j] + -1.2251564463762044 * (double)L->kk[5][2][j] + -0.4957589496572502 * (double)L->kk[6][2][j] + 1.6643771824549864 * (double)L->kk[7][2][j] + -0.35032884874997366 * (double)L->kk[8][2][j] + 0.3341791187130175 * (double)L->kk[9][2][j] + 0.08192320648511571 * (double)L->kk[10][2][j] + -0.022355307863886294 * (double)L->kk[11][2][j]) / sc;
+    n5 += q * q;
+    q = (-0.18980075407240762 * (double)L->kk[0][2][j] + 4.450312892752409 * (double)L->kk[5][2][j] + 1.8915178993145003 * (double)L->kk[6][2][j] + -5.801203960010585 * (double)L->kk[7][2][j] + -0.4226823213237919 * (double)L->kk[8][2][j] + -0.1521609496625161 * (double)L->kk[9][2][j] + 0.20136540080403034 * (double)L->kk[10][2][j] + 0.02265179219836082 * (double)L->kk[11][2][j]) / sc;
+    n3 += q * q;
+    sc = opt->atol + opt->rtol * MAX2(va + ea, vb + eb);
+    q = (0.01312004499419488 * (double)L->kk[0][3][j] + -1.2251564463762044 * (double)L->kk[5][3][j] + -0.4957589496572502 * (double)L->kk[6][3][j] + 1.6643771824549864 * (double)L->kk[7][3][j] + -0.35032884874997366 * (double)L->kk[8][3][j] + 0.3341791187130175 * (double)L->kk[9][3][j] + 0.08192320648511571 * (double)L->kk[10][3][j] + -0.022355307863886294 * (double)L->kk[11][3][j]) / sc;
+    n5 += q * q;
+    q = (-0.18980075407240762 * (double)L->kk[0][3][j] + 4.450312892752409 * (double)L->kk[5][3][j] + 1.8915178993145003 * (double)L->kk[6][3][j] + -5.801203960010585 * (double)L->kk[7][3][j] + -0.4226823213237919 * (double)L->kk[8][3][j] + -0.1521609496625161 * (double)L->kk[9][3][j] + 0.20136540080403034 * (double)L->kk[10][3][j] + 0.02265179219836082 * (double)L->kk[11][3][j]) / sc;
+    n3 += q * q;
+    sc = opt->atol + opt->rtol * MAX2(va + ea, vb + eb);
+    q = (0.01312004499419488 * (double)L->kk[0][4][j] + -1.2251564463762044 * (double)L->kk[5][4][j] + -0.4957589496572502 * (double)L->kk[6][4][j] + 1.6643771824549864 * (double)L->kk[7][4][j] + -0.35032884874997366 * (double)L->kk[8][4][j] + 0.3341791187130175 * (double)L->kk[9][4][j] + 0.08192320648511571 * (double)L->kk[10][4][j] + -0.022355307863886294 * (double)L->kk[11][4][j]) / sc;
+    n5 += q * q;
+    q = (-0.18980075407240762 * (double)L->kk[0][4][j] + 4.450312892752409 * (double)L->kk[5][4][j] + 1.8915178993145003 * (double)L->kk[6][4][j] + -5.801203960010585 * (double)L->kk[7][4][j] + -0.4226823213237919 * (double)L->kk[8][4][j] + -0.1521609496625161 * (double)L->kk[9][4][j] + 0.20136540080403034 * (double)L->kk[10][4][j] + 0.02265179219836082 * (double)L->kk[11][4][j]) / sc;
+    n3 += q * q;
+    sc = opt->atol + opt->rtol * MAX2(va + ea, vb + eb);
+    q = (0.01312004499419488 * (double)L->kk[0][5][j] + -1.2251564463762044 * (double)L->kk[5][5][j] + -0.4957589496572502 * (double)L->kk[6][5][j] + 1.6643771824549864 * (double)L->kk[7][5][j] + -0.35032884874997366 * (double)L->kk[8][5][j] + 0.3341791187130175 * (double)L->kk[9][5][j] + 0.08192320648511571 * (double)L->kk[10][5][j] + -0.022355307863886294 * (double)L->kk[11][5][j]) / sc;
+    n5 += q * q;
+    q = (-0.18980075407240762 * (double)L->kk[0][5][j] + 4.450312892752409 * (double)L->kk[5][5][j] + 1.8915178993145003 * (double)L->kk[6][5][j] + -5.801203960010585 * (double)L->kk[7][5][j] + -0.4226823213237919 * (double)L->kk[8][5][j] + -0.1521609496625161 * (double)L->kk[9][5][j] + 0.20136540080403034 * (double)L->kk[10][5][j] + 0.02265179219836082 * (double)L->kk[11][5][j]) / sc;
+    n3 += q * q;
+    /* every arm is computed (no division under a branch: the loop stays vector), then chosen */
+    q = (n5 + 0.01 * n3) * BLUEROV2_NS;
+    err = (n5 == 0) & (n3 == 0) ? 0 : fabs(hs) * n5 / sqrt(q > 0 ? q : 1);
+    /* Hairer's h |lambda| from the last stage (y, at c = 1) and s_new; a value that is not finite
+     * anywhere in the step makes z (their sum) not finite */
+    d = (double)L->kk[12][0][j] - (double)L->kk[11][0][j];
+    num += d * d;
+    d = (double)L->sn[0][j] - (double)L->y[0][j];
+    den += d * d;
+    z += (double)L->sn[0][j] + (double)L->kk[1][0][j] + (double)L->kk[2][0][j] + (double)L->kk[3][0][j] + (double)L->kk[4][0][j] + (double)L->kk[5][0][j] + (double)L->kk[6][0][j] + (double)L->kk[7][0][j] + (double)L->kk[8][0][j] + (double)L->kk[9][0][j] + (double)L->kk[10][0][j] + (double)L->kk[11][0][j] + (double)L->kk[12][0][j];
+    d = (double)L->kk[12][1][j] - (double)L->kk[11][1][j];
+    num += d * d;
+    d = (double)L->sn[1][j] - (double)L->y[1][j];
+    den += d * d;
+    z += (double)L->sn[1][j] + (double)L->kk[1][1][j] + (double)L->kk[2][1][j] + (double)L->kk[3][1][j] + (double)L->kk[4][1][j] + (double)L->kk[5][1][j] + (double)L->kk[6][1][j] + (double)L->kk[7][1][j] + (double)L->kk[8][1][j] + (double)L->kk[9][1][j] + (double)L->kk[10][1][j] + (double)L->kk[11][1][j] + (double)L->kk[12][1][j];
+    d = (double)L->kk[12][2][j] - (double)L->kk[11][2][j];
+    num += d * d;
+    d = (double)L->sn[2][j] - (double)L->y[2][j];
+    den += d * d;
+    z += (double)L->sn[2][j] + (double)L->kk[1][2][j] + (double)L->kk[2][2][j] + (double)L->kk[3][2][j] + (double)L->kk[4][2][j] + (double)L->kk[5][2][j] + (double)L->kk[6][2][j] + (double)L->kk[7][2][j] + (double)L->kk[8][2][j] + (double)L->kk[9][2][j] + (double)L->kk[10][2][j] + (double)L->kk[11][2][j] + (double)L->kk[12][2][j];
+    d = (double)L->kk[12][3][j] - (double)L->kk[11][3][j];
+    num += d * d;
+    d = (double)L->sn[3][j] - (double)L->y[3][j];
+    den += d * d;
+    z += (double)L->sn[3][j] + (double)L->kk[1][3][j] + (double)L->kk[2][3][j] + (double)L->kk[3][3][j] + (double)L->kk[4][3][j] + (double)L->kk[5][3][j] + (double)L->kk[6][3][j] + (double)L->kk[7][3][j] + (double)L->kk[8][3][j] + (double)L->kk[9][3][j] + (double)L->kk[10][3][j] + (double)L->kk[11][3][j] + (double)L->kk[12][3][j];
+    d = (double)L->kk[12][4][j] - (double)L->kk[11][4][j];
+    num += d * d;
+    d = (double)L->sn[4][j] - (double)L->y[4][j];
+    den += d * d;
+    z += (double)L->sn[4][j] + (double)L->kk[1][4][j] + (double)L->kk[2][4][j] + (double)L->kk[3][4][j] + (double)L->kk[4][4][j] + (double)L->kk[5][4][j] + (double)L->kk[6][4][j] + (double)L->kk[7][4][j] + (double)L->kk[8][4][j] + (double)L->kk[9][4][j] + (double)L->kk[10][4][j] + (double)L->kk[11][4][j] + (double)L->kk[12][4][j];
+    d = (double)L->kk[12][5][j] - (double)L->kk[11][5][j];
+    num += d * d;
+    d = (double)L->sn[5][j] - (double)L->y[5][j];
+    den += d * d;
+    z += (double)L->sn[5][j] + (double)L->kk[1][5][j] + (double)L->kk[2][5][j] + (double)L->kk[3][5][j] + (double)L->kk[4][5][j] + (double)L->kk[5][5][j] + (double)L->kk[6][5][j] + (double)L->kk[7][5][j] + (double)L->kk[8][5][j] + (double)L->kk[9][5][j] + (double)L->kk[10][5][j] + (double)L->kk[11][5][j] + (double)L->kk[12][5][j];
+    hl = hs * sqrt(num / (den > 0 ? den : 1));
+    L->h_lambda[j] = den > 0 ? hl : 0;
+    L->err[j] = err;
+    L->nf[j] = (z - z) + (err - err) + (ea - ea) + (eb - eb);   /* 0 when all is finite, NaN else */
+    L->e_new[j] = eb;
+  }
+  SIMD_LOOP
+  for (j = 0; j < BLUEROV2_BLOCK; ++j) {
+    const double hs = L->hs[j], err = L->err[j], hl = L->h_lambda[j];
+    double eg, pw, fac, fac_rej, h_acc, h_min, h_rej, t_new, eo;
+    long act = (L->idx[j] >= 0) & (L->ev[j] == 0), fin, ok, acc, rejd, stiff_now, ns, nc, to_scalar, cm, done;
+    /* the verdicts, as masks; every candidate value is computed in every lane, then chosen (the
+     * quiet comparisons, isgreater..., never trap: gcc may then compute them in every lane) */
+    fin = L->nf[j] == 0;
+    ok = act & fin;
+    acc = ok & (islessequal(err, 1.0) != 0);
+    rejd = ok & (acc == 0);
+    eg = ok & (isgreater(err, 0.0) != 0) ? err : 1.0;    /* pow's argument stays finite and positive in every lane */
+    pw = pow(eg, -alpha);
+    fac_rej = MAX2(0.2, 0.9 * pw);
+    fac = 0.9 * pw * pow(L->err_old[j], 0.04);
+    fac = err == 0 ? 10.0 : fac;
+    fac = MIN2(10.0, MAX2(0.2, fac));
+    /* (no floating-point operation inside a choice: -ftrapping-math would keep it a branch) */
+    h_acc = hs * fac;
+    h_min = MIN2(h_acc, hs);
+    h_acc = L->rej[j] ? h_min : h_acc;
+    h_rej = hs * fac_rej;
+    t_new = L->t[j] + hs;
+    t_new = L->last[j] ? opt->t_final : t_new;
+    eo = MAX2(err, 0.0001);
+    stiff_now = isgreater(hl, 6.1) != 0;
+    ns = L->stiff[j] + stiff_now;
+    nc = stiff_now ? 0 : L->calm[j] + 1;
+    ns = (stiff_now == 0) & (nc >= 6) ? 0 : ns;
+    to_scalar = act & ((fin == 0) | (acc & (isgreaterequal(L->e_new[j], opt->e_stop) == 0)) | (acc & watch & stiff_now & (ns >= 15)));
+    ns = ns >= 15 ? 0 : ns;   /* as the scalar loop counts (auto has gone scalar) */
+    cm = acc & (to_scalar == 0);
+    done = cm & (isgreaterequal(t_new, opt->t_final) != 0);
+    L->commit[j] = cm;
+    L->ev[j] = to_scalar ? EV_SCALAR : (done ? EV_DONE : L->ev[j]);
+    L->h[j] = rejd ? h_rej : (cm ? h_acc : L->h[j]);
+    L->err_old[j] = cm ? eo : L->err_old[j];
+    L->rej[j] = rejd ? 1 : (cm ? 0 : L->rej[j]);
+    L->att[j] += rejd | cm;
+    L->t[j] = cm ? t_new : L->t[j];
+    L->stiff[j] = cm ? ns : L->stiff[j];
+    L->calm[j] = cm ? nc : L->calm[j];
+  }
+  for (c = 0; c < BLUEROV2_NS; ++c) {
+    SIMD_LOOP
     for (j = 0; j < BLUEROV2_BLOCK; ++j) {
-      if (!live[j]) { hs[j] = 0; continue; }
-      if (it == limit) { st[j] = BLUEROV2_ERR_MAX_STEPS_RUN; live[j] = 0; --n_live; hs[j] = 0; continue; }
-      hs[j] = h[j];
-      last[j] = t[j] + 1.01 * hs[j] >= opt->t_final;
-      if (last[j]) hs[j] = opt->t_final - t[j];
-      if (!(hs[j] > 16 * REAL_EPS * fabs(t[j])) || !(hs[j] > 0)) {
-        st[j] = BLUEROV2_ERR_UNDERFLOW; live[j] = 0; --n_live; hs[j] = 0;
-      }
-    }
-    if (n_live == 0) break;
-    for (i = 1; i < 7; ++i) {
-      for (c = 0; c < BLUEROV2_NS; ++c) {
-        SIMD_LOOP
-        for (j = 0; j < BLUEROV2_BLOCK; ++j) {
-          double a_ = 0;
-          for (l = 0; l < i; ++l) a_ += B5_A[i][l] * (double)kk[l][c][j];
-          y[c][j] = (bluerov2_real)((double)s[c][j] + hs[j] * a_);
-        }
-      }
-      if (i < 6) f(y, kk[i], p, k, in);
-    }
-    /* y is s_new (row 6 of A is b: FSAL) */
-    f(y, kk[6], p, k, in);
-    for (c = 0; c < BLUEROV2_NS; ++c) {
-      SIMD_LOOP
-      for (j = 0; j < BLUEROV2_BLOCK; ++j) {
-        double a_ = 0;
-        for (l = 0; l < 7; ++l) a_ += B5_E[l] * (double)kk[l][c][j];
-        d[c][j] = hs[j] * a_;
-      }
-    }
-    for (j = 0; j < BLUEROV2_BLOCK; ++j) {
-      if (!live[j]) continue;
-      err = lane_norm(opt, s, y, d, j);
-      for (c = 0; c < BLUEROV2_NS; ++c)
-        if (!isfinite(y[c][j]) || !isfinite(kk[6][c][j])) err = INFINITY;
-      if (!(err <= 1)) {
-        h[j] = hs[j] * (isfinite(err) ? fmax(0.2, 0.9 * pow(err, -B_ALPHA)) : 0.2);
-        rej[j] = 1;
-        continue;
-      }
-      fac = err == 0 ? 10.0 : 0.9 * pow(err, -B_ALPHA) * pow(err_old[j], 0.04);
-      fac = fmin(10.0, fmax(0.2, fac));
-      h[j] = rej[j] ? fmin(hs[j] * fac, hs[j]) : hs[j] * fac;
-      err_old[j] = fmax(err, 0.0001);
-      rej[j] = 0;
-      e = hypot((double)y[0][j], (double)y[1][j]);
-      if (!isfinite(e)) { st[j] = BLUEROV2_ERR_NONFINITE_RESULT; live[j] = 0; --n_live; continue; }
-      if (e < opt->e_stop) {   /* the arrival, located as bluerov2_simulate locates it */
-        for (c = 0; c < BLUEROV2_NS; ++c) {
-          lane_old[c] = s[c][j];
-          lane_s[c] = y[c][j];
-          for (l = 0; l < 7; ++l) lane_k[l][c] = kk[l][c][j];
-        }
-        bluerov2_i_dopri5_arrival(law, p, k, in, opt, lane_k, lane_old, lane_s, t[j], hs[j], &t[j]);
-        for (c = 0; c < BLUEROV2_NS; ++c) s[c][j] = lane_s[c];
-        live[j] = 0; --n_live;
-        continue;
-      }
-      for (c = 0; c < BLUEROV2_NS; ++c) { s[c][j] = y[c][j]; kk[0][c][j] = kk[6][c][j]; }
-      t[j] = last[j] ? opt->t_final : t[j] + hs[j];
-      if (t[j] >= opt->t_final) { live[j] = 0; --n_live; }
+      L->s[c][j] = L->commit[j] ? L->sn[c][j] : L->s[c][j];
+      L->kk[0][c][j] = L->commit[j] ? L->kk[12][c][j] : L->kk[0][c][j];
     }
   }
-  for (j = 0; j < m; ++j) {
-    for (c = 0; c < BLUEROV2_NS; ++c) s_end[BLUEROV2_NS * j + c] = s[c][j];
-    t_end[j] = t[j];
-    status[j] = st[j];
+}
+
+/* The share: trajectories 0..n-1 of the caller's arrays, and the scalar loop's options. */
+typedef struct {
+  int law;
+  long n, next;           /* trajectories in the share, the next to load */
+  long limit;             /* max_steps, as bluerov2_adaptive.c bounds it */
+  int method;             /* the pair the lanes step with */
+  const bluerov2_real *s0, *p, *k, *in;
+  bluerov2_sim_options one; /* opt with sample_dt = t_final */
+  bluerov2_real *s_end;
+  double *t_end;
+  int *status;
+} share;
+
+/* A trajectory's run on the scalar loop, started as bluerov2_simulate starts it (rows: 3 of them). */
+static void scalar_start(const share *sh, long i, bluerov2_run *r, double *rows) {
+  /* every trajectory was checked before any ran: this cannot fail */
+  bluerov2_run_start(r, sh->law, sh->s0 + BLUEROV2_NS * i, sh->p, sh->k, sh->in, &sh->one, rows, 3);
+}
+
+static void scalar_finish(const share *sh, long i, bluerov2_run *r) {
+  int c;
+  if (!r->res.finished) bluerov2_i_adaptive_advance(r, sh->limit + 1);   /* every attempt left */
+  for (c = 0; c < BLUEROV2_NS; ++c) sh->s_end[BLUEROV2_NS * i + c] = r->s[c];
+  sh->t_end[i] = r->t;
+  sh->status[i] = r->res.status;
+}
+
+/* Lane j takes the share's next trajectory that survives its first attempt on the scalar loop
+ * (the others end there); returns 0, the lane empty, when the share has none left. */
+static int fill(share *sh, lanes *L, int j) {
+  bluerov2_run r;
+  double rows[3 * BLUEROV2_ROW];
+  long i;
+  int c;
+  while (sh->next < sh->n) {
+    i = sh->next++;
+    scalar_start(sh, i, &r, rows);
+    bluerov2_i_adaptive_advance(&r, 1);
+    if (r.res.finished || r.ad.nonfinite || r.ad.method != sh->method) {
+      scalar_finish(sh, i, &r);
+      continue;
+    }
+    for (c = 0; c < BLUEROV2_NS; ++c) { L->s[c][j] = r.s[c]; L->kk[0][c][j] = r.ad.f[c]; }
+    L->t[j] = r.t; L->h[j] = r.ad.h; L->err_old[j] = r.ad.err_old; L->rej[j] = r.ad.rejected;
+    L->att[j] = r.ad.attempts; L->stiff[j] = r.ad.stiff_hits; L->calm[j] = r.ad.calm_hits;
+    L->idx[j] = i;
+    return 1;
   }
+  L->idx[j] = -1;
+  return 0;
+}
+
+/* Lane j's trajectory from the start of its step to its end, on the scalar loop. */
+static void to_scalar(share *sh, lanes *L, int j) {
+  bluerov2_run r;
+  double rows[3 * BLUEROV2_ROW];
+  int c;
+  scalar_start(sh, L->idx[j], &r, rows);
+  for (c = 0; c < BLUEROV2_NS; ++c) { r.s[c] = L->s[c][j]; r.ad.f[c] = L->kk[0][c][j]; }
+  r.t = L->t[j]; r.ad.h = L->h[j]; r.ad.err_old = L->err_old[j]; r.ad.rejected = L->rej[j];
+  r.ad.attempts = L->att[j]; r.ad.stiff_hits = L->stiff[j]; r.ad.calm_hits = L->calm[j];
+  r.ad.have_f = 1;
+  r.ad.nonfinite = 0;
+  scalar_finish(sh, L->idx[j], &r);
+}
+
+static void run_share(share *sh, block_rhs f, const bluerov2_sim_options *opt) {
+  lanes L;
+  const long watch = opt->method == BLUEROV2_METHOD_AUTO;
+  const int dp8 = sh->method == BLUEROV2_METHOD_DOP853;
+  /* each pass makes one attempt of every busy lane and every trajectory makes at most limit + 1
+   * of them: the bound is never reached, it only makes the loop's end an integer's */
+  const long long passes = (long long)sh->n * (sh->limit + 2) + 1;
+  long long it;
+  int j, c, n_busy = 0, src = -1;
+  memset(&L, 0, sizeof L);
+  for (j = 0; j < BLUEROV2_BLOCK; ++j) {
+    n_busy += fill(sh, &L, j);
+    if (L.idx[j] >= 0 && src < 0) src = j;
+  }
+  /* a lane never filled repeats a filled one (finite values, its step 0) */
+  for (j = 0; j < BLUEROV2_BLOCK && src >= 0; ++j)
+    if (L.idx[j] < 0)
+      for (c = 0; c < BLUEROV2_NS; ++c) { L.s[c][j] = L.s[c][src]; L.kk[0][c][j] = L.kk[0][c][src]; }
+  for (it = 0; n_busy > 0 && it < passes; ++it) {
+    SIMD_LOOP
+    for (j = 0; j < BLUEROV2_BLOCK; ++j) {   /* the step to attempt, as bluerov2_adaptive.c chooses it */
+      const long busy = L.idx[j] >= 0;
+      const double h = L.h[j], t = L.t[j];
+      const long last = t + 1.01 * h >= opt->t_final;
+      const double hs = last ? opt->t_final - t : h;
+      const long pre = busy & ((L.att[j] >= sh->limit) | !(hs > 16 * REAL_EPS * fabs(t)) | !(hs > 0));
+      L.ev[j] = pre ? EV_SCALAR : 0;
+      L.last[j] = last;
+      L.hs[j] = busy & !pre ? hs : 0;    /* an idle lane steps 0: its stages stay finite */
+    }
+    if (dp8) {
+      stages_dop853(&L, f, sh->p, sh->k, sh->in);
+      judge_dop853(&L, opt, watch);
+    } else {
+      stages_dopri5(&L, f, sh->p, sh->k, sh->in);
+      judge_dopri5(&L, opt, watch);
+    }
+    for (j = 0; j < BLUEROV2_BLOCK; ++j) {    /* the rare events, lane by lane */
+      if (L.idx[j] < 0 || !L.ev[j]) continue;
+      if (L.ev[j] == EV_SCALAR) to_scalar(sh, &L, j);
+      else {
+        for (c = 0; c < BLUEROV2_NS; ++c) sh->s_end[BLUEROV2_NS * L.idx[j] + c] = L.s[c][j];
+        sh->t_end[L.idx[j]] = L.t[j];
+        sh->status[L.idx[j]] = BLUEROV2_OK;
+      }
+      n_busy -= 1 - fill(sh, &L, j);
+    }
+  }
+  for (j = 0; j < BLUEROV2_BLOCK; ++j)   /* never: the bound above is not reached */
+    if (L.idx[j] >= 0) to_scalar(sh, &L, j);
+}
+
+/* The explicit pairs (and auto, which starts with one) through run_share. */
+static void run_pairs(int law, long n, const bluerov2_real *s0, const bluerov2_real *p, const bluerov2_real *k,
+                      const bluerov2_real *in, const bluerov2_sim_options *opt, bluerov2_real *s_end, double *t_end,
+                      int *status) {
+  share sh;
+  bluerov2_run r;
+  double rows[3 * BLUEROV2_ROW];
+  sh.law = law; sh.n = n; sh.next = 0;
+  sh.limit = opt->max_steps > 0 ? opt->max_steps : (long)BLUEROV2_MAX_STEPS;
+  sh.s0 = s0; sh.p = p; sh.k = k; sh.in = in;
+  sh.one = *opt;
+  sh.one.sample_dt = opt->t_final;
+  sh.s_end = s_end; sh.t_end = t_end; sh.status = status;
+  scalar_start(&sh, 0, &r, rows);     /* the pair the scalar loop starts with (auto: by rtol) */
+  sh.method = r.ad.method;
+  run_share(&sh, RHS[law], opt);
 }
 
 /* An adaptive method: each trajectory runs exactly as bluerov2_simulate runs it (its own steps, its
@@ -3202,14 +3607,12 @@ int bluerov2_simulate_batch(int law, long n, const bluerov2_real *s0, const blue
     rc = bluerov2_check_run(law, s0 + BLUEROV2_NS * i, p, k, in, opt);
     if (rc) return rc;
   }
-  if (n > 0 && opt->method == BLUEROV2_METHOD_DOPRI5) {
-    for (i = 0; i < n; i += BLUEROV2_BLOCK) {
-      long m = n - i < BLUEROV2_BLOCK ? n - i : BLUEROV2_BLOCK;
-      run_block_dopri5(law, m, s0 + BLUEROV2_NS * i, p, k, in, opt, s_end + BLUEROV2_NS * i, t_end + i, status + i);
-    }
+  if (n > 0 && (opt->method == BLUEROV2_METHOD_DOPRI5 || opt->method == BLUEROV2_METHOD_DOP853 ||
+                opt->method == BLUEROV2_METHOD_AUTO)) {
+    run_pairs(law, n, s0, p, k, in, opt, s_end, t_end, status);
     return BLUEROV2_OK;
   }
-  if (n > 0 && opt->method != BLUEROV2_METHOD_RK4) {
+  if (n > 0 && opt->method == BLUEROV2_METHOD_RODAS4) {
     for (i = 0; i < n; ++i)
       run_adaptive(law, s0 + BLUEROV2_NS * i, p, k, in, opt, s_end + BLUEROV2_NS * i, t_end + i, status + i);
     return BLUEROV2_OK;
