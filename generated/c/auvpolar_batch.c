@@ -2150,16 +2150,19 @@ typedef struct {
   auvpolar_real kk[PAIR_MAX_K][AUVPOLAR_NS][AUVPOLAR_BLOCK];   /* the stages; kk[0] = f(s) (FSAL) */
   double t[AUVPOLAR_BLOCK], h[AUVPOLAR_BLOCK], hs[AUVPOLAR_BLOCK], err_old[AUVPOLAR_BLOCK];
   double err[AUVPOLAR_BLOCK], h_lambda[AUVPOLAR_BLOCK], nf[AUVPOLAR_BLOCK], e_new[AUVPOLAR_BLOCK];   /* the step's verdict */
-  /* integers as wide as a double, so that the vector loops mix no widths */
-  long idx[AUVPOLAR_BLOCK], att[AUVPOLAR_BLOCK];   /* the trajectory in the lane (-1: none), its attempts */
-  long rej[AUVPOLAR_BLOCK], stiff[AUVPOLAR_BLOCK], calm[AUVPOLAR_BLOCK], last[AUVPOLAR_BLOCK];
-  long ev[AUVPOLAR_BLOCK];   /* after a step: 0 stepping on, EV_SCALAR, EV_DONE */
-  long commit[AUVPOLAR_BLOCK];
+  double pw[AUVPOLAR_BLOCK], po[AUVPOLAR_BLOCK];   /* err^-alpha, err_old^beta */
+  long idx[AUVPOLAR_BLOCK];   /* the trajectory in the lane (-1: none), read by the scalar code only */
+  /* the lane's flags and counts as doubles (whole numbers, exact below 2^53), so that the vector
+   * loops mix no integer widths, which gcc does not vectorize here */
+  double live[AUVPOLAR_BLOCK];   /* 1: a trajectory is in the lane */
+  double att[AUVPOLAR_BLOCK], rej[AUVPOLAR_BLOCK], stiff[AUVPOLAR_BLOCK], calm[AUVPOLAR_BLOCK], last[AUVPOLAR_BLOCK];
+  double ev[AUVPOLAR_BLOCK];     /* after a step: 0 stepping on, EV_SCALAR, EV_DONE */
+  double commit[AUVPOLAR_BLOCK];
 } lanes;
 /* fmax and fmin as choices, which gcc vectorizes (fmax's NaN rule stops it): the same values for
  * the finite numbers they see here (a lane with a NaN goes scalar) */
-#define MAX2(a, b) ((a) > (b) ? (a) : (b))
-#define MIN2(a, b) ((a) < (b) ? (a) : (b))
+#define MAX2(a, b) (isgreater(a, b) ? (a) : (b))
+#define MIN2(a, b) (isless(a, b) ? (a) : (b))
 #define EV_SCALAR 1   /* to auvpolar_simulate's loop from the start of the step */
 #define EV_DONE 2     /* t_final reached */
 
@@ -2207,7 +2210,7 @@ static void stages_dopri5(lanes *L, block_rhs f, const auvpolar_real *p, const a
 
 /* dopri5: each lane's error norm (as auvpolar_adaptive.c's explicit_step), its verdict and, for the lanes
  * that step on, the PI controller's next step and the state committed. watch: auto's stiffness test. */
-static void judge_dopri5(lanes *L, const auvpolar_sim_options *opt, long watch) {
+static void judge_dopri5(lanes *L, const auvpolar_sim_options *opt, double watch) {
   const double alpha = 1.0 / 5 - 0.75 * 0.04;
   int j, c;
   SIMD_LOOP
@@ -2280,20 +2283,28 @@ static void judge_dopri5(lanes *L, const auvpolar_sim_options *opt, long watch) 
     L->e_new[j] = eb;
   }
   SIMD_LOOP
+  for (j = 0; j < AUVPOLAR_BLOCK; ++j) {   /* the controller's powers, in every lane */
+    const double err = L->err[j];
+    /* pow's argument stays finite and positive in every lane (isgreater: a quiet comparison) */
+    const double eg = isgreater(err, 0.0) && L->nf[j] == 0 ? err : 1.0;
+    L->pw[j] = pow(eg, -alpha);
+    L->po[j] = pow(L->err_old[j], 0.04);
+  }
+  SIMD_LOOP
   for (j = 0; j < AUVPOLAR_BLOCK; ++j) {
-    const double hs = L->hs[j], err = L->err[j], hl = L->h_lambda[j];
-    double eg, pw, fac, fac_rej, h_acc, h_min, h_rej, t_new, eo;
-    long act = (L->idx[j] >= 0) & (L->ev[j] == 0), fin, ok, acc, rejd, stiff_now, ns, nc, to_scalar, cm, done;
+    const double hs = L->hs[j], err = L->err[j], hl = L->h_lambda[j], pw = L->pw[j];
+    double fac, fac_rej, h_acc, h_min, h_rej, t_new, eo;
+    const int act = (L->live[j] != 0) & (L->ev[j] == 0);
+    int fin, ok, acc, rejd, stiff_now, to_scalar, cm, done;
+    double ns, nc, c1;
     /* the verdicts, as masks; every candidate value is computed in every lane, then chosen (the
      * quiet comparisons, isgreater..., never trap: gcc may then compute them in every lane) */
     fin = L->nf[j] == 0;
     ok = act & fin;
     acc = ok & (islessequal(err, 1.0) != 0);
     rejd = ok & (acc == 0);
-    eg = ok & (isgreater(err, 0.0) != 0) ? err : 1.0;    /* pow's argument stays finite and positive in every lane */
-    pw = pow(eg, -alpha);
     fac_rej = MAX2(0.2, 0.9 * pw);
-    fac = 0.9 * pw * pow(L->err_old[j], 0.04);
+    fac = 0.9 * pw * L->po[j];
     fac = err == 0 ? 10.0 : fac;
     fac = MIN2(10.0, MAX2(0.2, fac));
     /* (no floating-point operation inside a choice: -ftrapping-math would keep it a branch) */
@@ -2305,19 +2316,21 @@ static void judge_dopri5(lanes *L, const auvpolar_sim_options *opt, long watch) 
     t_new = L->last[j] ? opt->t_final : t_new;
     eo = MAX2(err, 0.0001);
     stiff_now = isgreater(hl, 3.25) != 0;
-    ns = L->stiff[j] + stiff_now;
-    nc = stiff_now ? 0 : L->calm[j] + 1;
-    ns = (stiff_now == 0) & (nc >= 6) ? 0 : ns;
-    to_scalar = act & ((fin == 0) | (acc & (isgreaterequal(L->e_new[j], opt->e_stop) == 0)) | (acc & watch & stiff_now & (ns >= 15)));
-    ns = ns >= 15 ? 0 : ns;   /* as the scalar loop counts (auto has gone scalar) */
+    ns = L->stiff[j] + (stiff_now ? 1.0 : 0.0);
+    c1 = L->calm[j] + 1;
+    nc = stiff_now ? 0 : c1;
+    ns = (stiff_now == 0) & (isgreaterequal(nc, 6) != 0) ? 0 : ns;
+    to_scalar = act & ((fin == 0) | (acc & (isgreaterequal(L->e_new[j], opt->e_stop) == 0)) | (acc & (watch != 0) & stiff_now & (isgreaterequal(ns, 15) != 0)));
+    ns = isgreaterequal(ns, 15) ? 0 : ns;   /* as the scalar loop counts (auto has gone scalar) */
     cm = acc & (to_scalar == 0);
     done = cm & (isgreaterequal(t_new, opt->t_final) != 0);
-    L->commit[j] = cm;
+    L->commit[j] = cm ? 1.0 : 0.0;
     L->ev[j] = to_scalar ? EV_SCALAR : (done ? EV_DONE : L->ev[j]);
     L->h[j] = rejd ? h_rej : (cm ? h_acc : L->h[j]);
     L->err_old[j] = cm ? eo : L->err_old[j];
     L->rej[j] = rejd ? 1 : (cm ? 0 : L->rej[j]);
-    L->att[j] += rejd | cm;
+    c1 = L->att[j] + 1;
+    L->att[j] = rejd | cm ? c1 : L->att[j];
     L->t[j] = cm ? t_new : L->t[j];
     L->stiff[j] = cm ? ns : L->stiff[j];
     L->calm[j] = cm ? nc : L->calm[j];
@@ -2410,7 +2423,7 @@ static void stages_dop853(lanes *L, block_rhs f, const auvpolar_real *p, const a
 
 /* dop853: each lane's error norm (as auvpolar_adaptive.c's explicit_step), its verdict and, for the lanes
  * that step on, the PI controller's next step and the state committed. watch: auto's stiffness test. */
-static void judge_dop853(lanes *L, const auvpolar_sim_options *opt, long watch) {
+static void judge_dop853(lanes *L, const auvpolar_sim_options *opt, double watch) {
   const double alpha = 1.0 / 8 - 0.75 * 0.04;
   int j, c;
   SIMD_LOOP
@@ -2497,20 +2510,28 @@ static void judge_dop853(lanes *L, const auvpolar_sim_options *opt, long watch) 
     L->e_new[j] = eb;
   }
   SIMD_LOOP
+  for (j = 0; j < AUVPOLAR_BLOCK; ++j) {   /* the controller's powers, in every lane */
+    const double err = L->err[j];
+    /* pow's argument stays finite and positive in every lane (isgreater: a quiet comparison) */
+    const double eg = isgreater(err, 0.0) && L->nf[j] == 0 ? err : 1.0;
+    L->pw[j] = pow(eg, -alpha);
+    L->po[j] = pow(L->err_old[j], 0.04);
+  }
+  SIMD_LOOP
   for (j = 0; j < AUVPOLAR_BLOCK; ++j) {
-    const double hs = L->hs[j], err = L->err[j], hl = L->h_lambda[j];
-    double eg, pw, fac, fac_rej, h_acc, h_min, h_rej, t_new, eo;
-    long act = (L->idx[j] >= 0) & (L->ev[j] == 0), fin, ok, acc, rejd, stiff_now, ns, nc, to_scalar, cm, done;
+    const double hs = L->hs[j], err = L->err[j], hl = L->h_lambda[j], pw = L->pw[j];
+    double fac, fac_rej, h_acc, h_min, h_rej, t_new, eo;
+    const int act = (L->live[j] != 0) & (L->ev[j] == 0);
+    int fin, ok, acc, rejd, stiff_now, to_scalar, cm, done;
+    double ns, nc, c1;
     /* the verdicts, as masks; every candidate value is computed in every lane, then chosen (the
      * quiet comparisons, isgreater..., never trap: gcc may then compute them in every lane) */
     fin = L->nf[j] == 0;
     ok = act & fin;
     acc = ok & (islessequal(err, 1.0) != 0);
     rejd = ok & (acc == 0);
-    eg = ok & (isgreater(err, 0.0) != 0) ? err : 1.0;    /* pow's argument stays finite and positive in every lane */
-    pw = pow(eg, -alpha);
     fac_rej = MAX2(0.2, 0.9 * pw);
-    fac = 0.9 * pw * pow(L->err_old[j], 0.04);
+    fac = 0.9 * pw * L->po[j];
     fac = err == 0 ? 10.0 : fac;
     fac = MIN2(10.0, MAX2(0.2, fac));
     /* (no floating-point operation inside a choice: -ftrapping-math would keep it a branch) */
@@ -2522,19 +2543,21 @@ static void judge_dop853(lanes *L, const auvpolar_sim_options *opt, long watch) 
     t_new = L->last[j] ? opt->t_final : t_new;
     eo = MAX2(err, 0.0001);
     stiff_now = isgreater(hl, 6.1) != 0;
-    ns = L->stiff[j] + stiff_now;
-    nc = stiff_now ? 0 : L->calm[j] + 1;
-    ns = (stiff_now == 0) & (nc >= 6) ? 0 : ns;
-    to_scalar = act & ((fin == 0) | (acc & (isgreaterequal(L->e_new[j], opt->e_stop) == 0)) | (acc & watch & stiff_now & (ns >= 15)));
-    ns = ns >= 15 ? 0 : ns;   /* as the scalar loop counts (auto has gone scalar) */
+    ns = L->stiff[j] + (stiff_now ? 1.0 : 0.0);
+    c1 = L->calm[j] + 1;
+    nc = stiff_now ? 0 : c1;
+    ns = (stiff_now == 0) & (isgreaterequal(nc, 6) != 0) ? 0 : ns;
+    to_scalar = act & ((fin == 0) | (acc & (isgreaterequal(L->e_new[j], opt->e_stop) == 0)) | (acc & (watch != 0) & stiff_now & (isgreaterequal(ns, 15) != 0)));
+    ns = isgreaterequal(ns, 15) ? 0 : ns;   /* as the scalar loop counts (auto has gone scalar) */
     cm = acc & (to_scalar == 0);
     done = cm & (isgreaterequal(t_new, opt->t_final) != 0);
-    L->commit[j] = cm;
+    L->commit[j] = cm ? 1.0 : 0.0;
     L->ev[j] = to_scalar ? EV_SCALAR : (done ? EV_DONE : L->ev[j]);
     L->h[j] = rejd ? h_rej : (cm ? h_acc : L->h[j]);
     L->err_old[j] = cm ? eo : L->err_old[j];
     L->rej[j] = rejd ? 1 : (cm ? 0 : L->rej[j]);
-    L->att[j] += rejd | cm;
+    c1 = L->att[j] + 1;
+    L->att[j] = rejd | cm ? c1 : L->att[j];
     L->t[j] = cm ? t_new : L->t[j];
     L->stiff[j] = cm ? ns : L->stiff[j];
     L->calm[j] = cm ? nc : L->calm[j];
@@ -2592,11 +2615,13 @@ static int fill(share *sh, lanes *L, int j) {
     }
     for (c = 0; c < AUVPOLAR_NS; ++c) { L->s[c][j] = r.s[c]; L->kk[0][c][j] = r.ad.f[c]; }
     L->t[j] = r.t; L->h[j] = r.ad.h; L->err_old[j] = r.ad.err_old; L->rej[j] = r.ad.rejected;
-    L->att[j] = r.ad.attempts; L->stiff[j] = r.ad.stiff_hits; L->calm[j] = r.ad.calm_hits;
+    L->att[j] = (double)r.ad.attempts; L->stiff[j] = r.ad.stiff_hits; L->calm[j] = r.ad.calm_hits;
     L->idx[j] = i;
+    L->live[j] = 1;
     return 1;
   }
   L->idx[j] = -1;
+  L->live[j] = 0;
   return 0;
 }
 
@@ -2607,8 +2632,8 @@ static void to_scalar(share *sh, lanes *L, int j) {
   int c;
   scalar_start(sh, L->idx[j], &r, rows);
   for (c = 0; c < AUVPOLAR_NS; ++c) { r.s[c] = L->s[c][j]; r.ad.f[c] = L->kk[0][c][j]; }
-  r.t = L->t[j]; r.ad.h = L->h[j]; r.ad.err_old = L->err_old[j]; r.ad.rejected = L->rej[j];
-  r.ad.attempts = L->att[j]; r.ad.stiff_hits = L->stiff[j]; r.ad.calm_hits = L->calm[j];
+  r.t = L->t[j]; r.ad.h = L->h[j]; r.ad.err_old = L->err_old[j]; r.ad.rejected = (int)L->rej[j];
+  r.ad.attempts = (long)L->att[j]; r.ad.stiff_hits = (int)L->stiff[j]; r.ad.calm_hits = (int)L->calm[j];
   r.ad.have_f = 1;
   r.ad.nonfinite = 0;
   scalar_finish(sh, L->idx[j], &r);
@@ -2616,11 +2641,12 @@ static void to_scalar(share *sh, lanes *L, int j) {
 
 static void run_share(share *sh, block_rhs f, const auvpolar_sim_options *opt) {
   lanes L;
-  const long watch = opt->method == AUVPOLAR_METHOD_AUTO;
+  const double watch = opt->method == AUVPOLAR_METHOD_AUTO ? 1.0 : 0.0;   /* a double: see lanes */
   const int dp8 = sh->method == AUVPOLAR_METHOD_DOP853;
   /* each pass makes one attempt of every busy lane and every trajectory makes at most limit + 1
    * of them: the bound is never reached, it only makes the loop's end an integer's */
   const long long passes = (long long)sh->n * (sh->limit + 2) + 1;
+  const double limit = (double)sh->limit;
   long long it;
   int j, c, n_busy = 0, src = -1;
   memset(&L, 0, sizeof L);
@@ -2635,13 +2661,13 @@ static void run_share(share *sh, block_rhs f, const auvpolar_sim_options *opt) {
   for (it = 0; n_busy > 0 && it < passes; ++it) {
     SIMD_LOOP
     for (j = 0; j < AUVPOLAR_BLOCK; ++j) {   /* the step to attempt, as auvpolar_adaptive.c chooses it */
-      const long busy = L.idx[j] >= 0;
-      const double h = L.h[j], t = L.t[j];
-      const long last = t + 1.01 * h >= opt->t_final;
-      const double hs = last ? opt->t_final - t : h;
-      const long pre = busy & ((L.att[j] >= sh->limit) | !(hs > 16 * REAL_EPS * fabs(t)) | !(hs > 0));
+      const int busy = L.live[j] != 0;
+      const double h = L.h[j], t = L.t[j], h_last = opt->t_final - t;
+      const int last = t + 1.01 * h >= opt->t_final;
+      const double hs = last ? h_last : h;
+      const int pre = busy & ((L.att[j] >= limit) | !(hs > 16 * REAL_EPS * fabs(t)) | !(hs > 0));
       L.ev[j] = pre ? EV_SCALAR : 0;
-      L.last[j] = last;
+      L.last[j] = last ? 1.0 : 0.0;
       L.hs[j] = busy & !pre ? hs : 0;    /* an idle lane steps 0: its stages stay finite */
     }
     if (dp8) {
