@@ -316,11 +316,13 @@ double auvpolar_doubling_norm(const auvpolar_real full[AUVPOLAR_NS], const auvpo
  * the compiler vectorizes across them: build auvpolar_batch.c with the SIMD_FLAGS of the
  * Makefile beside this file (then sin, cos, atan2 come from glibc's libmvec). Reentrant: split a
  * large batch across threads. Returns the first argument error (nothing written) or AUVPOLAR_OK.
- * With DOPRI5 each lane of a block takes its own adaptive steps in the vectorized kernels (own t
- * and h, accepted or rejected by its own error, finished lanes masked; the arrival located as
- * auvpolar_simulate locates it); with the other adaptive methods each trajectory runs exactly as
- * auvpolar_simulate runs it, one after the other. s_end, t_end: its end or arrival; status may also
- * be AUVPOLAR_ERR_UNDERFLOW or AUVPOLAR_ERR_MAX_STEPS_RUN. */
+ * With DOPRI5, DOP853 and auto each trajectory takes its own adaptive steps in a lane of the
+ * vectorized kernels (own t and h, accepted or rejected by its own error; a lane whose trajectory
+ * ends takes the next one), and its rare events (the arrival, a value not finite, auto's switch to
+ * RODAS4, ...) finish on auvpolar_simulate's own loop: the result is auvpolar_simulate's (sample_dt =
+ * t_final) to the rounding of the vector maths, and does not depend on the lane or the thread.
+ * RODAS4 runs each trajectory exactly as auvpolar_simulate runs it, one after the other. s_end,
+ * t_end: its end or arrival; status may also be AUVPOLAR_ERR_UNDERFLOW or AUVPOLAR_ERR_MAX_STEPS_RUN. */
 int auvpolar_simulate_batch(int law, long n, const auvpolar_real *s0, const auvpolar_real p[AUVPOLAR_NP], const auvpolar_real *k,
     const auvpolar_real *in, const auvpolar_sim_options *opt, auvpolar_real *s_end, double *t_end, int *status);
 

@@ -321,11 +321,13 @@ double bluerov2_doubling_norm(const bluerov2_real full[BLUEROV2_NS], const bluer
  * the compiler vectorizes across them: build bluerov2_batch.c with the SIMD_FLAGS of the
  * Makefile beside this file (then sin, cos, atan2 come from glibc's libmvec). Reentrant: split a
  * large batch across threads. Returns the first argument error (nothing written) or BLUEROV2_OK.
- * With DOPRI5 each lane of a block takes its own adaptive steps in the vectorized kernels (own t
- * and h, accepted or rejected by its own error, finished lanes masked; the arrival located as
- * bluerov2_simulate locates it); with the other adaptive methods each trajectory runs exactly as
- * bluerov2_simulate runs it, one after the other. s_end, t_end: its end or arrival; status may also
- * be BLUEROV2_ERR_UNDERFLOW or BLUEROV2_ERR_MAX_STEPS_RUN. */
+ * With DOPRI5, DOP853 and auto each trajectory takes its own adaptive steps in a lane of the
+ * vectorized kernels (own t and h, accepted or rejected by its own error; a lane whose trajectory
+ * ends takes the next one), and its rare events (the arrival, a value not finite, auto's switch to
+ * RODAS4, ...) finish on bluerov2_simulate's own loop: the result is bluerov2_simulate's (sample_dt =
+ * t_final) to the rounding of the vector maths, and does not depend on the lane or the thread.
+ * RODAS4 runs each trajectory exactly as bluerov2_simulate runs it, one after the other. s_end,
+ * t_end: its end or arrival; status may also be BLUEROV2_ERR_UNDERFLOW or BLUEROV2_ERR_MAX_STEPS_RUN. */
 int bluerov2_simulate_batch(int law, long n, const bluerov2_real *s0, const bluerov2_real p[BLUEROV2_NP], const bluerov2_real *k,
     const bluerov2_real *in, const bluerov2_sim_options *opt, bluerov2_real *s_end, double *t_end, int *status);
 

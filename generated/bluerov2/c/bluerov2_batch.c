@@ -47,6 +47,13 @@ double pow(double, double);
 #define SIMD_LOOP
 #endif
 
+/* With AVX-512 (-march=native on such a CPU) gcc still prefers 256-bit vectors; the lanes run
+ * about 1.3x faster in 512-bit ones (bench/batch.py's variants), and libmvec has their sin, cos,
+ * atan2 and pow. */
+#if defined(__AVX512F__) && defined(__GNUC__) && !defined(__clang__)
+#pragma GCC target("prefer-vector-width=512")
+#endif
+
 /* rk4_step_paper for a block of trajectories: 730 instructions per trajectory */
 static void soa_rk4_step_paper(bluerov2_real s[BLUEROV2_NS][BLUEROV2_BLOCK], bluerov2_real o[BLUEROV2_NS][BLUEROV2_BLOCK],
     const bluerov2_real *p, const bluerov2_real *k, const bluerov2_real *in, bluerov2_real dt) {
@@ -3212,7 +3219,7 @@ static void judge_dopri5(lanes *L, const bluerov2_sim_options *opt, double watch
     ns = L->stiff[j] + (stiff_now ? 1.0 : 0.0);
     c1 = L->calm[j] + 1;
     nc = stiff_now ? 0 : c1;
-    ns = (stiff_now == 0) & (isgreaterequal(nc, 6) != 0) ? 0 : ns;
+    ns = ((stiff_now == 0) & (isgreaterequal(nc, 6) != 0)) ? 0 : ns;
     to_scalar = act & ((fin == 0) | (acc & (isgreaterequal(L->e_new[j], opt->e_stop) == 0)) | (acc & (watch != 0) & stiff_now & (isgreaterequal(ns, 15) != 0)));
     ns = isgreaterequal(ns, 15) ? 0 : ns;   /* as the scalar loop counts (auto has gone scalar) */
     cm = acc & (to_scalar == 0);
@@ -3223,7 +3230,7 @@ static void judge_dopri5(lanes *L, const bluerov2_sim_options *opt, double watch
     L->err_old[j] = cm ? eo : L->err_old[j];
     L->rej[j] = rejd ? 1 : (cm ? 0 : L->rej[j]);
     c1 = L->att[j] + 1;
-    L->att[j] = rejd | cm ? c1 : L->att[j];
+    L->att[j] = (rejd | cm) ? c1 : L->att[j];
     L->t[j] = cm ? t_new : L->t[j];
     L->stiff[j] = cm ? ns : L->stiff[j];
     L->calm[j] = cm ? nc : L->calm[j];
@@ -3363,7 +3370,7 @@ static void judge_dop853(lanes *L, const bluerov2_sim_options *opt, double watch
     n3 += q * q;
     /* every arm is computed (no division under a branch: the loop stays vector), then chosen */
     q = (n5 + 0.01 * n3) * BLUEROV2_NS;
-    err = (n5 == 0) & (n3 == 0) ? 0 : fabs(hs) * n5 / sqrt(q > 0 ? q : 1);
+    err = ((n5 == 0) & (n3 == 0)) ? 0 : fabs(hs) * n5 / sqrt(q > 0 ? q : 1);
     /* Hairer's h |lambda| from the last stage (y, at c = 1) and s_new; a value that is not finite
      * anywhere in the step makes z (their sum) not finite */
     d = (double)L->kk[12][0][j] - (double)L->kk[11][0][j];
@@ -3439,7 +3446,7 @@ static void judge_dop853(lanes *L, const bluerov2_sim_options *opt, double watch
     ns = L->stiff[j] + (stiff_now ? 1.0 : 0.0);
     c1 = L->calm[j] + 1;
     nc = stiff_now ? 0 : c1;
-    ns = (stiff_now == 0) & (isgreaterequal(nc, 6) != 0) ? 0 : ns;
+    ns = ((stiff_now == 0) & (isgreaterequal(nc, 6) != 0)) ? 0 : ns;
     to_scalar = act & ((fin == 0) | (acc & (isgreaterequal(L->e_new[j], opt->e_stop) == 0)) | (acc & (watch != 0) & stiff_now & (isgreaterequal(ns, 15) != 0)));
     ns = isgreaterequal(ns, 15) ? 0 : ns;   /* as the scalar loop counts (auto has gone scalar) */
     cm = acc & (to_scalar == 0);
@@ -3450,7 +3457,7 @@ static void judge_dop853(lanes *L, const bluerov2_sim_options *opt, double watch
     L->err_old[j] = cm ? eo : L->err_old[j];
     L->rej[j] = rejd ? 1 : (cm ? 0 : L->rej[j]);
     c1 = L->att[j] + 1;
-    L->att[j] = rejd | cm ? c1 : L->att[j];
+    L->att[j] = (rejd | cm) ? c1 : L->att[j];
     L->t[j] = cm ? t_new : L->t[j];
     L->stiff[j] = cm ? ns : L->stiff[j];
     L->calm[j] = cm ? nc : L->calm[j];
@@ -3561,7 +3568,7 @@ static void run_share(share *sh, block_rhs f, const bluerov2_sim_options *opt) {
       const int pre = busy & ((L.att[j] >= limit) | !(hs > 16 * REAL_EPS * fabs(t)) | !(hs > 0));
       L.ev[j] = pre ? EV_SCALAR : 0;
       L.last[j] = last ? 1.0 : 0.0;
-      L.hs[j] = busy & !pre ? hs : 0;    /* an idle lane steps 0: its stages stay finite */
+      L.hs[j] = (busy & !pre) ? hs : 0;    /* an idle lane steps 0: its stages stay finite */
     }
     if (dp8) {
       stages_dop853(&L, f, sh->p, sh->k, sh->in);
