@@ -150,7 +150,8 @@ def test_arm_stack_frames_are_static_and_small(build, arm_dir):
     under 2.5 KiB. Measured, double build: 472 bytes in auvpolar_k_rk4_step_corrected; the batch's
     run_block with AUVPOLAR_BLOCK 2: 656 bytes; since issue 10 the run struct carries the adaptive
     methods' state (DOP853's 16 stages, RODAS4's Jacobian): auvpolar_simulate 2208 bytes, the
-    batch's run_adaptive 2480 (float build: 1336 and 1608)."""
+    batch's run_adaptive 2480 (float build: 1336 and 1608); the batch's lanes of the explicit pairs
+    (run_share, AUVPOLAR_BLOCK 2, the scalar loop's run struct kept out of its frame) 2512 (1624)."""
     frames = [f for _, _, su in _objects(build, arm_dir).values() for f in stack_frames(su)]
     assert frames
     dynamic = [f for f in frames if f[2] != "static"]

@@ -3484,6 +3484,14 @@ typedef struct {
   int *status;
 } share;
 
+/* The scalar loop's run struct (2 KB) stays in the frames of the small functions below, never
+ * inlined next to the lanes (a microcontroller's stack: tests/test_codegen_cross.py). */
+#if defined(__GNUC__)
+#define NOINLINE __attribute__((noinline))
+#else
+#define NOINLINE
+#endif
+
 /* A trajectory's run on the scalar loop, started as bluerov2_simulate starts it (rows: 3 of them). */
 static void scalar_start(const share *sh, long i, bluerov2_run *r, double *rows) {
   /* every trajectory was checked before any ran: this cannot fail */
@@ -3500,7 +3508,7 @@ static void scalar_finish(const share *sh, long i, bluerov2_run *r) {
 
 /* Lane j takes the share's next trajectory that survives its first attempt on the scalar loop
  * (the others end there); returns 0, the lane empty, when the share has none left. */
-static int fill(share *sh, lanes *L, int j) {
+static NOINLINE int fill(share *sh, lanes *L, int j) {
   bluerov2_run r;
   double rows[3 * BLUEROV2_ROW];
   long i;
@@ -3526,7 +3534,7 @@ static int fill(share *sh, lanes *L, int j) {
 }
 
 /* Lane j's trajectory from the start of its step to its end, on the scalar loop. */
-static void to_scalar(share *sh, lanes *L, int j) {
+static NOINLINE void to_scalar(share *sh, lanes *L, int j) {
   bluerov2_run r;
   double rows[3 * BLUEROV2_ROW];
   int c;
@@ -3539,7 +3547,7 @@ static void to_scalar(share *sh, lanes *L, int j) {
   scalar_finish(sh, L->idx[j], &r);
 }
 
-static void run_share(share *sh, block_rhs f, const bluerov2_sim_options *opt) {
+static NOINLINE void run_share(share *sh, block_rhs f, const bluerov2_sim_options *opt) {
   lanes L;
   const double watch = opt->method == BLUEROV2_METHOD_AUTO ? 1.0 : 0.0;   /* a double: see lanes */
   const int dp8 = sh->method == BLUEROV2_METHOD_DOP853;
@@ -3592,21 +3600,26 @@ static void run_share(share *sh, block_rhs f, const bluerov2_sim_options *opt) {
     if (L.idx[j] >= 0) to_scalar(sh, &L, j);
 }
 
+/* The pair the scalar loop starts with (auto: by rtol), from its start of trajectory 0. */
+static NOINLINE int first_method(const share *sh) {
+  bluerov2_run r;
+  double rows[3 * BLUEROV2_ROW];
+  scalar_start(sh, 0, &r, rows);
+  return r.ad.method;
+}
+
 /* The explicit pairs (and auto, which starts with one) through run_share. */
 static void run_pairs(int law, long n, const bluerov2_real *s0, const bluerov2_real *p, const bluerov2_real *k,
                       const bluerov2_real *in, const bluerov2_sim_options *opt, bluerov2_real *s_end, double *t_end,
                       int *status) {
   share sh;
-  bluerov2_run r;
-  double rows[3 * BLUEROV2_ROW];
   sh.law = law; sh.n = n; sh.next = 0;
   sh.limit = opt->max_steps > 0 ? opt->max_steps : (long)BLUEROV2_MAX_STEPS;
   sh.s0 = s0; sh.p = p; sh.k = k; sh.in = in;
   sh.one = *opt;
   sh.one.sample_dt = opt->t_final;
   sh.s_end = s_end; sh.t_end = t_end; sh.status = status;
-  scalar_start(&sh, 0, &r, rows);     /* the pair the scalar loop starts with (auto: by rtol) */
-  sh.method = r.ad.method;
+  sh.method = first_method(&sh);
   run_share(&sh, RHS[law], opt);
 }
 
