@@ -3,9 +3,9 @@ stopping where e < 1e-10 m. The library's batch runs the whole batch; the other 
 first cfg["n_peer"] trajectories, scaled to the whole batch by count (the states are i.i.d.), at
 the rtol where each met checks.ACCURACY on Section 4 (trajectory.py).
 
-A library row's RHS evaluations are simulate()'s own count over the first n_peer trajectories,
-scaled by count (the lanes take simulate's steps); ns per lane-evaluation is wall x threads over
-them. Called directly, it times the library's rows alone, and with --variants the batch source
+A library row's RHS evaluations are simulate()'s own count over the first 200 trajectories,
+scaled by count (the lanes take simulate's steps; RK4: 4 per step to the arrival); ns per
+lane-evaluation is wall x threads over them. Called directly, it times the library's rows alone, and with --variants the batch source
 built with other flags and BLOCK (one thread, CPU clock):
     .venv/bin/python -m bench.batch [--n 2000] [--reps 3] [--variants]
 """
