@@ -22,22 +22,13 @@
 static const int SCALE[AUVPOLAR_NS] = {0, 0, 1, 2, 2, 2};
 
 /* Dormand-Prince 5(4) (derivations/tableaus.py: DOPRI5); the closed loop is autonomous, so the
- * nodes c are not needed here. */
+ * nodes c are not needed here. Its stages and error weights are printed inline in the steppers
+ * below; the dense-output weights stay an array (used once per sampled step). */
 #define DP5_STAGES 6
-static const double DP5_A[7][7] = {
-  {0},
-  {0.2},
-  {0.075, 0.225},
-  {0.9777777777777777, -3.7333333333333334, 3.5555555555555554},
-  {2.9525986892242035, -11.595793324188385, 9.822892851699436, -0.2908093278463649},
-  {2.8462752525252526, -10.757575757575758, 8.906422717743473, 0.2784090909090909, -0.2735313036020583},
-  {0.09114583333333333, 0.0, 0.44923629829290207, 0.6510416666666666, -0.322376179245283, 0.13095238095238096},
-};
-static const double DP5_E[7] = {0.0012326388888888888, 0.0, -0.0042527702905061394, 0.03697916666666667, -0.05086379716981132, 0.0419047619047619, -0.025};
 static const double DP5_D[7] = {-1.1270175653862835, 0.0, 2.675424484351598, -5.685526961588504, 3.5219323679207912, -1.7672812570757455, 2.382468931778144};
 
 /* Dormand-Prince 8(5,3) (derivations/tableaus.py: DOP853): 12 stages, then f(s_new), then 3
- * more stages for the dense output. */
+ * more stages for the dense output (these, from the array, only for a sampled step). */
 #define DP8_STAGES 12
 static const double DP8_A[16][16] = {
   {0},
@@ -57,9 +48,6 @@ static const double DP8_A[16][16] = {
   {0.03183464816350214, 0.0, 0.0, 0.0, 0.0, 0.028300909672366776, 0.053541988307438566, -0.05492374857139099, 0.0, 0.0, -0.00010834732869724932, 0.0003825710908356584, -0.00034046500868740456, 0.1413124436746325},
   {-0.42889630158379194, 0.0, 0.0, 0.0, 0.0, -4.697621415361164, 7.683421196062599, 4.06898981839711, 0.3567271874552811, 0.0, 0.0, 0.0, -0.0013990241651590145, 2.9475147891527724, -9.15095847217987},
 };
-static const double DP8_B[12] = {0.054293734116568765, 0.0, 0.0, 0.0, 0.0, 4.450312892752409, 1.8915178993145003, -5.801203960010585, 0.3111643669578199, -0.1521609496625161, 0.20136540080403034, 0.04471061572777259};
-static const double DP8_E5[13] = {0.01312004499419488, 0.0, 0.0, 0.0, 0.0, -1.2251564463762044, -0.4957589496572502, 1.6643771824549864, -0.35032884874997366, 0.3341791187130175, 0.08192320648511571, -0.022355307863886294, 0.0};
-static const double DP8_E3[13] = {-0.18980075407240762, 0.0, 0.0, 0.0, 0.0, 4.450312892752409, 1.8915178993145003, -5.801203960010585, -0.4226823213237919, -0.1521609496625161, 0.20136540080403034, 0.02265179219836082, 0.0};
 static const double DP8_D[4][16] = {
   {-8.428938276109013, 0.0, 0.0, 0.0, 0.0, 0.5667149535193777, -3.0689499459498917, 2.38466765651207, 2.117034582445028, -0.871391583777973, 2.2404374302607883, 0.6315787787694688, -0.08899033645133331, 18.148505520854727, -9.194632392478356, -4.436036387594894},
   {10.427508642579134, 0.0, 0.0, 0.0, 0.0, 242.28349177525817, 165.20045171727028, -374.5467547226902, -22.113666853125306, 7.733432668472264, -30.674084731089398, -9.332130526430229, 15.697238121770845, -31.139403219565178, -9.35292435884448, 35.81684148639408},
@@ -134,20 +122,23 @@ void auvpolar_i_put_sample(auvpolar_run *run, double t, const auvpolar_real s[AU
   run->t_last_row = t;
 }
 
+/* THE one place the closed loop's right-hand side is evaluated (i_rhs and the steppers print it):
+ * the law's CasADi kernel from `arg` into `out`; res_, rc_ and bad must be in scope (rc_ is or-ed
+ * into bad). Re-point it here to call a faster kernel. */
+
 int auvpolar_i_rhs(int law, const auvpolar_real s[AUVPOLAR_NS], const auvpolar_real *p, const auvpolar_real *k,
     const auvpolar_real *in, auvpolar_real s_dot[AUVPOLAR_NS]) {
   auvpolar_real out[AUVPOLAR_NS];
   casadi_real *res_[1];
-  int rc_;
-  res_[0] = out;
+  int rc_, bad = 0;
   switch (law) {
-    case AUVPOLAR_LAW_PAPER: KERNEL_CALL(auvpolar_k_rhs_paper, s, p, k); break;
-    case AUVPOLAR_LAW_CORRECTED: KERNEL_CALL(auvpolar_k_rhs_corrected, s, p, k); break;
-    case AUVPOLAR_LAW_CARTESIAN: KERNEL_CALL(auvpolar_k_rhs_cartesian, s, p, k, &in[0]); break;
+    case AUVPOLAR_LAW_PAPER: res_[0] = out; KERNEL_CALL(auvpolar_k_rhs_paper, s, p, k); bad |= rc_; break;
+    case AUVPOLAR_LAW_CORRECTED: res_[0] = out; KERNEL_CALL(auvpolar_k_rhs_corrected, s, p, k); bad |= rc_; break;
+    case AUVPOLAR_LAW_CARTESIAN: res_[0] = out; KERNEL_CALL(auvpolar_k_rhs_cartesian, s, p, k, &in[0]); bad |= rc_; break;
     default: return AUVPOLAR_ERR_LAW;
   }
   (void)in;
-  if (rc_ || !all_finite(out, AUVPOLAR_NS)) return AUVPOLAR_ERR_NONFINITE_RESULT;
+  if (bad || !all_finite(out, AUVPOLAR_NS)) return AUVPOLAR_ERR_NONFINITE_RESULT;
   memcpy(s_dot, out, sizeof out);
   return AUVPOLAR_OK;
 }
@@ -203,67 +194,438 @@ static int dense_terms(int method) {
   return method == AUVPOLAR_METHOD_DOP853 ? 7 : method == AUVPOLAR_METHOD_DOPRI5 ? 4 : 3;
 }
 
-/* One step of an explicit pair from (s, f0) of length h: k holds the stages and, after the last,
- * f(s_new); returns the error norm (INFINITY when a stage is not finite) and Hairer's estimate
+/* sum_j a_j k[j][col] over the nonzero a_j of a tableau row (printed as literals) */
+/* The stepper of one explicit pair for one law, its tableau printed straight-line (zero
+ * coefficients left out), the kernel called directly: one step from (s, f0) of length h, e_s the
+ * distance of s. k holds the stages and, after the last, f(s_new); *e_new is the distance of s_new.
+ * Returns the error norm, INFINITY when a kernel fails or s_new or f(s_new) is not finite (a
+ * non-finite stage reaches one of them: every stage feeds s_new or a later stage; an Inf in s_new
+ * would make the weights Inf and the error 0, so s_new is checked itself), and Hairer's estimate
  * h |lambda| = h |f(s_new) - f(Y)| / |s_new - Y| of the stage Y at c = 1 before s_new. */
-static double explicit_step(const auvpolar_run *run, int method, const auvpolar_real s[AUVPOLAR_NS],
-                            const auvpolar_real f0[AUVPOLAR_NS], double h, auvpolar_real k[16][AUVPOLAR_NS],
-                            auvpolar_real s_new[AUVPOLAR_NS], double *h_lambda, long *n_rhs) {
-  const int dp8 = method == AUVPOLAR_METHOD_DOP853;
-  const int stages = dp8 ? DP8_STAGES : DP5_STAGES;
+static double dopri5_paper(const auvpolar_run *run, const auvpolar_real s[AUVPOLAR_NS], const auvpolar_real f0[AUVPOLAR_NS],
+    double e_s, double h, auvpolar_real k[16][AUVPOLAR_NS], auvpolar_real s_new[AUVPOLAR_NS], double *e_new, double *h_lambda) {
   auvpolar_real y[AUVPOLAR_NS];
-  double acc, sc[AUVPOLAR_NS], e5[AUVPOLAR_NS], e3[AUVPOLAR_NS], num = 0, den = 0, n5, n3, d;
-  int i, j, c;
-  memcpy(k[0], f0, sizeof(k[0]));
-  for (i = 1; i < stages; ++i) {
-    for (c = 0; c < AUVPOLAR_NS; ++c) {
-      acc = 0;
-      for (j = 0; j < i; ++j) acc += (dp8 ? DP8_A[i][j] : DP5_A[i][j]) * (double)k[j][c];
-      y[c] = (auvpolar_real)((double)s[c] + h * acc);
-    }
-    ++*n_rhs;
-    if (auvpolar_i_rhs(run->law, y, run->p, run->k, run->in, k[i])) return INFINITY;
-  }
+  casadi_real *res_[1];
+  double e_n, v_s, v_n, sc_pos, sc_ang, sc_vel, q, num = 0, den = 0, d;
+  int c, rc_, bad = 0;
+  memcpy(k[0], f0, sizeof k[0]);
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (0.2 * (double)k[0][c]));
+  res_[0] = k[1]; KERNEL_CALL(auvpolar_k_rhs_paper, y, run->p, run->k); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (0.075 * (double)k[0][c] + 0.225 * (double)k[1][c]));
+  res_[0] = k[2]; KERNEL_CALL(auvpolar_k_rhs_paper, y, run->p, run->k); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (0.9777777777777777 * (double)k[0][c] + -3.7333333333333334 * (double)k[1][c] + 3.5555555555555554 * (double)k[2][c]));
+  res_[0] = k[3]; KERNEL_CALL(auvpolar_k_rhs_paper, y, run->p, run->k); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (2.9525986892242035 * (double)k[0][c] + -11.595793324188385 * (double)k[1][c] + 9.822892851699436 * (double)k[2][c] + -0.2908093278463649 * (double)k[3][c]));
+  res_[0] = k[4]; KERNEL_CALL(auvpolar_k_rhs_paper, y, run->p, run->k); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (2.8462752525252526 * (double)k[0][c] + -10.757575757575758 * (double)k[1][c] + 8.906422717743473 * (double)k[2][c] + 0.2784090909090909 * (double)k[3][c] + -0.2735313036020583 * (double)k[4][c]));
+  res_[0] = k[5]; KERNEL_CALL(auvpolar_k_rhs_paper, y, run->p, run->k); bad |= rc_;
   /* y holds the last stage's argument, at c = 1 in both pairs */
+  for (c = 0; c < AUVPOLAR_NS; ++c) s_new[c] = (auvpolar_real)((double)s[c] + h * (0.09114583333333333 * (double)k[0][c] + 0.44923629829290207 * (double)k[2][c] + 0.6510416666666666 * (double)k[3][c] + -0.322376179245283 * (double)k[4][c] + 0.13095238095238096 * (double)k[5][c]));
+  res_[0] = k[6]; KERNEL_CALL(auvpolar_k_rhs_paper, s_new, run->p, run->k); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) bad |= !isfinite(s_new[c]) | !isfinite(k[6][c]);
+  if (bad) return INFINITY;
   for (c = 0; c < AUVPOLAR_NS; ++c) {
-    acc = 0;
-    for (j = 0; j < stages; ++j) acc += (dp8 ? DP8_B[j] : DP5_A[DP5_STAGES][j]) * (double)k[j][c];
-    s_new[c] = (auvpolar_real)((double)s[c] + h * acc);
-  }
-  ++*n_rhs;
-  if (auvpolar_i_rhs(run->law, s_new, run->p, run->k, run->in, k[stages])) return INFINITY;
-  for (c = 0; c < AUVPOLAR_NS; ++c) {
-    d = (double)k[stages][c] - (double)k[stages - 1][c];
+    d = (double)k[6][c] - (double)k[5][c];
     num += d * d;
     d = (double)s_new[c] - (double)y[c];
     den += d * d;
   }
   *h_lambda = den > 0 ? h * sqrt(num / den) : 0;
-  weights(&run->opt, s, s_new, sc);
-  if (!dp8) {
-    for (c = 0; c < AUVPOLAR_NS; ++c) {
-      acc = 0;
-      for (j = 0; j <= DP5_STAGES; ++j) acc += DP5_E[j] * (double)k[j][c];
-      e5[c] = h * acc;
-    }
-    d = rms(e5, sc);
-    return isfinite(d) ? d : INFINITY;
-  }
-  /* DOP853's norm of its two estimates, err5^2 / sqrt(err5^2 + 0.01 err3^2) (Hairer's dop853.f) */
+  /* the weights sc = atol + rtol S of weights() below, S the larger at s and s_new */
+  *e_new = e_n = auvpolar_i_distance(s_new);
+  v_s = fabs((double)s[3]) + fabs((double)s[4]) + fabs((double)s[5]);
+  v_n = fabs((double)s_new[3]) + fabs((double)s_new[4]) + fabs((double)s_new[5]);
+  sc_pos = run->opt.atol + run->opt.rtol * fmax(e_s, e_n);
+  sc_ang = run->opt.atol + run->opt.rtol;
+  sc_vel = run->opt.atol + run->opt.rtol * fmax(v_s + e_s, v_n + e_n);
+  (void)sc_pos; (void)sc_ang; (void)sc_vel; (void)q;
+  /* Hairer's RMS norm of h sum_j E_j k_j over the weights */
+  d = 0;
+  q = h * (0.0012326388888888888 * (double)k[0][0] + -0.0042527702905061394 * (double)k[2][0] + 0.03697916666666667 * (double)k[3][0] + -0.05086379716981132 * (double)k[4][0] + 0.0419047619047619 * (double)k[5][0] + -0.025 * (double)k[6][0]) / sc_pos;
+  d += q * q;
+  q = h * (0.0012326388888888888 * (double)k[0][1] + -0.0042527702905061394 * (double)k[2][1] + 0.03697916666666667 * (double)k[3][1] + -0.05086379716981132 * (double)k[4][1] + 0.0419047619047619 * (double)k[5][1] + -0.025 * (double)k[6][1]) / sc_pos;
+  d += q * q;
+  q = h * (0.0012326388888888888 * (double)k[0][2] + -0.0042527702905061394 * (double)k[2][2] + 0.03697916666666667 * (double)k[3][2] + -0.05086379716981132 * (double)k[4][2] + 0.0419047619047619 * (double)k[5][2] + -0.025 * (double)k[6][2]) / sc_ang;
+  d += q * q;
+  q = h * (0.0012326388888888888 * (double)k[0][3] + -0.0042527702905061394 * (double)k[2][3] + 0.03697916666666667 * (double)k[3][3] + -0.05086379716981132 * (double)k[4][3] + 0.0419047619047619 * (double)k[5][3] + -0.025 * (double)k[6][3]) / sc_vel;
+  d += q * q;
+  q = h * (0.0012326388888888888 * (double)k[0][4] + -0.0042527702905061394 * (double)k[2][4] + 0.03697916666666667 * (double)k[3][4] + -0.05086379716981132 * (double)k[4][4] + 0.0419047619047619 * (double)k[5][4] + -0.025 * (double)k[6][4]) / sc_vel;
+  d += q * q;
+  q = h * (0.0012326388888888888 * (double)k[0][5] + -0.0042527702905061394 * (double)k[2][5] + 0.03697916666666667 * (double)k[3][5] + -0.05086379716981132 * (double)k[4][5] + 0.0419047619047619 * (double)k[5][5] + -0.025 * (double)k[6][5]) / sc_vel;
+  d += q * q;
+  d = sqrt(d / AUVPOLAR_NS);
+  return isfinite(d) ? d : INFINITY;
+
+}
+static double dop853_paper(const auvpolar_run *run, const auvpolar_real s[AUVPOLAR_NS], const auvpolar_real f0[AUVPOLAR_NS],
+    double e_s, double h, auvpolar_real k[16][AUVPOLAR_NS], auvpolar_real s_new[AUVPOLAR_NS], double *e_new, double *h_lambda) {
+  auvpolar_real y[AUVPOLAR_NS];
+  casadi_real *res_[1];
+  double e_n, v_s, v_n, sc_pos, sc_ang, sc_vel, q, num = 0, den = 0, d;
+  int c, rc_, bad = 0;
+  memcpy(k[0], f0, sizeof k[0]);
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (0.05260015195876773 * (double)k[0][c]));
+  res_[0] = k[1]; KERNEL_CALL(auvpolar_k_rhs_paper, y, run->p, run->k); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (0.0197250569845379 * (double)k[0][c] + 0.0591751709536137 * (double)k[1][c]));
+  res_[0] = k[2]; KERNEL_CALL(auvpolar_k_rhs_paper, y, run->p, run->k); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (0.02958758547680685 * (double)k[0][c] + 0.08876275643042054 * (double)k[2][c]));
+  res_[0] = k[3]; KERNEL_CALL(auvpolar_k_rhs_paper, y, run->p, run->k); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (0.2413651341592667 * (double)k[0][c] + -0.8845494793282861 * (double)k[2][c] + 0.924834003261792 * (double)k[3][c]));
+  res_[0] = k[4]; KERNEL_CALL(auvpolar_k_rhs_paper, y, run->p, run->k); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (0.037037037037037035 * (double)k[0][c] + 0.17082860872947386 * (double)k[3][c] + 0.12546768756682242 * (double)k[4][c]));
+  res_[0] = k[5]; KERNEL_CALL(auvpolar_k_rhs_paper, y, run->p, run->k); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (0.037109375 * (double)k[0][c] + 0.17025221101954405 * (double)k[3][c] + 0.06021653898045596 * (double)k[4][c] + -0.017578125 * (double)k[5][c]));
+  res_[0] = k[6]; KERNEL_CALL(auvpolar_k_rhs_paper, y, run->p, run->k); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (0.03709200011850479 * (double)k[0][c] + 0.17038392571223998 * (double)k[3][c] + 0.10726203044637328 * (double)k[4][c] + -0.015319437748624402 * (double)k[5][c] + 0.008273789163814023 * (double)k[6][c]));
+  res_[0] = k[7]; KERNEL_CALL(auvpolar_k_rhs_paper, y, run->p, run->k); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (0.6241109587160757 * (double)k[0][c] + -3.3608926294469414 * (double)k[3][c] + -0.868219346841726 * (double)k[4][c] + 27.59209969944671 * (double)k[5][c] + 20.154067550477894 * (double)k[6][c] + -43.48988418106996 * (double)k[7][c]));
+  res_[0] = k[8]; KERNEL_CALL(auvpolar_k_rhs_paper, y, run->p, run->k); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (0.47766253643826434 * (double)k[0][c] + -2.4881146199716677 * (double)k[3][c] + -0.590290826836843 * (double)k[4][c] + 21.230051448181193 * (double)k[5][c] + 15.279233632882423 * (double)k[6][c] + -33.28821096898486 * (double)k[7][c] + -0.020331201708508627 * (double)k[8][c]));
+  res_[0] = k[9]; KERNEL_CALL(auvpolar_k_rhs_paper, y, run->p, run->k); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (-0.9371424300859873 * (double)k[0][c] + 5.186372428844064 * (double)k[3][c] + 1.0914373489967295 * (double)k[4][c] + -8.149787010746927 * (double)k[5][c] + -18.52006565999696 * (double)k[6][c] + 22.739487099350505 * (double)k[7][c] + 2.4936055526796523 * (double)k[8][c] + -3.0467644718982196 * (double)k[9][c]));
+  res_[0] = k[10]; KERNEL_CALL(auvpolar_k_rhs_paper, y, run->p, run->k); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (2.273310147516538 * (double)k[0][c] + -10.53449546673725 * (double)k[3][c] + -2.0008720582248625 * (double)k[4][c] + -17.9589318631188 * (double)k[5][c] + 27.94888452941996 * (double)k[6][c] + -2.8589982771350235 * (double)k[7][c] + -8.87285693353063 * (double)k[8][c] + 12.360567175794303 * (double)k[9][c] + 0.6433927460157636 * (double)k[10][c]));
+  res_[0] = k[11]; KERNEL_CALL(auvpolar_k_rhs_paper, y, run->p, run->k); bad |= rc_;
+  /* y holds the last stage's argument, at c = 1 in both pairs */
+  for (c = 0; c < AUVPOLAR_NS; ++c) s_new[c] = (auvpolar_real)((double)s[c] + h * (0.054293734116568765 * (double)k[0][c] + 4.450312892752409 * (double)k[5][c] + 1.8915178993145003 * (double)k[6][c] + -5.801203960010585 * (double)k[7][c] + 0.3111643669578199 * (double)k[8][c] + -0.1521609496625161 * (double)k[9][c] + 0.20136540080403034 * (double)k[10][c] + 0.04471061572777259 * (double)k[11][c]));
+  res_[0] = k[12]; KERNEL_CALL(auvpolar_k_rhs_paper, s_new, run->p, run->k); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) bad |= !isfinite(s_new[c]) | !isfinite(k[12][c]);
+  if (bad) return INFINITY;
   for (c = 0; c < AUVPOLAR_NS; ++c) {
-    double a5 = 0, a3 = 0;
-    for (j = 0; j <= DP8_STAGES; ++j) {
-      a5 += DP8_E5[j] * (double)k[j][c];
-      a3 += DP8_E3[j] * (double)k[j][c];
-    }
-    e5[c] = a5 / sc[c];
-    e3[c] = a3 / sc[c];
+    d = (double)k[12][c] - (double)k[11][c];
+    num += d * d;
+    d = (double)s_new[c] - (double)y[c];
+    den += d * d;
   }
-  n5 = n3 = 0;
-  for (c = 0; c < AUVPOLAR_NS; ++c) { n5 += e5[c] * e5[c]; n3 += e3[c] * e3[c]; }
+  *h_lambda = den > 0 ? h * sqrt(num / den) : 0;
+  /* the weights sc = atol + rtol S of weights() below, S the larger at s and s_new */
+  *e_new = e_n = auvpolar_i_distance(s_new);
+  v_s = fabs((double)s[3]) + fabs((double)s[4]) + fabs((double)s[5]);
+  v_n = fabs((double)s_new[3]) + fabs((double)s_new[4]) + fabs((double)s_new[5]);
+  sc_pos = run->opt.atol + run->opt.rtol * fmax(e_s, e_n);
+  sc_ang = run->opt.atol + run->opt.rtol;
+  sc_vel = run->opt.atol + run->opt.rtol * fmax(v_s + e_s, v_n + e_n);
+  (void)sc_pos; (void)sc_ang; (void)sc_vel; (void)q;
+  /* DOP853's norm of its two estimates, err5^2 / sqrt(err5^2 + 0.01 err3^2) (Hairer's dop853.f) */
+  double n5 = 0, n3 = 0;
+  q = (0.01312004499419488 * (double)k[0][0] + -1.2251564463762044 * (double)k[5][0] + -0.4957589496572502 * (double)k[6][0] + 1.6643771824549864 * (double)k[7][0] + -0.35032884874997366 * (double)k[8][0] + 0.3341791187130175 * (double)k[9][0] + 0.08192320648511571 * (double)k[10][0] + -0.022355307863886294 * (double)k[11][0]) / sc_pos;
+  n5 += q * q;
+  q = (-0.18980075407240762 * (double)k[0][0] + 4.450312892752409 * (double)k[5][0] + 1.8915178993145003 * (double)k[6][0] + -5.801203960010585 * (double)k[7][0] + -0.4226823213237919 * (double)k[8][0] + -0.1521609496625161 * (double)k[9][0] + 0.20136540080403034 * (double)k[10][0] + 0.02265179219836082 * (double)k[11][0]) / sc_pos;
+  n3 += q * q;
+  q = (0.01312004499419488 * (double)k[0][1] + -1.2251564463762044 * (double)k[5][1] + -0.4957589496572502 * (double)k[6][1] + 1.6643771824549864 * (double)k[7][1] + -0.35032884874997366 * (double)k[8][1] + 0.3341791187130175 * (double)k[9][1] + 0.08192320648511571 * (double)k[10][1] + -0.022355307863886294 * (double)k[11][1]) / sc_pos;
+  n5 += q * q;
+  q = (-0.18980075407240762 * (double)k[0][1] + 4.450312892752409 * (double)k[5][1] + 1.8915178993145003 * (double)k[6][1] + -5.801203960010585 * (double)k[7][1] + -0.4226823213237919 * (double)k[8][1] + -0.1521609496625161 * (double)k[9][1] + 0.20136540080403034 * (double)k[10][1] + 0.02265179219836082 * (double)k[11][1]) / sc_pos;
+  n3 += q * q;
+  q = (0.01312004499419488 * (double)k[0][2] + -1.2251564463762044 * (double)k[5][2] + -0.4957589496572502 * (double)k[6][2] + 1.6643771824549864 * (double)k[7][2] + -0.35032884874997366 * (double)k[8][2] + 0.3341791187130175 * (double)k[9][2] + 0.08192320648511571 * (double)k[10][2] + -0.022355307863886294 * (double)k[11][2]) / sc_ang;
+  n5 += q * q;
+  q = (-0.18980075407240762 * (double)k[0][2] + 4.450312892752409 * (double)k[5][2] + 1.8915178993145003 * (double)k[6][2] + -5.801203960010585 * (double)k[7][2] + -0.4226823213237919 * (double)k[8][2] + -0.1521609496625161 * (double)k[9][2] + 0.20136540080403034 * (double)k[10][2] + 0.02265179219836082 * (double)k[11][2]) / sc_ang;
+  n3 += q * q;
+  q = (0.01312004499419488 * (double)k[0][3] + -1.2251564463762044 * (double)k[5][3] + -0.4957589496572502 * (double)k[6][3] + 1.6643771824549864 * (double)k[7][3] + -0.35032884874997366 * (double)k[8][3] + 0.3341791187130175 * (double)k[9][3] + 0.08192320648511571 * (double)k[10][3] + -0.022355307863886294 * (double)k[11][3]) / sc_vel;
+  n5 += q * q;
+  q = (-0.18980075407240762 * (double)k[0][3] + 4.450312892752409 * (double)k[5][3] + 1.8915178993145003 * (double)k[6][3] + -5.801203960010585 * (double)k[7][3] + -0.4226823213237919 * (double)k[8][3] + -0.1521609496625161 * (double)k[9][3] + 0.20136540080403034 * (double)k[10][3] + 0.02265179219836082 * (double)k[11][3]) / sc_vel;
+  n3 += q * q;
+  q = (0.01312004499419488 * (double)k[0][4] + -1.2251564463762044 * (double)k[5][4] + -0.4957589496572502 * (double)k[6][4] + 1.6643771824549864 * (double)k[7][4] + -0.35032884874997366 * (double)k[8][4] + 0.3341791187130175 * (double)k[9][4] + 0.08192320648511571 * (double)k[10][4] + -0.022355307863886294 * (double)k[11][4]) / sc_vel;
+  n5 += q * q;
+  q = (-0.18980075407240762 * (double)k[0][4] + 4.450312892752409 * (double)k[5][4] + 1.8915178993145003 * (double)k[6][4] + -5.801203960010585 * (double)k[7][4] + -0.4226823213237919 * (double)k[8][4] + -0.1521609496625161 * (double)k[9][4] + 0.20136540080403034 * (double)k[10][4] + 0.02265179219836082 * (double)k[11][4]) / sc_vel;
+  n3 += q * q;
+  q = (0.01312004499419488 * (double)k[0][5] + -1.2251564463762044 * (double)k[5][5] + -0.4957589496572502 * (double)k[6][5] + 1.6643771824549864 * (double)k[7][5] + -0.35032884874997366 * (double)k[8][5] + 0.3341791187130175 * (double)k[9][5] + 0.08192320648511571 * (double)k[10][5] + -0.022355307863886294 * (double)k[11][5]) / sc_vel;
+  n5 += q * q;
+  q = (-0.18980075407240762 * (double)k[0][5] + 4.450312892752409 * (double)k[5][5] + 1.8915178993145003 * (double)k[6][5] + -5.801203960010585 * (double)k[7][5] + -0.4226823213237919 * (double)k[8][5] + -0.1521609496625161 * (double)k[9][5] + 0.20136540080403034 * (double)k[10][5] + 0.02265179219836082 * (double)k[11][5]) / sc_vel;
+  n3 += q * q;
   if (n5 == 0 && n3 == 0) return 0;
   d = fabs(h) * n5 / sqrt((n5 + 0.01 * n3) * AUVPOLAR_NS);
   return isfinite(d) ? d : INFINITY;
+
+}
+static double dopri5_corrected(const auvpolar_run *run, const auvpolar_real s[AUVPOLAR_NS], const auvpolar_real f0[AUVPOLAR_NS],
+    double e_s, double h, auvpolar_real k[16][AUVPOLAR_NS], auvpolar_real s_new[AUVPOLAR_NS], double *e_new, double *h_lambda) {
+  auvpolar_real y[AUVPOLAR_NS];
+  casadi_real *res_[1];
+  double e_n, v_s, v_n, sc_pos, sc_ang, sc_vel, q, num = 0, den = 0, d;
+  int c, rc_, bad = 0;
+  memcpy(k[0], f0, sizeof k[0]);
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (0.2 * (double)k[0][c]));
+  res_[0] = k[1]; KERNEL_CALL(auvpolar_k_rhs_corrected, y, run->p, run->k); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (0.075 * (double)k[0][c] + 0.225 * (double)k[1][c]));
+  res_[0] = k[2]; KERNEL_CALL(auvpolar_k_rhs_corrected, y, run->p, run->k); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (0.9777777777777777 * (double)k[0][c] + -3.7333333333333334 * (double)k[1][c] + 3.5555555555555554 * (double)k[2][c]));
+  res_[0] = k[3]; KERNEL_CALL(auvpolar_k_rhs_corrected, y, run->p, run->k); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (2.9525986892242035 * (double)k[0][c] + -11.595793324188385 * (double)k[1][c] + 9.822892851699436 * (double)k[2][c] + -0.2908093278463649 * (double)k[3][c]));
+  res_[0] = k[4]; KERNEL_CALL(auvpolar_k_rhs_corrected, y, run->p, run->k); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (2.8462752525252526 * (double)k[0][c] + -10.757575757575758 * (double)k[1][c] + 8.906422717743473 * (double)k[2][c] + 0.2784090909090909 * (double)k[3][c] + -0.2735313036020583 * (double)k[4][c]));
+  res_[0] = k[5]; KERNEL_CALL(auvpolar_k_rhs_corrected, y, run->p, run->k); bad |= rc_;
+  /* y holds the last stage's argument, at c = 1 in both pairs */
+  for (c = 0; c < AUVPOLAR_NS; ++c) s_new[c] = (auvpolar_real)((double)s[c] + h * (0.09114583333333333 * (double)k[0][c] + 0.44923629829290207 * (double)k[2][c] + 0.6510416666666666 * (double)k[3][c] + -0.322376179245283 * (double)k[4][c] + 0.13095238095238096 * (double)k[5][c]));
+  res_[0] = k[6]; KERNEL_CALL(auvpolar_k_rhs_corrected, s_new, run->p, run->k); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) bad |= !isfinite(s_new[c]) | !isfinite(k[6][c]);
+  if (bad) return INFINITY;
+  for (c = 0; c < AUVPOLAR_NS; ++c) {
+    d = (double)k[6][c] - (double)k[5][c];
+    num += d * d;
+    d = (double)s_new[c] - (double)y[c];
+    den += d * d;
+  }
+  *h_lambda = den > 0 ? h * sqrt(num / den) : 0;
+  /* the weights sc = atol + rtol S of weights() below, S the larger at s and s_new */
+  *e_new = e_n = auvpolar_i_distance(s_new);
+  v_s = fabs((double)s[3]) + fabs((double)s[4]) + fabs((double)s[5]);
+  v_n = fabs((double)s_new[3]) + fabs((double)s_new[4]) + fabs((double)s_new[5]);
+  sc_pos = run->opt.atol + run->opt.rtol * fmax(e_s, e_n);
+  sc_ang = run->opt.atol + run->opt.rtol;
+  sc_vel = run->opt.atol + run->opt.rtol * fmax(v_s + e_s, v_n + e_n);
+  (void)sc_pos; (void)sc_ang; (void)sc_vel; (void)q;
+  /* Hairer's RMS norm of h sum_j E_j k_j over the weights */
+  d = 0;
+  q = h * (0.0012326388888888888 * (double)k[0][0] + -0.0042527702905061394 * (double)k[2][0] + 0.03697916666666667 * (double)k[3][0] + -0.05086379716981132 * (double)k[4][0] + 0.0419047619047619 * (double)k[5][0] + -0.025 * (double)k[6][0]) / sc_pos;
+  d += q * q;
+  q = h * (0.0012326388888888888 * (double)k[0][1] + -0.0042527702905061394 * (double)k[2][1] + 0.03697916666666667 * (double)k[3][1] + -0.05086379716981132 * (double)k[4][1] + 0.0419047619047619 * (double)k[5][1] + -0.025 * (double)k[6][1]) / sc_pos;
+  d += q * q;
+  q = h * (0.0012326388888888888 * (double)k[0][2] + -0.0042527702905061394 * (double)k[2][2] + 0.03697916666666667 * (double)k[3][2] + -0.05086379716981132 * (double)k[4][2] + 0.0419047619047619 * (double)k[5][2] + -0.025 * (double)k[6][2]) / sc_ang;
+  d += q * q;
+  q = h * (0.0012326388888888888 * (double)k[0][3] + -0.0042527702905061394 * (double)k[2][3] + 0.03697916666666667 * (double)k[3][3] + -0.05086379716981132 * (double)k[4][3] + 0.0419047619047619 * (double)k[5][3] + -0.025 * (double)k[6][3]) / sc_vel;
+  d += q * q;
+  q = h * (0.0012326388888888888 * (double)k[0][4] + -0.0042527702905061394 * (double)k[2][4] + 0.03697916666666667 * (double)k[3][4] + -0.05086379716981132 * (double)k[4][4] + 0.0419047619047619 * (double)k[5][4] + -0.025 * (double)k[6][4]) / sc_vel;
+  d += q * q;
+  q = h * (0.0012326388888888888 * (double)k[0][5] + -0.0042527702905061394 * (double)k[2][5] + 0.03697916666666667 * (double)k[3][5] + -0.05086379716981132 * (double)k[4][5] + 0.0419047619047619 * (double)k[5][5] + -0.025 * (double)k[6][5]) / sc_vel;
+  d += q * q;
+  d = sqrt(d / AUVPOLAR_NS);
+  return isfinite(d) ? d : INFINITY;
+
+}
+static double dop853_corrected(const auvpolar_run *run, const auvpolar_real s[AUVPOLAR_NS], const auvpolar_real f0[AUVPOLAR_NS],
+    double e_s, double h, auvpolar_real k[16][AUVPOLAR_NS], auvpolar_real s_new[AUVPOLAR_NS], double *e_new, double *h_lambda) {
+  auvpolar_real y[AUVPOLAR_NS];
+  casadi_real *res_[1];
+  double e_n, v_s, v_n, sc_pos, sc_ang, sc_vel, q, num = 0, den = 0, d;
+  int c, rc_, bad = 0;
+  memcpy(k[0], f0, sizeof k[0]);
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (0.05260015195876773 * (double)k[0][c]));
+  res_[0] = k[1]; KERNEL_CALL(auvpolar_k_rhs_corrected, y, run->p, run->k); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (0.0197250569845379 * (double)k[0][c] + 0.0591751709536137 * (double)k[1][c]));
+  res_[0] = k[2]; KERNEL_CALL(auvpolar_k_rhs_corrected, y, run->p, run->k); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (0.02958758547680685 * (double)k[0][c] + 0.08876275643042054 * (double)k[2][c]));
+  res_[0] = k[3]; KERNEL_CALL(auvpolar_k_rhs_corrected, y, run->p, run->k); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (0.2413651341592667 * (double)k[0][c] + -0.8845494793282861 * (double)k[2][c] + 0.924834003261792 * (double)k[3][c]));
+  res_[0] = k[4]; KERNEL_CALL(auvpolar_k_rhs_corrected, y, run->p, run->k); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (0.037037037037037035 * (double)k[0][c] + 0.17082860872947386 * (double)k[3][c] + 0.12546768756682242 * (double)k[4][c]));
+  res_[0] = k[5]; KERNEL_CALL(auvpolar_k_rhs_corrected, y, run->p, run->k); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (0.037109375 * (double)k[0][c] + 0.17025221101954405 * (double)k[3][c] + 0.06021653898045596 * (double)k[4][c] + -0.017578125 * (double)k[5][c]));
+  res_[0] = k[6]; KERNEL_CALL(auvpolar_k_rhs_corrected, y, run->p, run->k); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (0.03709200011850479 * (double)k[0][c] + 0.17038392571223998 * (double)k[3][c] + 0.10726203044637328 * (double)k[4][c] + -0.015319437748624402 * (double)k[5][c] + 0.008273789163814023 * (double)k[6][c]));
+  res_[0] = k[7]; KERNEL_CALL(auvpolar_k_rhs_corrected, y, run->p, run->k); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (0.6241109587160757 * (double)k[0][c] + -3.3608926294469414 * (double)k[3][c] + -0.868219346841726 * (double)k[4][c] + 27.59209969944671 * (double)k[5][c] + 20.154067550477894 * (double)k[6][c] + -43.48988418106996 * (double)k[7][c]));
+  res_[0] = k[8]; KERNEL_CALL(auvpolar_k_rhs_corrected, y, run->p, run->k); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (0.47766253643826434 * (double)k[0][c] + -2.4881146199716677 * (double)k[3][c] + -0.590290826836843 * (double)k[4][c] + 21.230051448181193 * (double)k[5][c] + 15.279233632882423 * (double)k[6][c] + -33.28821096898486 * (double)k[7][c] + -0.020331201708508627 * (double)k[8][c]));
+  res_[0] = k[9]; KERNEL_CALL(auvpolar_k_rhs_corrected, y, run->p, run->k); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (-0.9371424300859873 * (double)k[0][c] + 5.186372428844064 * (double)k[3][c] + 1.0914373489967295 * (double)k[4][c] + -8.149787010746927 * (double)k[5][c] + -18.52006565999696 * (double)k[6][c] + 22.739487099350505 * (double)k[7][c] + 2.4936055526796523 * (double)k[8][c] + -3.0467644718982196 * (double)k[9][c]));
+  res_[0] = k[10]; KERNEL_CALL(auvpolar_k_rhs_corrected, y, run->p, run->k); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (2.273310147516538 * (double)k[0][c] + -10.53449546673725 * (double)k[3][c] + -2.0008720582248625 * (double)k[4][c] + -17.9589318631188 * (double)k[5][c] + 27.94888452941996 * (double)k[6][c] + -2.8589982771350235 * (double)k[7][c] + -8.87285693353063 * (double)k[8][c] + 12.360567175794303 * (double)k[9][c] + 0.6433927460157636 * (double)k[10][c]));
+  res_[0] = k[11]; KERNEL_CALL(auvpolar_k_rhs_corrected, y, run->p, run->k); bad |= rc_;
+  /* y holds the last stage's argument, at c = 1 in both pairs */
+  for (c = 0; c < AUVPOLAR_NS; ++c) s_new[c] = (auvpolar_real)((double)s[c] + h * (0.054293734116568765 * (double)k[0][c] + 4.450312892752409 * (double)k[5][c] + 1.8915178993145003 * (double)k[6][c] + -5.801203960010585 * (double)k[7][c] + 0.3111643669578199 * (double)k[8][c] + -0.1521609496625161 * (double)k[9][c] + 0.20136540080403034 * (double)k[10][c] + 0.04471061572777259 * (double)k[11][c]));
+  res_[0] = k[12]; KERNEL_CALL(auvpolar_k_rhs_corrected, s_new, run->p, run->k); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) bad |= !isfinite(s_new[c]) | !isfinite(k[12][c]);
+  if (bad) return INFINITY;
+  for (c = 0; c < AUVPOLAR_NS; ++c) {
+    d = (double)k[12][c] - (double)k[11][c];
+    num += d * d;
+    d = (double)s_new[c] - (double)y[c];
+    den += d * d;
+  }
+  *h_lambda = den > 0 ? h * sqrt(num / den) : 0;
+  /* the weights sc = atol + rtol S of weights() below, S the larger at s and s_new */
+  *e_new = e_n = auvpolar_i_distance(s_new);
+  v_s = fabs((double)s[3]) + fabs((double)s[4]) + fabs((double)s[5]);
+  v_n = fabs((double)s_new[3]) + fabs((double)s_new[4]) + fabs((double)s_new[5]);
+  sc_pos = run->opt.atol + run->opt.rtol * fmax(e_s, e_n);
+  sc_ang = run->opt.atol + run->opt.rtol;
+  sc_vel = run->opt.atol + run->opt.rtol * fmax(v_s + e_s, v_n + e_n);
+  (void)sc_pos; (void)sc_ang; (void)sc_vel; (void)q;
+  /* DOP853's norm of its two estimates, err5^2 / sqrt(err5^2 + 0.01 err3^2) (Hairer's dop853.f) */
+  double n5 = 0, n3 = 0;
+  q = (0.01312004499419488 * (double)k[0][0] + -1.2251564463762044 * (double)k[5][0] + -0.4957589496572502 * (double)k[6][0] + 1.6643771824549864 * (double)k[7][0] + -0.35032884874997366 * (double)k[8][0] + 0.3341791187130175 * (double)k[9][0] + 0.08192320648511571 * (double)k[10][0] + -0.022355307863886294 * (double)k[11][0]) / sc_pos;
+  n5 += q * q;
+  q = (-0.18980075407240762 * (double)k[0][0] + 4.450312892752409 * (double)k[5][0] + 1.8915178993145003 * (double)k[6][0] + -5.801203960010585 * (double)k[7][0] + -0.4226823213237919 * (double)k[8][0] + -0.1521609496625161 * (double)k[9][0] + 0.20136540080403034 * (double)k[10][0] + 0.02265179219836082 * (double)k[11][0]) / sc_pos;
+  n3 += q * q;
+  q = (0.01312004499419488 * (double)k[0][1] + -1.2251564463762044 * (double)k[5][1] + -0.4957589496572502 * (double)k[6][1] + 1.6643771824549864 * (double)k[7][1] + -0.35032884874997366 * (double)k[8][1] + 0.3341791187130175 * (double)k[9][1] + 0.08192320648511571 * (double)k[10][1] + -0.022355307863886294 * (double)k[11][1]) / sc_pos;
+  n5 += q * q;
+  q = (-0.18980075407240762 * (double)k[0][1] + 4.450312892752409 * (double)k[5][1] + 1.8915178993145003 * (double)k[6][1] + -5.801203960010585 * (double)k[7][1] + -0.4226823213237919 * (double)k[8][1] + -0.1521609496625161 * (double)k[9][1] + 0.20136540080403034 * (double)k[10][1] + 0.02265179219836082 * (double)k[11][1]) / sc_pos;
+  n3 += q * q;
+  q = (0.01312004499419488 * (double)k[0][2] + -1.2251564463762044 * (double)k[5][2] + -0.4957589496572502 * (double)k[6][2] + 1.6643771824549864 * (double)k[7][2] + -0.35032884874997366 * (double)k[8][2] + 0.3341791187130175 * (double)k[9][2] + 0.08192320648511571 * (double)k[10][2] + -0.022355307863886294 * (double)k[11][2]) / sc_ang;
+  n5 += q * q;
+  q = (-0.18980075407240762 * (double)k[0][2] + 4.450312892752409 * (double)k[5][2] + 1.8915178993145003 * (double)k[6][2] + -5.801203960010585 * (double)k[7][2] + -0.4226823213237919 * (double)k[8][2] + -0.1521609496625161 * (double)k[9][2] + 0.20136540080403034 * (double)k[10][2] + 0.02265179219836082 * (double)k[11][2]) / sc_ang;
+  n3 += q * q;
+  q = (0.01312004499419488 * (double)k[0][3] + -1.2251564463762044 * (double)k[5][3] + -0.4957589496572502 * (double)k[6][3] + 1.6643771824549864 * (double)k[7][3] + -0.35032884874997366 * (double)k[8][3] + 0.3341791187130175 * (double)k[9][3] + 0.08192320648511571 * (double)k[10][3] + -0.022355307863886294 * (double)k[11][3]) / sc_vel;
+  n5 += q * q;
+  q = (-0.18980075407240762 * (double)k[0][3] + 4.450312892752409 * (double)k[5][3] + 1.8915178993145003 * (double)k[6][3] + -5.801203960010585 * (double)k[7][3] + -0.4226823213237919 * (double)k[8][3] + -0.1521609496625161 * (double)k[9][3] + 0.20136540080403034 * (double)k[10][3] + 0.02265179219836082 * (double)k[11][3]) / sc_vel;
+  n3 += q * q;
+  q = (0.01312004499419488 * (double)k[0][4] + -1.2251564463762044 * (double)k[5][4] + -0.4957589496572502 * (double)k[6][4] + 1.6643771824549864 * (double)k[7][4] + -0.35032884874997366 * (double)k[8][4] + 0.3341791187130175 * (double)k[9][4] + 0.08192320648511571 * (double)k[10][4] + -0.022355307863886294 * (double)k[11][4]) / sc_vel;
+  n5 += q * q;
+  q = (-0.18980075407240762 * (double)k[0][4] + 4.450312892752409 * (double)k[5][4] + 1.8915178993145003 * (double)k[6][4] + -5.801203960010585 * (double)k[7][4] + -0.4226823213237919 * (double)k[8][4] + -0.1521609496625161 * (double)k[9][4] + 0.20136540080403034 * (double)k[10][4] + 0.02265179219836082 * (double)k[11][4]) / sc_vel;
+  n3 += q * q;
+  q = (0.01312004499419488 * (double)k[0][5] + -1.2251564463762044 * (double)k[5][5] + -0.4957589496572502 * (double)k[6][5] + 1.6643771824549864 * (double)k[7][5] + -0.35032884874997366 * (double)k[8][5] + 0.3341791187130175 * (double)k[9][5] + 0.08192320648511571 * (double)k[10][5] + -0.022355307863886294 * (double)k[11][5]) / sc_vel;
+  n5 += q * q;
+  q = (-0.18980075407240762 * (double)k[0][5] + 4.450312892752409 * (double)k[5][5] + 1.8915178993145003 * (double)k[6][5] + -5.801203960010585 * (double)k[7][5] + -0.4226823213237919 * (double)k[8][5] + -0.1521609496625161 * (double)k[9][5] + 0.20136540080403034 * (double)k[10][5] + 0.02265179219836082 * (double)k[11][5]) / sc_vel;
+  n3 += q * q;
+  if (n5 == 0 && n3 == 0) return 0;
+  d = fabs(h) * n5 / sqrt((n5 + 0.01 * n3) * AUVPOLAR_NS);
+  return isfinite(d) ? d : INFINITY;
+
+}
+static double dopri5_cartesian(const auvpolar_run *run, const auvpolar_real s[AUVPOLAR_NS], const auvpolar_real f0[AUVPOLAR_NS],
+    double e_s, double h, auvpolar_real k[16][AUVPOLAR_NS], auvpolar_real s_new[AUVPOLAR_NS], double *e_new, double *h_lambda) {
+  auvpolar_real y[AUVPOLAR_NS];
+  casadi_real *res_[1];
+  double e_n, v_s, v_n, sc_pos, sc_ang, sc_vel, q, num = 0, den = 0, d;
+  int c, rc_, bad = 0;
+  memcpy(k[0], f0, sizeof k[0]);
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (0.2 * (double)k[0][c]));
+  res_[0] = k[1]; KERNEL_CALL(auvpolar_k_rhs_cartesian, y, run->p, run->k, &run->in[0]); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (0.075 * (double)k[0][c] + 0.225 * (double)k[1][c]));
+  res_[0] = k[2]; KERNEL_CALL(auvpolar_k_rhs_cartesian, y, run->p, run->k, &run->in[0]); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (0.9777777777777777 * (double)k[0][c] + -3.7333333333333334 * (double)k[1][c] + 3.5555555555555554 * (double)k[2][c]));
+  res_[0] = k[3]; KERNEL_CALL(auvpolar_k_rhs_cartesian, y, run->p, run->k, &run->in[0]); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (2.9525986892242035 * (double)k[0][c] + -11.595793324188385 * (double)k[1][c] + 9.822892851699436 * (double)k[2][c] + -0.2908093278463649 * (double)k[3][c]));
+  res_[0] = k[4]; KERNEL_CALL(auvpolar_k_rhs_cartesian, y, run->p, run->k, &run->in[0]); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (2.8462752525252526 * (double)k[0][c] + -10.757575757575758 * (double)k[1][c] + 8.906422717743473 * (double)k[2][c] + 0.2784090909090909 * (double)k[3][c] + -0.2735313036020583 * (double)k[4][c]));
+  res_[0] = k[5]; KERNEL_CALL(auvpolar_k_rhs_cartesian, y, run->p, run->k, &run->in[0]); bad |= rc_;
+  /* y holds the last stage's argument, at c = 1 in both pairs */
+  for (c = 0; c < AUVPOLAR_NS; ++c) s_new[c] = (auvpolar_real)((double)s[c] + h * (0.09114583333333333 * (double)k[0][c] + 0.44923629829290207 * (double)k[2][c] + 0.6510416666666666 * (double)k[3][c] + -0.322376179245283 * (double)k[4][c] + 0.13095238095238096 * (double)k[5][c]));
+  res_[0] = k[6]; KERNEL_CALL(auvpolar_k_rhs_cartesian, s_new, run->p, run->k, &run->in[0]); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) bad |= !isfinite(s_new[c]) | !isfinite(k[6][c]);
+  if (bad) return INFINITY;
+  for (c = 0; c < AUVPOLAR_NS; ++c) {
+    d = (double)k[6][c] - (double)k[5][c];
+    num += d * d;
+    d = (double)s_new[c] - (double)y[c];
+    den += d * d;
+  }
+  *h_lambda = den > 0 ? h * sqrt(num / den) : 0;
+  /* the weights sc = atol + rtol S of weights() below, S the larger at s and s_new */
+  *e_new = e_n = auvpolar_i_distance(s_new);
+  v_s = fabs((double)s[3]) + fabs((double)s[4]) + fabs((double)s[5]);
+  v_n = fabs((double)s_new[3]) + fabs((double)s_new[4]) + fabs((double)s_new[5]);
+  sc_pos = run->opt.atol + run->opt.rtol * fmax(e_s, e_n);
+  sc_ang = run->opt.atol + run->opt.rtol;
+  sc_vel = run->opt.atol + run->opt.rtol * fmax(v_s + e_s, v_n + e_n);
+  (void)sc_pos; (void)sc_ang; (void)sc_vel; (void)q;
+  /* Hairer's RMS norm of h sum_j E_j k_j over the weights */
+  d = 0;
+  q = h * (0.0012326388888888888 * (double)k[0][0] + -0.0042527702905061394 * (double)k[2][0] + 0.03697916666666667 * (double)k[3][0] + -0.05086379716981132 * (double)k[4][0] + 0.0419047619047619 * (double)k[5][0] + -0.025 * (double)k[6][0]) / sc_pos;
+  d += q * q;
+  q = h * (0.0012326388888888888 * (double)k[0][1] + -0.0042527702905061394 * (double)k[2][1] + 0.03697916666666667 * (double)k[3][1] + -0.05086379716981132 * (double)k[4][1] + 0.0419047619047619 * (double)k[5][1] + -0.025 * (double)k[6][1]) / sc_pos;
+  d += q * q;
+  q = h * (0.0012326388888888888 * (double)k[0][2] + -0.0042527702905061394 * (double)k[2][2] + 0.03697916666666667 * (double)k[3][2] + -0.05086379716981132 * (double)k[4][2] + 0.0419047619047619 * (double)k[5][2] + -0.025 * (double)k[6][2]) / sc_ang;
+  d += q * q;
+  q = h * (0.0012326388888888888 * (double)k[0][3] + -0.0042527702905061394 * (double)k[2][3] + 0.03697916666666667 * (double)k[3][3] + -0.05086379716981132 * (double)k[4][3] + 0.0419047619047619 * (double)k[5][3] + -0.025 * (double)k[6][3]) / sc_vel;
+  d += q * q;
+  q = h * (0.0012326388888888888 * (double)k[0][4] + -0.0042527702905061394 * (double)k[2][4] + 0.03697916666666667 * (double)k[3][4] + -0.05086379716981132 * (double)k[4][4] + 0.0419047619047619 * (double)k[5][4] + -0.025 * (double)k[6][4]) / sc_vel;
+  d += q * q;
+  q = h * (0.0012326388888888888 * (double)k[0][5] + -0.0042527702905061394 * (double)k[2][5] + 0.03697916666666667 * (double)k[3][5] + -0.05086379716981132 * (double)k[4][5] + 0.0419047619047619 * (double)k[5][5] + -0.025 * (double)k[6][5]) / sc_vel;
+  d += q * q;
+  d = sqrt(d / AUVPOLAR_NS);
+  return isfinite(d) ? d : INFINITY;
+
+}
+static double dop853_cartesian(const auvpolar_run *run, const auvpolar_real s[AUVPOLAR_NS], const auvpolar_real f0[AUVPOLAR_NS],
+    double e_s, double h, auvpolar_real k[16][AUVPOLAR_NS], auvpolar_real s_new[AUVPOLAR_NS], double *e_new, double *h_lambda) {
+  auvpolar_real y[AUVPOLAR_NS];
+  casadi_real *res_[1];
+  double e_n, v_s, v_n, sc_pos, sc_ang, sc_vel, q, num = 0, den = 0, d;
+  int c, rc_, bad = 0;
+  memcpy(k[0], f0, sizeof k[0]);
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (0.05260015195876773 * (double)k[0][c]));
+  res_[0] = k[1]; KERNEL_CALL(auvpolar_k_rhs_cartesian, y, run->p, run->k, &run->in[0]); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (0.0197250569845379 * (double)k[0][c] + 0.0591751709536137 * (double)k[1][c]));
+  res_[0] = k[2]; KERNEL_CALL(auvpolar_k_rhs_cartesian, y, run->p, run->k, &run->in[0]); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (0.02958758547680685 * (double)k[0][c] + 0.08876275643042054 * (double)k[2][c]));
+  res_[0] = k[3]; KERNEL_CALL(auvpolar_k_rhs_cartesian, y, run->p, run->k, &run->in[0]); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (0.2413651341592667 * (double)k[0][c] + -0.8845494793282861 * (double)k[2][c] + 0.924834003261792 * (double)k[3][c]));
+  res_[0] = k[4]; KERNEL_CALL(auvpolar_k_rhs_cartesian, y, run->p, run->k, &run->in[0]); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (0.037037037037037035 * (double)k[0][c] + 0.17082860872947386 * (double)k[3][c] + 0.12546768756682242 * (double)k[4][c]));
+  res_[0] = k[5]; KERNEL_CALL(auvpolar_k_rhs_cartesian, y, run->p, run->k, &run->in[0]); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (0.037109375 * (double)k[0][c] + 0.17025221101954405 * (double)k[3][c] + 0.06021653898045596 * (double)k[4][c] + -0.017578125 * (double)k[5][c]));
+  res_[0] = k[6]; KERNEL_CALL(auvpolar_k_rhs_cartesian, y, run->p, run->k, &run->in[0]); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (0.03709200011850479 * (double)k[0][c] + 0.17038392571223998 * (double)k[3][c] + 0.10726203044637328 * (double)k[4][c] + -0.015319437748624402 * (double)k[5][c] + 0.008273789163814023 * (double)k[6][c]));
+  res_[0] = k[7]; KERNEL_CALL(auvpolar_k_rhs_cartesian, y, run->p, run->k, &run->in[0]); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (0.6241109587160757 * (double)k[0][c] + -3.3608926294469414 * (double)k[3][c] + -0.868219346841726 * (double)k[4][c] + 27.59209969944671 * (double)k[5][c] + 20.154067550477894 * (double)k[6][c] + -43.48988418106996 * (double)k[7][c]));
+  res_[0] = k[8]; KERNEL_CALL(auvpolar_k_rhs_cartesian, y, run->p, run->k, &run->in[0]); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (0.47766253643826434 * (double)k[0][c] + -2.4881146199716677 * (double)k[3][c] + -0.590290826836843 * (double)k[4][c] + 21.230051448181193 * (double)k[5][c] + 15.279233632882423 * (double)k[6][c] + -33.28821096898486 * (double)k[7][c] + -0.020331201708508627 * (double)k[8][c]));
+  res_[0] = k[9]; KERNEL_CALL(auvpolar_k_rhs_cartesian, y, run->p, run->k, &run->in[0]); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (-0.9371424300859873 * (double)k[0][c] + 5.186372428844064 * (double)k[3][c] + 1.0914373489967295 * (double)k[4][c] + -8.149787010746927 * (double)k[5][c] + -18.52006565999696 * (double)k[6][c] + 22.739487099350505 * (double)k[7][c] + 2.4936055526796523 * (double)k[8][c] + -3.0467644718982196 * (double)k[9][c]));
+  res_[0] = k[10]; KERNEL_CALL(auvpolar_k_rhs_cartesian, y, run->p, run->k, &run->in[0]); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) y[c] = (auvpolar_real)((double)s[c] + h * (2.273310147516538 * (double)k[0][c] + -10.53449546673725 * (double)k[3][c] + -2.0008720582248625 * (double)k[4][c] + -17.9589318631188 * (double)k[5][c] + 27.94888452941996 * (double)k[6][c] + -2.8589982771350235 * (double)k[7][c] + -8.87285693353063 * (double)k[8][c] + 12.360567175794303 * (double)k[9][c] + 0.6433927460157636 * (double)k[10][c]));
+  res_[0] = k[11]; KERNEL_CALL(auvpolar_k_rhs_cartesian, y, run->p, run->k, &run->in[0]); bad |= rc_;
+  /* y holds the last stage's argument, at c = 1 in both pairs */
+  for (c = 0; c < AUVPOLAR_NS; ++c) s_new[c] = (auvpolar_real)((double)s[c] + h * (0.054293734116568765 * (double)k[0][c] + 4.450312892752409 * (double)k[5][c] + 1.8915178993145003 * (double)k[6][c] + -5.801203960010585 * (double)k[7][c] + 0.3111643669578199 * (double)k[8][c] + -0.1521609496625161 * (double)k[9][c] + 0.20136540080403034 * (double)k[10][c] + 0.04471061572777259 * (double)k[11][c]));
+  res_[0] = k[12]; KERNEL_CALL(auvpolar_k_rhs_cartesian, s_new, run->p, run->k, &run->in[0]); bad |= rc_;
+  for (c = 0; c < AUVPOLAR_NS; ++c) bad |= !isfinite(s_new[c]) | !isfinite(k[12][c]);
+  if (bad) return INFINITY;
+  for (c = 0; c < AUVPOLAR_NS; ++c) {
+    d = (double)k[12][c] - (double)k[11][c];
+    num += d * d;
+    d = (double)s_new[c] - (double)y[c];
+    den += d * d;
+  }
+  *h_lambda = den > 0 ? h * sqrt(num / den) : 0;
+  /* the weights sc = atol + rtol S of weights() below, S the larger at s and s_new */
+  *e_new = e_n = auvpolar_i_distance(s_new);
+  v_s = fabs((double)s[3]) + fabs((double)s[4]) + fabs((double)s[5]);
+  v_n = fabs((double)s_new[3]) + fabs((double)s_new[4]) + fabs((double)s_new[5]);
+  sc_pos = run->opt.atol + run->opt.rtol * fmax(e_s, e_n);
+  sc_ang = run->opt.atol + run->opt.rtol;
+  sc_vel = run->opt.atol + run->opt.rtol * fmax(v_s + e_s, v_n + e_n);
+  (void)sc_pos; (void)sc_ang; (void)sc_vel; (void)q;
+  /* DOP853's norm of its two estimates, err5^2 / sqrt(err5^2 + 0.01 err3^2) (Hairer's dop853.f) */
+  double n5 = 0, n3 = 0;
+  q = (0.01312004499419488 * (double)k[0][0] + -1.2251564463762044 * (double)k[5][0] + -0.4957589496572502 * (double)k[6][0] + 1.6643771824549864 * (double)k[7][0] + -0.35032884874997366 * (double)k[8][0] + 0.3341791187130175 * (double)k[9][0] + 0.08192320648511571 * (double)k[10][0] + -0.022355307863886294 * (double)k[11][0]) / sc_pos;
+  n5 += q * q;
+  q = (-0.18980075407240762 * (double)k[0][0] + 4.450312892752409 * (double)k[5][0] + 1.8915178993145003 * (double)k[6][0] + -5.801203960010585 * (double)k[7][0] + -0.4226823213237919 * (double)k[8][0] + -0.1521609496625161 * (double)k[9][0] + 0.20136540080403034 * (double)k[10][0] + 0.02265179219836082 * (double)k[11][0]) / sc_pos;
+  n3 += q * q;
+  q = (0.01312004499419488 * (double)k[0][1] + -1.2251564463762044 * (double)k[5][1] + -0.4957589496572502 * (double)k[6][1] + 1.6643771824549864 * (double)k[7][1] + -0.35032884874997366 * (double)k[8][1] + 0.3341791187130175 * (double)k[9][1] + 0.08192320648511571 * (double)k[10][1] + -0.022355307863886294 * (double)k[11][1]) / sc_pos;
+  n5 += q * q;
+  q = (-0.18980075407240762 * (double)k[0][1] + 4.450312892752409 * (double)k[5][1] + 1.8915178993145003 * (double)k[6][1] + -5.801203960010585 * (double)k[7][1] + -0.4226823213237919 * (double)k[8][1] + -0.1521609496625161 * (double)k[9][1] + 0.20136540080403034 * (double)k[10][1] + 0.02265179219836082 * (double)k[11][1]) / sc_pos;
+  n3 += q * q;
+  q = (0.01312004499419488 * (double)k[0][2] + -1.2251564463762044 * (double)k[5][2] + -0.4957589496572502 * (double)k[6][2] + 1.6643771824549864 * (double)k[7][2] + -0.35032884874997366 * (double)k[8][2] + 0.3341791187130175 * (double)k[9][2] + 0.08192320648511571 * (double)k[10][2] + -0.022355307863886294 * (double)k[11][2]) / sc_ang;
+  n5 += q * q;
+  q = (-0.18980075407240762 * (double)k[0][2] + 4.450312892752409 * (double)k[5][2] + 1.8915178993145003 * (double)k[6][2] + -5.801203960010585 * (double)k[7][2] + -0.4226823213237919 * (double)k[8][2] + -0.1521609496625161 * (double)k[9][2] + 0.20136540080403034 * (double)k[10][2] + 0.02265179219836082 * (double)k[11][2]) / sc_ang;
+  n3 += q * q;
+  q = (0.01312004499419488 * (double)k[0][3] + -1.2251564463762044 * (double)k[5][3] + -0.4957589496572502 * (double)k[6][3] + 1.6643771824549864 * (double)k[7][3] + -0.35032884874997366 * (double)k[8][3] + 0.3341791187130175 * (double)k[9][3] + 0.08192320648511571 * (double)k[10][3] + -0.022355307863886294 * (double)k[11][3]) / sc_vel;
+  n5 += q * q;
+  q = (-0.18980075407240762 * (double)k[0][3] + 4.450312892752409 * (double)k[5][3] + 1.8915178993145003 * (double)k[6][3] + -5.801203960010585 * (double)k[7][3] + -0.4226823213237919 * (double)k[8][3] + -0.1521609496625161 * (double)k[9][3] + 0.20136540080403034 * (double)k[10][3] + 0.02265179219836082 * (double)k[11][3]) / sc_vel;
+  n3 += q * q;
+  q = (0.01312004499419488 * (double)k[0][4] + -1.2251564463762044 * (double)k[5][4] + -0.4957589496572502 * (double)k[6][4] + 1.6643771824549864 * (double)k[7][4] + -0.35032884874997366 * (double)k[8][4] + 0.3341791187130175 * (double)k[9][4] + 0.08192320648511571 * (double)k[10][4] + -0.022355307863886294 * (double)k[11][4]) / sc_vel;
+  n5 += q * q;
+  q = (-0.18980075407240762 * (double)k[0][4] + 4.450312892752409 * (double)k[5][4] + 1.8915178993145003 * (double)k[6][4] + -5.801203960010585 * (double)k[7][4] + -0.4226823213237919 * (double)k[8][4] + -0.1521609496625161 * (double)k[9][4] + 0.20136540080403034 * (double)k[10][4] + 0.02265179219836082 * (double)k[11][4]) / sc_vel;
+  n3 += q * q;
+  q = (0.01312004499419488 * (double)k[0][5] + -1.2251564463762044 * (double)k[5][5] + -0.4957589496572502 * (double)k[6][5] + 1.6643771824549864 * (double)k[7][5] + -0.35032884874997366 * (double)k[8][5] + 0.3341791187130175 * (double)k[9][5] + 0.08192320648511571 * (double)k[10][5] + -0.022355307863886294 * (double)k[11][5]) / sc_vel;
+  n5 += q * q;
+  q = (-0.18980075407240762 * (double)k[0][5] + 4.450312892752409 * (double)k[5][5] + 1.8915178993145003 * (double)k[6][5] + -5.801203960010585 * (double)k[7][5] + -0.4226823213237919 * (double)k[8][5] + -0.1521609496625161 * (double)k[9][5] + 0.20136540080403034 * (double)k[10][5] + 0.02265179219836082 * (double)k[11][5]) / sc_vel;
+  n3 += q * q;
+  if (n5 == 0 && n3 == 0) return 0;
+  d = fabs(h) * n5 / sqrt((n5 + 0.01 * n3) * AUVPOLAR_NS);
+  return isfinite(d) ? d : INFINITY;
+
+}
+
+/* One step of an explicit pair (DOPRI5 or DOP853) for the run's law: one switch per step. */
+static double explicit_step(const auvpolar_run *run, int method, const auvpolar_real s[AUVPOLAR_NS],
+                            const auvpolar_real f0[AUVPOLAR_NS], double e_s, double h, auvpolar_real k[16][AUVPOLAR_NS],
+                            auvpolar_real s_new[AUVPOLAR_NS], double *e_new, double *h_lambda, long *n_rhs) {
+  const int dp8 = method == AUVPOLAR_METHOD_DOP853;
+  *n_rhs += dp8 ? DP8_STAGES : DP5_STAGES;
+  switch (run->law) {
+    case AUVPOLAR_LAW_PAPER:
+      return dp8 ? dop853_paper(run, s, f0, e_s, h, k, s_new, e_new, h_lambda)
+                 : dopri5_paper(run, s, f0, e_s, h, k, s_new, e_new, h_lambda);
+    case AUVPOLAR_LAW_CORRECTED:
+      return dp8 ? dop853_corrected(run, s, f0, e_s, h, k, s_new, e_new, h_lambda)
+                 : dopri5_corrected(run, s, f0, e_s, h, k, s_new, e_new, h_lambda);
+    case AUVPOLAR_LAW_CARTESIAN:
+      return dp8 ? dop853_cartesian(run, s, f0, e_s, h, k, s_new, e_new, h_lambda)
+                 : dopri5_cartesian(run, s, f0, e_s, h, k, s_new, e_new, h_lambda);
+    default: return INFINITY;
+  }
 }
 
 /* LU with partial pivoting of G (NS x NS, column-major, in place); 0 when singular. */
@@ -484,14 +846,14 @@ static void finish(auvpolar_run *run, int status) {
 }
 
 /* One step attempt of the method now in use; returns its error norm and fills s_new, f_new. */
-static double attempt(auvpolar_run *run, double h, auvpolar_real s_new[AUVPOLAR_NS], auvpolar_real f_new[AUVPOLAR_NS],
-                      double *h_lambda) {
+static double attempt(auvpolar_run *run, double h, double e_s, auvpolar_real s_new[AUVPOLAR_NS], auvpolar_real f_new[AUVPOLAR_NS],
+                      double *e_new, double *h_lambda) {
   auvpolar_adaptive *ad = &run->ad;
   double err;
   *h_lambda = 0;
   if (ad->method != AUVPOLAR_METHOD_RODAS4) {
-    err = explicit_step(run, ad->method, run->s, ad->f, h, ad->k, s_new, h_lambda, &run->res.n_rhs);
-    if (isfinite(err)) memcpy(f_new, ad->k[ad->method == AUVPOLAR_METHOD_DOP853 ? DP8_STAGES : DP5_STAGES], sizeof(ad->f));
+    err = explicit_step(run, ad->method, run->s, ad->f, e_s, h, ad->k, s_new, e_new, h_lambda, &run->res.n_rhs);
+    if (err <= 1) memcpy(f_new, ad->k[ad->method == AUVPOLAR_METHOD_DOP853 ? DP8_STAGES : DP5_STAGES], sizeof(ad->f));
     return err;
   }
   if (!ad->have_jac) {
@@ -499,7 +861,9 @@ static double attempt(auvpolar_run *run, double h, auvpolar_real s_new[AUVPOLAR_
     if (jacobian(run->law, run->s, run->p, run->k, run->in, ad->jac)) return INFINITY;
     ad->have_jac = 1;
   }
-  return rosenbrock_step(run, run->s, ad->f, ad->jac, h, ad->k, s_new, f_new, &run->res.n_rhs);
+  err = rosenbrock_step(run, run->s, ad->f, ad->jac, h, ad->k, s_new, f_new, &run->res.n_rhs);
+  if (err <= 1) *e_new = auvpolar_i_distance(s_new);
+  return err;
 }
 
 /* Rows at the sampling instants j sample_dt in (t_old, t] of the step just accepted, from its
@@ -554,7 +918,7 @@ static int dip(auvpolar_run *run, int method, int *m, double *lo, double *hi) {
 static void arrive(auvpolar_run *run, int method, int *m, double lo, double hi) {
   auvpolar_adaptive *ad = &run->ad;
   auvpolar_real y[AUVPOLAR_NS], f_unused[AUVPOLAR_NS];
-  double t_a, h_a, hl;
+  double t_a, h_a, hl, e_unused;
   long n_rhs = 0;
   if (!ad->dense_ready) *m = build_dense(run, method);
   t_a = locate_in(ad->dense, *m, ad->t_old, ad->h_old, lo, hi, run->opt.e_stop);
@@ -562,7 +926,8 @@ static void arrive(auvpolar_run *run, int method, int *m, double lo, double hi) 
   if (t_a < run->t && h_a > 0) {
     double err = method == AUVPOLAR_METHOD_RODAS4
         ? rosenbrock_step(run, ad->s_old, ad->f_old, ad->jac, h_a, ad->k, y, f_unused, &n_rhs)
-        : explicit_step(run, method, ad->s_old, ad->f_old, h_a, ad->k, y, &hl, &n_rhs);
+        : explicit_step(run, method, ad->s_old, ad->f_old, auvpolar_i_distance(ad->s_old), h_a, ad->k, y, &e_unused,
+                        &hl, &n_rhs);
     run->res.n_rhs += n_rhs;
     /* the dense output stands in when the step is refused (its stages were overwritten, so it
      * is no longer needed after this) */
@@ -602,7 +967,9 @@ int auvpolar_i_adaptive_advance(auvpolar_run *run, long max_steps) {
   const auvpolar_sim_options *opt = &run->opt;
   auvpolar_real s_new[AUVPOLAR_NS], f_new[AUVPOLAR_NS];
   const long limit = opt->max_steps > 0 ? opt->max_steps : (long)AUVPOLAR_MAX_STEPS;
-  double h, err, e, h_lambda, fac, alpha, lo, hi;
+  double h, err, e, e_new = 0, h_lambda, fac, alpha, lo, hi;
+  /* the distance of run->s, carried from step to step (run->s changes only when a step is accepted) */
+  double e_s = auvpolar_i_distance(run->s);
   long i;
   int was_finished = run->res.finished, last, method, m, order;
   for (i = 0; i < max_steps && !run->res.finished; ++i) {
@@ -628,7 +995,7 @@ int auvpolar_i_adaptive_advance(auvpolar_run *run, long max_steps) {
     method = ad->method;
     order = order_of(method);
     alpha = 1.0 / order - 0.75 * PI_BETA;
-    err = attempt(run, h, s_new, f_new, &h_lambda);
+    err = attempt(run, h, e_s, s_new, f_new, &e_new, &h_lambda);
     if (!(err <= 1)) {    /* rejected (a NaN too): shrink, never grow */
       ad->nonfinite = !isfinite(err);
       fac = isfinite(err) ? fmax(FAC_MIN, SAFETY * pow(err, -alpha)) : FAC_MIN;
@@ -670,7 +1037,7 @@ int auvpolar_i_adaptive_advance(auvpolar_run *run, long max_steps) {
         }
       } else if (++ad->calm_hits >= CALM_STEPS) ad->stiff_hits = 0;
     }
-    e = auvpolar_i_distance(run->s);
+    e = e_s = e_new;     /* the distance of the new state, from the step */
     if (!isfinite(e)) { finish(run, AUVPOLAR_ERR_NONFINITE_RESULT); break; }
     if (e < opt->e_stop) arrive(run, method, &m, 0, 1);
     else if (dip(run, method, &m, &lo, &hi)) arrive(run, method, &m, lo, hi);
