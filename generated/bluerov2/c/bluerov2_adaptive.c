@@ -207,7 +207,7 @@ static double dopri5_paper(const bluerov2_run *run, const bluerov2_real s[BLUERO
     double e_s, double h, bluerov2_real k[16][BLUEROV2_NS], bluerov2_real s_new[BLUEROV2_NS], double *e_new, double *h_lambda) {
   bluerov2_real y[BLUEROV2_NS];
   casadi_real *res_[1];
-  double e_n, sc_ang, q, num = 0, den = 0, d;
+  double e_n, v_s, v_n, sc_pos, sc_ang, sc_vel, q, num = 0, den = 0, d;
   int c, rc_, bad = 0;
   memcpy(k[0], f0, sizeof k[0]);
   for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.2 * (double)k[0][c]));
@@ -232,16 +232,15 @@ static double dopri5_paper(const bluerov2_run *run, const bluerov2_real s[BLUERO
     den += d * d;
   }
   *h_lambda = den > 0 ? h * sqrt(num / den) : 0;
+  /* the weights sc = atol + rtol S of weights() below, S the larger at s and s_new */
   *e_new = e_n = bluerov2_i_distance(s_new);
+  v_s = fabs((double)s[3]) + fabs((double)s[4]) + fabs((double)s[5]);
+  v_n = fabs((double)s_new[3]) + fabs((double)s_new[4]) + fabs((double)s_new[5]);
+  sc_pos = run->opt.atol + run->opt.rtol * fmax(e_s, e_n);
   sc_ang = run->opt.atol + run->opt.rtol;
-  (void)e_s;
-  /* Hairer's RMS norm of h sum_j E_j k_j over the weights sc = atol + rtol S of weights() below,
-   * S the larger at s and s_new of the state group's scale */
-  const double v_s = fabs((double)s[3]) + fabs((double)s[4]) + fabs((double)s[5]);
-  const double v_n = fabs((double)s_new[3]) + fabs((double)s_new[4]) + fabs((double)s_new[5]);
-  const double sc_pos = run->opt.atol + run->opt.rtol * fmax(e_s, e_n);
-  const double sc_vel = run->opt.atol + run->opt.rtol * fmax(v_s + e_s, v_n + e_n);
-  (void)sc_pos; (void)sc_vel;
+  sc_vel = run->opt.atol + run->opt.rtol * fmax(v_s + e_s, v_n + e_n);
+  (void)sc_pos; (void)sc_ang; (void)sc_vel; (void)q;
+  /* Hairer's RMS norm of h sum_j E_j k_j over the weights */
   d = 0;
   q = h * (0.0012326388888888888 * (double)k[0][0] + -0.0042527702905061394 * (double)k[2][0] + 0.03697916666666667 * (double)k[3][0] + -0.05086379716981132 * (double)k[4][0] + 0.0419047619047619 * (double)k[5][0] + -0.025 * (double)k[6][0]) / sc_pos;
   d += q * q;
@@ -263,7 +262,7 @@ static double dop853_paper(const bluerov2_run *run, const bluerov2_real s[BLUERO
     double e_s, double h, bluerov2_real k[16][BLUEROV2_NS], bluerov2_real s_new[BLUEROV2_NS], double *e_new, double *h_lambda) {
   bluerov2_real y[BLUEROV2_NS];
   casadi_real *res_[1];
-  double e_n, sc_ang, q, num = 0, den = 0, d;
+  double e_n, v_s, v_n, sc_pos, sc_ang, sc_vel, q, num = 0, den = 0, d;
   int c, rc_, bad = 0;
   memcpy(k[0], f0, sizeof k[0]);
   for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.05260015195876773 * (double)k[0][c]));
@@ -300,42 +299,39 @@ static double dop853_paper(const bluerov2_run *run, const bluerov2_real s[BLUERO
     den += d * d;
   }
   *h_lambda = den > 0 ? h * sqrt(num / den) : 0;
+  /* the weights sc = atol + rtol S of weights() below, S the larger at s and s_new */
   *e_new = e_n = bluerov2_i_distance(s_new);
+  v_s = fabs((double)s[3]) + fabs((double)s[4]) + fabs((double)s[5]);
+  v_n = fabs((double)s_new[3]) + fabs((double)s_new[4]) + fabs((double)s_new[5]);
+  sc_pos = run->opt.atol + run->opt.rtol * fmax(e_s, e_n);
   sc_ang = run->opt.atol + run->opt.rtol;
-  (void)e_s;
-  /* DOP853's norm of its two estimates, err5^2 / sqrt(err5^2 + 0.01 err3^2), over Hairer's
-   * componentwise weights (dop853.f): sc_i = atol + rtol max(|s_i|, |s_new_i|) for a position or
-   * a velocity, atol + rtol for an angle (docs/integrators.md: fewer evaluations at equal error) */
-  double n5 = 0, n3 = 0, sc;
-  sc = run->opt.atol + run->opt.rtol * fmax(fabs((double)s[0]), fabs((double)s_new[0]));
-  q = (0.01312004499419488 * (double)k[0][0] + -1.2251564463762044 * (double)k[5][0] + -0.4957589496572502 * (double)k[6][0] + 1.6643771824549864 * (double)k[7][0] + -0.35032884874997366 * (double)k[8][0] + 0.3341791187130175 * (double)k[9][0] + 0.08192320648511571 * (double)k[10][0] + -0.022355307863886294 * (double)k[11][0]) / sc;
+  sc_vel = run->opt.atol + run->opt.rtol * fmax(v_s + e_s, v_n + e_n);
+  (void)sc_pos; (void)sc_ang; (void)sc_vel; (void)q;
+  /* DOP853's norm of its two estimates, err5^2 / sqrt(err5^2 + 0.01 err3^2) (Hairer's dop853.f) */
+  double n5 = 0, n3 = 0;
+  q = (0.01312004499419488 * (double)k[0][0] + -1.2251564463762044 * (double)k[5][0] + -0.4957589496572502 * (double)k[6][0] + 1.6643771824549864 * (double)k[7][0] + -0.35032884874997366 * (double)k[8][0] + 0.3341791187130175 * (double)k[9][0] + 0.08192320648511571 * (double)k[10][0] + -0.022355307863886294 * (double)k[11][0]) / sc_pos;
   n5 += q * q;
-  q = (-0.18980075407240762 * (double)k[0][0] + 4.450312892752409 * (double)k[5][0] + 1.8915178993145003 * (double)k[6][0] + -5.801203960010585 * (double)k[7][0] + -0.4226823213237919 * (double)k[8][0] + -0.1521609496625161 * (double)k[9][0] + 0.20136540080403034 * (double)k[10][0] + 0.02265179219836082 * (double)k[11][0]) / sc;
+  q = (-0.18980075407240762 * (double)k[0][0] + 4.450312892752409 * (double)k[5][0] + 1.8915178993145003 * (double)k[6][0] + -5.801203960010585 * (double)k[7][0] + -0.4226823213237919 * (double)k[8][0] + -0.1521609496625161 * (double)k[9][0] + 0.20136540080403034 * (double)k[10][0] + 0.02265179219836082 * (double)k[11][0]) / sc_pos;
   n3 += q * q;
-  sc = run->opt.atol + run->opt.rtol * fmax(fabs((double)s[1]), fabs((double)s_new[1]));
-  q = (0.01312004499419488 * (double)k[0][1] + -1.2251564463762044 * (double)k[5][1] + -0.4957589496572502 * (double)k[6][1] + 1.6643771824549864 * (double)k[7][1] + -0.35032884874997366 * (double)k[8][1] + 0.3341791187130175 * (double)k[9][1] + 0.08192320648511571 * (double)k[10][1] + -0.022355307863886294 * (double)k[11][1]) / sc;
+  q = (0.01312004499419488 * (double)k[0][1] + -1.2251564463762044 * (double)k[5][1] + -0.4957589496572502 * (double)k[6][1] + 1.6643771824549864 * (double)k[7][1] + -0.35032884874997366 * (double)k[8][1] + 0.3341791187130175 * (double)k[9][1] + 0.08192320648511571 * (double)k[10][1] + -0.022355307863886294 * (double)k[11][1]) / sc_pos;
   n5 += q * q;
-  q = (-0.18980075407240762 * (double)k[0][1] + 4.450312892752409 * (double)k[5][1] + 1.8915178993145003 * (double)k[6][1] + -5.801203960010585 * (double)k[7][1] + -0.4226823213237919 * (double)k[8][1] + -0.1521609496625161 * (double)k[9][1] + 0.20136540080403034 * (double)k[10][1] + 0.02265179219836082 * (double)k[11][1]) / sc;
+  q = (-0.18980075407240762 * (double)k[0][1] + 4.450312892752409 * (double)k[5][1] + 1.8915178993145003 * (double)k[6][1] + -5.801203960010585 * (double)k[7][1] + -0.4226823213237919 * (double)k[8][1] + -0.1521609496625161 * (double)k[9][1] + 0.20136540080403034 * (double)k[10][1] + 0.02265179219836082 * (double)k[11][1]) / sc_pos;
   n3 += q * q;
-  sc = sc_ang;
-  q = (0.01312004499419488 * (double)k[0][2] + -1.2251564463762044 * (double)k[5][2] + -0.4957589496572502 * (double)k[6][2] + 1.6643771824549864 * (double)k[7][2] + -0.35032884874997366 * (double)k[8][2] + 0.3341791187130175 * (double)k[9][2] + 0.08192320648511571 * (double)k[10][2] + -0.022355307863886294 * (double)k[11][2]) / sc;
+  q = (0.01312004499419488 * (double)k[0][2] + -1.2251564463762044 * (double)k[5][2] + -0.4957589496572502 * (double)k[6][2] + 1.6643771824549864 * (double)k[7][2] + -0.35032884874997366 * (double)k[8][2] + 0.3341791187130175 * (double)k[9][2] + 0.08192320648511571 * (double)k[10][2] + -0.022355307863886294 * (double)k[11][2]) / sc_ang;
   n5 += q * q;
-  q = (-0.18980075407240762 * (double)k[0][2] + 4.450312892752409 * (double)k[5][2] + 1.8915178993145003 * (double)k[6][2] + -5.801203960010585 * (double)k[7][2] + -0.4226823213237919 * (double)k[8][2] + -0.1521609496625161 * (double)k[9][2] + 0.20136540080403034 * (double)k[10][2] + 0.02265179219836082 * (double)k[11][2]) / sc;
+  q = (-0.18980075407240762 * (double)k[0][2] + 4.450312892752409 * (double)k[5][2] + 1.8915178993145003 * (double)k[6][2] + -5.801203960010585 * (double)k[7][2] + -0.4226823213237919 * (double)k[8][2] + -0.1521609496625161 * (double)k[9][2] + 0.20136540080403034 * (double)k[10][2] + 0.02265179219836082 * (double)k[11][2]) / sc_ang;
   n3 += q * q;
-  sc = run->opt.atol + run->opt.rtol * fmax(fabs((double)s[3]), fabs((double)s_new[3]));
-  q = (0.01312004499419488 * (double)k[0][3] + -1.2251564463762044 * (double)k[5][3] + -0.4957589496572502 * (double)k[6][3] + 1.6643771824549864 * (double)k[7][3] + -0.35032884874997366 * (double)k[8][3] + 0.3341791187130175 * (double)k[9][3] + 0.08192320648511571 * (double)k[10][3] + -0.022355307863886294 * (double)k[11][3]) / sc;
+  q = (0.01312004499419488 * (double)k[0][3] + -1.2251564463762044 * (double)k[5][3] + -0.4957589496572502 * (double)k[6][3] + 1.6643771824549864 * (double)k[7][3] + -0.35032884874997366 * (double)k[8][3] + 0.3341791187130175 * (double)k[9][3] + 0.08192320648511571 * (double)k[10][3] + -0.022355307863886294 * (double)k[11][3]) / sc_vel;
   n5 += q * q;
-  q = (-0.18980075407240762 * (double)k[0][3] + 4.450312892752409 * (double)k[5][3] + 1.8915178993145003 * (double)k[6][3] + -5.801203960010585 * (double)k[7][3] + -0.4226823213237919 * (double)k[8][3] + -0.1521609496625161 * (double)k[9][3] + 0.20136540080403034 * (double)k[10][3] + 0.02265179219836082 * (double)k[11][3]) / sc;
+  q = (-0.18980075407240762 * (double)k[0][3] + 4.450312892752409 * (double)k[5][3] + 1.8915178993145003 * (double)k[6][3] + -5.801203960010585 * (double)k[7][3] + -0.4226823213237919 * (double)k[8][3] + -0.1521609496625161 * (double)k[9][3] + 0.20136540080403034 * (double)k[10][3] + 0.02265179219836082 * (double)k[11][3]) / sc_vel;
   n3 += q * q;
-  sc = run->opt.atol + run->opt.rtol * fmax(fabs((double)s[4]), fabs((double)s_new[4]));
-  q = (0.01312004499419488 * (double)k[0][4] + -1.2251564463762044 * (double)k[5][4] + -0.4957589496572502 * (double)k[6][4] + 1.6643771824549864 * (double)k[7][4] + -0.35032884874997366 * (double)k[8][4] + 0.3341791187130175 * (double)k[9][4] + 0.08192320648511571 * (double)k[10][4] + -0.022355307863886294 * (double)k[11][4]) / sc;
+  q = (0.01312004499419488 * (double)k[0][4] + -1.2251564463762044 * (double)k[5][4] + -0.4957589496572502 * (double)k[6][4] + 1.6643771824549864 * (double)k[7][4] + -0.35032884874997366 * (double)k[8][4] + 0.3341791187130175 * (double)k[9][4] + 0.08192320648511571 * (double)k[10][4] + -0.022355307863886294 * (double)k[11][4]) / sc_vel;
   n5 += q * q;
-  q = (-0.18980075407240762 * (double)k[0][4] + 4.450312892752409 * (double)k[5][4] + 1.8915178993145003 * (double)k[6][4] + -5.801203960010585 * (double)k[7][4] + -0.4226823213237919 * (double)k[8][4] + -0.1521609496625161 * (double)k[9][4] + 0.20136540080403034 * (double)k[10][4] + 0.02265179219836082 * (double)k[11][4]) / sc;
+  q = (-0.18980075407240762 * (double)k[0][4] + 4.450312892752409 * (double)k[5][4] + 1.8915178993145003 * (double)k[6][4] + -5.801203960010585 * (double)k[7][4] + -0.4226823213237919 * (double)k[8][4] + -0.1521609496625161 * (double)k[9][4] + 0.20136540080403034 * (double)k[10][4] + 0.02265179219836082 * (double)k[11][4]) / sc_vel;
   n3 += q * q;
-  sc = run->opt.atol + run->opt.rtol * fmax(fabs((double)s[5]), fabs((double)s_new[5]));
-  q = (0.01312004499419488 * (double)k[0][5] + -1.2251564463762044 * (double)k[5][5] + -0.4957589496572502 * (double)k[6][5] + 1.6643771824549864 * (double)k[7][5] + -0.35032884874997366 * (double)k[8][5] + 0.3341791187130175 * (double)k[9][5] + 0.08192320648511571 * (double)k[10][5] + -0.022355307863886294 * (double)k[11][5]) / sc;
+  q = (0.01312004499419488 * (double)k[0][5] + -1.2251564463762044 * (double)k[5][5] + -0.4957589496572502 * (double)k[6][5] + 1.6643771824549864 * (double)k[7][5] + -0.35032884874997366 * (double)k[8][5] + 0.3341791187130175 * (double)k[9][5] + 0.08192320648511571 * (double)k[10][5] + -0.022355307863886294 * (double)k[11][5]) / sc_vel;
   n5 += q * q;
-  q = (-0.18980075407240762 * (double)k[0][5] + 4.450312892752409 * (double)k[5][5] + 1.8915178993145003 * (double)k[6][5] + -5.801203960010585 * (double)k[7][5] + -0.4226823213237919 * (double)k[8][5] + -0.1521609496625161 * (double)k[9][5] + 0.20136540080403034 * (double)k[10][5] + 0.02265179219836082 * (double)k[11][5]) / sc;
+  q = (-0.18980075407240762 * (double)k[0][5] + 4.450312892752409 * (double)k[5][5] + 1.8915178993145003 * (double)k[6][5] + -5.801203960010585 * (double)k[7][5] + -0.4226823213237919 * (double)k[8][5] + -0.1521609496625161 * (double)k[9][5] + 0.20136540080403034 * (double)k[10][5] + 0.02265179219836082 * (double)k[11][5]) / sc_vel;
   n3 += q * q;
   if (n5 == 0 && n3 == 0) return 0;
   d = fabs(h) * n5 / sqrt((n5 + 0.01 * n3) * BLUEROV2_NS);
@@ -346,7 +342,7 @@ static double dopri5_corrected(const bluerov2_run *run, const bluerov2_real s[BL
     double e_s, double h, bluerov2_real k[16][BLUEROV2_NS], bluerov2_real s_new[BLUEROV2_NS], double *e_new, double *h_lambda) {
   bluerov2_real y[BLUEROV2_NS];
   casadi_real *res_[1];
-  double e_n, sc_ang, q, num = 0, den = 0, d;
+  double e_n, v_s, v_n, sc_pos, sc_ang, sc_vel, q, num = 0, den = 0, d;
   int c, rc_, bad = 0;
   memcpy(k[0], f0, sizeof k[0]);
   for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.2 * (double)k[0][c]));
@@ -371,16 +367,15 @@ static double dopri5_corrected(const bluerov2_run *run, const bluerov2_real s[BL
     den += d * d;
   }
   *h_lambda = den > 0 ? h * sqrt(num / den) : 0;
+  /* the weights sc = atol + rtol S of weights() below, S the larger at s and s_new */
   *e_new = e_n = bluerov2_i_distance(s_new);
+  v_s = fabs((double)s[3]) + fabs((double)s[4]) + fabs((double)s[5]);
+  v_n = fabs((double)s_new[3]) + fabs((double)s_new[4]) + fabs((double)s_new[5]);
+  sc_pos = run->opt.atol + run->opt.rtol * fmax(e_s, e_n);
   sc_ang = run->opt.atol + run->opt.rtol;
-  (void)e_s;
-  /* Hairer's RMS norm of h sum_j E_j k_j over the weights sc = atol + rtol S of weights() below,
-   * S the larger at s and s_new of the state group's scale */
-  const double v_s = fabs((double)s[3]) + fabs((double)s[4]) + fabs((double)s[5]);
-  const double v_n = fabs((double)s_new[3]) + fabs((double)s_new[4]) + fabs((double)s_new[5]);
-  const double sc_pos = run->opt.atol + run->opt.rtol * fmax(e_s, e_n);
-  const double sc_vel = run->opt.atol + run->opt.rtol * fmax(v_s + e_s, v_n + e_n);
-  (void)sc_pos; (void)sc_vel;
+  sc_vel = run->opt.atol + run->opt.rtol * fmax(v_s + e_s, v_n + e_n);
+  (void)sc_pos; (void)sc_ang; (void)sc_vel; (void)q;
+  /* Hairer's RMS norm of h sum_j E_j k_j over the weights */
   d = 0;
   q = h * (0.0012326388888888888 * (double)k[0][0] + -0.0042527702905061394 * (double)k[2][0] + 0.03697916666666667 * (double)k[3][0] + -0.05086379716981132 * (double)k[4][0] + 0.0419047619047619 * (double)k[5][0] + -0.025 * (double)k[6][0]) / sc_pos;
   d += q * q;
@@ -402,7 +397,7 @@ static double dop853_corrected(const bluerov2_run *run, const bluerov2_real s[BL
     double e_s, double h, bluerov2_real k[16][BLUEROV2_NS], bluerov2_real s_new[BLUEROV2_NS], double *e_new, double *h_lambda) {
   bluerov2_real y[BLUEROV2_NS];
   casadi_real *res_[1];
-  double e_n, sc_ang, q, num = 0, den = 0, d;
+  double e_n, v_s, v_n, sc_pos, sc_ang, sc_vel, q, num = 0, den = 0, d;
   int c, rc_, bad = 0;
   memcpy(k[0], f0, sizeof k[0]);
   for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.05260015195876773 * (double)k[0][c]));
@@ -439,42 +434,39 @@ static double dop853_corrected(const bluerov2_run *run, const bluerov2_real s[BL
     den += d * d;
   }
   *h_lambda = den > 0 ? h * sqrt(num / den) : 0;
+  /* the weights sc = atol + rtol S of weights() below, S the larger at s and s_new */
   *e_new = e_n = bluerov2_i_distance(s_new);
+  v_s = fabs((double)s[3]) + fabs((double)s[4]) + fabs((double)s[5]);
+  v_n = fabs((double)s_new[3]) + fabs((double)s_new[4]) + fabs((double)s_new[5]);
+  sc_pos = run->opt.atol + run->opt.rtol * fmax(e_s, e_n);
   sc_ang = run->opt.atol + run->opt.rtol;
-  (void)e_s;
-  /* DOP853's norm of its two estimates, err5^2 / sqrt(err5^2 + 0.01 err3^2), over Hairer's
-   * componentwise weights (dop853.f): sc_i = atol + rtol max(|s_i|, |s_new_i|) for a position or
-   * a velocity, atol + rtol for an angle (docs/integrators.md: fewer evaluations at equal error) */
-  double n5 = 0, n3 = 0, sc;
-  sc = run->opt.atol + run->opt.rtol * fmax(fabs((double)s[0]), fabs((double)s_new[0]));
-  q = (0.01312004499419488 * (double)k[0][0] + -1.2251564463762044 * (double)k[5][0] + -0.4957589496572502 * (double)k[6][0] + 1.6643771824549864 * (double)k[7][0] + -0.35032884874997366 * (double)k[8][0] + 0.3341791187130175 * (double)k[9][0] + 0.08192320648511571 * (double)k[10][0] + -0.022355307863886294 * (double)k[11][0]) / sc;
+  sc_vel = run->opt.atol + run->opt.rtol * fmax(v_s + e_s, v_n + e_n);
+  (void)sc_pos; (void)sc_ang; (void)sc_vel; (void)q;
+  /* DOP853's norm of its two estimates, err5^2 / sqrt(err5^2 + 0.01 err3^2) (Hairer's dop853.f) */
+  double n5 = 0, n3 = 0;
+  q = (0.01312004499419488 * (double)k[0][0] + -1.2251564463762044 * (double)k[5][0] + -0.4957589496572502 * (double)k[6][0] + 1.6643771824549864 * (double)k[7][0] + -0.35032884874997366 * (double)k[8][0] + 0.3341791187130175 * (double)k[9][0] + 0.08192320648511571 * (double)k[10][0] + -0.022355307863886294 * (double)k[11][0]) / sc_pos;
   n5 += q * q;
-  q = (-0.18980075407240762 * (double)k[0][0] + 4.450312892752409 * (double)k[5][0] + 1.8915178993145003 * (double)k[6][0] + -5.801203960010585 * (double)k[7][0] + -0.4226823213237919 * (double)k[8][0] + -0.1521609496625161 * (double)k[9][0] + 0.20136540080403034 * (double)k[10][0] + 0.02265179219836082 * (double)k[11][0]) / sc;
+  q = (-0.18980075407240762 * (double)k[0][0] + 4.450312892752409 * (double)k[5][0] + 1.8915178993145003 * (double)k[6][0] + -5.801203960010585 * (double)k[7][0] + -0.4226823213237919 * (double)k[8][0] + -0.1521609496625161 * (double)k[9][0] + 0.20136540080403034 * (double)k[10][0] + 0.02265179219836082 * (double)k[11][0]) / sc_pos;
   n3 += q * q;
-  sc = run->opt.atol + run->opt.rtol * fmax(fabs((double)s[1]), fabs((double)s_new[1]));
-  q = (0.01312004499419488 * (double)k[0][1] + -1.2251564463762044 * (double)k[5][1] + -0.4957589496572502 * (double)k[6][1] + 1.6643771824549864 * (double)k[7][1] + -0.35032884874997366 * (double)k[8][1] + 0.3341791187130175 * (double)k[9][1] + 0.08192320648511571 * (double)k[10][1] + -0.022355307863886294 * (double)k[11][1]) / sc;
+  q = (0.01312004499419488 * (double)k[0][1] + -1.2251564463762044 * (double)k[5][1] + -0.4957589496572502 * (double)k[6][1] + 1.6643771824549864 * (double)k[7][1] + -0.35032884874997366 * (double)k[8][1] + 0.3341791187130175 * (double)k[9][1] + 0.08192320648511571 * (double)k[10][1] + -0.022355307863886294 * (double)k[11][1]) / sc_pos;
   n5 += q * q;
-  q = (-0.18980075407240762 * (double)k[0][1] + 4.450312892752409 * (double)k[5][1] + 1.8915178993145003 * (double)k[6][1] + -5.801203960010585 * (double)k[7][1] + -0.4226823213237919 * (double)k[8][1] + -0.1521609496625161 * (double)k[9][1] + 0.20136540080403034 * (double)k[10][1] + 0.02265179219836082 * (double)k[11][1]) / sc;
+  q = (-0.18980075407240762 * (double)k[0][1] + 4.450312892752409 * (double)k[5][1] + 1.8915178993145003 * (double)k[6][1] + -5.801203960010585 * (double)k[7][1] + -0.4226823213237919 * (double)k[8][1] + -0.1521609496625161 * (double)k[9][1] + 0.20136540080403034 * (double)k[10][1] + 0.02265179219836082 * (double)k[11][1]) / sc_pos;
   n3 += q * q;
-  sc = sc_ang;
-  q = (0.01312004499419488 * (double)k[0][2] + -1.2251564463762044 * (double)k[5][2] + -0.4957589496572502 * (double)k[6][2] + 1.6643771824549864 * (double)k[7][2] + -0.35032884874997366 * (double)k[8][2] + 0.3341791187130175 * (double)k[9][2] + 0.08192320648511571 * (double)k[10][2] + -0.022355307863886294 * (double)k[11][2]) / sc;
+  q = (0.01312004499419488 * (double)k[0][2] + -1.2251564463762044 * (double)k[5][2] + -0.4957589496572502 * (double)k[6][2] + 1.6643771824549864 * (double)k[7][2] + -0.35032884874997366 * (double)k[8][2] + 0.3341791187130175 * (double)k[9][2] + 0.08192320648511571 * (double)k[10][2] + -0.022355307863886294 * (double)k[11][2]) / sc_ang;
   n5 += q * q;
-  q = (-0.18980075407240762 * (double)k[0][2] + 4.450312892752409 * (double)k[5][2] + 1.8915178993145003 * (double)k[6][2] + -5.801203960010585 * (double)k[7][2] + -0.4226823213237919 * (double)k[8][2] + -0.1521609496625161 * (double)k[9][2] + 0.20136540080403034 * (double)k[10][2] + 0.02265179219836082 * (double)k[11][2]) / sc;
+  q = (-0.18980075407240762 * (double)k[0][2] + 4.450312892752409 * (double)k[5][2] + 1.8915178993145003 * (double)k[6][2] + -5.801203960010585 * (double)k[7][2] + -0.4226823213237919 * (double)k[8][2] + -0.1521609496625161 * (double)k[9][2] + 0.20136540080403034 * (double)k[10][2] + 0.02265179219836082 * (double)k[11][2]) / sc_ang;
   n3 += q * q;
-  sc = run->opt.atol + run->opt.rtol * fmax(fabs((double)s[3]), fabs((double)s_new[3]));
-  q = (0.01312004499419488 * (double)k[0][3] + -1.2251564463762044 * (double)k[5][3] + -0.4957589496572502 * (double)k[6][3] + 1.6643771824549864 * (double)k[7][3] + -0.35032884874997366 * (double)k[8][3] + 0.3341791187130175 * (double)k[9][3] + 0.08192320648511571 * (double)k[10][3] + -0.022355307863886294 * (double)k[11][3]) / sc;
+  q = (0.01312004499419488 * (double)k[0][3] + -1.2251564463762044 * (double)k[5][3] + -0.4957589496572502 * (double)k[6][3] + 1.6643771824549864 * (double)k[7][3] + -0.35032884874997366 * (double)k[8][3] + 0.3341791187130175 * (double)k[9][3] + 0.08192320648511571 * (double)k[10][3] + -0.022355307863886294 * (double)k[11][3]) / sc_vel;
   n5 += q * q;
-  q = (-0.18980075407240762 * (double)k[0][3] + 4.450312892752409 * (double)k[5][3] + 1.8915178993145003 * (double)k[6][3] + -5.801203960010585 * (double)k[7][3] + -0.4226823213237919 * (double)k[8][3] + -0.1521609496625161 * (double)k[9][3] + 0.20136540080403034 * (double)k[10][3] + 0.02265179219836082 * (double)k[11][3]) / sc;
+  q = (-0.18980075407240762 * (double)k[0][3] + 4.450312892752409 * (double)k[5][3] + 1.8915178993145003 * (double)k[6][3] + -5.801203960010585 * (double)k[7][3] + -0.4226823213237919 * (double)k[8][3] + -0.1521609496625161 * (double)k[9][3] + 0.20136540080403034 * (double)k[10][3] + 0.02265179219836082 * (double)k[11][3]) / sc_vel;
   n3 += q * q;
-  sc = run->opt.atol + run->opt.rtol * fmax(fabs((double)s[4]), fabs((double)s_new[4]));
-  q = (0.01312004499419488 * (double)k[0][4] + -1.2251564463762044 * (double)k[5][4] + -0.4957589496572502 * (double)k[6][4] + 1.6643771824549864 * (double)k[7][4] + -0.35032884874997366 * (double)k[8][4] + 0.3341791187130175 * (double)k[9][4] + 0.08192320648511571 * (double)k[10][4] + -0.022355307863886294 * (double)k[11][4]) / sc;
+  q = (0.01312004499419488 * (double)k[0][4] + -1.2251564463762044 * (double)k[5][4] + -0.4957589496572502 * (double)k[6][4] + 1.6643771824549864 * (double)k[7][4] + -0.35032884874997366 * (double)k[8][4] + 0.3341791187130175 * (double)k[9][4] + 0.08192320648511571 * (double)k[10][4] + -0.022355307863886294 * (double)k[11][4]) / sc_vel;
   n5 += q * q;
-  q = (-0.18980075407240762 * (double)k[0][4] + 4.450312892752409 * (double)k[5][4] + 1.8915178993145003 * (double)k[6][4] + -5.801203960010585 * (double)k[7][4] + -0.4226823213237919 * (double)k[8][4] + -0.1521609496625161 * (double)k[9][4] + 0.20136540080403034 * (double)k[10][4] + 0.02265179219836082 * (double)k[11][4]) / sc;
+  q = (-0.18980075407240762 * (double)k[0][4] + 4.450312892752409 * (double)k[5][4] + 1.8915178993145003 * (double)k[6][4] + -5.801203960010585 * (double)k[7][4] + -0.4226823213237919 * (double)k[8][4] + -0.1521609496625161 * (double)k[9][4] + 0.20136540080403034 * (double)k[10][4] + 0.02265179219836082 * (double)k[11][4]) / sc_vel;
   n3 += q * q;
-  sc = run->opt.atol + run->opt.rtol * fmax(fabs((double)s[5]), fabs((double)s_new[5]));
-  q = (0.01312004499419488 * (double)k[0][5] + -1.2251564463762044 * (double)k[5][5] + -0.4957589496572502 * (double)k[6][5] + 1.6643771824549864 * (double)k[7][5] + -0.35032884874997366 * (double)k[8][5] + 0.3341791187130175 * (double)k[9][5] + 0.08192320648511571 * (double)k[10][5] + -0.022355307863886294 * (double)k[11][5]) / sc;
+  q = (0.01312004499419488 * (double)k[0][5] + -1.2251564463762044 * (double)k[5][5] + -0.4957589496572502 * (double)k[6][5] + 1.6643771824549864 * (double)k[7][5] + -0.35032884874997366 * (double)k[8][5] + 0.3341791187130175 * (double)k[9][5] + 0.08192320648511571 * (double)k[10][5] + -0.022355307863886294 * (double)k[11][5]) / sc_vel;
   n5 += q * q;
-  q = (-0.18980075407240762 * (double)k[0][5] + 4.450312892752409 * (double)k[5][5] + 1.8915178993145003 * (double)k[6][5] + -5.801203960010585 * (double)k[7][5] + -0.4226823213237919 * (double)k[8][5] + -0.1521609496625161 * (double)k[9][5] + 0.20136540080403034 * (double)k[10][5] + 0.02265179219836082 * (double)k[11][5]) / sc;
+  q = (-0.18980075407240762 * (double)k[0][5] + 4.450312892752409 * (double)k[5][5] + 1.8915178993145003 * (double)k[6][5] + -5.801203960010585 * (double)k[7][5] + -0.4226823213237919 * (double)k[8][5] + -0.1521609496625161 * (double)k[9][5] + 0.20136540080403034 * (double)k[10][5] + 0.02265179219836082 * (double)k[11][5]) / sc_vel;
   n3 += q * q;
   if (n5 == 0 && n3 == 0) return 0;
   d = fabs(h) * n5 / sqrt((n5 + 0.01 * n3) * BLUEROV2_NS);
@@ -485,7 +477,7 @@ static double dopri5_cartesian(const bluerov2_run *run, const bluerov2_real s[BL
     double e_s, double h, bluerov2_real k[16][BLUEROV2_NS], bluerov2_real s_new[BLUEROV2_NS], double *e_new, double *h_lambda) {
   bluerov2_real y[BLUEROV2_NS];
   casadi_real *res_[1];
-  double e_n, sc_ang, q, num = 0, den = 0, d;
+  double e_n, v_s, v_n, sc_pos, sc_ang, sc_vel, q, num = 0, den = 0, d;
   int c, rc_, bad = 0;
   memcpy(k[0], f0, sizeof k[0]);
   for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.2 * (double)k[0][c]));
@@ -510,16 +502,15 @@ static double dopri5_cartesian(const bluerov2_run *run, const bluerov2_real s[BL
     den += d * d;
   }
   *h_lambda = den > 0 ? h * sqrt(num / den) : 0;
+  /* the weights sc = atol + rtol S of weights() below, S the larger at s and s_new */
   *e_new = e_n = bluerov2_i_distance(s_new);
+  v_s = fabs((double)s[3]) + fabs((double)s[4]) + fabs((double)s[5]);
+  v_n = fabs((double)s_new[3]) + fabs((double)s_new[4]) + fabs((double)s_new[5]);
+  sc_pos = run->opt.atol + run->opt.rtol * fmax(e_s, e_n);
   sc_ang = run->opt.atol + run->opt.rtol;
-  (void)e_s;
-  /* Hairer's RMS norm of h sum_j E_j k_j over the weights sc = atol + rtol S of weights() below,
-   * S the larger at s and s_new of the state group's scale */
-  const double v_s = fabs((double)s[3]) + fabs((double)s[4]) + fabs((double)s[5]);
-  const double v_n = fabs((double)s_new[3]) + fabs((double)s_new[4]) + fabs((double)s_new[5]);
-  const double sc_pos = run->opt.atol + run->opt.rtol * fmax(e_s, e_n);
-  const double sc_vel = run->opt.atol + run->opt.rtol * fmax(v_s + e_s, v_n + e_n);
-  (void)sc_pos; (void)sc_vel;
+  sc_vel = run->opt.atol + run->opt.rtol * fmax(v_s + e_s, v_n + e_n);
+  (void)sc_pos; (void)sc_ang; (void)sc_vel; (void)q;
+  /* Hairer's RMS norm of h sum_j E_j k_j over the weights */
   d = 0;
   q = h * (0.0012326388888888888 * (double)k[0][0] + -0.0042527702905061394 * (double)k[2][0] + 0.03697916666666667 * (double)k[3][0] + -0.05086379716981132 * (double)k[4][0] + 0.0419047619047619 * (double)k[5][0] + -0.025 * (double)k[6][0]) / sc_pos;
   d += q * q;
@@ -541,7 +532,7 @@ static double dop853_cartesian(const bluerov2_run *run, const bluerov2_real s[BL
     double e_s, double h, bluerov2_real k[16][BLUEROV2_NS], bluerov2_real s_new[BLUEROV2_NS], double *e_new, double *h_lambda) {
   bluerov2_real y[BLUEROV2_NS];
   casadi_real *res_[1];
-  double e_n, sc_ang, q, num = 0, den = 0, d;
+  double e_n, v_s, v_n, sc_pos, sc_ang, sc_vel, q, num = 0, den = 0, d;
   int c, rc_, bad = 0;
   memcpy(k[0], f0, sizeof k[0]);
   for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.05260015195876773 * (double)k[0][c]));
@@ -578,42 +569,39 @@ static double dop853_cartesian(const bluerov2_run *run, const bluerov2_real s[BL
     den += d * d;
   }
   *h_lambda = den > 0 ? h * sqrt(num / den) : 0;
+  /* the weights sc = atol + rtol S of weights() below, S the larger at s and s_new */
   *e_new = e_n = bluerov2_i_distance(s_new);
+  v_s = fabs((double)s[3]) + fabs((double)s[4]) + fabs((double)s[5]);
+  v_n = fabs((double)s_new[3]) + fabs((double)s_new[4]) + fabs((double)s_new[5]);
+  sc_pos = run->opt.atol + run->opt.rtol * fmax(e_s, e_n);
   sc_ang = run->opt.atol + run->opt.rtol;
-  (void)e_s;
-  /* DOP853's norm of its two estimates, err5^2 / sqrt(err5^2 + 0.01 err3^2), over Hairer's
-   * componentwise weights (dop853.f): sc_i = atol + rtol max(|s_i|, |s_new_i|) for a position or
-   * a velocity, atol + rtol for an angle (docs/integrators.md: fewer evaluations at equal error) */
-  double n5 = 0, n3 = 0, sc;
-  sc = run->opt.atol + run->opt.rtol * fmax(fabs((double)s[0]), fabs((double)s_new[0]));
-  q = (0.01312004499419488 * (double)k[0][0] + -1.2251564463762044 * (double)k[5][0] + -0.4957589496572502 * (double)k[6][0] + 1.6643771824549864 * (double)k[7][0] + -0.35032884874997366 * (double)k[8][0] + 0.3341791187130175 * (double)k[9][0] + 0.08192320648511571 * (double)k[10][0] + -0.022355307863886294 * (double)k[11][0]) / sc;
+  sc_vel = run->opt.atol + run->opt.rtol * fmax(v_s + e_s, v_n + e_n);
+  (void)sc_pos; (void)sc_ang; (void)sc_vel; (void)q;
+  /* DOP853's norm of its two estimates, err5^2 / sqrt(err5^2 + 0.01 err3^2) (Hairer's dop853.f) */
+  double n5 = 0, n3 = 0;
+  q = (0.01312004499419488 * (double)k[0][0] + -1.2251564463762044 * (double)k[5][0] + -0.4957589496572502 * (double)k[6][0] + 1.6643771824549864 * (double)k[7][0] + -0.35032884874997366 * (double)k[8][0] + 0.3341791187130175 * (double)k[9][0] + 0.08192320648511571 * (double)k[10][0] + -0.022355307863886294 * (double)k[11][0]) / sc_pos;
   n5 += q * q;
-  q = (-0.18980075407240762 * (double)k[0][0] + 4.450312892752409 * (double)k[5][0] + 1.8915178993145003 * (double)k[6][0] + -5.801203960010585 * (double)k[7][0] + -0.4226823213237919 * (double)k[8][0] + -0.1521609496625161 * (double)k[9][0] + 0.20136540080403034 * (double)k[10][0] + 0.02265179219836082 * (double)k[11][0]) / sc;
+  q = (-0.18980075407240762 * (double)k[0][0] + 4.450312892752409 * (double)k[5][0] + 1.8915178993145003 * (double)k[6][0] + -5.801203960010585 * (double)k[7][0] + -0.4226823213237919 * (double)k[8][0] + -0.1521609496625161 * (double)k[9][0] + 0.20136540080403034 * (double)k[10][0] + 0.02265179219836082 * (double)k[11][0]) / sc_pos;
   n3 += q * q;
-  sc = run->opt.atol + run->opt.rtol * fmax(fabs((double)s[1]), fabs((double)s_new[1]));
-  q = (0.01312004499419488 * (double)k[0][1] + -1.2251564463762044 * (double)k[5][1] + -0.4957589496572502 * (double)k[6][1] + 1.6643771824549864 * (double)k[7][1] + -0.35032884874997366 * (double)k[8][1] + 0.3341791187130175 * (double)k[9][1] + 0.08192320648511571 * (double)k[10][1] + -0.022355307863886294 * (double)k[11][1]) / sc;
+  q = (0.01312004499419488 * (double)k[0][1] + -1.2251564463762044 * (double)k[5][1] + -0.4957589496572502 * (double)k[6][1] + 1.6643771824549864 * (double)k[7][1] + -0.35032884874997366 * (double)k[8][1] + 0.3341791187130175 * (double)k[9][1] + 0.08192320648511571 * (double)k[10][1] + -0.022355307863886294 * (double)k[11][1]) / sc_pos;
   n5 += q * q;
-  q = (-0.18980075407240762 * (double)k[0][1] + 4.450312892752409 * (double)k[5][1] + 1.8915178993145003 * (double)k[6][1] + -5.801203960010585 * (double)k[7][1] + -0.4226823213237919 * (double)k[8][1] + -0.1521609496625161 * (double)k[9][1] + 0.20136540080403034 * (double)k[10][1] + 0.02265179219836082 * (double)k[11][1]) / sc;
+  q = (-0.18980075407240762 * (double)k[0][1] + 4.450312892752409 * (double)k[5][1] + 1.8915178993145003 * (double)k[6][1] + -5.801203960010585 * (double)k[7][1] + -0.4226823213237919 * (double)k[8][1] + -0.1521609496625161 * (double)k[9][1] + 0.20136540080403034 * (double)k[10][1] + 0.02265179219836082 * (double)k[11][1]) / sc_pos;
   n3 += q * q;
-  sc = sc_ang;
-  q = (0.01312004499419488 * (double)k[0][2] + -1.2251564463762044 * (double)k[5][2] + -0.4957589496572502 * (double)k[6][2] + 1.6643771824549864 * (double)k[7][2] + -0.35032884874997366 * (double)k[8][2] + 0.3341791187130175 * (double)k[9][2] + 0.08192320648511571 * (double)k[10][2] + -0.022355307863886294 * (double)k[11][2]) / sc;
+  q = (0.01312004499419488 * (double)k[0][2] + -1.2251564463762044 * (double)k[5][2] + -0.4957589496572502 * (double)k[6][2] + 1.6643771824549864 * (double)k[7][2] + -0.35032884874997366 * (double)k[8][2] + 0.3341791187130175 * (double)k[9][2] + 0.08192320648511571 * (double)k[10][2] + -0.022355307863886294 * (double)k[11][2]) / sc_ang;
   n5 += q * q;
-  q = (-0.18980075407240762 * (double)k[0][2] + 4.450312892752409 * (double)k[5][2] + 1.8915178993145003 * (double)k[6][2] + -5.801203960010585 * (double)k[7][2] + -0.4226823213237919 * (double)k[8][2] + -0.1521609496625161 * (double)k[9][2] + 0.20136540080403034 * (double)k[10][2] + 0.02265179219836082 * (double)k[11][2]) / sc;
+  q = (-0.18980075407240762 * (double)k[0][2] + 4.450312892752409 * (double)k[5][2] + 1.8915178993145003 * (double)k[6][2] + -5.801203960010585 * (double)k[7][2] + -0.4226823213237919 * (double)k[8][2] + -0.1521609496625161 * (double)k[9][2] + 0.20136540080403034 * (double)k[10][2] + 0.02265179219836082 * (double)k[11][2]) / sc_ang;
   n3 += q * q;
-  sc = run->opt.atol + run->opt.rtol * fmax(fabs((double)s[3]), fabs((double)s_new[3]));
-  q = (0.01312004499419488 * (double)k[0][3] + -1.2251564463762044 * (double)k[5][3] + -0.4957589496572502 * (double)k[6][3] + 1.6643771824549864 * (double)k[7][3] + -0.35032884874997366 * (double)k[8][3] + 0.3341791187130175 * (double)k[9][3] + 0.08192320648511571 * (double)k[10][3] + -0.022355307863886294 * (double)k[11][3]) / sc;
+  q = (0.01312004499419488 * (double)k[0][3] + -1.2251564463762044 * (double)k[5][3] + -0.4957589496572502 * (double)k[6][3] + 1.6643771824549864 * (double)k[7][3] + -0.35032884874997366 * (double)k[8][3] + 0.3341791187130175 * (double)k[9][3] + 0.08192320648511571 * (double)k[10][3] + -0.022355307863886294 * (double)k[11][3]) / sc_vel;
   n5 += q * q;
-  q = (-0.18980075407240762 * (double)k[0][3] + 4.450312892752409 * (double)k[5][3] + 1.8915178993145003 * (double)k[6][3] + -5.801203960010585 * (double)k[7][3] + -0.4226823213237919 * (double)k[8][3] + -0.1521609496625161 * (double)k[9][3] + 0.20136540080403034 * (double)k[10][3] + 0.02265179219836082 * (double)k[11][3]) / sc;
+  q = (-0.18980075407240762 * (double)k[0][3] + 4.450312892752409 * (double)k[5][3] + 1.8915178993145003 * (double)k[6][3] + -5.801203960010585 * (double)k[7][3] + -0.4226823213237919 * (double)k[8][3] + -0.1521609496625161 * (double)k[9][3] + 0.20136540080403034 * (double)k[10][3] + 0.02265179219836082 * (double)k[11][3]) / sc_vel;
   n3 += q * q;
-  sc = run->opt.atol + run->opt.rtol * fmax(fabs((double)s[4]), fabs((double)s_new[4]));
-  q = (0.01312004499419488 * (double)k[0][4] + -1.2251564463762044 * (double)k[5][4] + -0.4957589496572502 * (double)k[6][4] + 1.6643771824549864 * (double)k[7][4] + -0.35032884874997366 * (double)k[8][4] + 0.3341791187130175 * (double)k[9][4] + 0.08192320648511571 * (double)k[10][4] + -0.022355307863886294 * (double)k[11][4]) / sc;
+  q = (0.01312004499419488 * (double)k[0][4] + -1.2251564463762044 * (double)k[5][4] + -0.4957589496572502 * (double)k[6][4] + 1.6643771824549864 * (double)k[7][4] + -0.35032884874997366 * (double)k[8][4] + 0.3341791187130175 * (double)k[9][4] + 0.08192320648511571 * (double)k[10][4] + -0.022355307863886294 * (double)k[11][4]) / sc_vel;
   n5 += q * q;
-  q = (-0.18980075407240762 * (double)k[0][4] + 4.450312892752409 * (double)k[5][4] + 1.8915178993145003 * (double)k[6][4] + -5.801203960010585 * (double)k[7][4] + -0.4226823213237919 * (double)k[8][4] + -0.1521609496625161 * (double)k[9][4] + 0.20136540080403034 * (double)k[10][4] + 0.02265179219836082 * (double)k[11][4]) / sc;
+  q = (-0.18980075407240762 * (double)k[0][4] + 4.450312892752409 * (double)k[5][4] + 1.8915178993145003 * (double)k[6][4] + -5.801203960010585 * (double)k[7][4] + -0.4226823213237919 * (double)k[8][4] + -0.1521609496625161 * (double)k[9][4] + 0.20136540080403034 * (double)k[10][4] + 0.02265179219836082 * (double)k[11][4]) / sc_vel;
   n3 += q * q;
-  sc = run->opt.atol + run->opt.rtol * fmax(fabs((double)s[5]), fabs((double)s_new[5]));
-  q = (0.01312004499419488 * (double)k[0][5] + -1.2251564463762044 * (double)k[5][5] + -0.4957589496572502 * (double)k[6][5] + 1.6643771824549864 * (double)k[7][5] + -0.35032884874997366 * (double)k[8][5] + 0.3341791187130175 * (double)k[9][5] + 0.08192320648511571 * (double)k[10][5] + -0.022355307863886294 * (double)k[11][5]) / sc;
+  q = (0.01312004499419488 * (double)k[0][5] + -1.2251564463762044 * (double)k[5][5] + -0.4957589496572502 * (double)k[6][5] + 1.6643771824549864 * (double)k[7][5] + -0.35032884874997366 * (double)k[8][5] + 0.3341791187130175 * (double)k[9][5] + 0.08192320648511571 * (double)k[10][5] + -0.022355307863886294 * (double)k[11][5]) / sc_vel;
   n5 += q * q;
-  q = (-0.18980075407240762 * (double)k[0][5] + 4.450312892752409 * (double)k[5][5] + 1.8915178993145003 * (double)k[6][5] + -5.801203960010585 * (double)k[7][5] + -0.4226823213237919 * (double)k[8][5] + -0.1521609496625161 * (double)k[9][5] + 0.20136540080403034 * (double)k[10][5] + 0.02265179219836082 * (double)k[11][5]) / sc;
+  q = (-0.18980075407240762 * (double)k[0][5] + 4.450312892752409 * (double)k[5][5] + 1.8915178993145003 * (double)k[6][5] + -5.801203960010585 * (double)k[7][5] + -0.4226823213237919 * (double)k[8][5] + -0.1521609496625161 * (double)k[9][5] + 0.20136540080403034 * (double)k[10][5] + 0.02265179219836082 * (double)k[11][5]) / sc_vel;
   n3 += q * q;
   if (n5 == 0 && n3 == 0) return 0;
   d = fabs(h) * n5 / sqrt((n5 + 0.01 * n3) * BLUEROV2_NS);
