@@ -81,9 +81,7 @@ RODAS4 = {
 # with the constants of Hairer's dopri5.f: h_new = h * clamp(SAFETY * err^-alpha * err_old^beta,
 # FAC_MIN, FAC_MAX), alpha = 1/order - 0.75 beta, err_old floored at ERR_OLD_MIN.
 CONTROLLER = {"beta": 0.04, "safety": 0.9, "fac_min": 0.2, "fac_max": 10.0, "err_old_min": 1e-4,
-              "stiff_steps": 15, "calm_steps": 6,
-              # DOP853's own (the keys above are DOPRI5's and RODAS4's; the batch reads those)
-              "dop853": {"beta": 0.04, "safety": 0.9, "fac_min": 0.2, "fac_max": 10.0}}
+              "stiff_steps": 15, "calm_steps": 6}
 
 
 

@@ -76,12 +76,11 @@ static const double ROS_C[6][6] = {
 };
 static const double ROS_M[6] = {1.221224509226641, 6.019134481288629, 12.53708332932087, -0.687886036105895, 1.0, 1.0};
 
-/* The PI controller (derivations/tableaus.py: CONTROLLER): DOPRI5 and RODAS4 take its constants,
- * DOP853 those of its "dop853" entry. */
-typedef struct { double beta, safety, fac_min, fac_max; } step_control;
-static const step_control CONTROL = {0.04, 0.9, 0.2, 10.0};
-static const step_control CONTROL_DOP853 = {0.04, 0.9, 0.2, 10.0};
-#define CONTROL_OF(method) ((method) == BLUEROV2_METHOD_DOP853 ? &CONTROL_DOP853 : &CONTROL)
+/* The PI controller (derivations/tableaus.py: CONTROLLER). */
+#define PI_BETA 0.04
+#define SAFETY 0.9
+#define FAC_MIN 0.2
+#define FAC_MAX 10.0
 #define ERR_OLD_MIN 0.0001
 #define STIFF_STEPS 15
 #define CALM_STEPS 6
@@ -972,7 +971,6 @@ int bluerov2_i_adaptive_advance(bluerov2_run *run, long max_steps) {
   /* the distance of run->s, carried from step to step (run->s changes only when a step is accepted) */
   double e_s = bluerov2_i_distance(run->s);
   long i;
-  const step_control *pc;
   int was_finished = run->res.finished, last, method, m, order;
   for (i = 0; i < max_steps && !run->res.finished; ++i) {
     if (!ad->have_f) {    /* the run's first attempt */
@@ -996,12 +994,11 @@ int bluerov2_i_adaptive_advance(bluerov2_run *run, long max_steps) {
     ++ad->attempts;
     method = ad->method;
     order = order_of(method);
-    pc = CONTROL_OF(method);
-    alpha = 1.0 / order - 0.75 * pc->beta;
+    alpha = 1.0 / order - 0.75 * PI_BETA;
     err = attempt(run, h, e_s, s_new, f_new, &e_new, &h_lambda);
     if (!(err <= 1)) {    /* rejected (a NaN too): shrink, never grow */
       ad->nonfinite = !isfinite(err);
-      fac = isfinite(err) ? fmax(pc->fac_min, pc->safety * pow(err, -alpha)) : pc->fac_min;
+      fac = isfinite(err) ? fmax(FAC_MIN, SAFETY * pow(err, -alpha)) : FAC_MIN;
       ad->h = h * fac;
       ad->rejected = 1;
       ++run->res.n_rejected;
@@ -1009,9 +1006,8 @@ int bluerov2_i_adaptive_advance(bluerov2_run *run, long max_steps) {
     }
     ad->nonfinite = 0;
     /* accepted: the PI controller proposes the next step */
-    fac = err == 0 ? pc->fac_max
-        : pc->safety * pow(err, -alpha) * (pc->beta != 0 ? pow(ad->err_old, pc->beta) : 1.0);
-    fac = fmin(pc->fac_max, fmax(pc->fac_min, fac));
+    fac = err == 0 ? FAC_MAX : SAFETY * pow(err, -alpha) * pow(ad->err_old, PI_BETA);
+    fac = fmin(FAC_MAX, fmax(FAC_MIN, fac));
     ad->h = ad->rejected ? fmin(h * fac, h) : h * fac;
     ad->err_old = fmax(err, ERR_OLD_MIN);
     ad->rejected = 0;
