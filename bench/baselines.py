@@ -13,8 +13,10 @@ from functools import lru_cache
 
 import numpy as np
 
-# CVODES as the bench runs it: one source for the tolerances (results.json and RESULTS.md read them)
-CVODES_RTOL, CVODES_ATOL = 1e-10, 1e-16
+# CVODES as the bench runs it: one source for its options (results.json and RESULTS.md read them).
+# The corrected law to e < 1e-6 m takes CVODES about 10.7 million steps (docs/integrators.md):
+# the bound lets it finish, with room, and still ends a run that would not.
+CVODES_RTOL, CVODES_ATOL, CVODES_MAX_STEPS = 1e-10, 1e-16, 3 * 10**7
 # the reference: DOP853 this tight is far more accurate than anything it judges (atol below any
 # state component near the target, 1e-10 m)
 REF_RTOL, REF_ATOL = 1e-13, 1e-30
@@ -98,7 +100,7 @@ def cvodes(t_end, rtol=CVODES_RTOL, atol=CVODES_ATOL, law="paper"):
     pk = ca.SX.sym("pk", 11)
     ode = getattr(g, f"closed_loop_{law}")(s, pk[:6], pk[6:])
     return ca.integrator(f"cvodes_{law}", "cvodes", {"x": s, "p": pk, "ode": ode}, 0.0, t_end,
-                         {"reltol": rtol, "abstol": atol, "max_num_steps": 10**6})
+                         {"reltol": rtol, "abstol": atol, "max_num_steps": CVODES_MAX_STEPS})
 
 
 def cvodes_run(F, s0, p, k):

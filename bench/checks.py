@@ -10,8 +10,10 @@ import numpy as np
 
 # the goal table compares methods at equal accuracy: error <= this against the DOP853 reference
 ACCURACY = 1e-12
-# every adaptive method is run at each of these rtol, the loosest that meets ACCURACY is timed
-RTOL_LADDER = (1e-10, 1e-11, 1e-12, 1e-13)
+# every adaptive method (the library's and the peers') is run at each of these rtol, the loosest
+# that meets ACCURACY is timed: 1-2-5 steps, so no method is held to a rung up to 10x tighter
+# than the one it needs (decades would cost each method up to 10x in rtol, 1.3-2.5x in work)
+RTOL_LADDER = (1e-10, 5e-11, 2e-11, 1e-11, 5e-12, 2e-12, 1e-12, 5e-13, 2e-13, 1e-13)
 # one absolute tolerance for every adaptive method: far below every state component at the
 # capture radius (1e-10 m) times the tightest rtol, so the control is by rtol alone
 ATOL = 1e-24

@@ -127,7 +127,7 @@ def corrected(cfg, s0, p, k):
     samples = interleave({"CVODES": timed(lambda: _try(baselines.cvodes_run, F, s0, p, k))}, cfg["reps_corrected"])
     (s_cv, n_cv), failed = samples["CVODES"]["result"]
     out["rows"]["CVODES"] = row(samples["CVODES"], 1e3, unit="ms", n_rhs=n_cv, status=failed or "ok",
-                                arrived=not failed, t_end=t_end)
+                                arrived=not failed, t_end=t_end, max_num_steps=baselines.CVODES_MAX_STEPS)
     if not failed:
         s_lib = res["library auto"]["result"].samples[-1, 1:]
         out["library_auto_vs_cvodes"] = float(checks.scaled_error(s_lib, s_cv)[0])

@@ -1,0 +1,57 @@
+"""The library's explicit pairs on Section 4, per evaluation: RHS evaluations, time per evaluation,
+time and error of DOPRI5 and DOP853 at each rtol of checks.RTOL_LADDER, round-robin against other
+builds of the library (a saved .so, e.g. one built at an older commit) and numba's DOPRI5.
+
+    PYTHONPATH=. .venv/bin/python -m bench.adaptive [--reps N] [NAME=path/to/libauvpolar.so ...]
+
+The time per evaluation is the median process CPU time over the evaluations (the ctypes call's
+~30 us included, as in `make bench`). docs/integrators.md quotes its table.
+"""
+import argparse
+
+from auvpolar import clib
+
+from . import baselines, checks, trajectory
+from .measure import interleave, med, timed
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("libs", nargs="*", help="NAME=path of another build of the library")
+    ap.add_argument("--reps", type=int, default=15)
+    a = ap.parse_args(argv)
+    s0, p, k = baselines.scenario()
+    t_star = trajectory.capture_time(s0, p, k)
+    ref = baselines.reference(t_star)
+    libs = {"HEAD": clib.load(), **{n: clib.CLib(path) for n, path in (x.split("=", 1) for x in a.libs)}}
+    cases = [("dopri5", 1e-10)] + [("dop853", r) for r in checks.RTOL_LADDER]
+    fns, meta = {}, {}
+
+    def add(name, solve):
+        s, n = solve()
+        meta[name] = (n, float(checks.scaled_error(s, ref)[0]))
+        fns[name] = timed(solve)
+    for lib_name, lib in libs.items():
+        for m, r in cases:
+            def solve(lib=lib, m=m, r=r):
+                o = lib.simulate("paper", s0, p, k, t_final=t_star, e_stop=lib.constant("E_MIN"), sample_dt=t_star,
+                                 check_every=0, method=m, rtol=r, atol=checks.ATOL)
+                if o.status:
+                    raise RuntimeError(f"{lib_name} {m} rtol {r:g}: {o.message}")
+                return o.samples[-1, 1:], int(o.n_rhs)
+            add(f"{lib_name} {m} rtol {r:g}", solve)
+    try:
+        from . import peer_numba
+        add("numba dopri5 rtol 1e-10", lambda: peer_numba.solve(s0, p, k, t_star, 1e-10, checks.ATOL))
+    except ImportError:
+        pass
+    res = interleave(fns, a.reps)
+    print("| run | RHS evaluations | ns per evaluation (cpu) | ms wall | ms cpu | error |\n|---|---|---|---|---|---|")
+    for name, smp in res.items():
+        n, err = meta[name]
+        w, c = med(smp["wall"]), med(smp["cpu"])
+        print(f"| {name} | {n:,} | {c / n * 1e9:.1f} | {w * 1e3:.3f} | {c * 1e3:.3f} | {err:.2g} |")
+
+
+if __name__ == "__main__":
+    main()
