@@ -48,9 +48,13 @@ def test_random_starts_end_as_simulate(lib, method, rtol):
     dt = np.array([abs(t_end[i] - r.t_arrival) / r.t_arrival for i, r in enumerate(ref)])
     err_ulp = np.array([scaled_error(m.samples[-1, 1:], r.samples[-1, 1:]) for m, r in zip(moved, ref)])
     dt_ulp = np.array([abs(m.t_arrival - r.t_arrival) / r.t_arrival for m, r in zip(moved, ref)])
-    # the state against its own size (the heading is O(1)): 1e-12 relative
+    # the state against its own size (the heading is O(1)): 1e-12 relative, or 10x what a 1-ulp
+    # change of the start moves simulate's own state (the scalar kernels use the proven inline
+    # sin/cos of auvpolar_fastmath.h, the lanes libmvec's: a few ulp apart at every evaluation)
     size = np.array([np.abs(r.samples[-1, 1:]).max() for r in ref])
-    assert np.max(np.abs(s_end - [r.samples[-1, 1:] for r in ref]).max(axis=1) / size) < 1e-12
+    rel_ulp = np.max(np.abs(np.array([m.samples[-1, 1:] for m in moved])
+                            - [r.samples[-1, 1:] for r in ref]).max(axis=1) / size)
+    assert np.max(np.abs(s_end - [r.samples[-1, 1:] for r in ref]).max(axis=1) / size) < max(1e-12, 10 * rel_ulp)
     assert np.median(dt) < 1e-13 and np.median(err) < 1e-11
     assert dt.max() < max(1e-12, 10 * dt_ulp.max()) and err.max() < max(1e-10, 10 * err_ulp.max())
 
