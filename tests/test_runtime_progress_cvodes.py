@@ -41,12 +41,17 @@ def test_reachable_runs_are_not_stopped_early(law, e_stop):
     assert res.status == "arrived", res.message
 
 
-def test_a_transient_burst_of_work_is_not_a_runaway():
-    """Found by test_cartesian_law_converges_from_random_starts: from e0 = 50 m, theta0 = 2, r0 = 1 with
-    psi_d = 2.75 the Cartesian law's CVODES steps per second went 141, 166, 258, 832, then back to
-    229, 243, 177: two chunks of growth were taken for a runaway ("e_stop is out of reach") although
-    the run arrives at e_stop = 1e-9 m at t = 19.9 s (measured with the early stop off)."""
-    start = ["e0=50", "phi0=0", "theta0=2", "u0=0", "v0=0", "r0=1", "psi_d=2.75"]
+@pytest.mark.parametrize("start, t_arrival", [
+    (["e0=50", "phi0=0", "theta0=2", "u0=0", "v0=0", "r0=1", "psi_d=2.75"], 19.9),
+    (["e0=2", "phi0=2.5", "theta0=-0.5", "u0=0", "v0=0", "r0=0", "psi_d=-2.5"], 14.98)])
+def test_a_transient_burst_of_work_is_not_a_runaway(start, t_arrival):
+    """Both found by test_cartesian_law_converges_from_random_starts. From e0 = 50 m, theta0 = 2,
+    r0 = 1 with psi_d = 2.75 the Cartesian law's CVODES steps per second went 141, 166, 258, 832,
+    then back to 229, 243, 177: two chunks of growth were taken for a runaway ("e_stop is out of
+    reach"). From e0 = 2 m, phi0 = 2.5, theta0 = -0.5 with psi_d = -2.5 they went 122, 154, 226,
+    609 (exponents 0.64, 1.16, 0.96 while e fell from 1.1e-3 to 1.9e-4 m, less than a decade), then
+    831, 918 and down: three chunks were taken for one. Both runs arrive at e_stop = 1e-9 m
+    (measured with the early stop off: at 19.9 s and 14.9756 s)."""
     res = sim.run(S.load(None, overrides=start, backend="casadi", e_stop=1e-9, t_final=60.0), "cartesian", "casadi")
     assert res.status == "arrived", res.message
-    assert 19 < res.t_arrival < 21
+    assert res.t_arrival == pytest.approx(t_arrival, abs=0.1)

@@ -39,7 +39,8 @@ ROOT_XTOL = 1e-12            # s, arrival-time resolution of the casadi backend
 MAX_NUM_STEPS = 200_000      # CVODES steps per call before it gives up
 PROGRESS_DELAY = 2.0         # s: runs shorter than this show no progress bar
 MIN_WORK_EXPONENT = 0.5      # CVODES steps growing like e^-k with k above this ...
-RUNAWAY_CHUNKS = 3           # ... over this many chunks in a row is a runaway (two can be a transient burst)
+RUNAWAY_CHUNKS = 3           # ... over this many chunks in a row ...
+RUNAWAY_SPAN = 10.0          # ... while e shrank by this factor is a runaway (a burst of three chunks can be transient)
 
 
 @dataclass
@@ -150,14 +151,18 @@ def _arrival(cv, s_prev, h, e_stop):
 
 def _steps_needed(steps, exponents, e, e_stop):
     """CVODES's steps per output interval at e = e_stop, extrapolated from its work so far when
-    that work grows like a power of 1/e (steps ~ e^-k, k >= MIN_WORK_EXPONENT over the last
-    RUNAWAY_CHUNKS chunks: the signature of dynamics that speed up as e shrinks, as the corrected
-    law's oscillation, frequency 1/(sqrt(m_v) e), does near the target; a Cartesian run's work can
-    rise for two chunks and fall again); None otherwise."""
-    if (e <= e_stop or len(exponents) < RUNAWAY_CHUNKS
-            or min(exponents[-RUNAWAY_CHUNKS:]) < MIN_WORK_EXPONENT):
+    that work grows like a power of 1/e: steps ~ e^-k with k >= MIN_WORK_EXPONENT in each of the
+    last RUNAWAY_CHUNKS chunks or more, over a streak in which e shrank by RUNAWAY_SPAN at least.
+    That is the signature of dynamics that speed up as e shrinks, as the corrected law's
+    oscillation, frequency 1/(sqrt(m_v) e), does near the target. A Cartesian run's work can rise
+    for two or three chunks and fall again, over less than a decade of e. `exponents` holds
+    (k, e at the chunk's start) per chunk; None when there is no runaway."""
+    streak = 0
+    while streak < len(exponents) and exponents[-1 - streak][0] >= MIN_WORK_EXPONENT:
+        streak += 1
+    if e <= e_stop or streak < RUNAWAY_CHUNKS or exponents[-streak][1] < RUNAWAY_SPAN * e:
         return None
-    return steps / CHUNK * (e / e_stop) ** exponents[-1]
+    return steps / CHUNK * (e / e_stop) ** exponents[-1][0]
 
 
 def _run_casadi(law, scn, progress=lambda t: None, interrupted=lambda: False):
@@ -211,13 +216,13 @@ def _run_casadi(law, scn, progress=lambda t: None, interrupted=lambda: False):
                 break
             steps, e = cv.steps(), _distance(ss[-1])
             if steps_prev and e_prev > e:
-                exponents.append(math.log(steps / steps_prev) / math.log(e_prev / e))
+                exponents.append((math.log(steps / steps_prev) / math.log(e_prev / e), e_prev))
             steps_prev, e_prev = steps, e
             needed = _steps_needed(steps, exponents, e, scn.e_stop)
             if needed is not None and needed > MAX_NUM_STEPS:
                 status = "solver_failed"
                 message = (f"CVODES stopped at t = {ts[-1]:g} s, e = {e:.3g} m: its steps grow like "
-                           f"e^-{exponents[-1]:.2f} as e shrinks ({steps} for the last {span:g} s), so near "
+                           f"e^-{exponents[-1][0]:.2f} as e shrinks ({steps} for the last {span:g} s), so near "
                            f"e_stop = {scn.e_stop:g} m it would need about {needed:.2g} steps per {h:g} s, above "
                            f"max_num_steps = {MAX_NUM_STEPS}: e_stop is out of reach. A larger --e-stop ends "
                            f"the run before the dynamics outrun the solver")
