@@ -205,6 +205,7 @@ def registry(spec):
             "kernels": {"tau": f"{prefix}k_tau_{law.name}", "rk4_step": f"{prefix}k_rk4_step_{law.name}",
                         "rhs": f"{prefix}k_rhs_{law.name}", "jac": f"{prefix}k_jac_{law.name}"},
             "soa_rhs": f"soa_rhs_{law.name}",
+            "inline_rhs": f"inline_rhs_{law.name}",   # the adaptive steppers' own copy (inline_c.py)
         })
         n_in_max, n_k_max = max(n_in_max, len(law.inputs)), max(n_k_max, len(law.gains))
 

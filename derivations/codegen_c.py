@@ -15,6 +15,7 @@ from .casadi_functions import op_count
 from .report import BANNER, GENERATOR
 from .section4 import read_defaults
 from .soa_c import soa_kernel
+from .inline_c import inline_rhs
 from . import fastmath, tableaus
 
 TEMPLATES = Path(__file__).parent / "templates"
@@ -139,12 +140,15 @@ def c_files(spec, ctx, fn_specs, reg):
                     for law in reg["laws"])
     soa += "\n" + "\n".join(soa_kernel(by_name[f"closed_loop_{law['id']}"].function(), law["soa_rhs"], reg["prefix"],
                                         step=False) for law in reg["laws"])
+    inline = "\n".join(inline_rhs(_dense(by_name[f"closed_loop_{law['id']}"].function(), law["inline_rhs"]),
+                                   law["inline_rhs"], reg["prefix"])
+                        for law in reg["laws"])
     scale = [{"position": 0, "angle": 1, "velocity": 2}[s["scale"]] for s in reg["states"]]
     env = _environment()
     common = {"banner": BANNER, "c": reg, "P": reg["prefix"], "MP": reg["macro_prefix"], "stem": reg["stem"],
               "spec_name": spec.name, "spec_file": Path(spec.path).name if spec.path else spec.name,
               "model_source": spec.model.source or spec.model.name,
-              "forces": [d.name for d in spec.model.forces], "scale": scale, "kernels": soa,
+              "forces": [d.name for d in spec.model.forces], "scale": scale, "kernels": soa, "inline_rhs": inline,
               "example": _example(spec, ctx, reg), "fm": _fastmath(),
               "t": {name.lower(): _tableau_literals(getattr(tableaus, name))
                     for name in ("DOPRI5", "DOP853", "RODAS4", "CONTROLLER")}}

@@ -10,6 +10,7 @@
 #include <string.h>
 #include "bluerov2_private.h"
 #include "bluerov2_kernels.h"
+#include "bluerov2_fastmath.h"   /* the kernels file's sin and cos, so the inline copies below match it */
 
 #ifdef BLUEROV2_SINGLE
 #define REAL_EPS FLT_EPSILON
@@ -122,19 +123,644 @@ void bluerov2_i_put_sample(bluerov2_run *run, double t, const bluerov2_real s[BL
   run->t_last_row = t;
 }
 
+/* The closed loop's right-hand sides printed a second time from the same CasADi functions as the
+ * kernels file's k_rhs_<law>: the same instructions in the same order (derivations/inline_c.py), so
+ * the same values bit for bit, called in this file with no argument array, null-pointer loads or
+ * call across translation units (the compiler chooses whether to inline them: forcing it measured
+ * slower). Built with BLUEROV2_CASADI_RHS defined, the steppers call the kernels file's instead:
+ * tests/test_c_adaptive_inline.py compares the two. */
+#ifndef BLUEROV2_CASADI_RHS
+/* inline_rhs_paper, inline: 188 instructions */
+static inline int inline_rhs_paper(const bluerov2_real *s, const bluerov2_real *p, const bluerov2_real *k, const bluerov2_real *in,
+    bluerov2_real *o) {
+  (void)in;
+  bluerov2_real w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22;
+  w0=s[3];
+  w1=s[2];
+  w2=cos(w1);
+  w3=(w0*w2);
+  w4=s[4];
+  w1=sin(w1);
+  w5=(w4*w1);
+  w3=(w3-w5);
+  o[0]=w3;
+  w3=(w0*w1);
+  w5=(w4*w2);
+  w3=(w3+w5);
+  o[1]=w3;
+  w3=s[5];
+  o[2]=w3;
+  w5=p[5];
+  w5=(w0*w5);
+  w6=k[2];
+  w7=(w0*w6);
+  w7=(w5-w7);
+  w8=p[8];
+  w8=(w0*w8);
+  w9=fabs(w0);
+  w8=(w8*w9);
+  w7=(w7+w8);
+  w9=(w3*w4);
+  w10=p[0];
+  w11=(w9*w10);
+  w7=(w7-w11);
+  w12=p[3];
+  w9=(w9*w12);
+  w7=(w7-w9);
+  w13=k[0];
+  w14=(w0*w13);
+  w15=(w14*w10);
+  w7=(w7-w15);
+  w15=p[2];
+  w14=(w14*w15);
+  w7=(w7-w14);
+  w14=s[0];
+  w16=s[1];
+  w17=hypot(w14,w16);
+  w18=(w17*w13);
+  w6=(w18*w6);
+  w19=(w14*w2);
+  w20=(w16*w1);
+  w19=(w19+w20);
+  w20=(w19/w17);
+  w6=(w6*w20);
+  w7=(w7-w6);
+  w6=(w3*w17);
+  w21=(w6*w13);
+  w22=(w21*w10);
+  w16=(w16*w2);
+  w14=(w14*w1);
+  w16=(w16-w14);
+  w14=(w16/w17);
+  w1=(w22*w14);
+  w7=(w7-w1);
+  w1=(w21*w15);
+  w1=(w1*w14);
+  w7=(w7-w1);
+  w1=(w10+w15);
+  w7=(w7/w1);
+  w5=(w5/w1);
+  w7=(w7-w5);
+  w11=(w11/w1);
+  w7=(w7+w11);
+  w9=(w9/w1);
+  w7=(w7+w9);
+  w8=(w8/w1);
+  w7=(w7-w8);
+  o[3]=w7;
+  w7=p[6];
+  w7=(w4*w7);
+  w8=k[3];
+  w1=(w4*w8);
+  w1=(w7-w1);
+  w9=(w3*w0);
+  w11=(w9*w10);
+  w1=(w1+w11);
+  w9=(w9*w15);
+  w1=(w1+w9);
+  w5=p[9];
+  w5=(w4*w5);
+  w2=fabs(w4);
+  w5=(w5*w2);
+  w1=(w1+w5);
+  w13=(w4*w13);
+  w2=(w13*w10);
+  w1=(w1-w2);
+  w13=(w13*w12);
+  w1=(w1-w13);
+  w18=(w18*w8);
+  w18=(w18*w14);
+  w1=(w1-w18);
+  w22=(w22*w20);
+  w1=(w1+w22);
+  w21=(w21*w12);
+  w21=(w21*w20);
+  w1=(w1+w21);
+  w10=(w10+w12);
+  w1=(w1/w10);
+  w7=(w7/w10);
+  w1=(w1-w7);
+  w11=(w11/w10);
+  w1=(w1-w11);
+  w9=(w9/w10);
+  w1=(w1-w9);
+  w5=(w5/w10);
+  w1=(w1-w5);
+  o[4]=w1;
+  w1=p[7];
+  w1=(w3*w1);
+  w5=(w1*w17);
+  w19=(-w19);
+  w16=atan2(w16,w19);
+  w19=6.283185307179586;
+  w10=1.0;
+  w9=3.141592653589793;
+  w9=(w16+w9);
+  w11=1e-35;
+  w11=(w9+w11);
+  w9=(w9/w11);
+  w10=(w10-w9);
+  w19=(w19*w10);
+  w16=(w16+w19);
+  w16=(w16*w17);
+  w5=(w5-w16);
+  w19=k[4];
+  w10=(w6*w19);
+  w5=(w5-w10);
+  w10=p[10];
+  w10=(w3*w10);
+  w9=(w10*w17);
+  w11=fabs(w3);
+  w9=(w9*w11);
+  w5=(w5+w9);
+  w9=(w0*w4);
+  w7=(w9*w17);
+  w21=(w7*w12);
+  w5=(w5+w21);
+  w21=k[1];
+  w16=(w16*w21);
+  w16=(w16*w19);
+  w5=(w5-w16);
+  w16=p[1];
+  w3=(w3*w16);
+  w3=(w3*w17);
+  w3=(w3*w21);
+  w5=(w5-w3);
+  w6=(w6*w21);
+  w3=p[4];
+  w6=(w6*w3);
+  w5=(w5-w6);
+  w7=(w7*w15);
+  w5=(w5-w7);
+  w7=(w0*w16);
+  w7=(w7*w21);
+  w7=(w7*w14);
+  w5=(w5-w7);
+  w0=(w0*w21);
+  w0=(w0*w3);
+  w0=(w0*w14);
+  w5=(w5-w0);
+  w0=(w4*w16);
+  w0=(w0*w21);
+  w0=(w0*w20);
+  w5=(w5+w0);
+  w4=(w4*w21);
+  w4=(w4*w3);
+  w4=(w4*w20);
+  w5=(w5+w4);
+  w5=(w5/w17);
+  w16=(w16+w3);
+  w5=(w5/w16);
+  w1=(w1/w16);
+  w5=(w5-w1);
+  w15=(w9*w15);
+  w15=(w15/w16);
+  w5=(w5+w15);
+  w10=(w10*w11);
+  w10=(w10/w16);
+  w5=(w5-w10);
+  w9=(w9*w12);
+  w9=(w9/w16);
+  w5=(w5-w9);
+  o[5]=w5;
+  return 0;
+}
+
+/* inline_rhs_corrected, inline: 213 instructions */
+static inline int inline_rhs_corrected(const bluerov2_real *s, const bluerov2_real *p, const bluerov2_real *k, const bluerov2_real *in,
+    bluerov2_real *o) {
+  (void)in;
+  bluerov2_real w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17, w18, w19, w20, w21;
+  w0=s[3];
+  w1=s[2];
+  w2=cos(w1);
+  w3=(w0*w2);
+  w4=s[4];
+  w1=sin(w1);
+  w5=(w4*w1);
+  w3=(w3-w5);
+  o[0]=w3;
+  w3=(w0*w1);
+  w5=(w4*w2);
+  w3=(w3+w5);
+  o[1]=w3;
+  w3=s[5];
+  o[2]=w3;
+  w5=p[5];
+  w5=(w0*w5);
+  w6=s[0];
+  w7=s[1];
+  w8=hypot(w6,w7);
+  w9=(w5*w8);
+  w10=(w7*w2);
+  w11=(w6*w1);
+  w10=(w10-w11);
+  w6=(w6*w2);
+  w7=(w7*w1);
+  w6=(w6+w7);
+  w7=(-w6);
+  w7=atan2(w10,w7);
+  w1=6.283185307179586;
+  w2=1.0;
+  w11=3.141592653589793;
+  w11=(w7+w11);
+  w12=1e-35;
+  w12=(w11+w12);
+  w11=(w11/w12);
+  w2=(w2-w11);
+  w1=(w1*w2);
+  w7=(w7+w1);
+  w10=(w10/w8);
+  w1=(w7*w10);
+  w9=(w9-w1);
+  w1=(w0*w8);
+  w2=k[2];
+  w11=(w1*w2);
+  w9=(w9-w11);
+  w11=p[8];
+  w11=(w0*w11);
+  w12=(w11*w8);
+  w13=fabs(w0);
+  w12=(w12*w13);
+  w9=(w9+w12);
+  w12=k[0];
+  w2=(w12*w2);
+  w14=(w8*w8);
+  w2=(w2*w14);
+  w6=(w6/w8);
+  w2=(w2*w6);
+  w9=(w9-w2);
+  w2=(w3*w4);
+  w15=(w2*w8);
+  w16=p[0];
+  w17=(w15*w16);
+  w9=(w9-w17);
+  w17=p[3];
+  w15=(w15*w17);
+  w9=(w9-w15);
+  w1=(w1*w12);
+  w15=(w1*w16);
+  w9=(w9-w15);
+  w15=p[2];
+  w1=(w1*w15);
+  w9=(w9-w1);
+  w1=(w3*w12);
+  w18=(w1*w16);
+  w18=(w18*w14);
+  w19=(w18*w10);
+  w9=(w9-w19);
+  w19=(w1*w15);
+  w19=(w19*w14);
+  w19=(w19*w10);
+  w9=(w9-w19);
+  w9=(w9/w8);
+  w19=(w16+w15);
+  w9=(w9/w19);
+  w5=(w5/w19);
+  w9=(w9-w5);
+  w5=(w2*w16);
+  w5=(w5/w19);
+  w9=(w9+w5);
+  w2=(w2*w17);
+  w2=(w2/w19);
+  w9=(w9+w2);
+  w11=(w11*w13);
+  w11=(w11/w19);
+  w9=(w9-w11);
+  o[3]=w9;
+  w9=(w7*w6);
+  w11=p[6];
+  w11=(w4*w11);
+  w19=(w11*w8);
+  w9=(w9+w19);
+  w19=(w4*w8);
+  w13=k[3];
+  w2=(w19*w13);
+  w9=(w9-w2);
+  w2=(w3*w0);
+  w5=(w2*w8);
+  w20=(w5*w16);
+  w9=(w9+w20);
+  w5=(w5*w15);
+  w9=(w9+w5);
+  w5=p[9];
+  w5=(w4*w5);
+  w20=(w5*w8);
+  w21=fabs(w4);
+  w20=(w20*w21);
+  w9=(w9+w20);
+  w19=(w19*w12);
+  w20=(w19*w16);
+  w9=(w9-w20);
+  w19=(w19*w17);
+  w9=(w9-w19);
+  w12=(w12*w13);
+  w12=(w12*w14);
+  w12=(w12*w10);
+  w9=(w9-w12);
+  w18=(w18*w6);
+  w9=(w9+w18);
+  w1=(w1*w17);
+  w1=(w1*w14);
+  w1=(w1*w6);
+  w9=(w9+w1);
+  w9=(w9/w8);
+  w1=(w16+w17);
+  w9=(w9/w1);
+  w11=(w11/w1);
+  w9=(w9-w11);
+  w16=(w2*w16);
+  w16=(w16/w1);
+  w9=(w9-w16);
+  w2=(w2*w15);
+  w2=(w2/w1);
+  w9=(w9-w2);
+  w5=(w5*w21);
+  w5=(w5/w1);
+  w9=(w9-w5);
+  o[4]=w9;
+  w9=p[7];
+  w9=(w3*w9);
+  w5=(w9*w8);
+  w7=(w7*w8);
+  w5=(w5-w7);
+  w1=(w3*w8);
+  w21=k[4];
+  w2=(w1*w21);
+  w5=(w5-w2);
+  w2=p[10];
+  w2=(w3*w2);
+  w16=(w2*w8);
+  w11=fabs(w3);
+  w16=(w16*w11);
+  w5=(w5+w16);
+  w16=(w0*w4);
+  w14=(w16*w8);
+  w18=(w14*w17);
+  w5=(w5+w18);
+  w18=k[1];
+  w7=(w7*w18);
+  w7=(w7*w21);
+  w5=(w5-w7);
+  w7=p[1];
+  w3=(w3*w7);
+  w3=(w3*w8);
+  w3=(w3*w18);
+  w5=(w5-w3);
+  w1=(w1*w18);
+  w3=p[4];
+  w1=(w1*w3);
+  w5=(w5-w1);
+  w14=(w14*w15);
+  w5=(w5-w14);
+  w14=(w0*w7);
+  w14=(w14*w18);
+  w14=(w14*w10);
+  w5=(w5-w14);
+  w0=(w0*w18);
+  w0=(w0*w3);
+  w0=(w0*w10);
+  w5=(w5-w0);
+  w0=(w4*w7);
+  w0=(w0*w18);
+  w0=(w0*w6);
+  w5=(w5+w0);
+  w4=(w4*w18);
+  w4=(w4*w3);
+  w4=(w4*w6);
+  w5=(w5+w4);
+  w5=(w5/w8);
+  w7=(w7+w3);
+  w5=(w5/w7);
+  w9=(w9/w7);
+  w5=(w5-w9);
+  w15=(w16*w15);
+  w15=(w15/w7);
+  w5=(w5+w15);
+  w2=(w2*w11);
+  w2=(w2/w7);
+  w5=(w5-w2);
+  w16=(w16*w17);
+  w16=(w16/w7);
+  w5=(w5-w16);
+  o[5]=w5;
+  return 0;
+}
+
+/* inline_rhs_cartesian, inline: 179 instructions */
+static inline int inline_rhs_cartesian(const bluerov2_real *s, const bluerov2_real *p, const bluerov2_real *k, const bluerov2_real *in,
+    bluerov2_real *o) {
+  bluerov2_real w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22, w23;
+  w0=s[3];
+  w1=s[2];
+  w2=cos(w1);
+  w3=(w0*w2);
+  w4=s[4];
+  w5=sin(w1);
+  w6=(w4*w5);
+  w3=(w3-w6);
+  o[0]=w3;
+  w3=(w0*w5);
+  w6=(w4*w2);
+  w3=(w3+w6);
+  o[1]=w3;
+  w3=s[5];
+  o[2]=w3;
+  w6=p[5];
+  w6=(w0*w6);
+  w7=k[2];
+  w8=(w0*w7);
+  w8=(w6-w8);
+  w9=s[0];
+  w10=(w9*w2);
+  w8=(w8-w10);
+  w10=s[1];
+  w11=(w10*w5);
+  w8=(w8-w11);
+  w11=p[8];
+  w11=(w0*w11);
+  w12=fabs(w0);
+  w11=(w11*w12);
+  w8=(w8+w11);
+  w12=(w3*w4);
+  w13=p[0];
+  w14=(w12*w13);
+  w8=(w8-w14);
+  w15=p[3];
+  w12=(w12*w15);
+  w8=(w8-w12);
+  w16=k[0];
+  w17=(w0*w16);
+  w18=(w17*w13);
+  w8=(w8-w18);
+  w18=p[2];
+  w17=(w17*w18);
+  w8=(w8-w17);
+  w17=(w9*w16);
+  w19=(w17*w7);
+  w19=(w19*w2);
+  w8=(w8-w19);
+  w19=(w10*w16);
+  w7=(w19*w7);
+  w7=(w7*w5);
+  w8=(w8-w7);
+  w7=(w3*w9);
+  w7=(w7*w16);
+  w20=(w7*w13);
+  w21=(w20*w5);
+  w8=(w8+w21);
+  w21=(w7*w18);
+  w21=(w21*w5);
+  w8=(w8+w21);
+  w21=(w3*w10);
+  w21=(w21*w16);
+  w22=(w21*w13);
+  w23=(w22*w2);
+  w8=(w8-w23);
+  w23=(w21*w18);
+  w23=(w23*w2);
+  w8=(w8-w23);
+  w23=(w13+w18);
+  w8=(w8/w23);
+  w6=(w6/w23);
+  w8=(w8-w6);
+  w14=(w14/w23);
+  w8=(w8+w14);
+  w12=(w12/w23);
+  w8=(w8+w12);
+  w11=(w11/w23);
+  w8=(w8-w11);
+  o[3]=w8;
+  w8=p[6];
+  w8=(w4*w8);
+  w9=(w9*w5);
+  w9=(w8+w9);
+  w11=k[3];
+  w23=(w4*w11);
+  w9=(w9-w23);
+  w10=(w10*w2);
+  w9=(w9-w10);
+  w10=(w3*w0);
+  w23=(w10*w13);
+  w9=(w9+w23);
+  w10=(w10*w18);
+  w9=(w9+w10);
+  w12=p[9];
+  w12=(w4*w12);
+  w14=fabs(w4);
+  w12=(w12*w14);
+  w9=(w9+w12);
+  w16=(w4*w16);
+  w14=(w16*w13);
+  w9=(w9-w14);
+  w16=(w16*w15);
+  w9=(w9-w16);
+  w17=(w17*w11);
+  w17=(w17*w5);
+  w9=(w9+w17);
+  w19=(w19*w11);
+  w19=(w19*w2);
+  w9=(w9-w19);
+  w20=(w20*w2);
+  w9=(w9+w20);
+  w7=(w7*w15);
+  w7=(w7*w2);
+  w9=(w9+w7);
+  w22=(w22*w5);
+  w9=(w9+w22);
+  w21=(w21*w15);
+  w21=(w21*w5);
+  w9=(w9+w21);
+  w13=(w13+w15);
+  w9=(w9/w13);
+  w8=(w8/w13);
+  w9=(w9-w8);
+  w23=(w23/w13);
+  w9=(w9-w23);
+  w10=(w10/w13);
+  w9=(w9-w10);
+  w12=(w12/w13);
+  w9=(w9-w12);
+  o[4]=w9;
+  w9=p[7];
+  w9=(w3*w9);
+  w12=in[0];
+  w1=(w1-w12);
+  w12=6.283185307179586;
+  w13=3.141592653589793;
+  w13=(w1-w13);
+  w13=(w13/w12);
+  w13=ceil(w13);
+  w12=(w12*w13);
+  w1=(w1-w12);
+  w12=(w9-w1);
+  w13=k[4];
+  w10=(w3*w13);
+  w12=(w12-w10);
+  w10=p[10];
+  w10=(w3*w10);
+  w23=fabs(w3);
+  w10=(w10*w23);
+  w12=(w12+w10);
+  w0=(w0*w4);
+  w15=(w0*w15);
+  w12=(w12+w15);
+  w4=k[1];
+  w1=(w1*w4);
+  w1=(w1*w13);
+  w12=(w12-w1);
+  w1=p[1];
+  w13=(w3*w1);
+  w13=(w13*w4);
+  w12=(w12-w13);
+  w3=(w3*w4);
+  w4=p[4];
+  w3=(w3*w4);
+  w12=(w12-w3);
+  w0=(w0*w18);
+  w12=(w12-w0);
+  w1=(w1+w4);
+  w12=(w12/w1);
+  w9=(w9/w1);
+  w12=(w12-w9);
+  w0=(w0/w1);
+  w12=(w12+w0);
+  w10=(w10/w1);
+  w12=(w12-w10);
+  w15=(w15/w1);
+  w12=(w12-w15);
+  o[5]=w12;
+  return 0;
+}
+
+#endif
 /* THE one place the closed loop's right-hand side is evaluated (i_rhs and the steppers print it):
- * the law's CasADi kernel from `arg` into `out`; res_, rc_ and bad must be in scope (rc_ is or-ed
- * into bad). Re-point it here to call a faster kernel. */
+ * the law's kernel from `arg` into `out`; RHS_LOCALS and bad must be in scope (a kernel's nonzero
+ * return is or-ed into bad). */
+#ifdef BLUEROV2_CASADI_RHS
+#define RHS_LOCALS casadi_real *res_[1]; int rc_
+#define RHS_paper(arg, out, p, k, in) \
+  do { res_[0] = (out); KERNEL_CALL(bluerov2_k_rhs_paper, arg, p, k); bad |= rc_; } while (0)
+#define RHS_corrected(arg, out, p, k, in) \
+  do { res_[0] = (out); KERNEL_CALL(bluerov2_k_rhs_corrected, arg, p, k); bad |= rc_; } while (0)
+#define RHS_cartesian(arg, out, p, k, in) \
+  do { res_[0] = (out); KERNEL_CALL(bluerov2_k_rhs_cartesian, arg, p, k, &(in)[0]); bad |= rc_; } while (0)
+#else
+#define RHS_LOCALS enum { RHS_NO_LOCALS }
+#define RHS_paper(arg, out, p, k, in) (bad |= inline_rhs_paper(arg, p, k, in, out))
+#define RHS_corrected(arg, out, p, k, in) (bad |= inline_rhs_corrected(arg, p, k, in, out))
+#define RHS_cartesian(arg, out, p, k, in) (bad |= inline_rhs_cartesian(arg, p, k, in, out))
+#endif
 
 int bluerov2_i_rhs(int law, const bluerov2_real s[BLUEROV2_NS], const bluerov2_real *p, const bluerov2_real *k,
     const bluerov2_real *in, bluerov2_real s_dot[BLUEROV2_NS]) {
   bluerov2_real out[BLUEROV2_NS];
-  casadi_real *res_[1];
-  int rc_, bad = 0;
+  RHS_LOCALS;
+  int bad = 0;
   switch (law) {
-    case BLUEROV2_LAW_PAPER: res_[0] = out; KERNEL_CALL(bluerov2_k_rhs_paper, s, p, k); bad |= rc_; break;
-    case BLUEROV2_LAW_CORRECTED: res_[0] = out; KERNEL_CALL(bluerov2_k_rhs_corrected, s, p, k); bad |= rc_; break;
-    case BLUEROV2_LAW_CARTESIAN: res_[0] = out; KERNEL_CALL(bluerov2_k_rhs_cartesian, s, p, k, &in[0]); bad |= rc_; break;
+    case BLUEROV2_LAW_PAPER: RHS_paper(s, out, p, k, in); break;
+    case BLUEROV2_LAW_CORRECTED: RHS_corrected(s, out, p, k, in); break;
+    case BLUEROV2_LAW_CARTESIAN: RHS_cartesian(s, out, p, k, in); break;
     default: return BLUEROV2_ERR_LAW;
   }
   (void)in;
@@ -195,6 +821,9 @@ static int dense_terms(int method) {
 }
 
 /* sum_j a_j k[j][col] over the nonzero a_j of a tableau row (printed as literals) */
+/* s + h sum_j a_j k_j for a stage's argument (or s_new), the newest stage apart: (s + h sum of
+ * the older terms) + (h a_last) k_last, so that only one multiply and one add wait on the stage
+ * just evaluated (the older terms are summed while it runs). hl is a double in scope. */
 /* The stepper of one explicit pair for one law, its tableau printed straight-line (zero
  * coefficients left out), the kernel called directly: one step from (s, f0) of length h, e_s the
  * distance of s. k holds the stages and, after the last, f(s_new); *e_new is the distance of s_new.
@@ -202,26 +831,38 @@ static int dense_terms(int method) {
  * non-finite stage reaches one of them: every stage feeds s_new or a later stage; an Inf in s_new
  * would make the weights Inf and the error 0, so s_new is checked itself), and Hairer's estimate
  * h |lambda| = h |f(s_new) - f(Y)| / |s_new - Y| of the stage Y at c = 1 before s_new. */
-static double dopri5_paper(const bluerov2_run *run, const bluerov2_real s[BLUEROV2_NS], const bluerov2_real f0[BLUEROV2_NS],
-    double e_s, double h, bluerov2_real k[16][BLUEROV2_NS], bluerov2_real s_new[BLUEROV2_NS], double *e_new, double *h_lambda) {
+static double dopri5_paper(const bluerov2_run *run, const bluerov2_real *restrict s, const bluerov2_real *restrict f0,
+    double e_s, double h, bluerov2_real (*restrict k)[BLUEROV2_NS], bluerov2_real *restrict s_new, double *e_new, double *h_lambda) {
   bluerov2_real y[BLUEROV2_NS];
-  casadi_real *res_[1];
-  double e_n, v_s, v_n, sc_pos, sc_ang, sc_vel, q, num = 0, den = 0, d;
-  int c, rc_, bad = 0;
+  RHS_LOCALS;
+  double hl, e_n, v_s, v_n, sc_pos, sc_ang, sc_vel, q, num = 0, den = 0, d;
+  int c, bad = 0;
   memcpy(k[0], f0, sizeof k[0]);
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.2 * (double)k[0][c]));
-  res_[0] = k[1]; KERNEL_CALL(bluerov2_k_rhs_paper, y, run->p, run->k); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.075 * (double)k[0][c] + 0.225 * (double)k[1][c]));
-  res_[0] = k[2]; KERNEL_CALL(bluerov2_k_rhs_paper, y, run->p, run->k); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.9777777777777777 * (double)k[0][c] + -3.7333333333333334 * (double)k[1][c] + 3.5555555555555554 * (double)k[2][c]));
-  res_[0] = k[3]; KERNEL_CALL(bluerov2_k_rhs_paper, y, run->p, run->k); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (2.9525986892242035 * (double)k[0][c] + -11.595793324188385 * (double)k[1][c] + 9.822892851699436 * (double)k[2][c] + -0.2908093278463649 * (double)k[3][c]));
-  res_[0] = k[4]; KERNEL_CALL(bluerov2_k_rhs_paper, y, run->p, run->k); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (2.8462752525252526 * (double)k[0][c] + -10.757575757575758 * (double)k[1][c] + 8.906422717743473 * (double)k[2][c] + 0.2784090909090909 * (double)k[3][c] + -0.2735313036020583 * (double)k[4][c]));
-  res_[0] = k[5]; KERNEL_CALL(bluerov2_k_rhs_paper, y, run->p, run->k); bad |= rc_;
+  hl = h * 0.2;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)((double)s[c] + hl * (double)k[0][c]);
+  RHS_paper(y, k[1], run->p, run->k, run->in);
+  hl = h * 0.225;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (0.075 * (double)k[0][c])) + hl * (double)k[1][c]);
+  RHS_paper(y, k[2], run->p, run->k, run->in);
+  hl = h * 3.5555555555555554;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (0.9777777777777777 * (double)k[0][c] + -3.7333333333333334 * (double)k[1][c])) + hl * (double)k[2][c]);
+  RHS_paper(y, k[3], run->p, run->k, run->in);
+  hl = h * -0.2908093278463649;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (2.9525986892242035 * (double)k[0][c] + -11.595793324188385 * (double)k[1][c] + 9.822892851699436 * (double)k[2][c])) + hl * (double)k[3][c]);
+  RHS_paper(y, k[4], run->p, run->k, run->in);
+  hl = h * -0.2735313036020583;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (2.8462752525252526 * (double)k[0][c] + -10.757575757575758 * (double)k[1][c] + 8.906422717743473 * (double)k[2][c] + 0.2784090909090909 * (double)k[3][c])) + hl * (double)k[4][c]);
+  RHS_paper(y, k[5], run->p, run->k, run->in);
   /* y holds the last stage's argument, at c = 1 in both pairs */
-  for (c = 0; c < BLUEROV2_NS; ++c) s_new[c] = (bluerov2_real)((double)s[c] + h * (0.09114583333333333 * (double)k[0][c] + 0.44923629829290207 * (double)k[2][c] + 0.6510416666666666 * (double)k[3][c] + -0.322376179245283 * (double)k[4][c] + 0.13095238095238096 * (double)k[5][c]));
-  res_[0] = k[6]; KERNEL_CALL(bluerov2_k_rhs_paper, s_new, run->p, run->k); bad |= rc_;
+  hl = h * 0.13095238095238096;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    s_new[c] = (bluerov2_real)(((double)s[c] + h * (0.09114583333333333 * (double)k[0][c] + 0.44923629829290207 * (double)k[2][c] + 0.6510416666666666 * (double)k[3][c] + -0.322376179245283 * (double)k[4][c])) + hl * (double)k[5][c]);
+  RHS_paper(s_new, k[6], run->p, run->k, run->in);
   for (c = 0; c < BLUEROV2_NS; ++c) bad |= !isfinite(s_new[c]) | !isfinite(k[6][c]);
   if (bad) return INFINITY;
   for (c = 0; c < BLUEROV2_NS; ++c) {
@@ -257,38 +898,62 @@ static double dopri5_paper(const bluerov2_run *run, const bluerov2_real s[BLUERO
   return isfinite(d) ? d : INFINITY;
 
 }
-static double dop853_paper(const bluerov2_run *run, const bluerov2_real s[BLUEROV2_NS], const bluerov2_real f0[BLUEROV2_NS],
-    double e_s, double h, bluerov2_real k[16][BLUEROV2_NS], bluerov2_real s_new[BLUEROV2_NS], double *e_new, double *h_lambda) {
+static double dop853_paper(const bluerov2_run *run, const bluerov2_real *restrict s, const bluerov2_real *restrict f0,
+    double e_s, double h, bluerov2_real (*restrict k)[BLUEROV2_NS], bluerov2_real *restrict s_new, double *e_new, double *h_lambda) {
   bluerov2_real y[BLUEROV2_NS];
-  casadi_real *res_[1];
-  double e_n, v_s, v_n, sc_pos, sc_ang, sc_vel, q, num = 0, den = 0, d;
-  int c, rc_, bad = 0;
+  RHS_LOCALS;
+  double hl, e_n, v_s, v_n, sc_pos, sc_ang, sc_vel, q, num = 0, den = 0, d;
+  int c, bad = 0;
   memcpy(k[0], f0, sizeof k[0]);
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.05260015195876773 * (double)k[0][c]));
-  res_[0] = k[1]; KERNEL_CALL(bluerov2_k_rhs_paper, y, run->p, run->k); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.0197250569845379 * (double)k[0][c] + 0.0591751709536137 * (double)k[1][c]));
-  res_[0] = k[2]; KERNEL_CALL(bluerov2_k_rhs_paper, y, run->p, run->k); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.02958758547680685 * (double)k[0][c] + 0.08876275643042054 * (double)k[2][c]));
-  res_[0] = k[3]; KERNEL_CALL(bluerov2_k_rhs_paper, y, run->p, run->k); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.2413651341592667 * (double)k[0][c] + -0.8845494793282861 * (double)k[2][c] + 0.924834003261792 * (double)k[3][c]));
-  res_[0] = k[4]; KERNEL_CALL(bluerov2_k_rhs_paper, y, run->p, run->k); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.037037037037037035 * (double)k[0][c] + 0.17082860872947386 * (double)k[3][c] + 0.12546768756682242 * (double)k[4][c]));
-  res_[0] = k[5]; KERNEL_CALL(bluerov2_k_rhs_paper, y, run->p, run->k); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.037109375 * (double)k[0][c] + 0.17025221101954405 * (double)k[3][c] + 0.06021653898045596 * (double)k[4][c] + -0.017578125 * (double)k[5][c]));
-  res_[0] = k[6]; KERNEL_CALL(bluerov2_k_rhs_paper, y, run->p, run->k); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.03709200011850479 * (double)k[0][c] + 0.17038392571223998 * (double)k[3][c] + 0.10726203044637328 * (double)k[4][c] + -0.015319437748624402 * (double)k[5][c] + 0.008273789163814023 * (double)k[6][c]));
-  res_[0] = k[7]; KERNEL_CALL(bluerov2_k_rhs_paper, y, run->p, run->k); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.6241109587160757 * (double)k[0][c] + -3.3608926294469414 * (double)k[3][c] + -0.868219346841726 * (double)k[4][c] + 27.59209969944671 * (double)k[5][c] + 20.154067550477894 * (double)k[6][c] + -43.48988418106996 * (double)k[7][c]));
-  res_[0] = k[8]; KERNEL_CALL(bluerov2_k_rhs_paper, y, run->p, run->k); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.47766253643826434 * (double)k[0][c] + -2.4881146199716677 * (double)k[3][c] + -0.590290826836843 * (double)k[4][c] + 21.230051448181193 * (double)k[5][c] + 15.279233632882423 * (double)k[6][c] + -33.28821096898486 * (double)k[7][c] + -0.020331201708508627 * (double)k[8][c]));
-  res_[0] = k[9]; KERNEL_CALL(bluerov2_k_rhs_paper, y, run->p, run->k); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (-0.9371424300859873 * (double)k[0][c] + 5.186372428844064 * (double)k[3][c] + 1.0914373489967295 * (double)k[4][c] + -8.149787010746927 * (double)k[5][c] + -18.52006565999696 * (double)k[6][c] + 22.739487099350505 * (double)k[7][c] + 2.4936055526796523 * (double)k[8][c] + -3.0467644718982196 * (double)k[9][c]));
-  res_[0] = k[10]; KERNEL_CALL(bluerov2_k_rhs_paper, y, run->p, run->k); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (2.273310147516538 * (double)k[0][c] + -10.53449546673725 * (double)k[3][c] + -2.0008720582248625 * (double)k[4][c] + -17.9589318631188 * (double)k[5][c] + 27.94888452941996 * (double)k[6][c] + -2.8589982771350235 * (double)k[7][c] + -8.87285693353063 * (double)k[8][c] + 12.360567175794303 * (double)k[9][c] + 0.6433927460157636 * (double)k[10][c]));
-  res_[0] = k[11]; KERNEL_CALL(bluerov2_k_rhs_paper, y, run->p, run->k); bad |= rc_;
+  hl = h * 0.05260015195876773;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)((double)s[c] + hl * (double)k[0][c]);
+  RHS_paper(y, k[1], run->p, run->k, run->in);
+  hl = h * 0.0591751709536137;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (0.0197250569845379 * (double)k[0][c])) + hl * (double)k[1][c]);
+  RHS_paper(y, k[2], run->p, run->k, run->in);
+  hl = h * 0.08876275643042054;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (0.02958758547680685 * (double)k[0][c])) + hl * (double)k[2][c]);
+  RHS_paper(y, k[3], run->p, run->k, run->in);
+  hl = h * 0.924834003261792;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (0.2413651341592667 * (double)k[0][c] + -0.8845494793282861 * (double)k[2][c])) + hl * (double)k[3][c]);
+  RHS_paper(y, k[4], run->p, run->k, run->in);
+  hl = h * 0.12546768756682242;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (0.037037037037037035 * (double)k[0][c] + 0.17082860872947386 * (double)k[3][c])) + hl * (double)k[4][c]);
+  RHS_paper(y, k[5], run->p, run->k, run->in);
+  hl = h * -0.017578125;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (0.037109375 * (double)k[0][c] + 0.17025221101954405 * (double)k[3][c] + 0.06021653898045596 * (double)k[4][c])) + hl * (double)k[5][c]);
+  RHS_paper(y, k[6], run->p, run->k, run->in);
+  hl = h * 0.008273789163814023;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (0.03709200011850479 * (double)k[0][c] + 0.17038392571223998 * (double)k[3][c] + 0.10726203044637328 * (double)k[4][c] + -0.015319437748624402 * (double)k[5][c])) + hl * (double)k[6][c]);
+  RHS_paper(y, k[7], run->p, run->k, run->in);
+  hl = h * -43.48988418106996;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (0.6241109587160757 * (double)k[0][c] + -3.3608926294469414 * (double)k[3][c] + -0.868219346841726 * (double)k[4][c] + 27.59209969944671 * (double)k[5][c] + 20.154067550477894 * (double)k[6][c])) + hl * (double)k[7][c]);
+  RHS_paper(y, k[8], run->p, run->k, run->in);
+  hl = h * -0.020331201708508627;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (0.47766253643826434 * (double)k[0][c] + -2.4881146199716677 * (double)k[3][c] + -0.590290826836843 * (double)k[4][c] + 21.230051448181193 * (double)k[5][c] + 15.279233632882423 * (double)k[6][c] + -33.28821096898486 * (double)k[7][c])) + hl * (double)k[8][c]);
+  RHS_paper(y, k[9], run->p, run->k, run->in);
+  hl = h * -3.0467644718982196;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (-0.9371424300859873 * (double)k[0][c] + 5.186372428844064 * (double)k[3][c] + 1.0914373489967295 * (double)k[4][c] + -8.149787010746927 * (double)k[5][c] + -18.52006565999696 * (double)k[6][c] + 22.739487099350505 * (double)k[7][c] + 2.4936055526796523 * (double)k[8][c])) + hl * (double)k[9][c]);
+  RHS_paper(y, k[10], run->p, run->k, run->in);
+  hl = h * 0.6433927460157636;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (2.273310147516538 * (double)k[0][c] + -10.53449546673725 * (double)k[3][c] + -2.0008720582248625 * (double)k[4][c] + -17.9589318631188 * (double)k[5][c] + 27.94888452941996 * (double)k[6][c] + -2.8589982771350235 * (double)k[7][c] + -8.87285693353063 * (double)k[8][c] + 12.360567175794303 * (double)k[9][c])) + hl * (double)k[10][c]);
+  RHS_paper(y, k[11], run->p, run->k, run->in);
   /* y holds the last stage's argument, at c = 1 in both pairs */
-  for (c = 0; c < BLUEROV2_NS; ++c) s_new[c] = (bluerov2_real)((double)s[c] + h * (0.054293734116568765 * (double)k[0][c] + 4.450312892752409 * (double)k[5][c] + 1.8915178993145003 * (double)k[6][c] + -5.801203960010585 * (double)k[7][c] + 0.3111643669578199 * (double)k[8][c] + -0.1521609496625161 * (double)k[9][c] + 0.20136540080403034 * (double)k[10][c] + 0.04471061572777259 * (double)k[11][c]));
-  res_[0] = k[12]; KERNEL_CALL(bluerov2_k_rhs_paper, s_new, run->p, run->k); bad |= rc_;
+  hl = h * 0.04471061572777259;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    s_new[c] = (bluerov2_real)(((double)s[c] + h * (0.054293734116568765 * (double)k[0][c] + 4.450312892752409 * (double)k[5][c] + 1.8915178993145003 * (double)k[6][c] + -5.801203960010585 * (double)k[7][c] + 0.3111643669578199 * (double)k[8][c] + -0.1521609496625161 * (double)k[9][c] + 0.20136540080403034 * (double)k[10][c])) + hl * (double)k[11][c]);
+  RHS_paper(s_new, k[12], run->p, run->k, run->in);
   for (c = 0; c < BLUEROV2_NS; ++c) bad |= !isfinite(s_new[c]) | !isfinite(k[12][c]);
   if (bad) return INFINITY;
   for (c = 0; c < BLUEROV2_NS; ++c) {
@@ -337,26 +1002,38 @@ static double dop853_paper(const bluerov2_run *run, const bluerov2_real s[BLUERO
   return isfinite(d) ? d : INFINITY;
 
 }
-static double dopri5_corrected(const bluerov2_run *run, const bluerov2_real s[BLUEROV2_NS], const bluerov2_real f0[BLUEROV2_NS],
-    double e_s, double h, bluerov2_real k[16][BLUEROV2_NS], bluerov2_real s_new[BLUEROV2_NS], double *e_new, double *h_lambda) {
+static double dopri5_corrected(const bluerov2_run *run, const bluerov2_real *restrict s, const bluerov2_real *restrict f0,
+    double e_s, double h, bluerov2_real (*restrict k)[BLUEROV2_NS], bluerov2_real *restrict s_new, double *e_new, double *h_lambda) {
   bluerov2_real y[BLUEROV2_NS];
-  casadi_real *res_[1];
-  double e_n, v_s, v_n, sc_pos, sc_ang, sc_vel, q, num = 0, den = 0, d;
-  int c, rc_, bad = 0;
+  RHS_LOCALS;
+  double hl, e_n, v_s, v_n, sc_pos, sc_ang, sc_vel, q, num = 0, den = 0, d;
+  int c, bad = 0;
   memcpy(k[0], f0, sizeof k[0]);
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.2 * (double)k[0][c]));
-  res_[0] = k[1]; KERNEL_CALL(bluerov2_k_rhs_corrected, y, run->p, run->k); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.075 * (double)k[0][c] + 0.225 * (double)k[1][c]));
-  res_[0] = k[2]; KERNEL_CALL(bluerov2_k_rhs_corrected, y, run->p, run->k); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.9777777777777777 * (double)k[0][c] + -3.7333333333333334 * (double)k[1][c] + 3.5555555555555554 * (double)k[2][c]));
-  res_[0] = k[3]; KERNEL_CALL(bluerov2_k_rhs_corrected, y, run->p, run->k); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (2.9525986892242035 * (double)k[0][c] + -11.595793324188385 * (double)k[1][c] + 9.822892851699436 * (double)k[2][c] + -0.2908093278463649 * (double)k[3][c]));
-  res_[0] = k[4]; KERNEL_CALL(bluerov2_k_rhs_corrected, y, run->p, run->k); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (2.8462752525252526 * (double)k[0][c] + -10.757575757575758 * (double)k[1][c] + 8.906422717743473 * (double)k[2][c] + 0.2784090909090909 * (double)k[3][c] + -0.2735313036020583 * (double)k[4][c]));
-  res_[0] = k[5]; KERNEL_CALL(bluerov2_k_rhs_corrected, y, run->p, run->k); bad |= rc_;
+  hl = h * 0.2;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)((double)s[c] + hl * (double)k[0][c]);
+  RHS_corrected(y, k[1], run->p, run->k, run->in);
+  hl = h * 0.225;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (0.075 * (double)k[0][c])) + hl * (double)k[1][c]);
+  RHS_corrected(y, k[2], run->p, run->k, run->in);
+  hl = h * 3.5555555555555554;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (0.9777777777777777 * (double)k[0][c] + -3.7333333333333334 * (double)k[1][c])) + hl * (double)k[2][c]);
+  RHS_corrected(y, k[3], run->p, run->k, run->in);
+  hl = h * -0.2908093278463649;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (2.9525986892242035 * (double)k[0][c] + -11.595793324188385 * (double)k[1][c] + 9.822892851699436 * (double)k[2][c])) + hl * (double)k[3][c]);
+  RHS_corrected(y, k[4], run->p, run->k, run->in);
+  hl = h * -0.2735313036020583;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (2.8462752525252526 * (double)k[0][c] + -10.757575757575758 * (double)k[1][c] + 8.906422717743473 * (double)k[2][c] + 0.2784090909090909 * (double)k[3][c])) + hl * (double)k[4][c]);
+  RHS_corrected(y, k[5], run->p, run->k, run->in);
   /* y holds the last stage's argument, at c = 1 in both pairs */
-  for (c = 0; c < BLUEROV2_NS; ++c) s_new[c] = (bluerov2_real)((double)s[c] + h * (0.09114583333333333 * (double)k[0][c] + 0.44923629829290207 * (double)k[2][c] + 0.6510416666666666 * (double)k[3][c] + -0.322376179245283 * (double)k[4][c] + 0.13095238095238096 * (double)k[5][c]));
-  res_[0] = k[6]; KERNEL_CALL(bluerov2_k_rhs_corrected, s_new, run->p, run->k); bad |= rc_;
+  hl = h * 0.13095238095238096;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    s_new[c] = (bluerov2_real)(((double)s[c] + h * (0.09114583333333333 * (double)k[0][c] + 0.44923629829290207 * (double)k[2][c] + 0.6510416666666666 * (double)k[3][c] + -0.322376179245283 * (double)k[4][c])) + hl * (double)k[5][c]);
+  RHS_corrected(s_new, k[6], run->p, run->k, run->in);
   for (c = 0; c < BLUEROV2_NS; ++c) bad |= !isfinite(s_new[c]) | !isfinite(k[6][c]);
   if (bad) return INFINITY;
   for (c = 0; c < BLUEROV2_NS; ++c) {
@@ -392,38 +1069,62 @@ static double dopri5_corrected(const bluerov2_run *run, const bluerov2_real s[BL
   return isfinite(d) ? d : INFINITY;
 
 }
-static double dop853_corrected(const bluerov2_run *run, const bluerov2_real s[BLUEROV2_NS], const bluerov2_real f0[BLUEROV2_NS],
-    double e_s, double h, bluerov2_real k[16][BLUEROV2_NS], bluerov2_real s_new[BLUEROV2_NS], double *e_new, double *h_lambda) {
+static double dop853_corrected(const bluerov2_run *run, const bluerov2_real *restrict s, const bluerov2_real *restrict f0,
+    double e_s, double h, bluerov2_real (*restrict k)[BLUEROV2_NS], bluerov2_real *restrict s_new, double *e_new, double *h_lambda) {
   bluerov2_real y[BLUEROV2_NS];
-  casadi_real *res_[1];
-  double e_n, v_s, v_n, sc_pos, sc_ang, sc_vel, q, num = 0, den = 0, d;
-  int c, rc_, bad = 0;
+  RHS_LOCALS;
+  double hl, e_n, v_s, v_n, sc_pos, sc_ang, sc_vel, q, num = 0, den = 0, d;
+  int c, bad = 0;
   memcpy(k[0], f0, sizeof k[0]);
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.05260015195876773 * (double)k[0][c]));
-  res_[0] = k[1]; KERNEL_CALL(bluerov2_k_rhs_corrected, y, run->p, run->k); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.0197250569845379 * (double)k[0][c] + 0.0591751709536137 * (double)k[1][c]));
-  res_[0] = k[2]; KERNEL_CALL(bluerov2_k_rhs_corrected, y, run->p, run->k); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.02958758547680685 * (double)k[0][c] + 0.08876275643042054 * (double)k[2][c]));
-  res_[0] = k[3]; KERNEL_CALL(bluerov2_k_rhs_corrected, y, run->p, run->k); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.2413651341592667 * (double)k[0][c] + -0.8845494793282861 * (double)k[2][c] + 0.924834003261792 * (double)k[3][c]));
-  res_[0] = k[4]; KERNEL_CALL(bluerov2_k_rhs_corrected, y, run->p, run->k); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.037037037037037035 * (double)k[0][c] + 0.17082860872947386 * (double)k[3][c] + 0.12546768756682242 * (double)k[4][c]));
-  res_[0] = k[5]; KERNEL_CALL(bluerov2_k_rhs_corrected, y, run->p, run->k); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.037109375 * (double)k[0][c] + 0.17025221101954405 * (double)k[3][c] + 0.06021653898045596 * (double)k[4][c] + -0.017578125 * (double)k[5][c]));
-  res_[0] = k[6]; KERNEL_CALL(bluerov2_k_rhs_corrected, y, run->p, run->k); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.03709200011850479 * (double)k[0][c] + 0.17038392571223998 * (double)k[3][c] + 0.10726203044637328 * (double)k[4][c] + -0.015319437748624402 * (double)k[5][c] + 0.008273789163814023 * (double)k[6][c]));
-  res_[0] = k[7]; KERNEL_CALL(bluerov2_k_rhs_corrected, y, run->p, run->k); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.6241109587160757 * (double)k[0][c] + -3.3608926294469414 * (double)k[3][c] + -0.868219346841726 * (double)k[4][c] + 27.59209969944671 * (double)k[5][c] + 20.154067550477894 * (double)k[6][c] + -43.48988418106996 * (double)k[7][c]));
-  res_[0] = k[8]; KERNEL_CALL(bluerov2_k_rhs_corrected, y, run->p, run->k); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.47766253643826434 * (double)k[0][c] + -2.4881146199716677 * (double)k[3][c] + -0.590290826836843 * (double)k[4][c] + 21.230051448181193 * (double)k[5][c] + 15.279233632882423 * (double)k[6][c] + -33.28821096898486 * (double)k[7][c] + -0.020331201708508627 * (double)k[8][c]));
-  res_[0] = k[9]; KERNEL_CALL(bluerov2_k_rhs_corrected, y, run->p, run->k); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (-0.9371424300859873 * (double)k[0][c] + 5.186372428844064 * (double)k[3][c] + 1.0914373489967295 * (double)k[4][c] + -8.149787010746927 * (double)k[5][c] + -18.52006565999696 * (double)k[6][c] + 22.739487099350505 * (double)k[7][c] + 2.4936055526796523 * (double)k[8][c] + -3.0467644718982196 * (double)k[9][c]));
-  res_[0] = k[10]; KERNEL_CALL(bluerov2_k_rhs_corrected, y, run->p, run->k); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (2.273310147516538 * (double)k[0][c] + -10.53449546673725 * (double)k[3][c] + -2.0008720582248625 * (double)k[4][c] + -17.9589318631188 * (double)k[5][c] + 27.94888452941996 * (double)k[6][c] + -2.8589982771350235 * (double)k[7][c] + -8.87285693353063 * (double)k[8][c] + 12.360567175794303 * (double)k[9][c] + 0.6433927460157636 * (double)k[10][c]));
-  res_[0] = k[11]; KERNEL_CALL(bluerov2_k_rhs_corrected, y, run->p, run->k); bad |= rc_;
+  hl = h * 0.05260015195876773;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)((double)s[c] + hl * (double)k[0][c]);
+  RHS_corrected(y, k[1], run->p, run->k, run->in);
+  hl = h * 0.0591751709536137;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (0.0197250569845379 * (double)k[0][c])) + hl * (double)k[1][c]);
+  RHS_corrected(y, k[2], run->p, run->k, run->in);
+  hl = h * 0.08876275643042054;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (0.02958758547680685 * (double)k[0][c])) + hl * (double)k[2][c]);
+  RHS_corrected(y, k[3], run->p, run->k, run->in);
+  hl = h * 0.924834003261792;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (0.2413651341592667 * (double)k[0][c] + -0.8845494793282861 * (double)k[2][c])) + hl * (double)k[3][c]);
+  RHS_corrected(y, k[4], run->p, run->k, run->in);
+  hl = h * 0.12546768756682242;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (0.037037037037037035 * (double)k[0][c] + 0.17082860872947386 * (double)k[3][c])) + hl * (double)k[4][c]);
+  RHS_corrected(y, k[5], run->p, run->k, run->in);
+  hl = h * -0.017578125;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (0.037109375 * (double)k[0][c] + 0.17025221101954405 * (double)k[3][c] + 0.06021653898045596 * (double)k[4][c])) + hl * (double)k[5][c]);
+  RHS_corrected(y, k[6], run->p, run->k, run->in);
+  hl = h * 0.008273789163814023;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (0.03709200011850479 * (double)k[0][c] + 0.17038392571223998 * (double)k[3][c] + 0.10726203044637328 * (double)k[4][c] + -0.015319437748624402 * (double)k[5][c])) + hl * (double)k[6][c]);
+  RHS_corrected(y, k[7], run->p, run->k, run->in);
+  hl = h * -43.48988418106996;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (0.6241109587160757 * (double)k[0][c] + -3.3608926294469414 * (double)k[3][c] + -0.868219346841726 * (double)k[4][c] + 27.59209969944671 * (double)k[5][c] + 20.154067550477894 * (double)k[6][c])) + hl * (double)k[7][c]);
+  RHS_corrected(y, k[8], run->p, run->k, run->in);
+  hl = h * -0.020331201708508627;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (0.47766253643826434 * (double)k[0][c] + -2.4881146199716677 * (double)k[3][c] + -0.590290826836843 * (double)k[4][c] + 21.230051448181193 * (double)k[5][c] + 15.279233632882423 * (double)k[6][c] + -33.28821096898486 * (double)k[7][c])) + hl * (double)k[8][c]);
+  RHS_corrected(y, k[9], run->p, run->k, run->in);
+  hl = h * -3.0467644718982196;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (-0.9371424300859873 * (double)k[0][c] + 5.186372428844064 * (double)k[3][c] + 1.0914373489967295 * (double)k[4][c] + -8.149787010746927 * (double)k[5][c] + -18.52006565999696 * (double)k[6][c] + 22.739487099350505 * (double)k[7][c] + 2.4936055526796523 * (double)k[8][c])) + hl * (double)k[9][c]);
+  RHS_corrected(y, k[10], run->p, run->k, run->in);
+  hl = h * 0.6433927460157636;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (2.273310147516538 * (double)k[0][c] + -10.53449546673725 * (double)k[3][c] + -2.0008720582248625 * (double)k[4][c] + -17.9589318631188 * (double)k[5][c] + 27.94888452941996 * (double)k[6][c] + -2.8589982771350235 * (double)k[7][c] + -8.87285693353063 * (double)k[8][c] + 12.360567175794303 * (double)k[9][c])) + hl * (double)k[10][c]);
+  RHS_corrected(y, k[11], run->p, run->k, run->in);
   /* y holds the last stage's argument, at c = 1 in both pairs */
-  for (c = 0; c < BLUEROV2_NS; ++c) s_new[c] = (bluerov2_real)((double)s[c] + h * (0.054293734116568765 * (double)k[0][c] + 4.450312892752409 * (double)k[5][c] + 1.8915178993145003 * (double)k[6][c] + -5.801203960010585 * (double)k[7][c] + 0.3111643669578199 * (double)k[8][c] + -0.1521609496625161 * (double)k[9][c] + 0.20136540080403034 * (double)k[10][c] + 0.04471061572777259 * (double)k[11][c]));
-  res_[0] = k[12]; KERNEL_CALL(bluerov2_k_rhs_corrected, s_new, run->p, run->k); bad |= rc_;
+  hl = h * 0.04471061572777259;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    s_new[c] = (bluerov2_real)(((double)s[c] + h * (0.054293734116568765 * (double)k[0][c] + 4.450312892752409 * (double)k[5][c] + 1.8915178993145003 * (double)k[6][c] + -5.801203960010585 * (double)k[7][c] + 0.3111643669578199 * (double)k[8][c] + -0.1521609496625161 * (double)k[9][c] + 0.20136540080403034 * (double)k[10][c])) + hl * (double)k[11][c]);
+  RHS_corrected(s_new, k[12], run->p, run->k, run->in);
   for (c = 0; c < BLUEROV2_NS; ++c) bad |= !isfinite(s_new[c]) | !isfinite(k[12][c]);
   if (bad) return INFINITY;
   for (c = 0; c < BLUEROV2_NS; ++c) {
@@ -472,26 +1173,38 @@ static double dop853_corrected(const bluerov2_run *run, const bluerov2_real s[BL
   return isfinite(d) ? d : INFINITY;
 
 }
-static double dopri5_cartesian(const bluerov2_run *run, const bluerov2_real s[BLUEROV2_NS], const bluerov2_real f0[BLUEROV2_NS],
-    double e_s, double h, bluerov2_real k[16][BLUEROV2_NS], bluerov2_real s_new[BLUEROV2_NS], double *e_new, double *h_lambda) {
+static double dopri5_cartesian(const bluerov2_run *run, const bluerov2_real *restrict s, const bluerov2_real *restrict f0,
+    double e_s, double h, bluerov2_real (*restrict k)[BLUEROV2_NS], bluerov2_real *restrict s_new, double *e_new, double *h_lambda) {
   bluerov2_real y[BLUEROV2_NS];
-  casadi_real *res_[1];
-  double e_n, v_s, v_n, sc_pos, sc_ang, sc_vel, q, num = 0, den = 0, d;
-  int c, rc_, bad = 0;
+  RHS_LOCALS;
+  double hl, e_n, v_s, v_n, sc_pos, sc_ang, sc_vel, q, num = 0, den = 0, d;
+  int c, bad = 0;
   memcpy(k[0], f0, sizeof k[0]);
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.2 * (double)k[0][c]));
-  res_[0] = k[1]; KERNEL_CALL(bluerov2_k_rhs_cartesian, y, run->p, run->k, &run->in[0]); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.075 * (double)k[0][c] + 0.225 * (double)k[1][c]));
-  res_[0] = k[2]; KERNEL_CALL(bluerov2_k_rhs_cartesian, y, run->p, run->k, &run->in[0]); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.9777777777777777 * (double)k[0][c] + -3.7333333333333334 * (double)k[1][c] + 3.5555555555555554 * (double)k[2][c]));
-  res_[0] = k[3]; KERNEL_CALL(bluerov2_k_rhs_cartesian, y, run->p, run->k, &run->in[0]); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (2.9525986892242035 * (double)k[0][c] + -11.595793324188385 * (double)k[1][c] + 9.822892851699436 * (double)k[2][c] + -0.2908093278463649 * (double)k[3][c]));
-  res_[0] = k[4]; KERNEL_CALL(bluerov2_k_rhs_cartesian, y, run->p, run->k, &run->in[0]); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (2.8462752525252526 * (double)k[0][c] + -10.757575757575758 * (double)k[1][c] + 8.906422717743473 * (double)k[2][c] + 0.2784090909090909 * (double)k[3][c] + -0.2735313036020583 * (double)k[4][c]));
-  res_[0] = k[5]; KERNEL_CALL(bluerov2_k_rhs_cartesian, y, run->p, run->k, &run->in[0]); bad |= rc_;
+  hl = h * 0.2;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)((double)s[c] + hl * (double)k[0][c]);
+  RHS_cartesian(y, k[1], run->p, run->k, run->in);
+  hl = h * 0.225;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (0.075 * (double)k[0][c])) + hl * (double)k[1][c]);
+  RHS_cartesian(y, k[2], run->p, run->k, run->in);
+  hl = h * 3.5555555555555554;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (0.9777777777777777 * (double)k[0][c] + -3.7333333333333334 * (double)k[1][c])) + hl * (double)k[2][c]);
+  RHS_cartesian(y, k[3], run->p, run->k, run->in);
+  hl = h * -0.2908093278463649;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (2.9525986892242035 * (double)k[0][c] + -11.595793324188385 * (double)k[1][c] + 9.822892851699436 * (double)k[2][c])) + hl * (double)k[3][c]);
+  RHS_cartesian(y, k[4], run->p, run->k, run->in);
+  hl = h * -0.2735313036020583;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (2.8462752525252526 * (double)k[0][c] + -10.757575757575758 * (double)k[1][c] + 8.906422717743473 * (double)k[2][c] + 0.2784090909090909 * (double)k[3][c])) + hl * (double)k[4][c]);
+  RHS_cartesian(y, k[5], run->p, run->k, run->in);
   /* y holds the last stage's argument, at c = 1 in both pairs */
-  for (c = 0; c < BLUEROV2_NS; ++c) s_new[c] = (bluerov2_real)((double)s[c] + h * (0.09114583333333333 * (double)k[0][c] + 0.44923629829290207 * (double)k[2][c] + 0.6510416666666666 * (double)k[3][c] + -0.322376179245283 * (double)k[4][c] + 0.13095238095238096 * (double)k[5][c]));
-  res_[0] = k[6]; KERNEL_CALL(bluerov2_k_rhs_cartesian, s_new, run->p, run->k, &run->in[0]); bad |= rc_;
+  hl = h * 0.13095238095238096;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    s_new[c] = (bluerov2_real)(((double)s[c] + h * (0.09114583333333333 * (double)k[0][c] + 0.44923629829290207 * (double)k[2][c] + 0.6510416666666666 * (double)k[3][c] + -0.322376179245283 * (double)k[4][c])) + hl * (double)k[5][c]);
+  RHS_cartesian(s_new, k[6], run->p, run->k, run->in);
   for (c = 0; c < BLUEROV2_NS; ++c) bad |= !isfinite(s_new[c]) | !isfinite(k[6][c]);
   if (bad) return INFINITY;
   for (c = 0; c < BLUEROV2_NS; ++c) {
@@ -527,38 +1240,62 @@ static double dopri5_cartesian(const bluerov2_run *run, const bluerov2_real s[BL
   return isfinite(d) ? d : INFINITY;
 
 }
-static double dop853_cartesian(const bluerov2_run *run, const bluerov2_real s[BLUEROV2_NS], const bluerov2_real f0[BLUEROV2_NS],
-    double e_s, double h, bluerov2_real k[16][BLUEROV2_NS], bluerov2_real s_new[BLUEROV2_NS], double *e_new, double *h_lambda) {
+static double dop853_cartesian(const bluerov2_run *run, const bluerov2_real *restrict s, const bluerov2_real *restrict f0,
+    double e_s, double h, bluerov2_real (*restrict k)[BLUEROV2_NS], bluerov2_real *restrict s_new, double *e_new, double *h_lambda) {
   bluerov2_real y[BLUEROV2_NS];
-  casadi_real *res_[1];
-  double e_n, v_s, v_n, sc_pos, sc_ang, sc_vel, q, num = 0, den = 0, d;
-  int c, rc_, bad = 0;
+  RHS_LOCALS;
+  double hl, e_n, v_s, v_n, sc_pos, sc_ang, sc_vel, q, num = 0, den = 0, d;
+  int c, bad = 0;
   memcpy(k[0], f0, sizeof k[0]);
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.05260015195876773 * (double)k[0][c]));
-  res_[0] = k[1]; KERNEL_CALL(bluerov2_k_rhs_cartesian, y, run->p, run->k, &run->in[0]); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.0197250569845379 * (double)k[0][c] + 0.0591751709536137 * (double)k[1][c]));
-  res_[0] = k[2]; KERNEL_CALL(bluerov2_k_rhs_cartesian, y, run->p, run->k, &run->in[0]); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.02958758547680685 * (double)k[0][c] + 0.08876275643042054 * (double)k[2][c]));
-  res_[0] = k[3]; KERNEL_CALL(bluerov2_k_rhs_cartesian, y, run->p, run->k, &run->in[0]); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.2413651341592667 * (double)k[0][c] + -0.8845494793282861 * (double)k[2][c] + 0.924834003261792 * (double)k[3][c]));
-  res_[0] = k[4]; KERNEL_CALL(bluerov2_k_rhs_cartesian, y, run->p, run->k, &run->in[0]); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.037037037037037035 * (double)k[0][c] + 0.17082860872947386 * (double)k[3][c] + 0.12546768756682242 * (double)k[4][c]));
-  res_[0] = k[5]; KERNEL_CALL(bluerov2_k_rhs_cartesian, y, run->p, run->k, &run->in[0]); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.037109375 * (double)k[0][c] + 0.17025221101954405 * (double)k[3][c] + 0.06021653898045596 * (double)k[4][c] + -0.017578125 * (double)k[5][c]));
-  res_[0] = k[6]; KERNEL_CALL(bluerov2_k_rhs_cartesian, y, run->p, run->k, &run->in[0]); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.03709200011850479 * (double)k[0][c] + 0.17038392571223998 * (double)k[3][c] + 0.10726203044637328 * (double)k[4][c] + -0.015319437748624402 * (double)k[5][c] + 0.008273789163814023 * (double)k[6][c]));
-  res_[0] = k[7]; KERNEL_CALL(bluerov2_k_rhs_cartesian, y, run->p, run->k, &run->in[0]); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.6241109587160757 * (double)k[0][c] + -3.3608926294469414 * (double)k[3][c] + -0.868219346841726 * (double)k[4][c] + 27.59209969944671 * (double)k[5][c] + 20.154067550477894 * (double)k[6][c] + -43.48988418106996 * (double)k[7][c]));
-  res_[0] = k[8]; KERNEL_CALL(bluerov2_k_rhs_cartesian, y, run->p, run->k, &run->in[0]); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (0.47766253643826434 * (double)k[0][c] + -2.4881146199716677 * (double)k[3][c] + -0.590290826836843 * (double)k[4][c] + 21.230051448181193 * (double)k[5][c] + 15.279233632882423 * (double)k[6][c] + -33.28821096898486 * (double)k[7][c] + -0.020331201708508627 * (double)k[8][c]));
-  res_[0] = k[9]; KERNEL_CALL(bluerov2_k_rhs_cartesian, y, run->p, run->k, &run->in[0]); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (-0.9371424300859873 * (double)k[0][c] + 5.186372428844064 * (double)k[3][c] + 1.0914373489967295 * (double)k[4][c] + -8.149787010746927 * (double)k[5][c] + -18.52006565999696 * (double)k[6][c] + 22.739487099350505 * (double)k[7][c] + 2.4936055526796523 * (double)k[8][c] + -3.0467644718982196 * (double)k[9][c]));
-  res_[0] = k[10]; KERNEL_CALL(bluerov2_k_rhs_cartesian, y, run->p, run->k, &run->in[0]); bad |= rc_;
-  for (c = 0; c < BLUEROV2_NS; ++c) y[c] = (bluerov2_real)((double)s[c] + h * (2.273310147516538 * (double)k[0][c] + -10.53449546673725 * (double)k[3][c] + -2.0008720582248625 * (double)k[4][c] + -17.9589318631188 * (double)k[5][c] + 27.94888452941996 * (double)k[6][c] + -2.8589982771350235 * (double)k[7][c] + -8.87285693353063 * (double)k[8][c] + 12.360567175794303 * (double)k[9][c] + 0.6433927460157636 * (double)k[10][c]));
-  res_[0] = k[11]; KERNEL_CALL(bluerov2_k_rhs_cartesian, y, run->p, run->k, &run->in[0]); bad |= rc_;
+  hl = h * 0.05260015195876773;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)((double)s[c] + hl * (double)k[0][c]);
+  RHS_cartesian(y, k[1], run->p, run->k, run->in);
+  hl = h * 0.0591751709536137;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (0.0197250569845379 * (double)k[0][c])) + hl * (double)k[1][c]);
+  RHS_cartesian(y, k[2], run->p, run->k, run->in);
+  hl = h * 0.08876275643042054;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (0.02958758547680685 * (double)k[0][c])) + hl * (double)k[2][c]);
+  RHS_cartesian(y, k[3], run->p, run->k, run->in);
+  hl = h * 0.924834003261792;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (0.2413651341592667 * (double)k[0][c] + -0.8845494793282861 * (double)k[2][c])) + hl * (double)k[3][c]);
+  RHS_cartesian(y, k[4], run->p, run->k, run->in);
+  hl = h * 0.12546768756682242;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (0.037037037037037035 * (double)k[0][c] + 0.17082860872947386 * (double)k[3][c])) + hl * (double)k[4][c]);
+  RHS_cartesian(y, k[5], run->p, run->k, run->in);
+  hl = h * -0.017578125;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (0.037109375 * (double)k[0][c] + 0.17025221101954405 * (double)k[3][c] + 0.06021653898045596 * (double)k[4][c])) + hl * (double)k[5][c]);
+  RHS_cartesian(y, k[6], run->p, run->k, run->in);
+  hl = h * 0.008273789163814023;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (0.03709200011850479 * (double)k[0][c] + 0.17038392571223998 * (double)k[3][c] + 0.10726203044637328 * (double)k[4][c] + -0.015319437748624402 * (double)k[5][c])) + hl * (double)k[6][c]);
+  RHS_cartesian(y, k[7], run->p, run->k, run->in);
+  hl = h * -43.48988418106996;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (0.6241109587160757 * (double)k[0][c] + -3.3608926294469414 * (double)k[3][c] + -0.868219346841726 * (double)k[4][c] + 27.59209969944671 * (double)k[5][c] + 20.154067550477894 * (double)k[6][c])) + hl * (double)k[7][c]);
+  RHS_cartesian(y, k[8], run->p, run->k, run->in);
+  hl = h * -0.020331201708508627;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (0.47766253643826434 * (double)k[0][c] + -2.4881146199716677 * (double)k[3][c] + -0.590290826836843 * (double)k[4][c] + 21.230051448181193 * (double)k[5][c] + 15.279233632882423 * (double)k[6][c] + -33.28821096898486 * (double)k[7][c])) + hl * (double)k[8][c]);
+  RHS_cartesian(y, k[9], run->p, run->k, run->in);
+  hl = h * -3.0467644718982196;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (-0.9371424300859873 * (double)k[0][c] + 5.186372428844064 * (double)k[3][c] + 1.0914373489967295 * (double)k[4][c] + -8.149787010746927 * (double)k[5][c] + -18.52006565999696 * (double)k[6][c] + 22.739487099350505 * (double)k[7][c] + 2.4936055526796523 * (double)k[8][c])) + hl * (double)k[9][c]);
+  RHS_cartesian(y, k[10], run->p, run->k, run->in);
+  hl = h * 0.6433927460157636;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    y[c] = (bluerov2_real)(((double)s[c] + h * (2.273310147516538 * (double)k[0][c] + -10.53449546673725 * (double)k[3][c] + -2.0008720582248625 * (double)k[4][c] + -17.9589318631188 * (double)k[5][c] + 27.94888452941996 * (double)k[6][c] + -2.8589982771350235 * (double)k[7][c] + -8.87285693353063 * (double)k[8][c] + 12.360567175794303 * (double)k[9][c])) + hl * (double)k[10][c]);
+  RHS_cartesian(y, k[11], run->p, run->k, run->in);
   /* y holds the last stage's argument, at c = 1 in both pairs */
-  for (c = 0; c < BLUEROV2_NS; ++c) s_new[c] = (bluerov2_real)((double)s[c] + h * (0.054293734116568765 * (double)k[0][c] + 4.450312892752409 * (double)k[5][c] + 1.8915178993145003 * (double)k[6][c] + -5.801203960010585 * (double)k[7][c] + 0.3111643669578199 * (double)k[8][c] + -0.1521609496625161 * (double)k[9][c] + 0.20136540080403034 * (double)k[10][c] + 0.04471061572777259 * (double)k[11][c]));
-  res_[0] = k[12]; KERNEL_CALL(bluerov2_k_rhs_cartesian, s_new, run->p, run->k, &run->in[0]); bad |= rc_;
+  hl = h * 0.04471061572777259;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    s_new[c] = (bluerov2_real)(((double)s[c] + h * (0.054293734116568765 * (double)k[0][c] + 4.450312892752409 * (double)k[5][c] + 1.8915178993145003 * (double)k[6][c] + -5.801203960010585 * (double)k[7][c] + 0.3111643669578199 * (double)k[8][c] + -0.1521609496625161 * (double)k[9][c] + 0.20136540080403034 * (double)k[10][c])) + hl * (double)k[11][c]);
+  RHS_cartesian(s_new, k[12], run->p, run->k, run->in);
   for (c = 0; c < BLUEROV2_NS; ++c) bad |= !isfinite(s_new[c]) | !isfinite(k[12][c]);
   if (bad) return INFINITY;
   for (c = 0; c < BLUEROV2_NS; ++c) {
