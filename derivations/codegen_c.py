@@ -138,7 +138,7 @@ def c_files(spec, ctx, fn_specs, reg):
     soa = "\n".join(soa_kernel(by_name[f"rk4_step_{law['id']}"].function(), law["soa"], reg["prefix"])
                     for law in reg["laws"])
     soa += "\n" + "\n".join(soa_kernel(by_name[f"closed_loop_{law['id']}"].function(), law["soa_rhs"], reg["prefix"],
-                                        step=False) for law in reg["laws"])
+                                        step=False, reciprocals=True) for law in reg["laws"])
     scale = [{"position": 0, "angle": 1, "velocity": 2}[s["scale"]] for s in reg["states"]]
     env = _environment()
     common = {"banner": BANNER, "c": reg, "P": reg["prefix"], "MP": reg["macro_prefix"], "stem": reg["stem"],

@@ -18,10 +18,15 @@ _UNARY = {ca.OP_NEG: "(-{a})", ca.OP_SQ: "({a}*{a})", ca.OP_TWICE: "({a}+{a})", 
 _READ = {"s": "s[{i}][j]", "p": "p[{i}]", "k": "k[{i}]", "dt": "dt"}
 
 
-def soa_kernel(fn, cname, prefix, step=True):
+def soa_kernel(fn, cname, prefix, step=True, reciprocals=False):
     """C text of `static void cname(real s[NS][BLOCK], real o[NS][BLOCK], p, k, in, dt)` for an
     rk4_step function of (s, p, k, inputs..., dt), or with step=False of `cname(s, o, p, k, in)`
-    for a right-hand side of (s, p, k, inputs...); `prefix` is the library's C prefix."""
+    for a right-hand side of (s, p, k, inputs...); `prefix` is the library's C prefix.
+
+    reciprocals=True trades divisions (a vector division costs ~8 multiplications, and the closed
+    loop's hide nothing behind them) for multiplications: a division by a parameter, gain or
+    input multiplies by its reciprocal, computed once before the loop, and a value divided by
+    twice or more has its reciprocal computed once. Each such quotient moves by <= 1 ulp."""
     names = [fn.name_in(i) for i in range(fn.n_in())]
     if fn.n_out() != 1 or names[:3] != ["s", "p", "k"] or (names[-1] == "dt") != step:
         raise ValueError(f"{fn.name()}: not a function of (s, p, k, inputs...{', dt' if step else ''})")
@@ -30,6 +35,9 @@ def soa_kernel(fn, cname, prefix, step=True):
         read[name] = f"in[{i}]"
     mp, real = prefix.upper(), prefix + "real"
     body, used, read_args = [], set(), set()
+    divisor = _divisors(fn, names, read) if reciprocals else {}
+    hoisted, shared = {}, {}   # reciprocal of a uniform read: its name; of a lane value: its name
+    version = {}               # how many times each work slot has been written so far
     for k in range(fn.n_instructions()):
         op, ins, outs = fn.instruction_id(k), fn.instruction_input(k), fn.instruction_output(k)
         w = lambda i: f"w{i}"
@@ -42,6 +50,18 @@ def soa_kernel(fn, cname, prefix, step=True):
         elif op == ca.OP_CONST:
             used.add(outs[0])
             body.append(f"{w(outs[0])}={float(fn.instruction_constant(k))!r};")
+        elif op == ca.OP_DIV and (ins[1], version.get(ins[1], 0)) in divisor:
+            key = (ins[1], version.get(ins[1], 0))
+            uniform, _ = divisor[key]
+            if uniform:
+                name = hoisted.setdefault(uniform, f"inv_{len(hoisted)}")
+            elif key not in shared:
+                name = shared[key] = f"r{len(shared)}"
+                body.append(f"{name}=(1./{w(ins[1])});")
+            else:
+                name = shared[key]
+            used.add(outs[0])
+            body.append(f"{w(outs[0])}=({w(ins[0])}*{name});")
         elif op in _BINARY:
             used.add(outs[0])
             body.append(f"{w(outs[0])}=" + _BINARY[op].format(a=w(ins[0]), b=w(ins[1])) + ";")
@@ -50,10 +70,31 @@ def soa_kernel(fn, cname, prefix, step=True):
             body.append(f"{w(outs[0])}=" + _UNARY[op].format(a=w(ins[0])) + ";")
         else:
             raise NotImplementedError(f"{fn.name()}: SX operation {op} has no C form here")
-    decl = f"{real} " + ", ".join(f"w{i}" for i in sorted(used)) + ";"
+        if op != ca.OP_OUTPUT:
+            version[outs[0]] = version.get(outs[0], 0) + 1
+    decl = f"{real} " + ", ".join([f"w{i}" for i in sorted(used)] + list(shared.values())) + ";"
+    before = "".join(f"  const {real} {name} = 1./{expr};\n" for expr, name in hoisted.items())
     lines = "\n".join("    " + line for line in [decl, *body])
     return (f"/* {fn.name()} for a block of trajectories: {fn.n_instructions()} instructions per trajectory */\n"
             f"static void {cname}({real} s[{mp}NS][{mp}BLOCK], {real} o[{mp}NS][{mp}BLOCK],\n"
             f"    const {real} *p, const {real} *k, const {real} *in{f', {real} dt' if step else ''}) {{\n"
-            f"  int j;\n" + "".join(f"  (void){a};\n" for a in ("p", "k", "in") if a not in read_args) +
+            f"  int j;\n" + before + "".join(f"  (void){a};\n" for a in ("p", "k", "in") if a not in read_args) +
             f"  SIMD_LOOP\n  for (j = 0; j < {mp}BLOCK; ++j) {{\n{lines}\n  }}\n}}\n")
+
+
+def _divisors(fn, names, read):
+    """{(work slot, its version): (the uniform read it holds or None, divisions by it)} of the
+    divisors worth a reciprocal: a uniform read (parameter, gain, input) divided by at least once,
+    any other value divided by at least twice."""
+    held, count, version = {}, {}, {}
+    for k in range(fn.n_instructions()):
+        op, ins, outs = fn.instruction_id(k), fn.instruction_input(k), fn.instruction_output(k)
+        if op == ca.OP_DIV:
+            key = (ins[1], version.get(ins[1], 0))
+            count[key] = count.get(key, 0) + 1
+        if op == ca.OP_OUTPUT:
+            continue
+        version[outs[0]] = version.get(outs[0], 0) + 1
+        if op == ca.OP_INPUT and names[ins[0]] != "s":
+            held[(outs[0], version[outs[0]])] = read[names[ins[0]]].format(i=ins[1])
+    return {key: (held.get(key), n) for key, n in count.items() if key in held or n >= 2}

@@ -1641,10 +1641,13 @@ static void soa_rk4_step_cartesian(auvpolar_real s[AUVPOLAR_NS][AUVPOLAR_BLOCK],
 static void soa_rhs_paper(auvpolar_real s[AUVPOLAR_NS][AUVPOLAR_BLOCK], auvpolar_real o[AUVPOLAR_NS][AUVPOLAR_BLOCK],
     const auvpolar_real *p, const auvpolar_real *k, const auvpolar_real *in) {
   int j;
+  const auvpolar_real inv_0 = 1./p[0];
+  const auvpolar_real inv_1 = 1./p[1];
+  const auvpolar_real inv_2 = 1./p[2];
   (void)in;
   SIMD_LOOP
   for (j = 0; j < AUVPOLAR_BLOCK; ++j) {
-    auvpolar_real w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17, w18, w19;
+    auvpolar_real w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17, w18, w19, r0;
     w0=s[3][j];
     w1=s[2][j];
     w2=cos(w1);
@@ -1682,7 +1685,8 @@ static void soa_rhs_paper(auvpolar_real s[AUVPOLAR_NS][AUVPOLAR_BLOCK], auvpolar
     w16=(w11*w2);
     w17=(w13*w1);
     w16=(w16+w17);
-    w17=(w16/w14);
+    r0=(1./w14);
+    w17=(w16*r0);
     w6=(w6*w17);
     w7=(w7-w6);
     w6=(w3*w14);
@@ -1691,12 +1695,12 @@ static void soa_rhs_paper(auvpolar_real s[AUVPOLAR_NS][AUVPOLAR_BLOCK], auvpolar
     w13=(w13*w2);
     w11=(w11*w1);
     w13=(w13-w11);
-    w11=(w13/w14);
+    w11=(w13*r0);
     w19=(w19*w11);
     w7=(w7-w19);
     w7=(w7-w5);
     w7=(w7+w8);
-    w7=(w7/w12);
+    w7=(w7*inv_0);
     o[3][j]=w7;
     w7=p[4];
     w7=(w4*w7);
@@ -1717,7 +1721,7 @@ static void soa_rhs_paper(auvpolar_real s[AUVPOLAR_NS][AUVPOLAR_BLOCK], auvpolar
     w5=(w5+w18);
     w5=(w5-w7);
     w5=(w5-w19);
-    w5=(w5/w9);
+    w5=(w5*inv_1);
     o[4][j]=w5;
     w5=p[5];
     w3=(w3*w5);
@@ -1761,13 +1765,13 @@ static void soa_rhs_paper(auvpolar_real s[AUVPOLAR_NS][AUVPOLAR_BLOCK], auvpolar
     w4=(w4*w13);
     w4=(w4*w17);
     w5=(w5+w4);
-    w5=(w5/w14);
+    w5=(w5*r0);
     w5=(w5-w3);
     w12=(w19*w12);
     w5=(w5+w12);
     w19=(w19*w9);
     w5=(w5-w19);
-    w5=(w5/w13);
+    w5=(w5*inv_2);
     o[5][j]=w5;
   }
 }
@@ -1776,10 +1780,13 @@ static void soa_rhs_paper(auvpolar_real s[AUVPOLAR_NS][AUVPOLAR_BLOCK], auvpolar
 static void soa_rhs_corrected(auvpolar_real s[AUVPOLAR_NS][AUVPOLAR_BLOCK], auvpolar_real o[AUVPOLAR_NS][AUVPOLAR_BLOCK],
     const auvpolar_real *p, const auvpolar_real *k, const auvpolar_real *in) {
   int j;
+  const auvpolar_real inv_0 = 1./p[0];
+  const auvpolar_real inv_1 = 1./p[1];
+  const auvpolar_real inv_2 = 1./p[2];
   (void)in;
   SIMD_LOOP
   for (j = 0; j < AUVPOLAR_BLOCK; ++j) {
-    auvpolar_real w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17;
+    auvpolar_real w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17, r0;
     w0=s[3][j];
     w1=s[2][j];
     w2=cos(w1);
@@ -1819,7 +1826,8 @@ static void soa_rhs_corrected(auvpolar_real s[AUVPOLAR_NS][AUVPOLAR_BLOCK], auvp
     w2=(w2-w11);
     w1=(w1*w2);
     w7=(w7+w1);
-    w10=(w10/w8);
+    r0=(1./w8);
+    w10=(w10*r0);
     w1=(w7*w10);
     w9=(w9-w1);
     w1=(w0*w8);
@@ -1830,7 +1838,7 @@ static void soa_rhs_corrected(auvpolar_real s[AUVPOLAR_NS][AUVPOLAR_BLOCK], auvp
     w2=(w11*w2);
     w12=(w8*w8);
     w2=(w2*w12);
-    w6=(w6/w8);
+    w6=(w6*r0);
     w2=(w2*w6);
     w9=(w9-w2);
     w2=(w3*w4);
@@ -1847,11 +1855,11 @@ static void soa_rhs_corrected(auvpolar_real s[AUVPOLAR_NS][AUVPOLAR_BLOCK], auvp
     w15=(w15*w12);
     w15=(w15*w10);
     w9=(w9-w15);
-    w9=(w9/w8);
+    w9=(w9*r0);
     w9=(w9-w5);
     w2=(w2*w14);
     w9=(w9+w2);
-    w9=(w9/w13);
+    w9=(w9*inv_0);
     o[3][j]=w9;
     w9=(w7*w6);
     w2=p[4];
@@ -1877,11 +1885,11 @@ static void soa_rhs_corrected(auvpolar_real s[AUVPOLAR_NS][AUVPOLAR_BLOCK], auvp
     w1=(w1*w12);
     w1=(w1*w6);
     w9=(w9+w1);
-    w9=(w9/w8);
+    w9=(w9*r0);
     w9=(w9-w2);
     w16=(w16*w13);
     w9=(w9-w16);
-    w9=(w9/w14);
+    w9=(w9*inv_1);
     o[4][j]=w9;
     w9=p[5];
     w9=(w3*w9);
@@ -1914,13 +1922,13 @@ static void soa_rhs_corrected(auvpolar_real s[AUVPOLAR_NS][AUVPOLAR_BLOCK], auvp
     w4=(w4*w7);
     w4=(w4*w6);
     w16=(w16+w4);
-    w16=(w16/w8);
+    w16=(w16*r0);
     w16=(w16-w9);
     w13=(w1*w13);
     w16=(w16+w13);
     w1=(w1*w14);
     w16=(w16-w1);
-    w16=(w16/w7);
+    w16=(w16*inv_2);
     o[5][j]=w16;
   }
 }
@@ -1929,6 +1937,9 @@ static void soa_rhs_corrected(auvpolar_real s[AUVPOLAR_NS][AUVPOLAR_BLOCK], auvp
 static void soa_rhs_cartesian(auvpolar_real s[AUVPOLAR_NS][AUVPOLAR_BLOCK], auvpolar_real o[AUVPOLAR_NS][AUVPOLAR_BLOCK],
     const auvpolar_real *p, const auvpolar_real *k, const auvpolar_real *in) {
   int j;
+  const auvpolar_real inv_0 = 1./p[0];
+  const auvpolar_real inv_1 = 1./p[1];
+  const auvpolar_real inv_2 = 1./p[2];
   SIMD_LOOP
   for (j = 0; j < AUVPOLAR_BLOCK; ++j) {
     auvpolar_real w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17, w18;
@@ -1987,7 +1998,7 @@ static void soa_rhs_cartesian(auvpolar_real s[AUVPOLAR_NS][AUVPOLAR_BLOCK], auvp
     w8=(w8-w18);
     w8=(w8-w6);
     w8=(w8+w11);
-    w8=(w8/w15);
+    w8=(w8*inv_0);
     o[3][j]=w8;
     w8=p[4];
     w8=(w4*w8);
@@ -2018,7 +2029,7 @@ static void soa_rhs_cartesian(auvpolar_real s[AUVPOLAR_NS][AUVPOLAR_BLOCK], auvp
     w9=(w9+w17);
     w9=(w9-w8);
     w9=(w9-w10);
-    w9=(w9/w12);
+    w9=(w9*inv_1);
     o[4][j]=w9;
     w9=p[5];
     w9=(w3*w9);
@@ -2051,7 +2062,7 @@ static void soa_rhs_cartesian(auvpolar_real s[AUVPOLAR_NS][AUVPOLAR_BLOCK], auvp
     w10=(w10-w9);
     w10=(w10+w0);
     w10=(w10-w12);
-    w10=(w10/w4);
+    w10=(w10*inv_2);
     o[5][j]=w10;
   }
 }
