@@ -137,14 +137,14 @@ def c_files(spec, ctx, fn_specs, reg):
     kernels_c, kernels_h = _kernels(reg, by_name)
     soa = "\n".join(soa_kernel(by_name[f"rk4_step_{law['id']}"].function(), law["soa"], reg["prefix"])
                     for law in reg["laws"])
-    soa += "\n" + "\n".join(soa_kernel(by_name[f"closed_loop_{law['id']}"].function(), law["soa_rhs"], reg["prefix"],
-                                        step=False, reciprocals=True) for law in reg["laws"])
+    soa_rhs = "\n".join(soa_kernel(by_name[f"closed_loop_{law['id']}"].function(), law["soa_rhs"], reg["prefix"],
+                                  step=False, reciprocals=True) for law in reg["laws"])
     scale = [{"position": 0, "angle": 1, "velocity": 2}[s["scale"]] for s in reg["states"]]
     env = _environment()
     common = {"banner": BANNER, "c": reg, "P": reg["prefix"], "MP": reg["macro_prefix"], "stem": reg["stem"],
               "spec_name": spec.name, "spec_file": Path(spec.path).name if spec.path else spec.name,
               "model_source": spec.model.source or spec.model.name,
-              "forces": [d.name for d in spec.model.forces], "scale": scale, "kernels": soa,
+              "forces": [d.name for d in spec.model.forces], "scale": scale, "kernels": soa, "rhs_kernels": soa_rhs,
               "example": _example(spec, ctx, reg), "fm": _fastmath(),
               "t": {name.lower(): _tableau_literals(getattr(tableaus, name))
                     for name in ("DOPRI5", "DOP853", "RODAS4", "CONTROLLER")}}

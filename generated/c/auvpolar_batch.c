@@ -1637,6 +1637,95 @@ static void soa_rk4_step_cartesian(auvpolar_real s[AUVPOLAR_NS][AUVPOLAR_BLOCK],
   }
 }
 
+typedef void (*block_kernel)(auvpolar_real s[AUVPOLAR_NS][AUVPOLAR_BLOCK], auvpolar_real o[AUVPOLAR_NS][AUVPOLAR_BLOCK],
+                             const auvpolar_real *p, const auvpolar_real *k, const auvpolar_real *in, auvpolar_real dt);
+
+/* by the law's enum value (checked by the caller) */
+static const block_kernel KERNELS[AUVPOLAR_NLAWS] = {soa_rk4_step_paper, soa_rk4_step_corrected, soa_rk4_step_cartesian};
+
+static int lane_finite(auvpolar_real o[AUVPOLAR_NS][AUVPOLAR_BLOCK], int j) {
+  int c;
+  for (c = 0; c < AUVPOLAR_NS; ++c)
+    if (!isfinite(o[c][j])) return 0;
+  return 1;
+}
+
+static void lane(auvpolar_real a[AUVPOLAR_NS][AUVPOLAR_BLOCK], int j, auvpolar_real out[AUVPOLAR_NS]) {
+  int c;
+  for (c = 0; c < AUVPOLAR_NS; ++c) out[c] = a[c][j];
+}
+
+/* One block of m <= AUVPOLAR_BLOCK trajectories; lanes past m repeat the first and are ignored. */
+static void run_block(block_kernel kern, long m, const auvpolar_real *s0, const auvpolar_real *p,
+                      const auvpolar_real *k, const auvpolar_real *in, const auvpolar_sim_options *opt,
+                      const auvpolar_schedule *sched, auvpolar_real *s_end, double *t_end, int *status) {
+  auvpolar_real s[AUVPOLAR_NS][AUVPOLAR_BLOCK], o[AUVPOLAR_NS][AUVPOLAR_BLOCK], half[AUVPOLAR_NS][AUVPOLAR_BLOCK], two[AUVPOLAR_NS][AUVPOLAR_BLOCK];
+  auvpolar_real a[AUVPOLAR_NS], b[AUVPOLAR_NS];
+  int live[AUVPOLAR_BLOCK], st[AUVPOLAR_BLOCK], n_live = 0, j, c, check;
+  double te[AUVPOLAR_BLOCK], t = 0, h;
+  auvpolar_real e;
+  long n_step = 0;
+  for (j = 0; j < AUVPOLAR_BLOCK; ++j) {
+    const auvpolar_real *row = s0 + AUVPOLAR_NS * (j < m ? j : 0);
+    for (c = 0; c < AUVPOLAR_NS; ++c) s[c][j] = row[c];
+    st[j] = AUVPOLAR_OK;
+    te[j] = 0;
+    e = hypot(s[0][j], s[1][j]);
+    live[j] = j < m && !(e < opt->e_stop) && isfinite(e);
+    if (j < m && !isfinite(e)) st[j] = AUVPOLAR_ERR_NONFINITE_RESULT;   /* as auvpolar_run_advance */
+    n_live += live[j];
+  }
+  /* bounded by the schedule's integer step count, as auvpolar_run_advance */
+  while (n_live > 0 && n_step < sched->n_steps) {
+    h = n_step < sched->n_full ? opt->dt : opt->t_final - (double)sched->n_full * opt->dt;
+    kern(s, o, p, k, in, (auvpolar_real)h);
+    check = opt->check_every > 0 && n_step % opt->check_every == 0;
+    if (check) {
+      kern(s, half, p, k, in, (auvpolar_real)(h / 2));
+      kern(half, two, p, k, in, (auvpolar_real)(h / 2));
+    }
+    ++n_step;
+    for (j = 0; j < AUVPOLAR_BLOCK; ++j) {
+      if (!live[j]) continue;
+      if (!lane_finite(o, j)) st[j] = AUVPOLAR_ERR_NONFINITE_RESULT;
+      else if (check) {
+        lane(o, j, a);
+        lane(two, j, b);
+        if (!lane_finite(two, j) || !(auvpolar_doubling_norm(a, b, opt->check_rtol) <= 1.0)) st[j] = AUVPOLAR_ERR_STIFF;
+      }
+      if (st[j] != AUVPOLAR_OK) { live[j] = 0; --n_live; te[j] = t; continue; }
+      for (c = 0; c < AUVPOLAR_NS; ++c) s[c][j] = o[c][j];
+    }
+    t = n_step <= sched->n_full ? (double)n_step * opt->dt : opt->t_final;
+    for (j = 0; j < AUVPOLAR_BLOCK; ++j) {
+      if (!live[j]) continue;
+      te[j] = t;
+      e = hypot(s[0][j], s[1][j]);
+      if (!isfinite(e)) st[j] = AUVPOLAR_ERR_NONFINITE_RESULT;
+      if (e < opt->e_stop || !isfinite(e)) { live[j] = 0; --n_live; }
+    }
+  }
+  for (j = 0; j < m; ++j) {
+    for (c = 0; c < AUVPOLAR_NS; ++c) s_end[AUVPOLAR_NS * j + c] = s[c][j];
+    t_end[j] = te[j];
+    status[j] = st[j];
+  }
+}
+
+/* The adaptive lanes' arithmetic (their right-hand sides, stage sums, error norms) with fused
+ * multiply-adds, which gcc forms only where asked (-ffp-contract=fast): about 1.1x, and each
+ * result moves by rounding only. The RK4 kernels above and the step choice in run_share stay
+ * uncontracted: the RK4 batch keeps simulate's rounding (its stop times and statuses exactly),
+ * and a step's "last" test is simulate's to the bit. */
+#if defined(AUVPOLAR_OMP_SIMD) && defined(__GNUC__) && !defined(__clang__)
+#define LANES_FMA_BEGIN _Pragma("GCC push_options") _Pragma("GCC optimize (\"fp-contract=fast\")")
+#define LANES_FMA_END _Pragma("GCC pop_options")
+#else
+#define LANES_FMA_BEGIN
+#define LANES_FMA_END
+#endif
+
+LANES_FMA_BEGIN
 /* closed_loop_paper for a block of trajectories: 124 instructions per trajectory */
 static void soa_rhs_paper(auvpolar_real s[AUVPOLAR_NS][AUVPOLAR_BLOCK], auvpolar_real o[AUVPOLAR_NS][AUVPOLAR_BLOCK],
     const auvpolar_real *p, const auvpolar_real *k, const auvpolar_real *in) {
@@ -2067,81 +2156,7 @@ static void soa_rhs_cartesian(auvpolar_real s[AUVPOLAR_NS][AUVPOLAR_BLOCK], auvp
   }
 }
 
-typedef void (*block_kernel)(auvpolar_real s[AUVPOLAR_NS][AUVPOLAR_BLOCK], auvpolar_real o[AUVPOLAR_NS][AUVPOLAR_BLOCK],
-                             const auvpolar_real *p, const auvpolar_real *k, const auvpolar_real *in, auvpolar_real dt);
-
-/* by the law's enum value (checked by the caller) */
-static const block_kernel KERNELS[AUVPOLAR_NLAWS] = {soa_rk4_step_paper, soa_rk4_step_corrected, soa_rk4_step_cartesian};
-
-static int lane_finite(auvpolar_real o[AUVPOLAR_NS][AUVPOLAR_BLOCK], int j) {
-  int c;
-  for (c = 0; c < AUVPOLAR_NS; ++c)
-    if (!isfinite(o[c][j])) return 0;
-  return 1;
-}
-
-static void lane(auvpolar_real a[AUVPOLAR_NS][AUVPOLAR_BLOCK], int j, auvpolar_real out[AUVPOLAR_NS]) {
-  int c;
-  for (c = 0; c < AUVPOLAR_NS; ++c) out[c] = a[c][j];
-}
-
-/* One block of m <= AUVPOLAR_BLOCK trajectories; lanes past m repeat the first and are ignored. */
-static void run_block(block_kernel kern, long m, const auvpolar_real *s0, const auvpolar_real *p,
-                      const auvpolar_real *k, const auvpolar_real *in, const auvpolar_sim_options *opt,
-                      const auvpolar_schedule *sched, auvpolar_real *s_end, double *t_end, int *status) {
-  auvpolar_real s[AUVPOLAR_NS][AUVPOLAR_BLOCK], o[AUVPOLAR_NS][AUVPOLAR_BLOCK], half[AUVPOLAR_NS][AUVPOLAR_BLOCK], two[AUVPOLAR_NS][AUVPOLAR_BLOCK];
-  auvpolar_real a[AUVPOLAR_NS], b[AUVPOLAR_NS];
-  int live[AUVPOLAR_BLOCK], st[AUVPOLAR_BLOCK], n_live = 0, j, c, check;
-  double te[AUVPOLAR_BLOCK], t = 0, h;
-  auvpolar_real e;
-  long n_step = 0;
-  for (j = 0; j < AUVPOLAR_BLOCK; ++j) {
-    const auvpolar_real *row = s0 + AUVPOLAR_NS * (j < m ? j : 0);
-    for (c = 0; c < AUVPOLAR_NS; ++c) s[c][j] = row[c];
-    st[j] = AUVPOLAR_OK;
-    te[j] = 0;
-    e = hypot(s[0][j], s[1][j]);
-    live[j] = j < m && !(e < opt->e_stop) && isfinite(e);
-    if (j < m && !isfinite(e)) st[j] = AUVPOLAR_ERR_NONFINITE_RESULT;   /* as auvpolar_run_advance */
-    n_live += live[j];
-  }
-  /* bounded by the schedule's integer step count, as auvpolar_run_advance */
-  while (n_live > 0 && n_step < sched->n_steps) {
-    h = n_step < sched->n_full ? opt->dt : opt->t_final - (double)sched->n_full * opt->dt;
-    kern(s, o, p, k, in, (auvpolar_real)h);
-    check = opt->check_every > 0 && n_step % opt->check_every == 0;
-    if (check) {
-      kern(s, half, p, k, in, (auvpolar_real)(h / 2));
-      kern(half, two, p, k, in, (auvpolar_real)(h / 2));
-    }
-    ++n_step;
-    for (j = 0; j < AUVPOLAR_BLOCK; ++j) {
-      if (!live[j]) continue;
-      if (!lane_finite(o, j)) st[j] = AUVPOLAR_ERR_NONFINITE_RESULT;
-      else if (check) {
-        lane(o, j, a);
-        lane(two, j, b);
-        if (!lane_finite(two, j) || !(auvpolar_doubling_norm(a, b, opt->check_rtol) <= 1.0)) st[j] = AUVPOLAR_ERR_STIFF;
-      }
-      if (st[j] != AUVPOLAR_OK) { live[j] = 0; --n_live; te[j] = t; continue; }
-      for (c = 0; c < AUVPOLAR_NS; ++c) s[c][j] = o[c][j];
-    }
-    t = n_step <= sched->n_full ? (double)n_step * opt->dt : opt->t_final;
-    for (j = 0; j < AUVPOLAR_BLOCK; ++j) {
-      if (!live[j]) continue;
-      te[j] = t;
-      e = hypot(s[0][j], s[1][j]);
-      if (!isfinite(e)) st[j] = AUVPOLAR_ERR_NONFINITE_RESULT;
-      if (e < opt->e_stop || !isfinite(e)) { live[j] = 0; --n_live; }
-    }
-  }
-  for (j = 0; j < m; ++j) {
-    for (c = 0; c < AUVPOLAR_NS; ++c) s_end[AUVPOLAR_NS * j + c] = s[c][j];
-    t_end[j] = te[j];
-    status[j] = st[j];
-  }
-}
-
+LANES_FMA_END
 typedef void (*block_rhs)(auvpolar_real s[AUVPOLAR_NS][AUVPOLAR_BLOCK], auvpolar_real o[AUVPOLAR_NS][AUVPOLAR_BLOCK],
                           const auvpolar_real *p, const auvpolar_real *k, const auvpolar_real *in);
 static const block_rhs RHS[AUVPOLAR_NLAWS] = {soa_rhs_paper, soa_rhs_corrected, soa_rhs_cartesian};
@@ -2184,6 +2199,7 @@ typedef struct {
 #define EV_SCALAR 1   /* to auvpolar_simulate's loop from the start of the step */
 #define EV_DONE 2     /* t_final reached */
 
+LANES_FMA_BEGIN
 /* dopri5: the 6 stages from (s, kk[0]) with step hs, s_new in sn, f(s_new) in kk[6]; y keeps the
  * last stage's argument (c = 1) for the stiffness test. */
 static void stages_dopri5(lanes *L, block_rhs f, const auvpolar_real *p, const auvpolar_real *k, const auvpolar_real *in) {
@@ -2588,6 +2604,7 @@ static void judge_dop853(lanes *L, const auvpolar_sim_options *opt, double watch
     }
   }
 }
+LANES_FMA_END
 
 /* The share: trajectories 0..n-1 of the caller's arrays, and the scalar loop's options. */
 typedef struct {

@@ -2337,6 +2337,95 @@ static void soa_rk4_step_cartesian(bluerov2_real s[BLUEROV2_NS][BLUEROV2_BLOCK],
   }
 }
 
+typedef void (*block_kernel)(bluerov2_real s[BLUEROV2_NS][BLUEROV2_BLOCK], bluerov2_real o[BLUEROV2_NS][BLUEROV2_BLOCK],
+                             const bluerov2_real *p, const bluerov2_real *k, const bluerov2_real *in, bluerov2_real dt);
+
+/* by the law's enum value (checked by the caller) */
+static const block_kernel KERNELS[BLUEROV2_NLAWS] = {soa_rk4_step_paper, soa_rk4_step_corrected, soa_rk4_step_cartesian};
+
+static int lane_finite(bluerov2_real o[BLUEROV2_NS][BLUEROV2_BLOCK], int j) {
+  int c;
+  for (c = 0; c < BLUEROV2_NS; ++c)
+    if (!isfinite(o[c][j])) return 0;
+  return 1;
+}
+
+static void lane(bluerov2_real a[BLUEROV2_NS][BLUEROV2_BLOCK], int j, bluerov2_real out[BLUEROV2_NS]) {
+  int c;
+  for (c = 0; c < BLUEROV2_NS; ++c) out[c] = a[c][j];
+}
+
+/* One block of m <= BLUEROV2_BLOCK trajectories; lanes past m repeat the first and are ignored. */
+static void run_block(block_kernel kern, long m, const bluerov2_real *s0, const bluerov2_real *p,
+                      const bluerov2_real *k, const bluerov2_real *in, const bluerov2_sim_options *opt,
+                      const bluerov2_schedule *sched, bluerov2_real *s_end, double *t_end, int *status) {
+  bluerov2_real s[BLUEROV2_NS][BLUEROV2_BLOCK], o[BLUEROV2_NS][BLUEROV2_BLOCK], half[BLUEROV2_NS][BLUEROV2_BLOCK], two[BLUEROV2_NS][BLUEROV2_BLOCK];
+  bluerov2_real a[BLUEROV2_NS], b[BLUEROV2_NS];
+  int live[BLUEROV2_BLOCK], st[BLUEROV2_BLOCK], n_live = 0, j, c, check;
+  double te[BLUEROV2_BLOCK], t = 0, h;
+  bluerov2_real e;
+  long n_step = 0;
+  for (j = 0; j < BLUEROV2_BLOCK; ++j) {
+    const bluerov2_real *row = s0 + BLUEROV2_NS * (j < m ? j : 0);
+    for (c = 0; c < BLUEROV2_NS; ++c) s[c][j] = row[c];
+    st[j] = BLUEROV2_OK;
+    te[j] = 0;
+    e = hypot(s[0][j], s[1][j]);
+    live[j] = j < m && !(e < opt->e_stop) && isfinite(e);
+    if (j < m && !isfinite(e)) st[j] = BLUEROV2_ERR_NONFINITE_RESULT;   /* as bluerov2_run_advance */
+    n_live += live[j];
+  }
+  /* bounded by the schedule's integer step count, as bluerov2_run_advance */
+  while (n_live > 0 && n_step < sched->n_steps) {
+    h = n_step < sched->n_full ? opt->dt : opt->t_final - (double)sched->n_full * opt->dt;
+    kern(s, o, p, k, in, (bluerov2_real)h);
+    check = opt->check_every > 0 && n_step % opt->check_every == 0;
+    if (check) {
+      kern(s, half, p, k, in, (bluerov2_real)(h / 2));
+      kern(half, two, p, k, in, (bluerov2_real)(h / 2));
+    }
+    ++n_step;
+    for (j = 0; j < BLUEROV2_BLOCK; ++j) {
+      if (!live[j]) continue;
+      if (!lane_finite(o, j)) st[j] = BLUEROV2_ERR_NONFINITE_RESULT;
+      else if (check) {
+        lane(o, j, a);
+        lane(two, j, b);
+        if (!lane_finite(two, j) || !(bluerov2_doubling_norm(a, b, opt->check_rtol) <= 1.0)) st[j] = BLUEROV2_ERR_STIFF;
+      }
+      if (st[j] != BLUEROV2_OK) { live[j] = 0; --n_live; te[j] = t; continue; }
+      for (c = 0; c < BLUEROV2_NS; ++c) s[c][j] = o[c][j];
+    }
+    t = n_step <= sched->n_full ? (double)n_step * opt->dt : opt->t_final;
+    for (j = 0; j < BLUEROV2_BLOCK; ++j) {
+      if (!live[j]) continue;
+      te[j] = t;
+      e = hypot(s[0][j], s[1][j]);
+      if (!isfinite(e)) st[j] = BLUEROV2_ERR_NONFINITE_RESULT;
+      if (e < opt->e_stop || !isfinite(e)) { live[j] = 0; --n_live; }
+    }
+  }
+  for (j = 0; j < m; ++j) {
+    for (c = 0; c < BLUEROV2_NS; ++c) s_end[BLUEROV2_NS * j + c] = s[c][j];
+    t_end[j] = te[j];
+    status[j] = st[j];
+  }
+}
+
+/* The adaptive lanes' arithmetic (their right-hand sides, stage sums, error norms) with fused
+ * multiply-adds, which gcc forms only where asked (-ffp-contract=fast): about 1.1x, and each
+ * result moves by rounding only. The RK4 kernels above and the step choice in run_share stay
+ * uncontracted: the RK4 batch keeps simulate's rounding (its stop times and statuses exactly),
+ * and a step's "last" test is simulate's to the bit. */
+#if defined(BLUEROV2_OMP_SIMD) && defined(__GNUC__) && !defined(__clang__)
+#define LANES_FMA_BEGIN _Pragma("GCC push_options") _Pragma("GCC optimize (\"fp-contract=fast\")")
+#define LANES_FMA_END _Pragma("GCC pop_options")
+#else
+#define LANES_FMA_BEGIN
+#define LANES_FMA_END
+#endif
+
+LANES_FMA_BEGIN
 /* closed_loop_paper for a block of trajectories: 188 instructions per trajectory */
 static void soa_rhs_paper(bluerov2_real s[BLUEROV2_NS][BLUEROV2_BLOCK], bluerov2_real o[BLUEROV2_NS][BLUEROV2_BLOCK],
     const bluerov2_real *p, const bluerov2_real *k, const bluerov2_real *in) {
@@ -2960,81 +3049,7 @@ static void soa_rhs_cartesian(bluerov2_real s[BLUEROV2_NS][BLUEROV2_BLOCK], blue
   }
 }
 
-typedef void (*block_kernel)(bluerov2_real s[BLUEROV2_NS][BLUEROV2_BLOCK], bluerov2_real o[BLUEROV2_NS][BLUEROV2_BLOCK],
-                             const bluerov2_real *p, const bluerov2_real *k, const bluerov2_real *in, bluerov2_real dt);
-
-/* by the law's enum value (checked by the caller) */
-static const block_kernel KERNELS[BLUEROV2_NLAWS] = {soa_rk4_step_paper, soa_rk4_step_corrected, soa_rk4_step_cartesian};
-
-static int lane_finite(bluerov2_real o[BLUEROV2_NS][BLUEROV2_BLOCK], int j) {
-  int c;
-  for (c = 0; c < BLUEROV2_NS; ++c)
-    if (!isfinite(o[c][j])) return 0;
-  return 1;
-}
-
-static void lane(bluerov2_real a[BLUEROV2_NS][BLUEROV2_BLOCK], int j, bluerov2_real out[BLUEROV2_NS]) {
-  int c;
-  for (c = 0; c < BLUEROV2_NS; ++c) out[c] = a[c][j];
-}
-
-/* One block of m <= BLUEROV2_BLOCK trajectories; lanes past m repeat the first and are ignored. */
-static void run_block(block_kernel kern, long m, const bluerov2_real *s0, const bluerov2_real *p,
-                      const bluerov2_real *k, const bluerov2_real *in, const bluerov2_sim_options *opt,
-                      const bluerov2_schedule *sched, bluerov2_real *s_end, double *t_end, int *status) {
-  bluerov2_real s[BLUEROV2_NS][BLUEROV2_BLOCK], o[BLUEROV2_NS][BLUEROV2_BLOCK], half[BLUEROV2_NS][BLUEROV2_BLOCK], two[BLUEROV2_NS][BLUEROV2_BLOCK];
-  bluerov2_real a[BLUEROV2_NS], b[BLUEROV2_NS];
-  int live[BLUEROV2_BLOCK], st[BLUEROV2_BLOCK], n_live = 0, j, c, check;
-  double te[BLUEROV2_BLOCK], t = 0, h;
-  bluerov2_real e;
-  long n_step = 0;
-  for (j = 0; j < BLUEROV2_BLOCK; ++j) {
-    const bluerov2_real *row = s0 + BLUEROV2_NS * (j < m ? j : 0);
-    for (c = 0; c < BLUEROV2_NS; ++c) s[c][j] = row[c];
-    st[j] = BLUEROV2_OK;
-    te[j] = 0;
-    e = hypot(s[0][j], s[1][j]);
-    live[j] = j < m && !(e < opt->e_stop) && isfinite(e);
-    if (j < m && !isfinite(e)) st[j] = BLUEROV2_ERR_NONFINITE_RESULT;   /* as bluerov2_run_advance */
-    n_live += live[j];
-  }
-  /* bounded by the schedule's integer step count, as bluerov2_run_advance */
-  while (n_live > 0 && n_step < sched->n_steps) {
-    h = n_step < sched->n_full ? opt->dt : opt->t_final - (double)sched->n_full * opt->dt;
-    kern(s, o, p, k, in, (bluerov2_real)h);
-    check = opt->check_every > 0 && n_step % opt->check_every == 0;
-    if (check) {
-      kern(s, half, p, k, in, (bluerov2_real)(h / 2));
-      kern(half, two, p, k, in, (bluerov2_real)(h / 2));
-    }
-    ++n_step;
-    for (j = 0; j < BLUEROV2_BLOCK; ++j) {
-      if (!live[j]) continue;
-      if (!lane_finite(o, j)) st[j] = BLUEROV2_ERR_NONFINITE_RESULT;
-      else if (check) {
-        lane(o, j, a);
-        lane(two, j, b);
-        if (!lane_finite(two, j) || !(bluerov2_doubling_norm(a, b, opt->check_rtol) <= 1.0)) st[j] = BLUEROV2_ERR_STIFF;
-      }
-      if (st[j] != BLUEROV2_OK) { live[j] = 0; --n_live; te[j] = t; continue; }
-      for (c = 0; c < BLUEROV2_NS; ++c) s[c][j] = o[c][j];
-    }
-    t = n_step <= sched->n_full ? (double)n_step * opt->dt : opt->t_final;
-    for (j = 0; j < BLUEROV2_BLOCK; ++j) {
-      if (!live[j]) continue;
-      te[j] = t;
-      e = hypot(s[0][j], s[1][j]);
-      if (!isfinite(e)) st[j] = BLUEROV2_ERR_NONFINITE_RESULT;
-      if (e < opt->e_stop || !isfinite(e)) { live[j] = 0; --n_live; }
-    }
-  }
-  for (j = 0; j < m; ++j) {
-    for (c = 0; c < BLUEROV2_NS; ++c) s_end[BLUEROV2_NS * j + c] = s[c][j];
-    t_end[j] = te[j];
-    status[j] = st[j];
-  }
-}
-
+LANES_FMA_END
 typedef void (*block_rhs)(bluerov2_real s[BLUEROV2_NS][BLUEROV2_BLOCK], bluerov2_real o[BLUEROV2_NS][BLUEROV2_BLOCK],
                           const bluerov2_real *p, const bluerov2_real *k, const bluerov2_real *in);
 static const block_rhs RHS[BLUEROV2_NLAWS] = {soa_rhs_paper, soa_rhs_corrected, soa_rhs_cartesian};
@@ -3077,6 +3092,7 @@ typedef struct {
 #define EV_SCALAR 1   /* to bluerov2_simulate's loop from the start of the step */
 #define EV_DONE 2     /* t_final reached */
 
+LANES_FMA_BEGIN
 /* dopri5: the 6 stages from (s, kk[0]) with step hs, s_new in sn, f(s_new) in kk[6]; y keeps the
  * last stage's argument (c = 1) for the stiffness test. */
 static void stages_dopri5(lanes *L, block_rhs f, const bluerov2_real *p, const bluerov2_real *k, const bluerov2_real *in) {
@@ -3481,6 +3497,7 @@ static void judge_dop853(lanes *L, const bluerov2_sim_options *opt, double watch
     }
   }
 }
+LANES_FMA_END
 
 /* The share: trajectories 0..n-1 of the caller's arrays, and the scalar loop's options. */
 typedef struct {
