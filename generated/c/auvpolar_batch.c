@@ -2246,6 +2246,7 @@ static void stages_dopri5(lanes *L, block_rhs f, const auvpolar_real *p, const a
  * that step on, the PI controller's next step and the state committed. watch: auto's stiffness test. */
 static void judge_dopri5(lanes *L, const auvpolar_sim_options *opt, double watch) {
   const double alpha = 1.0 / 5 - 0.75 * 0.04;
+  const double inv_sc1 = 1.0 / (opt->atol + opt->rtol * 1.0);   /* an angle's weight: the same in every lane */
   int j, c;
   SIMD_LOOP
   for (j = 0; j < AUVPOLAR_BLOCK; ++j) {
@@ -2254,28 +2255,26 @@ static void judge_dopri5(lanes *L, const auvpolar_sim_options *opt, double watch
      * is not finite and the lane goes scalar, where the squares underflow, e < e_stop does too */
     const double xa = L->s[0][j], ya = L->s[1][j], xb = L->sn[0][j], yb = L->sn[1][j];
     const double ea = sqrt(xa * xa + ya * ya), eb = sqrt(xb * xb + yb * yb);
-    double va = 0, vb = 0, sc, q, d, num = 0, den = 0, z = 0, err, hl;
+    double va = 0, vb = 0, q, d, num = 0, den = 0, z = 0, err, hl;
     double sum = 0;
     va += fabs((double)L->s[3][j]); vb += fabs((double)L->sn[3][j]);
     va += fabs((double)L->s[4][j]); vb += fabs((double)L->sn[4][j]);
     va += fabs((double)L->s[5][j]); vb += fabs((double)L->sn[5][j]);
-    sc = opt->atol + opt->rtol * MAX2(ea, eb);
-    q = hs * (0.0012326388888888888 * (double)L->kk[0][0][j] + -0.0042527702905061394 * (double)L->kk[2][0][j] + 0.03697916666666667 * (double)L->kk[3][0][j] + -0.05086379716981132 * (double)L->kk[4][0][j] + 0.0419047619047619 * (double)L->kk[5][0][j] + -0.025 * (double)L->kk[6][0][j]) / sc;
+    /* the weights' reciprocals, one per kind of state (a position's, a velocity's): 2 vector
+     * divisions per lane instead of one or two per component; each quotient moves by <= 1 ulp */
+    const double inv_sc0 = 1.0 / (opt->atol + opt->rtol * MAX2(ea, eb));
+    const double inv_sc2 = 1.0 / (opt->atol + opt->rtol * MAX2(va + ea, vb + eb));
+    q = hs * (0.0012326388888888888 * (double)L->kk[0][0][j] + -0.0042527702905061394 * (double)L->kk[2][0][j] + 0.03697916666666667 * (double)L->kk[3][0][j] + -0.05086379716981132 * (double)L->kk[4][0][j] + 0.0419047619047619 * (double)L->kk[5][0][j] + -0.025 * (double)L->kk[6][0][j]) * inv_sc0;
     sum += q * q;
-    sc = opt->atol + opt->rtol * MAX2(ea, eb);
-    q = hs * (0.0012326388888888888 * (double)L->kk[0][1][j] + -0.0042527702905061394 * (double)L->kk[2][1][j] + 0.03697916666666667 * (double)L->kk[3][1][j] + -0.05086379716981132 * (double)L->kk[4][1][j] + 0.0419047619047619 * (double)L->kk[5][1][j] + -0.025 * (double)L->kk[6][1][j]) / sc;
+    q = hs * (0.0012326388888888888 * (double)L->kk[0][1][j] + -0.0042527702905061394 * (double)L->kk[2][1][j] + 0.03697916666666667 * (double)L->kk[3][1][j] + -0.05086379716981132 * (double)L->kk[4][1][j] + 0.0419047619047619 * (double)L->kk[5][1][j] + -0.025 * (double)L->kk[6][1][j]) * inv_sc0;
     sum += q * q;
-    sc = opt->atol + opt->rtol * 1.0;
-    q = hs * (0.0012326388888888888 * (double)L->kk[0][2][j] + -0.0042527702905061394 * (double)L->kk[2][2][j] + 0.03697916666666667 * (double)L->kk[3][2][j] + -0.05086379716981132 * (double)L->kk[4][2][j] + 0.0419047619047619 * (double)L->kk[5][2][j] + -0.025 * (double)L->kk[6][2][j]) / sc;
+    q = hs * (0.0012326388888888888 * (double)L->kk[0][2][j] + -0.0042527702905061394 * (double)L->kk[2][2][j] + 0.03697916666666667 * (double)L->kk[3][2][j] + -0.05086379716981132 * (double)L->kk[4][2][j] + 0.0419047619047619 * (double)L->kk[5][2][j] + -0.025 * (double)L->kk[6][2][j]) * inv_sc1;
     sum += q * q;
-    sc = opt->atol + opt->rtol * MAX2(va + ea, vb + eb);
-    q = hs * (0.0012326388888888888 * (double)L->kk[0][3][j] + -0.0042527702905061394 * (double)L->kk[2][3][j] + 0.03697916666666667 * (double)L->kk[3][3][j] + -0.05086379716981132 * (double)L->kk[4][3][j] + 0.0419047619047619 * (double)L->kk[5][3][j] + -0.025 * (double)L->kk[6][3][j]) / sc;
+    q = hs * (0.0012326388888888888 * (double)L->kk[0][3][j] + -0.0042527702905061394 * (double)L->kk[2][3][j] + 0.03697916666666667 * (double)L->kk[3][3][j] + -0.05086379716981132 * (double)L->kk[4][3][j] + 0.0419047619047619 * (double)L->kk[5][3][j] + -0.025 * (double)L->kk[6][3][j]) * inv_sc2;
     sum += q * q;
-    sc = opt->atol + opt->rtol * MAX2(va + ea, vb + eb);
-    q = hs * (0.0012326388888888888 * (double)L->kk[0][4][j] + -0.0042527702905061394 * (double)L->kk[2][4][j] + 0.03697916666666667 * (double)L->kk[3][4][j] + -0.05086379716981132 * (double)L->kk[4][4][j] + 0.0419047619047619 * (double)L->kk[5][4][j] + -0.025 * (double)L->kk[6][4][j]) / sc;
+    q = hs * (0.0012326388888888888 * (double)L->kk[0][4][j] + -0.0042527702905061394 * (double)L->kk[2][4][j] + 0.03697916666666667 * (double)L->kk[3][4][j] + -0.05086379716981132 * (double)L->kk[4][4][j] + 0.0419047619047619 * (double)L->kk[5][4][j] + -0.025 * (double)L->kk[6][4][j]) * inv_sc2;
     sum += q * q;
-    sc = opt->atol + opt->rtol * MAX2(va + ea, vb + eb);
-    q = hs * (0.0012326388888888888 * (double)L->kk[0][5][j] + -0.0042527702905061394 * (double)L->kk[2][5][j] + 0.03697916666666667 * (double)L->kk[3][5][j] + -0.05086379716981132 * (double)L->kk[4][5][j] + 0.0419047619047619 * (double)L->kk[5][5][j] + -0.025 * (double)L->kk[6][5][j]) / sc;
+    q = hs * (0.0012326388888888888 * (double)L->kk[0][5][j] + -0.0042527702905061394 * (double)L->kk[2][5][j] + 0.03697916666666667 * (double)L->kk[3][5][j] + -0.05086379716981132 * (double)L->kk[4][5][j] + 0.0419047619047619 * (double)L->kk[5][5][j] + -0.025 * (double)L->kk[6][5][j]) * inv_sc2;
     sum += q * q;
     err = sqrt(sum / AUVPOLAR_NS);
     /* Hairer's h |lambda| from the last stage (y, at c = 1) and s_new; a value that is not finite
@@ -2459,6 +2458,7 @@ static void stages_dop853(lanes *L, block_rhs f, const auvpolar_real *p, const a
  * that step on, the PI controller's next step and the state committed. watch: auto's stiffness test. */
 static void judge_dop853(lanes *L, const auvpolar_sim_options *opt, double watch) {
   const double alpha = 1.0 / 8 - 0.75 * 0.04;
+  const double inv_sc1 = 1.0 / (opt->atol + opt->rtol * 1.0);   /* an angle's weight: the same in every lane */
   int j, c;
   SIMD_LOOP
   for (j = 0; j < AUVPOLAR_BLOCK; ++j) {
@@ -2467,40 +2467,38 @@ static void judge_dop853(lanes *L, const auvpolar_sim_options *opt, double watch
      * is not finite and the lane goes scalar, where the squares underflow, e < e_stop does too */
     const double xa = L->s[0][j], ya = L->s[1][j], xb = L->sn[0][j], yb = L->sn[1][j];
     const double ea = sqrt(xa * xa + ya * ya), eb = sqrt(xb * xb + yb * yb);
-    double va = 0, vb = 0, sc, q, d, num = 0, den = 0, z = 0, err, hl;
+    double va = 0, vb = 0, q, d, num = 0, den = 0, z = 0, err, hl;
     double n5 = 0, n3 = 0;
     va += fabs((double)L->s[3][j]); vb += fabs((double)L->sn[3][j]);
     va += fabs((double)L->s[4][j]); vb += fabs((double)L->sn[4][j]);
     va += fabs((double)L->s[5][j]); vb += fabs((double)L->sn[5][j]);
-    sc = opt->atol + opt->rtol * MAX2(ea, eb);
-    q = (0.01312004499419488 * (double)L->kk[0][0][j] + -1.2251564463762044 * (double)L->kk[5][0][j] + -0.4957589496572502 * (double)L->kk[6][0][j] + 1.6643771824549864 * (double)L->kk[7][0][j] + -0.35032884874997366 * (double)L->kk[8][0][j] + 0.3341791187130175 * (double)L->kk[9][0][j] + 0.08192320648511571 * (double)L->kk[10][0][j] + -0.022355307863886294 * (double)L->kk[11][0][j]) / sc;
+    /* the weights' reciprocals, one per kind of state (a position's, a velocity's): 2 vector
+     * divisions per lane instead of one or two per component; each quotient moves by <= 1 ulp */
+    const double inv_sc0 = 1.0 / (opt->atol + opt->rtol * MAX2(ea, eb));
+    const double inv_sc2 = 1.0 / (opt->atol + opt->rtol * MAX2(va + ea, vb + eb));
+    q = (0.01312004499419488 * (double)L->kk[0][0][j] + -1.2251564463762044 * (double)L->kk[5][0][j] + -0.4957589496572502 * (double)L->kk[6][0][j] + 1.6643771824549864 * (double)L->kk[7][0][j] + -0.35032884874997366 * (double)L->kk[8][0][j] + 0.3341791187130175 * (double)L->kk[9][0][j] + 0.08192320648511571 * (double)L->kk[10][0][j] + -0.022355307863886294 * (double)L->kk[11][0][j]) * inv_sc0;
     n5 += q * q;
-    q = (-0.18980075407240762 * (double)L->kk[0][0][j] + 4.450312892752409 * (double)L->kk[5][0][j] + 1.8915178993145003 * (double)L->kk[6][0][j] + -5.801203960010585 * (double)L->kk[7][0][j] + -0.4226823213237919 * (double)L->kk[8][0][j] + -0.1521609496625161 * (double)L->kk[9][0][j] + 0.20136540080403034 * (double)L->kk[10][0][j] + 0.02265179219836082 * (double)L->kk[11][0][j]) / sc;
+    q = (-0.18980075407240762 * (double)L->kk[0][0][j] + 4.450312892752409 * (double)L->kk[5][0][j] + 1.8915178993145003 * (double)L->kk[6][0][j] + -5.801203960010585 * (double)L->kk[7][0][j] + -0.4226823213237919 * (double)L->kk[8][0][j] + -0.1521609496625161 * (double)L->kk[9][0][j] + 0.20136540080403034 * (double)L->kk[10][0][j] + 0.02265179219836082 * (double)L->kk[11][0][j]) * inv_sc0;
     n3 += q * q;
-    sc = opt->atol + opt->rtol * MAX2(ea, eb);
-    q = (0.01312004499419488 * (double)L->kk[0][1][j] + -1.2251564463762044 * (double)L->kk[5][1][j] + -0.4957589496572502 * (double)L->kk[6][1][j] + 1.6643771824549864 * (double)L->kk[7][1][j] + -0.35032884874997366 * (double)L->kk[8][1][j] + 0.3341791187130175 * (double)L->kk[9][1][j] + 0.08192320648511571 * (double)L->kk[10][1][j] + -0.022355307863886294 * (double)L->kk[11][1][j]) / sc;
+    q = (0.01312004499419488 * (double)L->kk[0][1][j] + -1.2251564463762044 * (double)L->kk[5][1][j] + -0.4957589496572502 * (double)L->kk[6][1][j] + 1.6643771824549864 * (double)L->kk[7][1][j] + -0.35032884874997366 * (double)L->kk[8][1][j] + 0.3341791187130175 * (double)L->kk[9][1][j] + 0.08192320648511571 * (double)L->kk[10][1][j] + -0.022355307863886294 * (double)L->kk[11][1][j]) * inv_sc0;
     n5 += q * q;
-    q = (-0.18980075407240762 * (double)L->kk[0][1][j] + 4.450312892752409 * (double)L->kk[5][1][j] + 1.8915178993145003 * (double)L->kk[6][1][j] + -5.801203960010585 * (double)L->kk[7][1][j] + -0.4226823213237919 * (double)L->kk[8][1][j] + -0.1521609496625161 * (double)L->kk[9][1][j] + 0.20136540080403034 * (double)L->kk[10][1][j] + 0.02265179219836082 * (double)L->kk[11][1][j]) / sc;
+    q = (-0.18980075407240762 * (double)L->kk[0][1][j] + 4.450312892752409 * (double)L->kk[5][1][j] + 1.8915178993145003 * (double)L->kk[6][1][j] + -5.801203960010585 * (double)L->kk[7][1][j] + -0.4226823213237919 * (double)L->kk[8][1][j] + -0.1521609496625161 * (double)L->kk[9][1][j] + 0.20136540080403034 * (double)L->kk[10][1][j] + 0.02265179219836082 * (double)L->kk[11][1][j]) * inv_sc0;
     n3 += q * q;
-    sc = opt->atol + opt->rtol * 1.0;
-    q = (0.01312004499419488 * (double)L->kk[0][2][j] + -1.2251564463762044 * (double)L->kk[5][2][j] + -0.4957589496572502 * (double)L->kk[6][2][j] + 1.6643771824549864 * (double)L->kk[7][2][j] + -0.35032884874997366 * (double)L->kk[8][2][j] + 0.3341791187130175 * (double)L->kk[9][2][j] + 0.08192320648511571 * (double)L->kk[10][2][j] + -0.022355307863886294 * (double)L->kk[11][2][j]) / sc;
+    q = (0.01312004499419488 * (double)L->kk[0][2][j] + -1.2251564463762044 * (double)L->kk[5][2][j] + -0.4957589496572502 * (double)L->kk[6][2][j] + 1.6643771824549864 * (double)L->kk[7][2][j] + -0.35032884874997366 * (double)L->kk[8][2][j] + 0.3341791187130175 * (double)L->kk[9][2][j] + 0.08192320648511571 * (double)L->kk[10][2][j] + -0.022355307863886294 * (double)L->kk[11][2][j]) * inv_sc1;
     n5 += q * q;
-    q = (-0.18980075407240762 * (double)L->kk[0][2][j] + 4.450312892752409 * (double)L->kk[5][2][j] + 1.8915178993145003 * (double)L->kk[6][2][j] + -5.801203960010585 * (double)L->kk[7][2][j] + -0.4226823213237919 * (double)L->kk[8][2][j] + -0.1521609496625161 * (double)L->kk[9][2][j] + 0.20136540080403034 * (double)L->kk[10][2][j] + 0.02265179219836082 * (double)L->kk[11][2][j]) / sc;
+    q = (-0.18980075407240762 * (double)L->kk[0][2][j] + 4.450312892752409 * (double)L->kk[5][2][j] + 1.8915178993145003 * (double)L->kk[6][2][j] + -5.801203960010585 * (double)L->kk[7][2][j] + -0.4226823213237919 * (double)L->kk[8][2][j] + -0.1521609496625161 * (double)L->kk[9][2][j] + 0.20136540080403034 * (double)L->kk[10][2][j] + 0.02265179219836082 * (double)L->kk[11][2][j]) * inv_sc1;
     n3 += q * q;
-    sc = opt->atol + opt->rtol * MAX2(va + ea, vb + eb);
-    q = (0.01312004499419488 * (double)L->kk[0][3][j] + -1.2251564463762044 * (double)L->kk[5][3][j] + -0.4957589496572502 * (double)L->kk[6][3][j] + 1.6643771824549864 * (double)L->kk[7][3][j] + -0.35032884874997366 * (double)L->kk[8][3][j] + 0.3341791187130175 * (double)L->kk[9][3][j] + 0.08192320648511571 * (double)L->kk[10][3][j] + -0.022355307863886294 * (double)L->kk[11][3][j]) / sc;
+    q = (0.01312004499419488 * (double)L->kk[0][3][j] + -1.2251564463762044 * (double)L->kk[5][3][j] + -0.4957589496572502 * (double)L->kk[6][3][j] + 1.6643771824549864 * (double)L->kk[7][3][j] + -0.35032884874997366 * (double)L->kk[8][3][j] + 0.3341791187130175 * (double)L->kk[9][3][j] + 0.08192320648511571 * (double)L->kk[10][3][j] + -0.022355307863886294 * (double)L->kk[11][3][j]) * inv_sc2;
     n5 += q * q;
-    q = (-0.18980075407240762 * (double)L->kk[0][3][j] + 4.450312892752409 * (double)L->kk[5][3][j] + 1.8915178993145003 * (double)L->kk[6][3][j] + -5.801203960010585 * (double)L->kk[7][3][j] + -0.4226823213237919 * (double)L->kk[8][3][j] + -0.1521609496625161 * (double)L->kk[9][3][j] + 0.20136540080403034 * (double)L->kk[10][3][j] + 0.02265179219836082 * (double)L->kk[11][3][j]) / sc;
+    q = (-0.18980075407240762 * (double)L->kk[0][3][j] + 4.450312892752409 * (double)L->kk[5][3][j] + 1.8915178993145003 * (double)L->kk[6][3][j] + -5.801203960010585 * (double)L->kk[7][3][j] + -0.4226823213237919 * (double)L->kk[8][3][j] + -0.1521609496625161 * (double)L->kk[9][3][j] + 0.20136540080403034 * (double)L->kk[10][3][j] + 0.02265179219836082 * (double)L->kk[11][3][j]) * inv_sc2;
     n3 += q * q;
-    sc = opt->atol + opt->rtol * MAX2(va + ea, vb + eb);
-    q = (0.01312004499419488 * (double)L->kk[0][4][j] + -1.2251564463762044 * (double)L->kk[5][4][j] + -0.4957589496572502 * (double)L->kk[6][4][j] + 1.6643771824549864 * (double)L->kk[7][4][j] + -0.35032884874997366 * (double)L->kk[8][4][j] + 0.3341791187130175 * (double)L->kk[9][4][j] + 0.08192320648511571 * (double)L->kk[10][4][j] + -0.022355307863886294 * (double)L->kk[11][4][j]) / sc;
+    q = (0.01312004499419488 * (double)L->kk[0][4][j] + -1.2251564463762044 * (double)L->kk[5][4][j] + -0.4957589496572502 * (double)L->kk[6][4][j] + 1.6643771824549864 * (double)L->kk[7][4][j] + -0.35032884874997366 * (double)L->kk[8][4][j] + 0.3341791187130175 * (double)L->kk[9][4][j] + 0.08192320648511571 * (double)L->kk[10][4][j] + -0.022355307863886294 * (double)L->kk[11][4][j]) * inv_sc2;
     n5 += q * q;
-    q = (-0.18980075407240762 * (double)L->kk[0][4][j] + 4.450312892752409 * (double)L->kk[5][4][j] + 1.8915178993145003 * (double)L->kk[6][4][j] + -5.801203960010585 * (double)L->kk[7][4][j] + -0.4226823213237919 * (double)L->kk[8][4][j] + -0.1521609496625161 * (double)L->kk[9][4][j] + 0.20136540080403034 * (double)L->kk[10][4][j] + 0.02265179219836082 * (double)L->kk[11][4][j]) / sc;
+    q = (-0.18980075407240762 * (double)L->kk[0][4][j] + 4.450312892752409 * (double)L->kk[5][4][j] + 1.8915178993145003 * (double)L->kk[6][4][j] + -5.801203960010585 * (double)L->kk[7][4][j] + -0.4226823213237919 * (double)L->kk[8][4][j] + -0.1521609496625161 * (double)L->kk[9][4][j] + 0.20136540080403034 * (double)L->kk[10][4][j] + 0.02265179219836082 * (double)L->kk[11][4][j]) * inv_sc2;
     n3 += q * q;
-    sc = opt->atol + opt->rtol * MAX2(va + ea, vb + eb);
-    q = (0.01312004499419488 * (double)L->kk[0][5][j] + -1.2251564463762044 * (double)L->kk[5][5][j] + -0.4957589496572502 * (double)L->kk[6][5][j] + 1.6643771824549864 * (double)L->kk[7][5][j] + -0.35032884874997366 * (double)L->kk[8][5][j] + 0.3341791187130175 * (double)L->kk[9][5][j] + 0.08192320648511571 * (double)L->kk[10][5][j] + -0.022355307863886294 * (double)L->kk[11][5][j]) / sc;
+    q = (0.01312004499419488 * (double)L->kk[0][5][j] + -1.2251564463762044 * (double)L->kk[5][5][j] + -0.4957589496572502 * (double)L->kk[6][5][j] + 1.6643771824549864 * (double)L->kk[7][5][j] + -0.35032884874997366 * (double)L->kk[8][5][j] + 0.3341791187130175 * (double)L->kk[9][5][j] + 0.08192320648511571 * (double)L->kk[10][5][j] + -0.022355307863886294 * (double)L->kk[11][5][j]) * inv_sc2;
     n5 += q * q;
-    q = (-0.18980075407240762 * (double)L->kk[0][5][j] + 4.450312892752409 * (double)L->kk[5][5][j] + 1.8915178993145003 * (double)L->kk[6][5][j] + -5.801203960010585 * (double)L->kk[7][5][j] + -0.4226823213237919 * (double)L->kk[8][5][j] + -0.1521609496625161 * (double)L->kk[9][5][j] + 0.20136540080403034 * (double)L->kk[10][5][j] + 0.02265179219836082 * (double)L->kk[11][5][j]) / sc;
+    q = (-0.18980075407240762 * (double)L->kk[0][5][j] + 4.450312892752409 * (double)L->kk[5][5][j] + 1.8915178993145003 * (double)L->kk[6][5][j] + -5.801203960010585 * (double)L->kk[7][5][j] + -0.4226823213237919 * (double)L->kk[8][5][j] + -0.1521609496625161 * (double)L->kk[9][5][j] + 0.20136540080403034 * (double)L->kk[10][5][j] + 0.02265179219836082 * (double)L->kk[11][5][j]) * inv_sc2;
     n3 += q * q;
     /* every arm is computed (no division under a branch: the loop stays vector), then chosen */
     q = (n5 + 0.01 * n3) * AUVPOLAR_NS;
