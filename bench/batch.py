@@ -105,7 +105,7 @@ def variants(s0, p, k, reps):
     base = list(clib.SIMD) + list(clib.NATIVE)
     builds = {"as built (O3, native, 512-bit on AVX-512)": base, "BLOCK 32": base + ["-DAUVPOLAR_BLOCK=32"],
               "BLOCK 128": base + ["-DAUVPOLAR_BLOCK=128"], "no -march=native (SSE2)": list(clib.SIMD) + ["-O3"],
-              "-ffp-contract=fast (FMA; changes rounding)": base + ["-ffp-contract=fast"]}
+              "-ffp-contract=fast everywhere (RK4 kernels too)": base + ["-ffp-contract=fast"]}
     tol = dict(t_final=T_BATCH, e_stop=E_CAPTURE, method="dop853", rtol=1e-12, atol=checks.ATOL, check_every=0)
     fns = {name: timed(lambda lib=clib.load(simd=flags): lib.simulate_batch("paper", s0, p, k, **tol)[1])
            for name, flags in builds.items()}
