@@ -8,6 +8,8 @@ scaled by count (the lanes take simulate's steps; RK4: 4 per step to the arrival
 lane-evaluation is wall x threads over them. Called directly, it times the library's rows alone, and with --variants the batch source
 built with other flags and BLOCK (one thread, CPU clock):
     .venv/bin/python -m bench.batch [--n 2000] [--reps 3] [--variants]
+and with --against DIR / --diffrax N, DOP853 against another generated folder's batch and diffrax:
+    .venv/bin/python -m bench.batch --n 2000 --against /path/to/old/generated --diffrax 200
 """
 import argparse
 
@@ -115,12 +117,48 @@ def variants(s0, p, k, reps):
         print(f"  {name:45s} cpu {med(res[name]['cpu']):7.3f} s   as built / this {first / med(res[name]['cpu']):5.2f}")
 
 
+def against(s0, p, k, reps, other, n_diffrax, rtol=5e-12):
+    """DOP853 on 2 threads at rtol (make bench's choice at 5f2b926), built from this generated
+    folder and from `other` (e.g. an older commit's, checked out), and diffrax Dopri8 pmap(vmap)
+    on the first n_diffrax starts, in the same rounds: times per 10^4 and their ratios."""
+    from auvpolar import paths
+    tol = dict(t_final=T_BATCH, e_stop=E_CAPTURE, method="dop853", rtol=rtol, atol=checks.ATOL, check_every=0)
+    libs = {"this folder": clib.load()}
+    if other:
+        paths.use(other)
+        libs[f"batch of {other}"] = clib.load()
+        paths.use(None)
+    fns = {name: timed(lambda lib=lib: lib.simulate_batch("paper", s0, p, k, threads=THREADS, **tol)[0])
+           for name, lib in libs.items()}
+    per = {name: 1e4 / len(s0) for name in fns}
+    if n_diffrax:
+        from . import peer_jax
+        sub = s0[:n_diffrax]
+        fns["diffrax Dopri8"] = timed(lambda: peer_jax.solve_batch("Dopri8", sub, p, k, T_BATCH, rtol, checks.ATOL,
+                                                                   E_CAPTURE)[0])
+        per["diffrax Dopri8"] = 1e4 / len(sub)
+        fns["diffrax Dopri8"]()   # compiled, untimed
+    res = interleave(fns, reps)
+    wall = {name: med(res[name]["wall"]) * per[name] for name in fns}
+    cpu = {name: med(res[name]["cpu"]) * per[name] for name in fns}
+    print(f"DOP853 rtol {rtol:g}, {THREADS} threads, per 10^4 trajectories, medians of {reps} rounds (round-robin):")
+    for name in fns:
+        print(f"  {name:40s} wall {wall[name]:6.2f} s  cpu {cpu[name]:6.2f} s  time / this folder's: wall "
+              f"{wall[name] / wall['this folder']:5.2f}  cpu {cpu[name] / cpu['this folder']:5.2f}")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=2000)
     ap.add_argument("--reps", type=int, default=3)
     ap.add_argument("--variants", action="store_true")
+    ap.add_argument("--against", metavar="GENERATED", help="also time the batch of another generated folder")
+    ap.add_argument("--diffrax", type=int, default=0, metavar="N", help="also time diffrax Dopri8 on N starts")
     a = ap.parse_args()
+    if a.against or a.diffrax:
+        _, p, k = baselines.scenario()
+        against(baselines.random_states(a.n), p, k, a.reps, a.against, a.diffrax)
+        return
     _, p, k = baselines.scenario()
     s0 = baselines.random_states(a.n)
     notes = []
