@@ -1637,425 +1637,6 @@ static void soa_rk4_step_cartesian(auvpolar_real s[AUVPOLAR_NS][AUVPOLAR_BLOCK],
   }
 }
 
-/* closed_loop_paper for a block of trajectories: 124 instructions per trajectory */
-static void soa_rhs_paper(auvpolar_real s[AUVPOLAR_NS][AUVPOLAR_BLOCK], auvpolar_real o[AUVPOLAR_NS][AUVPOLAR_BLOCK],
-    const auvpolar_real *p, const auvpolar_real *k, const auvpolar_real *in) {
-  int j;
-  (void)in;
-  SIMD_LOOP
-  for (j = 0; j < AUVPOLAR_BLOCK; ++j) {
-    auvpolar_real w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17, w18, w19;
-    w0=s[3][j];
-    w1=s[2][j];
-    w2=cos(w1);
-    w3=(w0*w2);
-    w4=s[4][j];
-    w1=sin(w1);
-    w5=(w4*w1);
-    w3=(w3-w5);
-    o[0][j]=w3;
-    w3=(w0*w1);
-    w5=(w4*w2);
-    w3=(w3+w5);
-    o[1][j]=w3;
-    w3=s[5][j];
-    o[2][j]=w3;
-    w5=p[3];
-    w5=(w0*w5);
-    w6=k[2];
-    w7=(w0*w6);
-    w7=(w5-w7);
-    w8=(w3*w4);
-    w9=p[1];
-    w8=(w8*w9);
-    w7=(w7-w8);
-    w10=k[0];
-    w11=(w0*w10);
-    w12=p[0];
-    w11=(w11*w12);
-    w7=(w7-w11);
-    w11=s[0][j];
-    w13=s[1][j];
-    w14=hypot(w11,w13);
-    w15=(w14*w10);
-    w6=(w15*w6);
-    w16=(w11*w2);
-    w17=(w13*w1);
-    w16=(w16+w17);
-    w17=(w16/w14);
-    w6=(w6*w17);
-    w7=(w7-w6);
-    w6=(w3*w14);
-    w18=(w6*w10);
-    w19=(w18*w12);
-    w13=(w13*w2);
-    w11=(w11*w1);
-    w13=(w13-w11);
-    w11=(w13/w14);
-    w19=(w19*w11);
-    w7=(w7-w19);
-    w7=(w7-w5);
-    w7=(w7+w8);
-    w7=(w7/w12);
-    o[3][j]=w7;
-    w7=p[4];
-    w7=(w4*w7);
-    w8=k[3];
-    w5=(w4*w8);
-    w5=(w7-w5);
-    w19=(w3*w0);
-    w19=(w19*w12);
-    w5=(w5+w19);
-    w10=(w4*w10);
-    w10=(w10*w9);
-    w5=(w5-w10);
-    w15=(w15*w8);
-    w15=(w15*w11);
-    w5=(w5-w15);
-    w18=(w18*w9);
-    w18=(w18*w17);
-    w5=(w5+w18);
-    w5=(w5-w7);
-    w5=(w5-w19);
-    w5=(w5/w9);
-    o[4][j]=w5;
-    w5=p[5];
-    w3=(w3*w5);
-    w5=(w3*w14);
-    w16=(-w16);
-    w13=atan2(w13,w16);
-    w16=6.283185307179586;
-    w19=1.0;
-    w7=3.141592653589793;
-    w7=(w13+w7);
-    w18=1e-35;
-    w18=(w7+w18);
-    w7=(w7/w18);
-    w19=(w19-w7);
-    w16=(w16*w19);
-    w13=(w13+w16);
-    w13=(w13*w14);
-    w5=(w5-w13);
-    w16=k[4];
-    w19=(w6*w16);
-    w5=(w5-w19);
-    w19=(w0*w4);
-    w7=(w19*w14);
-    w18=(w7*w9);
-    w5=(w5+w18);
-    w18=k[1];
-    w13=(w13*w18);
-    w13=(w13*w16);
-    w5=(w5-w13);
-    w6=(w6*w18);
-    w13=p[2];
-    w6=(w6*w13);
-    w5=(w5-w6);
-    w7=(w7*w12);
-    w5=(w5-w7);
-    w0=(w0*w18);
-    w0=(w0*w13);
-    w0=(w0*w11);
-    w5=(w5-w0);
-    w4=(w4*w18);
-    w4=(w4*w13);
-    w4=(w4*w17);
-    w5=(w5+w4);
-    w5=(w5/w14);
-    w5=(w5-w3);
-    w12=(w19*w12);
-    w5=(w5+w12);
-    w19=(w19*w9);
-    w5=(w5-w19);
-    w5=(w5/w13);
-    o[5][j]=w5;
-  }
-}
-
-/* closed_loop_corrected for a block of trajectories: 142 instructions per trajectory */
-static void soa_rhs_corrected(auvpolar_real s[AUVPOLAR_NS][AUVPOLAR_BLOCK], auvpolar_real o[AUVPOLAR_NS][AUVPOLAR_BLOCK],
-    const auvpolar_real *p, const auvpolar_real *k, const auvpolar_real *in) {
-  int j;
-  (void)in;
-  SIMD_LOOP
-  for (j = 0; j < AUVPOLAR_BLOCK; ++j) {
-    auvpolar_real w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17;
-    w0=s[3][j];
-    w1=s[2][j];
-    w2=cos(w1);
-    w3=(w0*w2);
-    w4=s[4][j];
-    w1=sin(w1);
-    w5=(w4*w1);
-    w3=(w3-w5);
-    o[0][j]=w3;
-    w3=(w0*w1);
-    w5=(w4*w2);
-    w3=(w3+w5);
-    o[1][j]=w3;
-    w3=s[5][j];
-    o[2][j]=w3;
-    w5=p[3];
-    w5=(w0*w5);
-    w6=s[0][j];
-    w7=s[1][j];
-    w8=hypot(w6,w7);
-    w9=(w5*w8);
-    w10=(w7*w2);
-    w11=(w6*w1);
-    w10=(w10-w11);
-    w6=(w6*w2);
-    w7=(w7*w1);
-    w6=(w6+w7);
-    w7=(-w6);
-    w7=atan2(w10,w7);
-    w1=6.283185307179586;
-    w2=1.0;
-    w11=3.141592653589793;
-    w11=(w7+w11);
-    w12=1e-35;
-    w12=(w11+w12);
-    w11=(w11/w12);
-    w2=(w2-w11);
-    w1=(w1*w2);
-    w7=(w7+w1);
-    w10=(w10/w8);
-    w1=(w7*w10);
-    w9=(w9-w1);
-    w1=(w0*w8);
-    w2=k[2];
-    w11=(w1*w2);
-    w9=(w9-w11);
-    w11=k[0];
-    w2=(w11*w2);
-    w12=(w8*w8);
-    w2=(w2*w12);
-    w6=(w6/w8);
-    w2=(w2*w6);
-    w9=(w9-w2);
-    w2=(w3*w4);
-    w13=(w2*w8);
-    w14=p[1];
-    w13=(w13*w14);
-    w9=(w9-w13);
-    w1=(w1*w11);
-    w13=p[0];
-    w1=(w1*w13);
-    w9=(w9-w1);
-    w1=(w3*w11);
-    w15=(w1*w13);
-    w15=(w15*w12);
-    w15=(w15*w10);
-    w9=(w9-w15);
-    w9=(w9/w8);
-    w9=(w9-w5);
-    w2=(w2*w14);
-    w9=(w9+w2);
-    w9=(w9/w13);
-    o[3][j]=w9;
-    w9=(w7*w6);
-    w2=p[4];
-    w2=(w4*w2);
-    w5=(w2*w8);
-    w9=(w9+w5);
-    w5=(w4*w8);
-    w15=k[3];
-    w16=(w5*w15);
-    w9=(w9-w16);
-    w16=(w3*w0);
-    w17=(w16*w8);
-    w17=(w17*w13);
-    w9=(w9+w17);
-    w5=(w5*w11);
-    w5=(w5*w14);
-    w9=(w9-w5);
-    w11=(w11*w15);
-    w11=(w11*w12);
-    w11=(w11*w10);
-    w9=(w9-w11);
-    w1=(w1*w14);
-    w1=(w1*w12);
-    w1=(w1*w6);
-    w9=(w9+w1);
-    w9=(w9/w8);
-    w9=(w9-w2);
-    w16=(w16*w13);
-    w9=(w9-w16);
-    w9=(w9/w14);
-    o[4][j]=w9;
-    w9=p[5];
-    w9=(w3*w9);
-    w16=(w9*w8);
-    w7=(w7*w8);
-    w16=(w16-w7);
-    w3=(w3*w8);
-    w2=k[4];
-    w1=(w3*w2);
-    w16=(w16-w1);
-    w1=(w0*w4);
-    w12=(w1*w8);
-    w11=(w12*w14);
-    w16=(w16+w11);
-    w11=k[1];
-    w7=(w7*w11);
-    w7=(w7*w2);
-    w16=(w16-w7);
-    w3=(w3*w11);
-    w7=p[2];
-    w3=(w3*w7);
-    w16=(w16-w3);
-    w12=(w12*w13);
-    w16=(w16-w12);
-    w0=(w0*w11);
-    w0=(w0*w7);
-    w0=(w0*w10);
-    w16=(w16-w0);
-    w4=(w4*w11);
-    w4=(w4*w7);
-    w4=(w4*w6);
-    w16=(w16+w4);
-    w16=(w16/w8);
-    w16=(w16-w9);
-    w13=(w1*w13);
-    w16=(w16+w13);
-    w1=(w1*w14);
-    w16=(w16-w1);
-    w16=(w16/w7);
-    o[5][j]=w16;
-  }
-}
-
-/* closed_loop_cartesian for a block of trajectories: 121 instructions per trajectory */
-static void soa_rhs_cartesian(auvpolar_real s[AUVPOLAR_NS][AUVPOLAR_BLOCK], auvpolar_real o[AUVPOLAR_NS][AUVPOLAR_BLOCK],
-    const auvpolar_real *p, const auvpolar_real *k, const auvpolar_real *in) {
-  int j;
-  SIMD_LOOP
-  for (j = 0; j < AUVPOLAR_BLOCK; ++j) {
-    auvpolar_real w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17, w18;
-    w0=s[3][j];
-    w1=s[2][j];
-    w2=cos(w1);
-    w3=(w0*w2);
-    w4=s[4][j];
-    w5=sin(w1);
-    w6=(w4*w5);
-    w3=(w3-w6);
-    o[0][j]=w3;
-    w3=(w0*w5);
-    w6=(w4*w2);
-    w3=(w3+w6);
-    o[1][j]=w3;
-    w3=s[5][j];
-    o[2][j]=w3;
-    w6=p[3];
-    w6=(w0*w6);
-    w7=k[2];
-    w8=(w0*w7);
-    w8=(w6-w8);
-    w9=s[0][j];
-    w10=(w9*w2);
-    w8=(w8-w10);
-    w10=s[1][j];
-    w11=(w10*w5);
-    w8=(w8-w11);
-    w11=(w3*w4);
-    w12=p[1];
-    w11=(w11*w12);
-    w8=(w8-w11);
-    w13=k[0];
-    w14=(w0*w13);
-    w15=p[0];
-    w14=(w14*w15);
-    w8=(w8-w14);
-    w14=(w9*w13);
-    w16=(w14*w7);
-    w16=(w16*w2);
-    w8=(w8-w16);
-    w16=(w10*w13);
-    w7=(w16*w7);
-    w7=(w7*w5);
-    w8=(w8-w7);
-    w7=(w3*w9);
-    w7=(w7*w13);
-    w17=(w7*w15);
-    w17=(w17*w5);
-    w8=(w8+w17);
-    w17=(w3*w10);
-    w17=(w17*w13);
-    w18=(w17*w15);
-    w18=(w18*w2);
-    w8=(w8-w18);
-    w8=(w8-w6);
-    w8=(w8+w11);
-    w8=(w8/w15);
-    o[3][j]=w8;
-    w8=p[4];
-    w8=(w4*w8);
-    w9=(w9*w5);
-    w9=(w8+w9);
-    w11=k[3];
-    w6=(w4*w11);
-    w9=(w9-w6);
-    w10=(w10*w2);
-    w9=(w9-w10);
-    w10=(w3*w0);
-    w10=(w10*w15);
-    w9=(w9+w10);
-    w13=(w4*w13);
-    w13=(w13*w12);
-    w9=(w9-w13);
-    w14=(w14*w11);
-    w14=(w14*w5);
-    w9=(w9+w14);
-    w16=(w16*w11);
-    w16=(w16*w2);
-    w9=(w9-w16);
-    w7=(w7*w12);
-    w7=(w7*w2);
-    w9=(w9+w7);
-    w17=(w17*w12);
-    w17=(w17*w5);
-    w9=(w9+w17);
-    w9=(w9-w8);
-    w9=(w9-w10);
-    w9=(w9/w12);
-    o[4][j]=w9;
-    w9=p[5];
-    w9=(w3*w9);
-    w10=in[0];
-    w1=(w1-w10);
-    w10=6.283185307179586;
-    w8=3.141592653589793;
-    w8=(w1-w8);
-    w8=(w8/w10);
-    w8=ceil(w8);
-    w10=(w10*w8);
-    w1=(w1-w10);
-    w10=(w9-w1);
-    w8=k[4];
-    w17=(w3*w8);
-    w10=(w10-w17);
-    w0=(w0*w4);
-    w12=(w0*w12);
-    w10=(w10+w12);
-    w4=k[1];
-    w1=(w1*w4);
-    w1=(w1*w8);
-    w10=(w10-w1);
-    w3=(w3*w4);
-    w4=p[2];
-    w3=(w3*w4);
-    w10=(w10-w3);
-    w0=(w0*w15);
-    w10=(w10-w0);
-    w10=(w10-w9);
-    w10=(w10+w0);
-    w10=(w10-w12);
-    w10=(w10/w4);
-    o[5][j]=w10;
-  }
-}
-
 typedef void (*block_kernel)(auvpolar_real s[AUVPOLAR_NS][AUVPOLAR_BLOCK], auvpolar_real o[AUVPOLAR_NS][AUVPOLAR_BLOCK],
                              const auvpolar_real *p, const auvpolar_real *k, const auvpolar_real *in, auvpolar_real dt);
 
@@ -2131,6 +1712,451 @@ static void run_block(block_kernel kern, long m, const auvpolar_real *s0, const 
   }
 }
 
+/* The adaptive lanes' arithmetic (their right-hand sides, stage sums, error norms) with fused
+ * multiply-adds, which gcc forms only where asked (-ffp-contract=fast): about 1.1x, and each
+ * result moves by rounding only. The RK4 kernels above and the step choice in run_share stay
+ * uncontracted: the RK4 batch keeps simulate's rounding (its stop times and statuses exactly),
+ * and a step's "last" test is simulate's to the bit. */
+#if defined(AUVPOLAR_OMP_SIMD) && defined(__GNUC__) && !defined(__clang__)
+#define LANES_FMA_BEGIN _Pragma("GCC push_options") _Pragma("GCC optimize (\"fp-contract=fast\")")
+#define LANES_FMA_END _Pragma("GCC pop_options")
+#else
+#define LANES_FMA_BEGIN
+#define LANES_FMA_END
+#endif
+
+LANES_FMA_BEGIN
+/* closed_loop_paper for a block of trajectories: 124 instructions per trajectory */
+static void soa_rhs_paper(auvpolar_real s[AUVPOLAR_NS][AUVPOLAR_BLOCK], auvpolar_real o[AUVPOLAR_NS][AUVPOLAR_BLOCK],
+    const auvpolar_real *p, const auvpolar_real *k, const auvpolar_real *in) {
+  int j;
+  const auvpolar_real inv_0 = 1./p[0];
+  const auvpolar_real inv_1 = 1./p[1];
+  const auvpolar_real inv_2 = 1./p[2];
+  (void)in;
+  SIMD_LOOP
+  for (j = 0; j < AUVPOLAR_BLOCK; ++j) {
+    auvpolar_real w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17, w18, w19, r0;
+    w0=s[3][j];
+    w1=s[2][j];
+    w2=cos(w1);
+    w3=(w0*w2);
+    w4=s[4][j];
+    w1=sin(w1);
+    w5=(w4*w1);
+    w3=(w3-w5);
+    o[0][j]=w3;
+    w3=(w0*w1);
+    w5=(w4*w2);
+    w3=(w3+w5);
+    o[1][j]=w3;
+    w3=s[5][j];
+    o[2][j]=w3;
+    w5=p[3];
+    w5=(w0*w5);
+    w6=k[2];
+    w7=(w0*w6);
+    w7=(w5-w7);
+    w8=(w3*w4);
+    w9=p[1];
+    w8=(w8*w9);
+    w7=(w7-w8);
+    w10=k[0];
+    w11=(w0*w10);
+    w12=p[0];
+    w11=(w11*w12);
+    w7=(w7-w11);
+    w11=s[0][j];
+    w13=s[1][j];
+    w14=hypot(w11,w13);
+    w15=(w14*w10);
+    w6=(w15*w6);
+    w16=(w11*w2);
+    w17=(w13*w1);
+    w16=(w16+w17);
+    r0=(1./w14);
+    w17=(w16*r0);
+    w6=(w6*w17);
+    w7=(w7-w6);
+    w6=(w3*w14);
+    w18=(w6*w10);
+    w19=(w18*w12);
+    w13=(w13*w2);
+    w11=(w11*w1);
+    w13=(w13-w11);
+    w11=(w13*r0);
+    w19=(w19*w11);
+    w7=(w7-w19);
+    w7=(w7-w5);
+    w7=(w7+w8);
+    w7=(w7*inv_0);
+    o[3][j]=w7;
+    w7=p[4];
+    w7=(w4*w7);
+    w8=k[3];
+    w5=(w4*w8);
+    w5=(w7-w5);
+    w19=(w3*w0);
+    w19=(w19*w12);
+    w5=(w5+w19);
+    w10=(w4*w10);
+    w10=(w10*w9);
+    w5=(w5-w10);
+    w15=(w15*w8);
+    w15=(w15*w11);
+    w5=(w5-w15);
+    w18=(w18*w9);
+    w18=(w18*w17);
+    w5=(w5+w18);
+    w5=(w5-w7);
+    w5=(w5-w19);
+    w5=(w5*inv_1);
+    o[4][j]=w5;
+    w5=p[5];
+    w3=(w3*w5);
+    w5=(w3*w14);
+    w16=(-w16);
+    w13=atan2(w13,w16);
+    w16=6.283185307179586;
+    w19=1.0;
+    w7=3.141592653589793;
+    w7=(w13+w7);
+    w18=1e-35;
+    w18=(w7+w18);
+    w7=(w7/w18);
+    w19=(w19-w7);
+    w16=(w16*w19);
+    w13=(w13+w16);
+    w13=(w13*w14);
+    w5=(w5-w13);
+    w16=k[4];
+    w19=(w6*w16);
+    w5=(w5-w19);
+    w19=(w0*w4);
+    w7=(w19*w14);
+    w18=(w7*w9);
+    w5=(w5+w18);
+    w18=k[1];
+    w13=(w13*w18);
+    w13=(w13*w16);
+    w5=(w5-w13);
+    w6=(w6*w18);
+    w13=p[2];
+    w6=(w6*w13);
+    w5=(w5-w6);
+    w7=(w7*w12);
+    w5=(w5-w7);
+    w0=(w0*w18);
+    w0=(w0*w13);
+    w0=(w0*w11);
+    w5=(w5-w0);
+    w4=(w4*w18);
+    w4=(w4*w13);
+    w4=(w4*w17);
+    w5=(w5+w4);
+    w5=(w5*r0);
+    w5=(w5-w3);
+    w12=(w19*w12);
+    w5=(w5+w12);
+    w19=(w19*w9);
+    w5=(w5-w19);
+    w5=(w5*inv_2);
+    o[5][j]=w5;
+  }
+}
+
+/* closed_loop_corrected for a block of trajectories: 142 instructions per trajectory */
+static void soa_rhs_corrected(auvpolar_real s[AUVPOLAR_NS][AUVPOLAR_BLOCK], auvpolar_real o[AUVPOLAR_NS][AUVPOLAR_BLOCK],
+    const auvpolar_real *p, const auvpolar_real *k, const auvpolar_real *in) {
+  int j;
+  const auvpolar_real inv_0 = 1./p[0];
+  const auvpolar_real inv_1 = 1./p[1];
+  const auvpolar_real inv_2 = 1./p[2];
+  (void)in;
+  SIMD_LOOP
+  for (j = 0; j < AUVPOLAR_BLOCK; ++j) {
+    auvpolar_real w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17, r0;
+    w0=s[3][j];
+    w1=s[2][j];
+    w2=cos(w1);
+    w3=(w0*w2);
+    w4=s[4][j];
+    w1=sin(w1);
+    w5=(w4*w1);
+    w3=(w3-w5);
+    o[0][j]=w3;
+    w3=(w0*w1);
+    w5=(w4*w2);
+    w3=(w3+w5);
+    o[1][j]=w3;
+    w3=s[5][j];
+    o[2][j]=w3;
+    w5=p[3];
+    w5=(w0*w5);
+    w6=s[0][j];
+    w7=s[1][j];
+    w8=hypot(w6,w7);
+    w9=(w5*w8);
+    w10=(w7*w2);
+    w11=(w6*w1);
+    w10=(w10-w11);
+    w6=(w6*w2);
+    w7=(w7*w1);
+    w6=(w6+w7);
+    w7=(-w6);
+    w7=atan2(w10,w7);
+    w1=6.283185307179586;
+    w2=1.0;
+    w11=3.141592653589793;
+    w11=(w7+w11);
+    w12=1e-35;
+    w12=(w11+w12);
+    w11=(w11/w12);
+    w2=(w2-w11);
+    w1=(w1*w2);
+    w7=(w7+w1);
+    r0=(1./w8);
+    w10=(w10*r0);
+    w1=(w7*w10);
+    w9=(w9-w1);
+    w1=(w0*w8);
+    w2=k[2];
+    w11=(w1*w2);
+    w9=(w9-w11);
+    w11=k[0];
+    w2=(w11*w2);
+    w12=(w8*w8);
+    w2=(w2*w12);
+    w6=(w6*r0);
+    w2=(w2*w6);
+    w9=(w9-w2);
+    w2=(w3*w4);
+    w13=(w2*w8);
+    w14=p[1];
+    w13=(w13*w14);
+    w9=(w9-w13);
+    w1=(w1*w11);
+    w13=p[0];
+    w1=(w1*w13);
+    w9=(w9-w1);
+    w1=(w3*w11);
+    w15=(w1*w13);
+    w15=(w15*w12);
+    w15=(w15*w10);
+    w9=(w9-w15);
+    w9=(w9*r0);
+    w9=(w9-w5);
+    w2=(w2*w14);
+    w9=(w9+w2);
+    w9=(w9*inv_0);
+    o[3][j]=w9;
+    w9=(w7*w6);
+    w2=p[4];
+    w2=(w4*w2);
+    w5=(w2*w8);
+    w9=(w9+w5);
+    w5=(w4*w8);
+    w15=k[3];
+    w16=(w5*w15);
+    w9=(w9-w16);
+    w16=(w3*w0);
+    w17=(w16*w8);
+    w17=(w17*w13);
+    w9=(w9+w17);
+    w5=(w5*w11);
+    w5=(w5*w14);
+    w9=(w9-w5);
+    w11=(w11*w15);
+    w11=(w11*w12);
+    w11=(w11*w10);
+    w9=(w9-w11);
+    w1=(w1*w14);
+    w1=(w1*w12);
+    w1=(w1*w6);
+    w9=(w9+w1);
+    w9=(w9*r0);
+    w9=(w9-w2);
+    w16=(w16*w13);
+    w9=(w9-w16);
+    w9=(w9*inv_1);
+    o[4][j]=w9;
+    w9=p[5];
+    w9=(w3*w9);
+    w16=(w9*w8);
+    w7=(w7*w8);
+    w16=(w16-w7);
+    w3=(w3*w8);
+    w2=k[4];
+    w1=(w3*w2);
+    w16=(w16-w1);
+    w1=(w0*w4);
+    w12=(w1*w8);
+    w11=(w12*w14);
+    w16=(w16+w11);
+    w11=k[1];
+    w7=(w7*w11);
+    w7=(w7*w2);
+    w16=(w16-w7);
+    w3=(w3*w11);
+    w7=p[2];
+    w3=(w3*w7);
+    w16=(w16-w3);
+    w12=(w12*w13);
+    w16=(w16-w12);
+    w0=(w0*w11);
+    w0=(w0*w7);
+    w0=(w0*w10);
+    w16=(w16-w0);
+    w4=(w4*w11);
+    w4=(w4*w7);
+    w4=(w4*w6);
+    w16=(w16+w4);
+    w16=(w16*r0);
+    w16=(w16-w9);
+    w13=(w1*w13);
+    w16=(w16+w13);
+    w1=(w1*w14);
+    w16=(w16-w1);
+    w16=(w16*inv_2);
+    o[5][j]=w16;
+  }
+}
+
+/* closed_loop_cartesian for a block of trajectories: 121 instructions per trajectory */
+static void soa_rhs_cartesian(auvpolar_real s[AUVPOLAR_NS][AUVPOLAR_BLOCK], auvpolar_real o[AUVPOLAR_NS][AUVPOLAR_BLOCK],
+    const auvpolar_real *p, const auvpolar_real *k, const auvpolar_real *in) {
+  int j;
+  const auvpolar_real inv_0 = 1./p[0];
+  const auvpolar_real inv_1 = 1./p[1];
+  const auvpolar_real inv_2 = 1./p[2];
+  SIMD_LOOP
+  for (j = 0; j < AUVPOLAR_BLOCK; ++j) {
+    auvpolar_real w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17, w18;
+    w0=s[3][j];
+    w1=s[2][j];
+    w2=cos(w1);
+    w3=(w0*w2);
+    w4=s[4][j];
+    w5=sin(w1);
+    w6=(w4*w5);
+    w3=(w3-w6);
+    o[0][j]=w3;
+    w3=(w0*w5);
+    w6=(w4*w2);
+    w3=(w3+w6);
+    o[1][j]=w3;
+    w3=s[5][j];
+    o[2][j]=w3;
+    w6=p[3];
+    w6=(w0*w6);
+    w7=k[2];
+    w8=(w0*w7);
+    w8=(w6-w8);
+    w9=s[0][j];
+    w10=(w9*w2);
+    w8=(w8-w10);
+    w10=s[1][j];
+    w11=(w10*w5);
+    w8=(w8-w11);
+    w11=(w3*w4);
+    w12=p[1];
+    w11=(w11*w12);
+    w8=(w8-w11);
+    w13=k[0];
+    w14=(w0*w13);
+    w15=p[0];
+    w14=(w14*w15);
+    w8=(w8-w14);
+    w14=(w9*w13);
+    w16=(w14*w7);
+    w16=(w16*w2);
+    w8=(w8-w16);
+    w16=(w10*w13);
+    w7=(w16*w7);
+    w7=(w7*w5);
+    w8=(w8-w7);
+    w7=(w3*w9);
+    w7=(w7*w13);
+    w17=(w7*w15);
+    w17=(w17*w5);
+    w8=(w8+w17);
+    w17=(w3*w10);
+    w17=(w17*w13);
+    w18=(w17*w15);
+    w18=(w18*w2);
+    w8=(w8-w18);
+    w8=(w8-w6);
+    w8=(w8+w11);
+    w8=(w8*inv_0);
+    o[3][j]=w8;
+    w8=p[4];
+    w8=(w4*w8);
+    w9=(w9*w5);
+    w9=(w8+w9);
+    w11=k[3];
+    w6=(w4*w11);
+    w9=(w9-w6);
+    w10=(w10*w2);
+    w9=(w9-w10);
+    w10=(w3*w0);
+    w10=(w10*w15);
+    w9=(w9+w10);
+    w13=(w4*w13);
+    w13=(w13*w12);
+    w9=(w9-w13);
+    w14=(w14*w11);
+    w14=(w14*w5);
+    w9=(w9+w14);
+    w16=(w16*w11);
+    w16=(w16*w2);
+    w9=(w9-w16);
+    w7=(w7*w12);
+    w7=(w7*w2);
+    w9=(w9+w7);
+    w17=(w17*w12);
+    w17=(w17*w5);
+    w9=(w9+w17);
+    w9=(w9-w8);
+    w9=(w9-w10);
+    w9=(w9*inv_1);
+    o[4][j]=w9;
+    w9=p[5];
+    w9=(w3*w9);
+    w10=in[0];
+    w1=(w1-w10);
+    w10=6.283185307179586;
+    w8=3.141592653589793;
+    w8=(w1-w8);
+    w8=(w8/w10);
+    w8=ceil(w8);
+    w10=(w10*w8);
+    w1=(w1-w10);
+    w10=(w9-w1);
+    w8=k[4];
+    w17=(w3*w8);
+    w10=(w10-w17);
+    w0=(w0*w4);
+    w12=(w0*w12);
+    w10=(w10+w12);
+    w4=k[1];
+    w1=(w1*w4);
+    w1=(w1*w8);
+    w10=(w10-w1);
+    w3=(w3*w4);
+    w4=p[2];
+    w3=(w3*w4);
+    w10=(w10-w3);
+    w0=(w0*w15);
+    w10=(w10-w0);
+    w10=(w10-w9);
+    w10=(w10+w0);
+    w10=(w10-w12);
+    w10=(w10*inv_2);
+    o[5][j]=w10;
+  }
+}
+
+LANES_FMA_END
 typedef void (*block_rhs)(auvpolar_real s[AUVPOLAR_NS][AUVPOLAR_BLOCK], auvpolar_real o[AUVPOLAR_NS][AUVPOLAR_BLOCK],
                           const auvpolar_real *p, const auvpolar_real *k, const auvpolar_real *in);
 static const block_rhs RHS[AUVPOLAR_NLAWS] = {soa_rhs_paper, soa_rhs_corrected, soa_rhs_cartesian};
@@ -2173,6 +2199,7 @@ typedef struct {
 #define EV_SCALAR 1   /* to auvpolar_simulate's loop from the start of the step */
 #define EV_DONE 2     /* t_final reached */
 
+LANES_FMA_BEGIN
 /* dopri5: the 6 stages from (s, kk[0]) with step hs, s_new in sn, f(s_new) in kk[6]; y keeps the
  * last stage's argument (c = 1) for the stiffness test. */
 static void stages_dopri5(lanes *L, block_rhs f, const auvpolar_real *p, const auvpolar_real *k, const auvpolar_real *in) {
@@ -2219,6 +2246,7 @@ static void stages_dopri5(lanes *L, block_rhs f, const auvpolar_real *p, const a
  * that step on, the PI controller's next step and the state committed. watch: auto's stiffness test. */
 static void judge_dopri5(lanes *L, const auvpolar_sim_options *opt, double watch) {
   const double alpha = 1.0 / 5 - 0.75 * 0.04;
+  const double inv_sc1 = 1.0 / (opt->atol + opt->rtol * 1.0);   /* an angle's weight: the same in every lane */
   int j, c;
   SIMD_LOOP
   for (j = 0; j < AUVPOLAR_BLOCK; ++j) {
@@ -2227,28 +2255,26 @@ static void judge_dopri5(lanes *L, const auvpolar_sim_options *opt, double watch
      * is not finite and the lane goes scalar, where the squares underflow, e < e_stop does too */
     const double xa = L->s[0][j], ya = L->s[1][j], xb = L->sn[0][j], yb = L->sn[1][j];
     const double ea = sqrt(xa * xa + ya * ya), eb = sqrt(xb * xb + yb * yb);
-    double va = 0, vb = 0, sc, q, d, num = 0, den = 0, z = 0, err, hl;
+    double va = 0, vb = 0, q, d, num = 0, den = 0, z = 0, err, hl;
     double sum = 0;
     va += fabs((double)L->s[3][j]); vb += fabs((double)L->sn[3][j]);
     va += fabs((double)L->s[4][j]); vb += fabs((double)L->sn[4][j]);
     va += fabs((double)L->s[5][j]); vb += fabs((double)L->sn[5][j]);
-    sc = opt->atol + opt->rtol * MAX2(ea, eb);
-    q = hs * (0.0012326388888888888 * (double)L->kk[0][0][j] + -0.0042527702905061394 * (double)L->kk[2][0][j] + 0.03697916666666667 * (double)L->kk[3][0][j] + -0.05086379716981132 * (double)L->kk[4][0][j] + 0.0419047619047619 * (double)L->kk[5][0][j] + -0.025 * (double)L->kk[6][0][j]) / sc;
+    /* the weights' reciprocals, one per kind of state (a position's, a velocity's): 2 vector
+     * divisions per lane instead of one or two per component; each quotient moves by <= 1 ulp */
+    const double inv_sc0 = 1.0 / (opt->atol + opt->rtol * MAX2(ea, eb));
+    const double inv_sc2 = 1.0 / (opt->atol + opt->rtol * MAX2(va + ea, vb + eb));
+    q = hs * (0.0012326388888888888 * (double)L->kk[0][0][j] + -0.0042527702905061394 * (double)L->kk[2][0][j] + 0.03697916666666667 * (double)L->kk[3][0][j] + -0.05086379716981132 * (double)L->kk[4][0][j] + 0.0419047619047619 * (double)L->kk[5][0][j] + -0.025 * (double)L->kk[6][0][j]) * inv_sc0;
     sum += q * q;
-    sc = opt->atol + opt->rtol * MAX2(ea, eb);
-    q = hs * (0.0012326388888888888 * (double)L->kk[0][1][j] + -0.0042527702905061394 * (double)L->kk[2][1][j] + 0.03697916666666667 * (double)L->kk[3][1][j] + -0.05086379716981132 * (double)L->kk[4][1][j] + 0.0419047619047619 * (double)L->kk[5][1][j] + -0.025 * (double)L->kk[6][1][j]) / sc;
+    q = hs * (0.0012326388888888888 * (double)L->kk[0][1][j] + -0.0042527702905061394 * (double)L->kk[2][1][j] + 0.03697916666666667 * (double)L->kk[3][1][j] + -0.05086379716981132 * (double)L->kk[4][1][j] + 0.0419047619047619 * (double)L->kk[5][1][j] + -0.025 * (double)L->kk[6][1][j]) * inv_sc0;
     sum += q * q;
-    sc = opt->atol + opt->rtol * 1.0;
-    q = hs * (0.0012326388888888888 * (double)L->kk[0][2][j] + -0.0042527702905061394 * (double)L->kk[2][2][j] + 0.03697916666666667 * (double)L->kk[3][2][j] + -0.05086379716981132 * (double)L->kk[4][2][j] + 0.0419047619047619 * (double)L->kk[5][2][j] + -0.025 * (double)L->kk[6][2][j]) / sc;
+    q = hs * (0.0012326388888888888 * (double)L->kk[0][2][j] + -0.0042527702905061394 * (double)L->kk[2][2][j] + 0.03697916666666667 * (double)L->kk[3][2][j] + -0.05086379716981132 * (double)L->kk[4][2][j] + 0.0419047619047619 * (double)L->kk[5][2][j] + -0.025 * (double)L->kk[6][2][j]) * inv_sc1;
     sum += q * q;
-    sc = opt->atol + opt->rtol * MAX2(va + ea, vb + eb);
-    q = hs * (0.0012326388888888888 * (double)L->kk[0][3][j] + -0.0042527702905061394 * (double)L->kk[2][3][j] + 0.03697916666666667 * (double)L->kk[3][3][j] + -0.05086379716981132 * (double)L->kk[4][3][j] + 0.0419047619047619 * (double)L->kk[5][3][j] + -0.025 * (double)L->kk[6][3][j]) / sc;
+    q = hs * (0.0012326388888888888 * (double)L->kk[0][3][j] + -0.0042527702905061394 * (double)L->kk[2][3][j] + 0.03697916666666667 * (double)L->kk[3][3][j] + -0.05086379716981132 * (double)L->kk[4][3][j] + 0.0419047619047619 * (double)L->kk[5][3][j] + -0.025 * (double)L->kk[6][3][j]) * inv_sc2;
     sum += q * q;
-    sc = opt->atol + opt->rtol * MAX2(va + ea, vb + eb);
-    q = hs * (0.0012326388888888888 * (double)L->kk[0][4][j] + -0.0042527702905061394 * (double)L->kk[2][4][j] + 0.03697916666666667 * (double)L->kk[3][4][j] + -0.05086379716981132 * (double)L->kk[4][4][j] + 0.0419047619047619 * (double)L->kk[5][4][j] + -0.025 * (double)L->kk[6][4][j]) / sc;
+    q = hs * (0.0012326388888888888 * (double)L->kk[0][4][j] + -0.0042527702905061394 * (double)L->kk[2][4][j] + 0.03697916666666667 * (double)L->kk[3][4][j] + -0.05086379716981132 * (double)L->kk[4][4][j] + 0.0419047619047619 * (double)L->kk[5][4][j] + -0.025 * (double)L->kk[6][4][j]) * inv_sc2;
     sum += q * q;
-    sc = opt->atol + opt->rtol * MAX2(va + ea, vb + eb);
-    q = hs * (0.0012326388888888888 * (double)L->kk[0][5][j] + -0.0042527702905061394 * (double)L->kk[2][5][j] + 0.03697916666666667 * (double)L->kk[3][5][j] + -0.05086379716981132 * (double)L->kk[4][5][j] + 0.0419047619047619 * (double)L->kk[5][5][j] + -0.025 * (double)L->kk[6][5][j]) / sc;
+    q = hs * (0.0012326388888888888 * (double)L->kk[0][5][j] + -0.0042527702905061394 * (double)L->kk[2][5][j] + 0.03697916666666667 * (double)L->kk[3][5][j] + -0.05086379716981132 * (double)L->kk[4][5][j] + 0.0419047619047619 * (double)L->kk[5][5][j] + -0.025 * (double)L->kk[6][5][j]) * inv_sc2;
     sum += q * q;
     err = sqrt(sum / AUVPOLAR_NS);
     /* Hairer's h |lambda| from the last stage (y, at c = 1) and s_new; a value that is not finite
@@ -2432,6 +2458,7 @@ static void stages_dop853(lanes *L, block_rhs f, const auvpolar_real *p, const a
  * that step on, the PI controller's next step and the state committed. watch: auto's stiffness test. */
 static void judge_dop853(lanes *L, const auvpolar_sim_options *opt, double watch) {
   const double alpha = 1.0 / 8 - 0.75 * 0.04;
+  const double inv_sc1 = 1.0 / (opt->atol + opt->rtol * 1.0);   /* an angle's weight: the same in every lane */
   int j, c;
   SIMD_LOOP
   for (j = 0; j < AUVPOLAR_BLOCK; ++j) {
@@ -2440,40 +2467,38 @@ static void judge_dop853(lanes *L, const auvpolar_sim_options *opt, double watch
      * is not finite and the lane goes scalar, where the squares underflow, e < e_stop does too */
     const double xa = L->s[0][j], ya = L->s[1][j], xb = L->sn[0][j], yb = L->sn[1][j];
     const double ea = sqrt(xa * xa + ya * ya), eb = sqrt(xb * xb + yb * yb);
-    double va = 0, vb = 0, sc, q, d, num = 0, den = 0, z = 0, err, hl;
+    double va = 0, vb = 0, q, d, num = 0, den = 0, z = 0, err, hl;
     double n5 = 0, n3 = 0;
     va += fabs((double)L->s[3][j]); vb += fabs((double)L->sn[3][j]);
     va += fabs((double)L->s[4][j]); vb += fabs((double)L->sn[4][j]);
     va += fabs((double)L->s[5][j]); vb += fabs((double)L->sn[5][j]);
-    sc = opt->atol + opt->rtol * MAX2(ea, eb);
-    q = (0.01312004499419488 * (double)L->kk[0][0][j] + -1.2251564463762044 * (double)L->kk[5][0][j] + -0.4957589496572502 * (double)L->kk[6][0][j] + 1.6643771824549864 * (double)L->kk[7][0][j] + -0.35032884874997366 * (double)L->kk[8][0][j] + 0.3341791187130175 * (double)L->kk[9][0][j] + 0.08192320648511571 * (double)L->kk[10][0][j] + -0.022355307863886294 * (double)L->kk[11][0][j]) / sc;
+    /* the weights' reciprocals, one per kind of state (a position's, a velocity's): 2 vector
+     * divisions per lane instead of one or two per component; each quotient moves by <= 1 ulp */
+    const double inv_sc0 = 1.0 / (opt->atol + opt->rtol * MAX2(ea, eb));
+    const double inv_sc2 = 1.0 / (opt->atol + opt->rtol * MAX2(va + ea, vb + eb));
+    q = (0.01312004499419488 * (double)L->kk[0][0][j] + -1.2251564463762044 * (double)L->kk[5][0][j] + -0.4957589496572502 * (double)L->kk[6][0][j] + 1.6643771824549864 * (double)L->kk[7][0][j] + -0.35032884874997366 * (double)L->kk[8][0][j] + 0.3341791187130175 * (double)L->kk[9][0][j] + 0.08192320648511571 * (double)L->kk[10][0][j] + -0.022355307863886294 * (double)L->kk[11][0][j]) * inv_sc0;
     n5 += q * q;
-    q = (-0.18980075407240762 * (double)L->kk[0][0][j] + 4.450312892752409 * (double)L->kk[5][0][j] + 1.8915178993145003 * (double)L->kk[6][0][j] + -5.801203960010585 * (double)L->kk[7][0][j] + -0.4226823213237919 * (double)L->kk[8][0][j] + -0.1521609496625161 * (double)L->kk[9][0][j] + 0.20136540080403034 * (double)L->kk[10][0][j] + 0.02265179219836082 * (double)L->kk[11][0][j]) / sc;
+    q = (-0.18980075407240762 * (double)L->kk[0][0][j] + 4.450312892752409 * (double)L->kk[5][0][j] + 1.8915178993145003 * (double)L->kk[6][0][j] + -5.801203960010585 * (double)L->kk[7][0][j] + -0.4226823213237919 * (double)L->kk[8][0][j] + -0.1521609496625161 * (double)L->kk[9][0][j] + 0.20136540080403034 * (double)L->kk[10][0][j] + 0.02265179219836082 * (double)L->kk[11][0][j]) * inv_sc0;
     n3 += q * q;
-    sc = opt->atol + opt->rtol * MAX2(ea, eb);
-    q = (0.01312004499419488 * (double)L->kk[0][1][j] + -1.2251564463762044 * (double)L->kk[5][1][j] + -0.4957589496572502 * (double)L->kk[6][1][j] + 1.6643771824549864 * (double)L->kk[7][1][j] + -0.35032884874997366 * (double)L->kk[8][1][j] + 0.3341791187130175 * (double)L->kk[9][1][j] + 0.08192320648511571 * (double)L->kk[10][1][j] + -0.022355307863886294 * (double)L->kk[11][1][j]) / sc;
+    q = (0.01312004499419488 * (double)L->kk[0][1][j] + -1.2251564463762044 * (double)L->kk[5][1][j] + -0.4957589496572502 * (double)L->kk[6][1][j] + 1.6643771824549864 * (double)L->kk[7][1][j] + -0.35032884874997366 * (double)L->kk[8][1][j] + 0.3341791187130175 * (double)L->kk[9][1][j] + 0.08192320648511571 * (double)L->kk[10][1][j] + -0.022355307863886294 * (double)L->kk[11][1][j]) * inv_sc0;
     n5 += q * q;
-    q = (-0.18980075407240762 * (double)L->kk[0][1][j] + 4.450312892752409 * (double)L->kk[5][1][j] + 1.8915178993145003 * (double)L->kk[6][1][j] + -5.801203960010585 * (double)L->kk[7][1][j] + -0.4226823213237919 * (double)L->kk[8][1][j] + -0.1521609496625161 * (double)L->kk[9][1][j] + 0.20136540080403034 * (double)L->kk[10][1][j] + 0.02265179219836082 * (double)L->kk[11][1][j]) / sc;
+    q = (-0.18980075407240762 * (double)L->kk[0][1][j] + 4.450312892752409 * (double)L->kk[5][1][j] + 1.8915178993145003 * (double)L->kk[6][1][j] + -5.801203960010585 * (double)L->kk[7][1][j] + -0.4226823213237919 * (double)L->kk[8][1][j] + -0.1521609496625161 * (double)L->kk[9][1][j] + 0.20136540080403034 * (double)L->kk[10][1][j] + 0.02265179219836082 * (double)L->kk[11][1][j]) * inv_sc0;
     n3 += q * q;
-    sc = opt->atol + opt->rtol * 1.0;
-    q = (0.01312004499419488 * (double)L->kk[0][2][j] + -1.2251564463762044 * (double)L->kk[5][2][j] + -0.4957589496572502 * (double)L->kk[6][2][j] + 1.6643771824549864 * (double)L->kk[7][2][j] + -0.35032884874997366 * (double)L->kk[8][2][j] + 0.3341791187130175 * (double)L->kk[9][2][j] + 0.08192320648511571 * (double)L->kk[10][2][j] + -0.022355307863886294 * (double)L->kk[11][2][j]) / sc;
+    q = (0.01312004499419488 * (double)L->kk[0][2][j] + -1.2251564463762044 * (double)L->kk[5][2][j] + -0.4957589496572502 * (double)L->kk[6][2][j] + 1.6643771824549864 * (double)L->kk[7][2][j] + -0.35032884874997366 * (double)L->kk[8][2][j] + 0.3341791187130175 * (double)L->kk[9][2][j] + 0.08192320648511571 * (double)L->kk[10][2][j] + -0.022355307863886294 * (double)L->kk[11][2][j]) * inv_sc1;
     n5 += q * q;
-    q = (-0.18980075407240762 * (double)L->kk[0][2][j] + 4.450312892752409 * (double)L->kk[5][2][j] + 1.8915178993145003 * (double)L->kk[6][2][j] + -5.801203960010585 * (double)L->kk[7][2][j] + -0.4226823213237919 * (double)L->kk[8][2][j] + -0.1521609496625161 * (double)L->kk[9][2][j] + 0.20136540080403034 * (double)L->kk[10][2][j] + 0.02265179219836082 * (double)L->kk[11][2][j]) / sc;
+    q = (-0.18980075407240762 * (double)L->kk[0][2][j] + 4.450312892752409 * (double)L->kk[5][2][j] + 1.8915178993145003 * (double)L->kk[6][2][j] + -5.801203960010585 * (double)L->kk[7][2][j] + -0.4226823213237919 * (double)L->kk[8][2][j] + -0.1521609496625161 * (double)L->kk[9][2][j] + 0.20136540080403034 * (double)L->kk[10][2][j] + 0.02265179219836082 * (double)L->kk[11][2][j]) * inv_sc1;
     n3 += q * q;
-    sc = opt->atol + opt->rtol * MAX2(va + ea, vb + eb);
-    q = (0.01312004499419488 * (double)L->kk[0][3][j] + -1.2251564463762044 * (double)L->kk[5][3][j] + -0.4957589496572502 * (double)L->kk[6][3][j] + 1.6643771824549864 * (double)L->kk[7][3][j] + -0.35032884874997366 * (double)L->kk[8][3][j] + 0.3341791187130175 * (double)L->kk[9][3][j] + 0.08192320648511571 * (double)L->kk[10][3][j] + -0.022355307863886294 * (double)L->kk[11][3][j]) / sc;
+    q = (0.01312004499419488 * (double)L->kk[0][3][j] + -1.2251564463762044 * (double)L->kk[5][3][j] + -0.4957589496572502 * (double)L->kk[6][3][j] + 1.6643771824549864 * (double)L->kk[7][3][j] + -0.35032884874997366 * (double)L->kk[8][3][j] + 0.3341791187130175 * (double)L->kk[9][3][j] + 0.08192320648511571 * (double)L->kk[10][3][j] + -0.022355307863886294 * (double)L->kk[11][3][j]) * inv_sc2;
     n5 += q * q;
-    q = (-0.18980075407240762 * (double)L->kk[0][3][j] + 4.450312892752409 * (double)L->kk[5][3][j] + 1.8915178993145003 * (double)L->kk[6][3][j] + -5.801203960010585 * (double)L->kk[7][3][j] + -0.4226823213237919 * (double)L->kk[8][3][j] + -0.1521609496625161 * (double)L->kk[9][3][j] + 0.20136540080403034 * (double)L->kk[10][3][j] + 0.02265179219836082 * (double)L->kk[11][3][j]) / sc;
+    q = (-0.18980075407240762 * (double)L->kk[0][3][j] + 4.450312892752409 * (double)L->kk[5][3][j] + 1.8915178993145003 * (double)L->kk[6][3][j] + -5.801203960010585 * (double)L->kk[7][3][j] + -0.4226823213237919 * (double)L->kk[8][3][j] + -0.1521609496625161 * (double)L->kk[9][3][j] + 0.20136540080403034 * (double)L->kk[10][3][j] + 0.02265179219836082 * (double)L->kk[11][3][j]) * inv_sc2;
     n3 += q * q;
-    sc = opt->atol + opt->rtol * MAX2(va + ea, vb + eb);
-    q = (0.01312004499419488 * (double)L->kk[0][4][j] + -1.2251564463762044 * (double)L->kk[5][4][j] + -0.4957589496572502 * (double)L->kk[6][4][j] + 1.6643771824549864 * (double)L->kk[7][4][j] + -0.35032884874997366 * (double)L->kk[8][4][j] + 0.3341791187130175 * (double)L->kk[9][4][j] + 0.08192320648511571 * (double)L->kk[10][4][j] + -0.022355307863886294 * (double)L->kk[11][4][j]) / sc;
+    q = (0.01312004499419488 * (double)L->kk[0][4][j] + -1.2251564463762044 * (double)L->kk[5][4][j] + -0.4957589496572502 * (double)L->kk[6][4][j] + 1.6643771824549864 * (double)L->kk[7][4][j] + -0.35032884874997366 * (double)L->kk[8][4][j] + 0.3341791187130175 * (double)L->kk[9][4][j] + 0.08192320648511571 * (double)L->kk[10][4][j] + -0.022355307863886294 * (double)L->kk[11][4][j]) * inv_sc2;
     n5 += q * q;
-    q = (-0.18980075407240762 * (double)L->kk[0][4][j] + 4.450312892752409 * (double)L->kk[5][4][j] + 1.8915178993145003 * (double)L->kk[6][4][j] + -5.801203960010585 * (double)L->kk[7][4][j] + -0.4226823213237919 * (double)L->kk[8][4][j] + -0.1521609496625161 * (double)L->kk[9][4][j] + 0.20136540080403034 * (double)L->kk[10][4][j] + 0.02265179219836082 * (double)L->kk[11][4][j]) / sc;
+    q = (-0.18980075407240762 * (double)L->kk[0][4][j] + 4.450312892752409 * (double)L->kk[5][4][j] + 1.8915178993145003 * (double)L->kk[6][4][j] + -5.801203960010585 * (double)L->kk[7][4][j] + -0.4226823213237919 * (double)L->kk[8][4][j] + -0.1521609496625161 * (double)L->kk[9][4][j] + 0.20136540080403034 * (double)L->kk[10][4][j] + 0.02265179219836082 * (double)L->kk[11][4][j]) * inv_sc2;
     n3 += q * q;
-    sc = opt->atol + opt->rtol * MAX2(va + ea, vb + eb);
-    q = (0.01312004499419488 * (double)L->kk[0][5][j] + -1.2251564463762044 * (double)L->kk[5][5][j] + -0.4957589496572502 * (double)L->kk[6][5][j] + 1.6643771824549864 * (double)L->kk[7][5][j] + -0.35032884874997366 * (double)L->kk[8][5][j] + 0.3341791187130175 * (double)L->kk[9][5][j] + 0.08192320648511571 * (double)L->kk[10][5][j] + -0.022355307863886294 * (double)L->kk[11][5][j]) / sc;
+    q = (0.01312004499419488 * (double)L->kk[0][5][j] + -1.2251564463762044 * (double)L->kk[5][5][j] + -0.4957589496572502 * (double)L->kk[6][5][j] + 1.6643771824549864 * (double)L->kk[7][5][j] + -0.35032884874997366 * (double)L->kk[8][5][j] + 0.3341791187130175 * (double)L->kk[9][5][j] + 0.08192320648511571 * (double)L->kk[10][5][j] + -0.022355307863886294 * (double)L->kk[11][5][j]) * inv_sc2;
     n5 += q * q;
-    q = (-0.18980075407240762 * (double)L->kk[0][5][j] + 4.450312892752409 * (double)L->kk[5][5][j] + 1.8915178993145003 * (double)L->kk[6][5][j] + -5.801203960010585 * (double)L->kk[7][5][j] + -0.4226823213237919 * (double)L->kk[8][5][j] + -0.1521609496625161 * (double)L->kk[9][5][j] + 0.20136540080403034 * (double)L->kk[10][5][j] + 0.02265179219836082 * (double)L->kk[11][5][j]) / sc;
+    q = (-0.18980075407240762 * (double)L->kk[0][5][j] + 4.450312892752409 * (double)L->kk[5][5][j] + 1.8915178993145003 * (double)L->kk[6][5][j] + -5.801203960010585 * (double)L->kk[7][5][j] + -0.4226823213237919 * (double)L->kk[8][5][j] + -0.1521609496625161 * (double)L->kk[9][5][j] + 0.20136540080403034 * (double)L->kk[10][5][j] + 0.02265179219836082 * (double)L->kk[11][5][j]) * inv_sc2;
     n3 += q * q;
     /* every arm is computed (no division under a branch: the loop stays vector), then chosen */
     q = (n5 + 0.01 * n3) * AUVPOLAR_NS;
@@ -2577,6 +2602,7 @@ static void judge_dop853(lanes *L, const auvpolar_sim_options *opt, double watch
     }
   }
 }
+LANES_FMA_END
 
 /* The share: trajectories 0..n-1 of the caller's arrays, and the scalar loop's options. */
 typedef struct {
