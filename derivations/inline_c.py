@@ -5,11 +5,9 @@ inlines it into every stage and no call, argument array or `arg ? arg[j] : 0` lo
 The same instructions in the same order as CasADi's code generator prints them into the kernels
 file (and with the same maths headers in scope), so the values are the same bit for bit: a test
 runs the adaptive steppers through both (tests/test_c_adaptive_inline.py). Only CasADi's public
-instruction API is read, as in derivations/soa_c.py, whose operation table this shares.
+instruction API is read, through derivations/soa_c.py's statements() (one walk, one operation table).
 """
-import casadi as ca
-
-from .soa_c import _BINARY, _UNARY
+from .soa_c import statements
 
 
 def inline_rhs(fn, cname, prefix):
@@ -22,27 +20,7 @@ def inline_rhs(fn, cname, prefix):
     # a law's scalar inputs (any name after k) are read from its inputs array `in`, in order
     read = {"s": "s[{i}]", "p": "p[{i}]", "k": "k[{i}]"} | {n: f"in[{i}]" for i, n in enumerate(names[3:])}
     real = prefix + "real"
-    body, used, read_args = [], set(), set()
-    for j in range(fn.n_instructions()):
-        op, ins, outs = fn.instruction_id(j), fn.instruction_input(j), fn.instruction_output(j)
-        w = lambda i: f"w{i}"
-        if op == ca.OP_INPUT:
-            used.add(outs[0])
-            read_args.add(read[names[ins[0]]].split("[")[0])
-            body.append(f"{w(outs[0])}={read[names[ins[0]]].format(i=ins[1])};")
-        elif op == ca.OP_OUTPUT:
-            body.append(f"o[{outs[1]}]={w(ins[0])};")
-        elif op == ca.OP_CONST:
-            used.add(outs[0])
-            body.append(f"{w(outs[0])}={float(fn.instruction_constant(j))!r};")
-        elif op in _BINARY:
-            used.add(outs[0])
-            body.append(f"{w(outs[0])}=" + _BINARY[op].format(a=w(ins[0]), b=w(ins[1])) + ";")
-        elif op in _UNARY:
-            used.add(outs[0])
-            body.append(f"{w(outs[0])}=" + _UNARY[op].format(a=w(ins[0])) + ";")
-        else:
-            raise NotImplementedError(f"{fn.name()}: SX operation {op} has no C form here")
+    body, used, read_args, _, _ = statements(fn, names, read, "o[{i}]")
     decl = f"{real} " + ", ".join(f"w{i}" for i in sorted(used)) + ";"
     lines = "\n".join("  " + line for line in [decl, *body])
     unused = "".join(f"  (void){a};\n" for a in ("p", "k", "in") if a not in read_args)

@@ -34,8 +34,26 @@ def soa_kernel(fn, cname, prefix, step=True, reciprocals=False):
     for i, name in enumerate(names[3:-1] if step else names[3:]):
         read[name] = f"in[{i}]"
     mp, real = prefix.upper(), prefix + "real"
-    body, used, read_args = [], set(), set()
     divisor = _divisors(fn, names, read) if reciprocals else {}
+    body, used, read_args, hoisted, shared = statements(fn, names, read, "o[{i}][j]", divisor)
+    decl = f"{real} " + ", ".join([f"w{i}" for i in sorted(used)] + list(shared.values())) + ";"
+    before = "".join(f"  const {real} {name} = 1./{expr};\n" for expr, name in hoisted.items())
+    lines = "\n".join("    " + line for line in [decl, *body])
+    return (f"/* {fn.name()} for a block of trajectories: {fn.n_instructions()} instructions per trajectory */\n"
+            f"static void {cname}({real} s[{mp}NS][{mp}BLOCK], {real} o[{mp}NS][{mp}BLOCK],\n"
+            f"    const {real} *p, const {real} *k, const {real} *in{f', {real} dt' if step else ''}) {{\n"
+            f"  int j;\n" + before + "".join(f"  (void){a};\n" for a in ("p", "k", "in") if a not in read_args) +
+            f"  SIMD_LOOP\n  for (j = 0; j < {mp}BLOCK; ++j) {{\n{lines}\n  }}\n}}\n")
+
+
+def statements(fn, names, read, output, divisor=None):
+    """The C statements of fn's instructions, in order, one work variable w<slot> per work slot:
+    (statements, slots used, the arrays read, {uniform read: name} of hoisted reciprocals,
+    {(slot, version): name} of per-trajectory ones). `read` maps an input's name to its C form
+    ("s[{i}][j]"), `output` is the C form of output element i ("o[{i}][j]"), and `divisor`
+    (_divisors) names the divisions to print as products by a reciprocal (none by default)."""
+    divisor = divisor or {}
+    body, used, read_args = [], set(), set()
     hoisted, shared = {}, {}   # reciprocal of a uniform read: its name; of a lane value: its name
     version = {}               # how many times each work slot has been written so far
     for k in range(fn.n_instructions()):
@@ -46,7 +64,7 @@ def soa_kernel(fn, cname, prefix, step=True, reciprocals=False):
             read_args.add(read[names[ins[0]]].split("[")[0])
             body.append(f"{w(outs[0])}={read[names[ins[0]]].format(i=ins[1])};")
         elif op == ca.OP_OUTPUT:
-            body.append(f"o[{outs[1]}][j]={w(ins[0])};")
+            body.append(output.format(i=outs[1]) + f"={w(ins[0])};")
         elif op == ca.OP_CONST:
             used.add(outs[0])
             body.append(f"{w(outs[0])}={float(fn.instruction_constant(k))!r};")
@@ -72,14 +90,7 @@ def soa_kernel(fn, cname, prefix, step=True, reciprocals=False):
             raise NotImplementedError(f"{fn.name()}: SX operation {op} has no C form here")
         if op != ca.OP_OUTPUT:
             version[outs[0]] = version.get(outs[0], 0) + 1
-    decl = f"{real} " + ", ".join([f"w{i}" for i in sorted(used)] + list(shared.values())) + ";"
-    before = "".join(f"  const {real} {name} = 1./{expr};\n" for expr, name in hoisted.items())
-    lines = "\n".join("    " + line for line in [decl, *body])
-    return (f"/* {fn.name()} for a block of trajectories: {fn.n_instructions()} instructions per trajectory */\n"
-            f"static void {cname}({real} s[{mp}NS][{mp}BLOCK], {real} o[{mp}NS][{mp}BLOCK],\n"
-            f"    const {real} *p, const {real} *k, const {real} *in{f', {real} dt' if step else ''}) {{\n"
-            f"  int j;\n" + before + "".join(f"  (void){a};\n" for a in ("p", "k", "in") if a not in read_args) +
-            f"  SIMD_LOOP\n  for (j = 0; j < {mp}BLOCK; ++j) {{\n{lines}\n  }}\n}}\n")
+    return body, used, read_args, hoisted, shared
 
 
 def _divisors(fn, names, read):
