@@ -786,18 +786,25 @@ static int jacobian(int law, const bluerov2_real s[BLUEROV2_NS], const bluerov2_
   return BLUEROV2_OK;
 }
 
-/* The error weights sc_i = atol + rtol S_i, S_i the larger of the component's scale at a and at b:
- * e for a position, 1 for an angle, |nu|_1 + e for a velocity (docs/integrators.md). */
+/* The error weights of each state group, atol + rtol S with S the larger of the group's scale at
+ * two states a and b: e for a position (g[0]), 1 for an angle (g[1]), |nu|_1 + e for a velocity
+ * (g[2]) (docs/integrators.md); e_* the distances, v_* the velocities' |nu|_1. */
+static void group_weights(const bluerov2_sim_options *opt, double e_a, double e_b, double v_a, double v_b,
+                          double g[3]) {
+  g[0] = opt->atol + opt->rtol * fmax(e_a, e_b);
+  g[1] = opt->atol + opt->rtol;
+  g[2] = opt->atol + opt->rtol * fmax(v_a + e_a, v_b + e_b);
+}
+
+/* The error weights sc_i of each state between a and b: its group's (group_weights). */
 static void weights(const bluerov2_sim_options *opt, const bluerov2_real a[BLUEROV2_NS], const bluerov2_real b[BLUEROV2_NS],
                     double sc[BLUEROV2_NS]) {
-  double ea = hypot((double)a[0], (double)a[1]), eb = hypot((double)b[0], (double)b[1]), va = 0, vb = 0, S;
+  double va = 0, vb = 0, g[3];
   int i;
   for (i = 0; i < BLUEROV2_NS; ++i)
     if (SCALE[i] == 2) { va += fabs((double)a[i]); vb += fabs((double)b[i]); }
-  for (i = 0; i < BLUEROV2_NS; ++i) {
-    S = SCALE[i] == 0 ? fmax(ea, eb) : (SCALE[i] == 1 ? 1.0 : fmax(va + ea, vb + eb));
-    sc[i] = opt->atol + opt->rtol * S;
-  }
+  group_weights(opt, hypot((double)a[0], (double)a[1]), hypot((double)b[0], (double)b[1]), va, vb, g);
+  for (i = 0; i < BLUEROV2_NS; ++i) sc[i] = g[SCALE[i]];
 }
 
 /* Hairer's RMS norm of v / sc (a NaN propagates and fails every test). */
@@ -835,7 +842,7 @@ static double dopri5_paper(const bluerov2_run *run, const bluerov2_real *restric
     double e_s, double h, bluerov2_real (*restrict k)[BLUEROV2_NS], bluerov2_real *restrict s_new, double *e_new, double *h_lambda) {
   bluerov2_real y[BLUEROV2_NS];
   RHS_LOCALS;
-  double hl, e_n, v_s, v_n, sc_pos, sc_ang, sc_vel, q, num = 0, den = 0, d;
+  double hl, e_n, v_s, v_n, g[3], q, num = 0, den = 0, d;
   int c, bad = 0;
   memcpy(k[0], f0, sizeof k[0]);
   hl = h * 0.2;
@@ -872,27 +879,25 @@ static double dopri5_paper(const bluerov2_run *run, const bluerov2_real *restric
     den += d * d;
   }
   *h_lambda = den > 0 ? h * sqrt(num / den) : 0;
-  /* the weights sc = atol + rtol S of weights() below, S the larger at s and s_new */
+  /* the error weights of the three state groups between s and s_new */
   *e_new = e_n = bluerov2_i_distance(s_new);
   v_s = fabs((double)s[3]) + fabs((double)s[4]) + fabs((double)s[5]);
   v_n = fabs((double)s_new[3]) + fabs((double)s_new[4]) + fabs((double)s_new[5]);
-  sc_pos = run->opt.atol + run->opt.rtol * fmax(e_s, e_n);
-  sc_ang = run->opt.atol + run->opt.rtol;
-  sc_vel = run->opt.atol + run->opt.rtol * fmax(v_s + e_s, v_n + e_n);
-  (void)sc_pos; (void)sc_ang; (void)sc_vel; (void)q;
+  group_weights(&run->opt, e_s, e_n, v_s, v_n, g);
+  (void)q;
   /* Hairer's RMS norm of h sum_j E_j k_j over the weights */
   d = 0;
-  q = h * (0.0012326388888888888 * (double)k[0][0] + -0.0042527702905061394 * (double)k[2][0] + 0.03697916666666667 * (double)k[3][0] + -0.05086379716981132 * (double)k[4][0] + 0.0419047619047619 * (double)k[5][0] + -0.025 * (double)k[6][0]) / sc_pos;
+  q = h * (0.0012326388888888888 * (double)k[0][0] + -0.0042527702905061394 * (double)k[2][0] + 0.03697916666666667 * (double)k[3][0] + -0.05086379716981132 * (double)k[4][0] + 0.0419047619047619 * (double)k[5][0] + -0.025 * (double)k[6][0]) / g[0];
   d += q * q;
-  q = h * (0.0012326388888888888 * (double)k[0][1] + -0.0042527702905061394 * (double)k[2][1] + 0.03697916666666667 * (double)k[3][1] + -0.05086379716981132 * (double)k[4][1] + 0.0419047619047619 * (double)k[5][1] + -0.025 * (double)k[6][1]) / sc_pos;
+  q = h * (0.0012326388888888888 * (double)k[0][1] + -0.0042527702905061394 * (double)k[2][1] + 0.03697916666666667 * (double)k[3][1] + -0.05086379716981132 * (double)k[4][1] + 0.0419047619047619 * (double)k[5][1] + -0.025 * (double)k[6][1]) / g[0];
   d += q * q;
-  q = h * (0.0012326388888888888 * (double)k[0][2] + -0.0042527702905061394 * (double)k[2][2] + 0.03697916666666667 * (double)k[3][2] + -0.05086379716981132 * (double)k[4][2] + 0.0419047619047619 * (double)k[5][2] + -0.025 * (double)k[6][2]) / sc_ang;
+  q = h * (0.0012326388888888888 * (double)k[0][2] + -0.0042527702905061394 * (double)k[2][2] + 0.03697916666666667 * (double)k[3][2] + -0.05086379716981132 * (double)k[4][2] + 0.0419047619047619 * (double)k[5][2] + -0.025 * (double)k[6][2]) / g[1];
   d += q * q;
-  q = h * (0.0012326388888888888 * (double)k[0][3] + -0.0042527702905061394 * (double)k[2][3] + 0.03697916666666667 * (double)k[3][3] + -0.05086379716981132 * (double)k[4][3] + 0.0419047619047619 * (double)k[5][3] + -0.025 * (double)k[6][3]) / sc_vel;
+  q = h * (0.0012326388888888888 * (double)k[0][3] + -0.0042527702905061394 * (double)k[2][3] + 0.03697916666666667 * (double)k[3][3] + -0.05086379716981132 * (double)k[4][3] + 0.0419047619047619 * (double)k[5][3] + -0.025 * (double)k[6][3]) / g[2];
   d += q * q;
-  q = h * (0.0012326388888888888 * (double)k[0][4] + -0.0042527702905061394 * (double)k[2][4] + 0.03697916666666667 * (double)k[3][4] + -0.05086379716981132 * (double)k[4][4] + 0.0419047619047619 * (double)k[5][4] + -0.025 * (double)k[6][4]) / sc_vel;
+  q = h * (0.0012326388888888888 * (double)k[0][4] + -0.0042527702905061394 * (double)k[2][4] + 0.03697916666666667 * (double)k[3][4] + -0.05086379716981132 * (double)k[4][4] + 0.0419047619047619 * (double)k[5][4] + -0.025 * (double)k[6][4]) / g[2];
   d += q * q;
-  q = h * (0.0012326388888888888 * (double)k[0][5] + -0.0042527702905061394 * (double)k[2][5] + 0.03697916666666667 * (double)k[3][5] + -0.05086379716981132 * (double)k[4][5] + 0.0419047619047619 * (double)k[5][5] + -0.025 * (double)k[6][5]) / sc_vel;
+  q = h * (0.0012326388888888888 * (double)k[0][5] + -0.0042527702905061394 * (double)k[2][5] + 0.03697916666666667 * (double)k[3][5] + -0.05086379716981132 * (double)k[4][5] + 0.0419047619047619 * (double)k[5][5] + -0.025 * (double)k[6][5]) / g[2];
   d += q * q;
   d = sqrt(d / BLUEROV2_NS);
   return isfinite(d) ? d : INFINITY;
@@ -902,7 +907,7 @@ static double dop853_paper(const bluerov2_run *run, const bluerov2_real *restric
     double e_s, double h, bluerov2_real (*restrict k)[BLUEROV2_NS], bluerov2_real *restrict s_new, double *e_new, double *h_lambda) {
   bluerov2_real y[BLUEROV2_NS];
   RHS_LOCALS;
-  double hl, e_n, v_s, v_n, sc_pos, sc_ang, sc_vel, q, num = 0, den = 0, d;
+  double hl, e_n, v_s, v_n, g[3], q, num = 0, den = 0, d;
   int c, bad = 0;
   memcpy(k[0], f0, sizeof k[0]);
   hl = h * 0.05260015195876773;
@@ -963,39 +968,37 @@ static double dop853_paper(const bluerov2_run *run, const bluerov2_real *restric
     den += d * d;
   }
   *h_lambda = den > 0 ? h * sqrt(num / den) : 0;
-  /* the weights sc = atol + rtol S of weights() below, S the larger at s and s_new */
+  /* the error weights of the three state groups between s and s_new */
   *e_new = e_n = bluerov2_i_distance(s_new);
   v_s = fabs((double)s[3]) + fabs((double)s[4]) + fabs((double)s[5]);
   v_n = fabs((double)s_new[3]) + fabs((double)s_new[4]) + fabs((double)s_new[5]);
-  sc_pos = run->opt.atol + run->opt.rtol * fmax(e_s, e_n);
-  sc_ang = run->opt.atol + run->opt.rtol;
-  sc_vel = run->opt.atol + run->opt.rtol * fmax(v_s + e_s, v_n + e_n);
-  (void)sc_pos; (void)sc_ang; (void)sc_vel; (void)q;
+  group_weights(&run->opt, e_s, e_n, v_s, v_n, g);
+  (void)q;
   /* DOP853's norm of its two estimates, err5^2 / sqrt(err5^2 + 0.01 err3^2) (Hairer's dop853.f) */
   double n5 = 0, n3 = 0;
-  q = (0.01312004499419488 * (double)k[0][0] + -1.2251564463762044 * (double)k[5][0] + -0.4957589496572502 * (double)k[6][0] + 1.6643771824549864 * (double)k[7][0] + -0.35032884874997366 * (double)k[8][0] + 0.3341791187130175 * (double)k[9][0] + 0.08192320648511571 * (double)k[10][0] + -0.022355307863886294 * (double)k[11][0]) / sc_pos;
+  q = (0.01312004499419488 * (double)k[0][0] + -1.2251564463762044 * (double)k[5][0] + -0.4957589496572502 * (double)k[6][0] + 1.6643771824549864 * (double)k[7][0] + -0.35032884874997366 * (double)k[8][0] + 0.3341791187130175 * (double)k[9][0] + 0.08192320648511571 * (double)k[10][0] + -0.022355307863886294 * (double)k[11][0]) / g[0];
   n5 += q * q;
-  q = (-0.18980075407240762 * (double)k[0][0] + 4.450312892752409 * (double)k[5][0] + 1.8915178993145003 * (double)k[6][0] + -5.801203960010585 * (double)k[7][0] + -0.4226823213237919 * (double)k[8][0] + -0.1521609496625161 * (double)k[9][0] + 0.20136540080403034 * (double)k[10][0] + 0.02265179219836082 * (double)k[11][0]) / sc_pos;
+  q = (-0.18980075407240762 * (double)k[0][0] + 4.450312892752409 * (double)k[5][0] + 1.8915178993145003 * (double)k[6][0] + -5.801203960010585 * (double)k[7][0] + -0.4226823213237919 * (double)k[8][0] + -0.1521609496625161 * (double)k[9][0] + 0.20136540080403034 * (double)k[10][0] + 0.02265179219836082 * (double)k[11][0]) / g[0];
   n3 += q * q;
-  q = (0.01312004499419488 * (double)k[0][1] + -1.2251564463762044 * (double)k[5][1] + -0.4957589496572502 * (double)k[6][1] + 1.6643771824549864 * (double)k[7][1] + -0.35032884874997366 * (double)k[8][1] + 0.3341791187130175 * (double)k[9][1] + 0.08192320648511571 * (double)k[10][1] + -0.022355307863886294 * (double)k[11][1]) / sc_pos;
+  q = (0.01312004499419488 * (double)k[0][1] + -1.2251564463762044 * (double)k[5][1] + -0.4957589496572502 * (double)k[6][1] + 1.6643771824549864 * (double)k[7][1] + -0.35032884874997366 * (double)k[8][1] + 0.3341791187130175 * (double)k[9][1] + 0.08192320648511571 * (double)k[10][1] + -0.022355307863886294 * (double)k[11][1]) / g[0];
   n5 += q * q;
-  q = (-0.18980075407240762 * (double)k[0][1] + 4.450312892752409 * (double)k[5][1] + 1.8915178993145003 * (double)k[6][1] + -5.801203960010585 * (double)k[7][1] + -0.4226823213237919 * (double)k[8][1] + -0.1521609496625161 * (double)k[9][1] + 0.20136540080403034 * (double)k[10][1] + 0.02265179219836082 * (double)k[11][1]) / sc_pos;
+  q = (-0.18980075407240762 * (double)k[0][1] + 4.450312892752409 * (double)k[5][1] + 1.8915178993145003 * (double)k[6][1] + -5.801203960010585 * (double)k[7][1] + -0.4226823213237919 * (double)k[8][1] + -0.1521609496625161 * (double)k[9][1] + 0.20136540080403034 * (double)k[10][1] + 0.02265179219836082 * (double)k[11][1]) / g[0];
   n3 += q * q;
-  q = (0.01312004499419488 * (double)k[0][2] + -1.2251564463762044 * (double)k[5][2] + -0.4957589496572502 * (double)k[6][2] + 1.6643771824549864 * (double)k[7][2] + -0.35032884874997366 * (double)k[8][2] + 0.3341791187130175 * (double)k[9][2] + 0.08192320648511571 * (double)k[10][2] + -0.022355307863886294 * (double)k[11][2]) / sc_ang;
+  q = (0.01312004499419488 * (double)k[0][2] + -1.2251564463762044 * (double)k[5][2] + -0.4957589496572502 * (double)k[6][2] + 1.6643771824549864 * (double)k[7][2] + -0.35032884874997366 * (double)k[8][2] + 0.3341791187130175 * (double)k[9][2] + 0.08192320648511571 * (double)k[10][2] + -0.022355307863886294 * (double)k[11][2]) / g[1];
   n5 += q * q;
-  q = (-0.18980075407240762 * (double)k[0][2] + 4.450312892752409 * (double)k[5][2] + 1.8915178993145003 * (double)k[6][2] + -5.801203960010585 * (double)k[7][2] + -0.4226823213237919 * (double)k[8][2] + -0.1521609496625161 * (double)k[9][2] + 0.20136540080403034 * (double)k[10][2] + 0.02265179219836082 * (double)k[11][2]) / sc_ang;
+  q = (-0.18980075407240762 * (double)k[0][2] + 4.450312892752409 * (double)k[5][2] + 1.8915178993145003 * (double)k[6][2] + -5.801203960010585 * (double)k[7][2] + -0.4226823213237919 * (double)k[8][2] + -0.1521609496625161 * (double)k[9][2] + 0.20136540080403034 * (double)k[10][2] + 0.02265179219836082 * (double)k[11][2]) / g[1];
   n3 += q * q;
-  q = (0.01312004499419488 * (double)k[0][3] + -1.2251564463762044 * (double)k[5][3] + -0.4957589496572502 * (double)k[6][3] + 1.6643771824549864 * (double)k[7][3] + -0.35032884874997366 * (double)k[8][3] + 0.3341791187130175 * (double)k[9][3] + 0.08192320648511571 * (double)k[10][3] + -0.022355307863886294 * (double)k[11][3]) / sc_vel;
+  q = (0.01312004499419488 * (double)k[0][3] + -1.2251564463762044 * (double)k[5][3] + -0.4957589496572502 * (double)k[6][3] + 1.6643771824549864 * (double)k[7][3] + -0.35032884874997366 * (double)k[8][3] + 0.3341791187130175 * (double)k[9][3] + 0.08192320648511571 * (double)k[10][3] + -0.022355307863886294 * (double)k[11][3]) / g[2];
   n5 += q * q;
-  q = (-0.18980075407240762 * (double)k[0][3] + 4.450312892752409 * (double)k[5][3] + 1.8915178993145003 * (double)k[6][3] + -5.801203960010585 * (double)k[7][3] + -0.4226823213237919 * (double)k[8][3] + -0.1521609496625161 * (double)k[9][3] + 0.20136540080403034 * (double)k[10][3] + 0.02265179219836082 * (double)k[11][3]) / sc_vel;
+  q = (-0.18980075407240762 * (double)k[0][3] + 4.450312892752409 * (double)k[5][3] + 1.8915178993145003 * (double)k[6][3] + -5.801203960010585 * (double)k[7][3] + -0.4226823213237919 * (double)k[8][3] + -0.1521609496625161 * (double)k[9][3] + 0.20136540080403034 * (double)k[10][3] + 0.02265179219836082 * (double)k[11][3]) / g[2];
   n3 += q * q;
-  q = (0.01312004499419488 * (double)k[0][4] + -1.2251564463762044 * (double)k[5][4] + -0.4957589496572502 * (double)k[6][4] + 1.6643771824549864 * (double)k[7][4] + -0.35032884874997366 * (double)k[8][4] + 0.3341791187130175 * (double)k[9][4] + 0.08192320648511571 * (double)k[10][4] + -0.022355307863886294 * (double)k[11][4]) / sc_vel;
+  q = (0.01312004499419488 * (double)k[0][4] + -1.2251564463762044 * (double)k[5][4] + -0.4957589496572502 * (double)k[6][4] + 1.6643771824549864 * (double)k[7][4] + -0.35032884874997366 * (double)k[8][4] + 0.3341791187130175 * (double)k[9][4] + 0.08192320648511571 * (double)k[10][4] + -0.022355307863886294 * (double)k[11][4]) / g[2];
   n5 += q * q;
-  q = (-0.18980075407240762 * (double)k[0][4] + 4.450312892752409 * (double)k[5][4] + 1.8915178993145003 * (double)k[6][4] + -5.801203960010585 * (double)k[7][4] + -0.4226823213237919 * (double)k[8][4] + -0.1521609496625161 * (double)k[9][4] + 0.20136540080403034 * (double)k[10][4] + 0.02265179219836082 * (double)k[11][4]) / sc_vel;
+  q = (-0.18980075407240762 * (double)k[0][4] + 4.450312892752409 * (double)k[5][4] + 1.8915178993145003 * (double)k[6][4] + -5.801203960010585 * (double)k[7][4] + -0.4226823213237919 * (double)k[8][4] + -0.1521609496625161 * (double)k[9][4] + 0.20136540080403034 * (double)k[10][4] + 0.02265179219836082 * (double)k[11][4]) / g[2];
   n3 += q * q;
-  q = (0.01312004499419488 * (double)k[0][5] + -1.2251564463762044 * (double)k[5][5] + -0.4957589496572502 * (double)k[6][5] + 1.6643771824549864 * (double)k[7][5] + -0.35032884874997366 * (double)k[8][5] + 0.3341791187130175 * (double)k[9][5] + 0.08192320648511571 * (double)k[10][5] + -0.022355307863886294 * (double)k[11][5]) / sc_vel;
+  q = (0.01312004499419488 * (double)k[0][5] + -1.2251564463762044 * (double)k[5][5] + -0.4957589496572502 * (double)k[6][5] + 1.6643771824549864 * (double)k[7][5] + -0.35032884874997366 * (double)k[8][5] + 0.3341791187130175 * (double)k[9][5] + 0.08192320648511571 * (double)k[10][5] + -0.022355307863886294 * (double)k[11][5]) / g[2];
   n5 += q * q;
-  q = (-0.18980075407240762 * (double)k[0][5] + 4.450312892752409 * (double)k[5][5] + 1.8915178993145003 * (double)k[6][5] + -5.801203960010585 * (double)k[7][5] + -0.4226823213237919 * (double)k[8][5] + -0.1521609496625161 * (double)k[9][5] + 0.20136540080403034 * (double)k[10][5] + 0.02265179219836082 * (double)k[11][5]) / sc_vel;
+  q = (-0.18980075407240762 * (double)k[0][5] + 4.450312892752409 * (double)k[5][5] + 1.8915178993145003 * (double)k[6][5] + -5.801203960010585 * (double)k[7][5] + -0.4226823213237919 * (double)k[8][5] + -0.1521609496625161 * (double)k[9][5] + 0.20136540080403034 * (double)k[10][5] + 0.02265179219836082 * (double)k[11][5]) / g[2];
   n3 += q * q;
   if (n5 == 0 && n3 == 0) return 0;
   d = fabs(h) * n5 / sqrt((n5 + 0.01 * n3) * BLUEROV2_NS);
@@ -1006,7 +1009,7 @@ static double dopri5_corrected(const bluerov2_run *run, const bluerov2_real *res
     double e_s, double h, bluerov2_real (*restrict k)[BLUEROV2_NS], bluerov2_real *restrict s_new, double *e_new, double *h_lambda) {
   bluerov2_real y[BLUEROV2_NS];
   RHS_LOCALS;
-  double hl, e_n, v_s, v_n, sc_pos, sc_ang, sc_vel, q, num = 0, den = 0, d;
+  double hl, e_n, v_s, v_n, g[3], q, num = 0, den = 0, d;
   int c, bad = 0;
   memcpy(k[0], f0, sizeof k[0]);
   hl = h * 0.2;
@@ -1043,27 +1046,25 @@ static double dopri5_corrected(const bluerov2_run *run, const bluerov2_real *res
     den += d * d;
   }
   *h_lambda = den > 0 ? h * sqrt(num / den) : 0;
-  /* the weights sc = atol + rtol S of weights() below, S the larger at s and s_new */
+  /* the error weights of the three state groups between s and s_new */
   *e_new = e_n = bluerov2_i_distance(s_new);
   v_s = fabs((double)s[3]) + fabs((double)s[4]) + fabs((double)s[5]);
   v_n = fabs((double)s_new[3]) + fabs((double)s_new[4]) + fabs((double)s_new[5]);
-  sc_pos = run->opt.atol + run->opt.rtol * fmax(e_s, e_n);
-  sc_ang = run->opt.atol + run->opt.rtol;
-  sc_vel = run->opt.atol + run->opt.rtol * fmax(v_s + e_s, v_n + e_n);
-  (void)sc_pos; (void)sc_ang; (void)sc_vel; (void)q;
+  group_weights(&run->opt, e_s, e_n, v_s, v_n, g);
+  (void)q;
   /* Hairer's RMS norm of h sum_j E_j k_j over the weights */
   d = 0;
-  q = h * (0.0012326388888888888 * (double)k[0][0] + -0.0042527702905061394 * (double)k[2][0] + 0.03697916666666667 * (double)k[3][0] + -0.05086379716981132 * (double)k[4][0] + 0.0419047619047619 * (double)k[5][0] + -0.025 * (double)k[6][0]) / sc_pos;
+  q = h * (0.0012326388888888888 * (double)k[0][0] + -0.0042527702905061394 * (double)k[2][0] + 0.03697916666666667 * (double)k[3][0] + -0.05086379716981132 * (double)k[4][0] + 0.0419047619047619 * (double)k[5][0] + -0.025 * (double)k[6][0]) / g[0];
   d += q * q;
-  q = h * (0.0012326388888888888 * (double)k[0][1] + -0.0042527702905061394 * (double)k[2][1] + 0.03697916666666667 * (double)k[3][1] + -0.05086379716981132 * (double)k[4][1] + 0.0419047619047619 * (double)k[5][1] + -0.025 * (double)k[6][1]) / sc_pos;
+  q = h * (0.0012326388888888888 * (double)k[0][1] + -0.0042527702905061394 * (double)k[2][1] + 0.03697916666666667 * (double)k[3][1] + -0.05086379716981132 * (double)k[4][1] + 0.0419047619047619 * (double)k[5][1] + -0.025 * (double)k[6][1]) / g[0];
   d += q * q;
-  q = h * (0.0012326388888888888 * (double)k[0][2] + -0.0042527702905061394 * (double)k[2][2] + 0.03697916666666667 * (double)k[3][2] + -0.05086379716981132 * (double)k[4][2] + 0.0419047619047619 * (double)k[5][2] + -0.025 * (double)k[6][2]) / sc_ang;
+  q = h * (0.0012326388888888888 * (double)k[0][2] + -0.0042527702905061394 * (double)k[2][2] + 0.03697916666666667 * (double)k[3][2] + -0.05086379716981132 * (double)k[4][2] + 0.0419047619047619 * (double)k[5][2] + -0.025 * (double)k[6][2]) / g[1];
   d += q * q;
-  q = h * (0.0012326388888888888 * (double)k[0][3] + -0.0042527702905061394 * (double)k[2][3] + 0.03697916666666667 * (double)k[3][3] + -0.05086379716981132 * (double)k[4][3] + 0.0419047619047619 * (double)k[5][3] + -0.025 * (double)k[6][3]) / sc_vel;
+  q = h * (0.0012326388888888888 * (double)k[0][3] + -0.0042527702905061394 * (double)k[2][3] + 0.03697916666666667 * (double)k[3][3] + -0.05086379716981132 * (double)k[4][3] + 0.0419047619047619 * (double)k[5][3] + -0.025 * (double)k[6][3]) / g[2];
   d += q * q;
-  q = h * (0.0012326388888888888 * (double)k[0][4] + -0.0042527702905061394 * (double)k[2][4] + 0.03697916666666667 * (double)k[3][4] + -0.05086379716981132 * (double)k[4][4] + 0.0419047619047619 * (double)k[5][4] + -0.025 * (double)k[6][4]) / sc_vel;
+  q = h * (0.0012326388888888888 * (double)k[0][4] + -0.0042527702905061394 * (double)k[2][4] + 0.03697916666666667 * (double)k[3][4] + -0.05086379716981132 * (double)k[4][4] + 0.0419047619047619 * (double)k[5][4] + -0.025 * (double)k[6][4]) / g[2];
   d += q * q;
-  q = h * (0.0012326388888888888 * (double)k[0][5] + -0.0042527702905061394 * (double)k[2][5] + 0.03697916666666667 * (double)k[3][5] + -0.05086379716981132 * (double)k[4][5] + 0.0419047619047619 * (double)k[5][5] + -0.025 * (double)k[6][5]) / sc_vel;
+  q = h * (0.0012326388888888888 * (double)k[0][5] + -0.0042527702905061394 * (double)k[2][5] + 0.03697916666666667 * (double)k[3][5] + -0.05086379716981132 * (double)k[4][5] + 0.0419047619047619 * (double)k[5][5] + -0.025 * (double)k[6][5]) / g[2];
   d += q * q;
   d = sqrt(d / BLUEROV2_NS);
   return isfinite(d) ? d : INFINITY;
@@ -1073,7 +1074,7 @@ static double dop853_corrected(const bluerov2_run *run, const bluerov2_real *res
     double e_s, double h, bluerov2_real (*restrict k)[BLUEROV2_NS], bluerov2_real *restrict s_new, double *e_new, double *h_lambda) {
   bluerov2_real y[BLUEROV2_NS];
   RHS_LOCALS;
-  double hl, e_n, v_s, v_n, sc_pos, sc_ang, sc_vel, q, num = 0, den = 0, d;
+  double hl, e_n, v_s, v_n, g[3], q, num = 0, den = 0, d;
   int c, bad = 0;
   memcpy(k[0], f0, sizeof k[0]);
   hl = h * 0.05260015195876773;
@@ -1134,39 +1135,37 @@ static double dop853_corrected(const bluerov2_run *run, const bluerov2_real *res
     den += d * d;
   }
   *h_lambda = den > 0 ? h * sqrt(num / den) : 0;
-  /* the weights sc = atol + rtol S of weights() below, S the larger at s and s_new */
+  /* the error weights of the three state groups between s and s_new */
   *e_new = e_n = bluerov2_i_distance(s_new);
   v_s = fabs((double)s[3]) + fabs((double)s[4]) + fabs((double)s[5]);
   v_n = fabs((double)s_new[3]) + fabs((double)s_new[4]) + fabs((double)s_new[5]);
-  sc_pos = run->opt.atol + run->opt.rtol * fmax(e_s, e_n);
-  sc_ang = run->opt.atol + run->opt.rtol;
-  sc_vel = run->opt.atol + run->opt.rtol * fmax(v_s + e_s, v_n + e_n);
-  (void)sc_pos; (void)sc_ang; (void)sc_vel; (void)q;
+  group_weights(&run->opt, e_s, e_n, v_s, v_n, g);
+  (void)q;
   /* DOP853's norm of its two estimates, err5^2 / sqrt(err5^2 + 0.01 err3^2) (Hairer's dop853.f) */
   double n5 = 0, n3 = 0;
-  q = (0.01312004499419488 * (double)k[0][0] + -1.2251564463762044 * (double)k[5][0] + -0.4957589496572502 * (double)k[6][0] + 1.6643771824549864 * (double)k[7][0] + -0.35032884874997366 * (double)k[8][0] + 0.3341791187130175 * (double)k[9][0] + 0.08192320648511571 * (double)k[10][0] + -0.022355307863886294 * (double)k[11][0]) / sc_pos;
+  q = (0.01312004499419488 * (double)k[0][0] + -1.2251564463762044 * (double)k[5][0] + -0.4957589496572502 * (double)k[6][0] + 1.6643771824549864 * (double)k[7][0] + -0.35032884874997366 * (double)k[8][0] + 0.3341791187130175 * (double)k[9][0] + 0.08192320648511571 * (double)k[10][0] + -0.022355307863886294 * (double)k[11][0]) / g[0];
   n5 += q * q;
-  q = (-0.18980075407240762 * (double)k[0][0] + 4.450312892752409 * (double)k[5][0] + 1.8915178993145003 * (double)k[6][0] + -5.801203960010585 * (double)k[7][0] + -0.4226823213237919 * (double)k[8][0] + -0.1521609496625161 * (double)k[9][0] + 0.20136540080403034 * (double)k[10][0] + 0.02265179219836082 * (double)k[11][0]) / sc_pos;
+  q = (-0.18980075407240762 * (double)k[0][0] + 4.450312892752409 * (double)k[5][0] + 1.8915178993145003 * (double)k[6][0] + -5.801203960010585 * (double)k[7][0] + -0.4226823213237919 * (double)k[8][0] + -0.1521609496625161 * (double)k[9][0] + 0.20136540080403034 * (double)k[10][0] + 0.02265179219836082 * (double)k[11][0]) / g[0];
   n3 += q * q;
-  q = (0.01312004499419488 * (double)k[0][1] + -1.2251564463762044 * (double)k[5][1] + -0.4957589496572502 * (double)k[6][1] + 1.6643771824549864 * (double)k[7][1] + -0.35032884874997366 * (double)k[8][1] + 0.3341791187130175 * (double)k[9][1] + 0.08192320648511571 * (double)k[10][1] + -0.022355307863886294 * (double)k[11][1]) / sc_pos;
+  q = (0.01312004499419488 * (double)k[0][1] + -1.2251564463762044 * (double)k[5][1] + -0.4957589496572502 * (double)k[6][1] + 1.6643771824549864 * (double)k[7][1] + -0.35032884874997366 * (double)k[8][1] + 0.3341791187130175 * (double)k[9][1] + 0.08192320648511571 * (double)k[10][1] + -0.022355307863886294 * (double)k[11][1]) / g[0];
   n5 += q * q;
-  q = (-0.18980075407240762 * (double)k[0][1] + 4.450312892752409 * (double)k[5][1] + 1.8915178993145003 * (double)k[6][1] + -5.801203960010585 * (double)k[7][1] + -0.4226823213237919 * (double)k[8][1] + -0.1521609496625161 * (double)k[9][1] + 0.20136540080403034 * (double)k[10][1] + 0.02265179219836082 * (double)k[11][1]) / sc_pos;
+  q = (-0.18980075407240762 * (double)k[0][1] + 4.450312892752409 * (double)k[5][1] + 1.8915178993145003 * (double)k[6][1] + -5.801203960010585 * (double)k[7][1] + -0.4226823213237919 * (double)k[8][1] + -0.1521609496625161 * (double)k[9][1] + 0.20136540080403034 * (double)k[10][1] + 0.02265179219836082 * (double)k[11][1]) / g[0];
   n3 += q * q;
-  q = (0.01312004499419488 * (double)k[0][2] + -1.2251564463762044 * (double)k[5][2] + -0.4957589496572502 * (double)k[6][2] + 1.6643771824549864 * (double)k[7][2] + -0.35032884874997366 * (double)k[8][2] + 0.3341791187130175 * (double)k[9][2] + 0.08192320648511571 * (double)k[10][2] + -0.022355307863886294 * (double)k[11][2]) / sc_ang;
+  q = (0.01312004499419488 * (double)k[0][2] + -1.2251564463762044 * (double)k[5][2] + -0.4957589496572502 * (double)k[6][2] + 1.6643771824549864 * (double)k[7][2] + -0.35032884874997366 * (double)k[8][2] + 0.3341791187130175 * (double)k[9][2] + 0.08192320648511571 * (double)k[10][2] + -0.022355307863886294 * (double)k[11][2]) / g[1];
   n5 += q * q;
-  q = (-0.18980075407240762 * (double)k[0][2] + 4.450312892752409 * (double)k[5][2] + 1.8915178993145003 * (double)k[6][2] + -5.801203960010585 * (double)k[7][2] + -0.4226823213237919 * (double)k[8][2] + -0.1521609496625161 * (double)k[9][2] + 0.20136540080403034 * (double)k[10][2] + 0.02265179219836082 * (double)k[11][2]) / sc_ang;
+  q = (-0.18980075407240762 * (double)k[0][2] + 4.450312892752409 * (double)k[5][2] + 1.8915178993145003 * (double)k[6][2] + -5.801203960010585 * (double)k[7][2] + -0.4226823213237919 * (double)k[8][2] + -0.1521609496625161 * (double)k[9][2] + 0.20136540080403034 * (double)k[10][2] + 0.02265179219836082 * (double)k[11][2]) / g[1];
   n3 += q * q;
-  q = (0.01312004499419488 * (double)k[0][3] + -1.2251564463762044 * (double)k[5][3] + -0.4957589496572502 * (double)k[6][3] + 1.6643771824549864 * (double)k[7][3] + -0.35032884874997366 * (double)k[8][3] + 0.3341791187130175 * (double)k[9][3] + 0.08192320648511571 * (double)k[10][3] + -0.022355307863886294 * (double)k[11][3]) / sc_vel;
+  q = (0.01312004499419488 * (double)k[0][3] + -1.2251564463762044 * (double)k[5][3] + -0.4957589496572502 * (double)k[6][3] + 1.6643771824549864 * (double)k[7][3] + -0.35032884874997366 * (double)k[8][3] + 0.3341791187130175 * (double)k[9][3] + 0.08192320648511571 * (double)k[10][3] + -0.022355307863886294 * (double)k[11][3]) / g[2];
   n5 += q * q;
-  q = (-0.18980075407240762 * (double)k[0][3] + 4.450312892752409 * (double)k[5][3] + 1.8915178993145003 * (double)k[6][3] + -5.801203960010585 * (double)k[7][3] + -0.4226823213237919 * (double)k[8][3] + -0.1521609496625161 * (double)k[9][3] + 0.20136540080403034 * (double)k[10][3] + 0.02265179219836082 * (double)k[11][3]) / sc_vel;
+  q = (-0.18980075407240762 * (double)k[0][3] + 4.450312892752409 * (double)k[5][3] + 1.8915178993145003 * (double)k[6][3] + -5.801203960010585 * (double)k[7][3] + -0.4226823213237919 * (double)k[8][3] + -0.1521609496625161 * (double)k[9][3] + 0.20136540080403034 * (double)k[10][3] + 0.02265179219836082 * (double)k[11][3]) / g[2];
   n3 += q * q;
-  q = (0.01312004499419488 * (double)k[0][4] + -1.2251564463762044 * (double)k[5][4] + -0.4957589496572502 * (double)k[6][4] + 1.6643771824549864 * (double)k[7][4] + -0.35032884874997366 * (double)k[8][4] + 0.3341791187130175 * (double)k[9][4] + 0.08192320648511571 * (double)k[10][4] + -0.022355307863886294 * (double)k[11][4]) / sc_vel;
+  q = (0.01312004499419488 * (double)k[0][4] + -1.2251564463762044 * (double)k[5][4] + -0.4957589496572502 * (double)k[6][4] + 1.6643771824549864 * (double)k[7][4] + -0.35032884874997366 * (double)k[8][4] + 0.3341791187130175 * (double)k[9][4] + 0.08192320648511571 * (double)k[10][4] + -0.022355307863886294 * (double)k[11][4]) / g[2];
   n5 += q * q;
-  q = (-0.18980075407240762 * (double)k[0][4] + 4.450312892752409 * (double)k[5][4] + 1.8915178993145003 * (double)k[6][4] + -5.801203960010585 * (double)k[7][4] + -0.4226823213237919 * (double)k[8][4] + -0.1521609496625161 * (double)k[9][4] + 0.20136540080403034 * (double)k[10][4] + 0.02265179219836082 * (double)k[11][4]) / sc_vel;
+  q = (-0.18980075407240762 * (double)k[0][4] + 4.450312892752409 * (double)k[5][4] + 1.8915178993145003 * (double)k[6][4] + -5.801203960010585 * (double)k[7][4] + -0.4226823213237919 * (double)k[8][4] + -0.1521609496625161 * (double)k[9][4] + 0.20136540080403034 * (double)k[10][4] + 0.02265179219836082 * (double)k[11][4]) / g[2];
   n3 += q * q;
-  q = (0.01312004499419488 * (double)k[0][5] + -1.2251564463762044 * (double)k[5][5] + -0.4957589496572502 * (double)k[6][5] + 1.6643771824549864 * (double)k[7][5] + -0.35032884874997366 * (double)k[8][5] + 0.3341791187130175 * (double)k[9][5] + 0.08192320648511571 * (double)k[10][5] + -0.022355307863886294 * (double)k[11][5]) / sc_vel;
+  q = (0.01312004499419488 * (double)k[0][5] + -1.2251564463762044 * (double)k[5][5] + -0.4957589496572502 * (double)k[6][5] + 1.6643771824549864 * (double)k[7][5] + -0.35032884874997366 * (double)k[8][5] + 0.3341791187130175 * (double)k[9][5] + 0.08192320648511571 * (double)k[10][5] + -0.022355307863886294 * (double)k[11][5]) / g[2];
   n5 += q * q;
-  q = (-0.18980075407240762 * (double)k[0][5] + 4.450312892752409 * (double)k[5][5] + 1.8915178993145003 * (double)k[6][5] + -5.801203960010585 * (double)k[7][5] + -0.4226823213237919 * (double)k[8][5] + -0.1521609496625161 * (double)k[9][5] + 0.20136540080403034 * (double)k[10][5] + 0.02265179219836082 * (double)k[11][5]) / sc_vel;
+  q = (-0.18980075407240762 * (double)k[0][5] + 4.450312892752409 * (double)k[5][5] + 1.8915178993145003 * (double)k[6][5] + -5.801203960010585 * (double)k[7][5] + -0.4226823213237919 * (double)k[8][5] + -0.1521609496625161 * (double)k[9][5] + 0.20136540080403034 * (double)k[10][5] + 0.02265179219836082 * (double)k[11][5]) / g[2];
   n3 += q * q;
   if (n5 == 0 && n3 == 0) return 0;
   d = fabs(h) * n5 / sqrt((n5 + 0.01 * n3) * BLUEROV2_NS);
@@ -1177,7 +1176,7 @@ static double dopri5_cartesian(const bluerov2_run *run, const bluerov2_real *res
     double e_s, double h, bluerov2_real (*restrict k)[BLUEROV2_NS], bluerov2_real *restrict s_new, double *e_new, double *h_lambda) {
   bluerov2_real y[BLUEROV2_NS];
   RHS_LOCALS;
-  double hl, e_n, v_s, v_n, sc_pos, sc_ang, sc_vel, q, num = 0, den = 0, d;
+  double hl, e_n, v_s, v_n, g[3], q, num = 0, den = 0, d;
   int c, bad = 0;
   memcpy(k[0], f0, sizeof k[0]);
   hl = h * 0.2;
@@ -1214,27 +1213,25 @@ static double dopri5_cartesian(const bluerov2_run *run, const bluerov2_real *res
     den += d * d;
   }
   *h_lambda = den > 0 ? h * sqrt(num / den) : 0;
-  /* the weights sc = atol + rtol S of weights() below, S the larger at s and s_new */
+  /* the error weights of the three state groups between s and s_new */
   *e_new = e_n = bluerov2_i_distance(s_new);
   v_s = fabs((double)s[3]) + fabs((double)s[4]) + fabs((double)s[5]);
   v_n = fabs((double)s_new[3]) + fabs((double)s_new[4]) + fabs((double)s_new[5]);
-  sc_pos = run->opt.atol + run->opt.rtol * fmax(e_s, e_n);
-  sc_ang = run->opt.atol + run->opt.rtol;
-  sc_vel = run->opt.atol + run->opt.rtol * fmax(v_s + e_s, v_n + e_n);
-  (void)sc_pos; (void)sc_ang; (void)sc_vel; (void)q;
+  group_weights(&run->opt, e_s, e_n, v_s, v_n, g);
+  (void)q;
   /* Hairer's RMS norm of h sum_j E_j k_j over the weights */
   d = 0;
-  q = h * (0.0012326388888888888 * (double)k[0][0] + -0.0042527702905061394 * (double)k[2][0] + 0.03697916666666667 * (double)k[3][0] + -0.05086379716981132 * (double)k[4][0] + 0.0419047619047619 * (double)k[5][0] + -0.025 * (double)k[6][0]) / sc_pos;
+  q = h * (0.0012326388888888888 * (double)k[0][0] + -0.0042527702905061394 * (double)k[2][0] + 0.03697916666666667 * (double)k[3][0] + -0.05086379716981132 * (double)k[4][0] + 0.0419047619047619 * (double)k[5][0] + -0.025 * (double)k[6][0]) / g[0];
   d += q * q;
-  q = h * (0.0012326388888888888 * (double)k[0][1] + -0.0042527702905061394 * (double)k[2][1] + 0.03697916666666667 * (double)k[3][1] + -0.05086379716981132 * (double)k[4][1] + 0.0419047619047619 * (double)k[5][1] + -0.025 * (double)k[6][1]) / sc_pos;
+  q = h * (0.0012326388888888888 * (double)k[0][1] + -0.0042527702905061394 * (double)k[2][1] + 0.03697916666666667 * (double)k[3][1] + -0.05086379716981132 * (double)k[4][1] + 0.0419047619047619 * (double)k[5][1] + -0.025 * (double)k[6][1]) / g[0];
   d += q * q;
-  q = h * (0.0012326388888888888 * (double)k[0][2] + -0.0042527702905061394 * (double)k[2][2] + 0.03697916666666667 * (double)k[3][2] + -0.05086379716981132 * (double)k[4][2] + 0.0419047619047619 * (double)k[5][2] + -0.025 * (double)k[6][2]) / sc_ang;
+  q = h * (0.0012326388888888888 * (double)k[0][2] + -0.0042527702905061394 * (double)k[2][2] + 0.03697916666666667 * (double)k[3][2] + -0.05086379716981132 * (double)k[4][2] + 0.0419047619047619 * (double)k[5][2] + -0.025 * (double)k[6][2]) / g[1];
   d += q * q;
-  q = h * (0.0012326388888888888 * (double)k[0][3] + -0.0042527702905061394 * (double)k[2][3] + 0.03697916666666667 * (double)k[3][3] + -0.05086379716981132 * (double)k[4][3] + 0.0419047619047619 * (double)k[5][3] + -0.025 * (double)k[6][3]) / sc_vel;
+  q = h * (0.0012326388888888888 * (double)k[0][3] + -0.0042527702905061394 * (double)k[2][3] + 0.03697916666666667 * (double)k[3][3] + -0.05086379716981132 * (double)k[4][3] + 0.0419047619047619 * (double)k[5][3] + -0.025 * (double)k[6][3]) / g[2];
   d += q * q;
-  q = h * (0.0012326388888888888 * (double)k[0][4] + -0.0042527702905061394 * (double)k[2][4] + 0.03697916666666667 * (double)k[3][4] + -0.05086379716981132 * (double)k[4][4] + 0.0419047619047619 * (double)k[5][4] + -0.025 * (double)k[6][4]) / sc_vel;
+  q = h * (0.0012326388888888888 * (double)k[0][4] + -0.0042527702905061394 * (double)k[2][4] + 0.03697916666666667 * (double)k[3][4] + -0.05086379716981132 * (double)k[4][4] + 0.0419047619047619 * (double)k[5][4] + -0.025 * (double)k[6][4]) / g[2];
   d += q * q;
-  q = h * (0.0012326388888888888 * (double)k[0][5] + -0.0042527702905061394 * (double)k[2][5] + 0.03697916666666667 * (double)k[3][5] + -0.05086379716981132 * (double)k[4][5] + 0.0419047619047619 * (double)k[5][5] + -0.025 * (double)k[6][5]) / sc_vel;
+  q = h * (0.0012326388888888888 * (double)k[0][5] + -0.0042527702905061394 * (double)k[2][5] + 0.03697916666666667 * (double)k[3][5] + -0.05086379716981132 * (double)k[4][5] + 0.0419047619047619 * (double)k[5][5] + -0.025 * (double)k[6][5]) / g[2];
   d += q * q;
   d = sqrt(d / BLUEROV2_NS);
   return isfinite(d) ? d : INFINITY;
@@ -1244,7 +1241,7 @@ static double dop853_cartesian(const bluerov2_run *run, const bluerov2_real *res
     double e_s, double h, bluerov2_real (*restrict k)[BLUEROV2_NS], bluerov2_real *restrict s_new, double *e_new, double *h_lambda) {
   bluerov2_real y[BLUEROV2_NS];
   RHS_LOCALS;
-  double hl, e_n, v_s, v_n, sc_pos, sc_ang, sc_vel, q, num = 0, den = 0, d;
+  double hl, e_n, v_s, v_n, g[3], q, num = 0, den = 0, d;
   int c, bad = 0;
   memcpy(k[0], f0, sizeof k[0]);
   hl = h * 0.05260015195876773;
@@ -1305,39 +1302,37 @@ static double dop853_cartesian(const bluerov2_run *run, const bluerov2_real *res
     den += d * d;
   }
   *h_lambda = den > 0 ? h * sqrt(num / den) : 0;
-  /* the weights sc = atol + rtol S of weights() below, S the larger at s and s_new */
+  /* the error weights of the three state groups between s and s_new */
   *e_new = e_n = bluerov2_i_distance(s_new);
   v_s = fabs((double)s[3]) + fabs((double)s[4]) + fabs((double)s[5]);
   v_n = fabs((double)s_new[3]) + fabs((double)s_new[4]) + fabs((double)s_new[5]);
-  sc_pos = run->opt.atol + run->opt.rtol * fmax(e_s, e_n);
-  sc_ang = run->opt.atol + run->opt.rtol;
-  sc_vel = run->opt.atol + run->opt.rtol * fmax(v_s + e_s, v_n + e_n);
-  (void)sc_pos; (void)sc_ang; (void)sc_vel; (void)q;
+  group_weights(&run->opt, e_s, e_n, v_s, v_n, g);
+  (void)q;
   /* DOP853's norm of its two estimates, err5^2 / sqrt(err5^2 + 0.01 err3^2) (Hairer's dop853.f) */
   double n5 = 0, n3 = 0;
-  q = (0.01312004499419488 * (double)k[0][0] + -1.2251564463762044 * (double)k[5][0] + -0.4957589496572502 * (double)k[6][0] + 1.6643771824549864 * (double)k[7][0] + -0.35032884874997366 * (double)k[8][0] + 0.3341791187130175 * (double)k[9][0] + 0.08192320648511571 * (double)k[10][0] + -0.022355307863886294 * (double)k[11][0]) / sc_pos;
+  q = (0.01312004499419488 * (double)k[0][0] + -1.2251564463762044 * (double)k[5][0] + -0.4957589496572502 * (double)k[6][0] + 1.6643771824549864 * (double)k[7][0] + -0.35032884874997366 * (double)k[8][0] + 0.3341791187130175 * (double)k[9][0] + 0.08192320648511571 * (double)k[10][0] + -0.022355307863886294 * (double)k[11][0]) / g[0];
   n5 += q * q;
-  q = (-0.18980075407240762 * (double)k[0][0] + 4.450312892752409 * (double)k[5][0] + 1.8915178993145003 * (double)k[6][0] + -5.801203960010585 * (double)k[7][0] + -0.4226823213237919 * (double)k[8][0] + -0.1521609496625161 * (double)k[9][0] + 0.20136540080403034 * (double)k[10][0] + 0.02265179219836082 * (double)k[11][0]) / sc_pos;
+  q = (-0.18980075407240762 * (double)k[0][0] + 4.450312892752409 * (double)k[5][0] + 1.8915178993145003 * (double)k[6][0] + -5.801203960010585 * (double)k[7][0] + -0.4226823213237919 * (double)k[8][0] + -0.1521609496625161 * (double)k[9][0] + 0.20136540080403034 * (double)k[10][0] + 0.02265179219836082 * (double)k[11][0]) / g[0];
   n3 += q * q;
-  q = (0.01312004499419488 * (double)k[0][1] + -1.2251564463762044 * (double)k[5][1] + -0.4957589496572502 * (double)k[6][1] + 1.6643771824549864 * (double)k[7][1] + -0.35032884874997366 * (double)k[8][1] + 0.3341791187130175 * (double)k[9][1] + 0.08192320648511571 * (double)k[10][1] + -0.022355307863886294 * (double)k[11][1]) / sc_pos;
+  q = (0.01312004499419488 * (double)k[0][1] + -1.2251564463762044 * (double)k[5][1] + -0.4957589496572502 * (double)k[6][1] + 1.6643771824549864 * (double)k[7][1] + -0.35032884874997366 * (double)k[8][1] + 0.3341791187130175 * (double)k[9][1] + 0.08192320648511571 * (double)k[10][1] + -0.022355307863886294 * (double)k[11][1]) / g[0];
   n5 += q * q;
-  q = (-0.18980075407240762 * (double)k[0][1] + 4.450312892752409 * (double)k[5][1] + 1.8915178993145003 * (double)k[6][1] + -5.801203960010585 * (double)k[7][1] + -0.4226823213237919 * (double)k[8][1] + -0.1521609496625161 * (double)k[9][1] + 0.20136540080403034 * (double)k[10][1] + 0.02265179219836082 * (double)k[11][1]) / sc_pos;
+  q = (-0.18980075407240762 * (double)k[0][1] + 4.450312892752409 * (double)k[5][1] + 1.8915178993145003 * (double)k[6][1] + -5.801203960010585 * (double)k[7][1] + -0.4226823213237919 * (double)k[8][1] + -0.1521609496625161 * (double)k[9][1] + 0.20136540080403034 * (double)k[10][1] + 0.02265179219836082 * (double)k[11][1]) / g[0];
   n3 += q * q;
-  q = (0.01312004499419488 * (double)k[0][2] + -1.2251564463762044 * (double)k[5][2] + -0.4957589496572502 * (double)k[6][2] + 1.6643771824549864 * (double)k[7][2] + -0.35032884874997366 * (double)k[8][2] + 0.3341791187130175 * (double)k[9][2] + 0.08192320648511571 * (double)k[10][2] + -0.022355307863886294 * (double)k[11][2]) / sc_ang;
+  q = (0.01312004499419488 * (double)k[0][2] + -1.2251564463762044 * (double)k[5][2] + -0.4957589496572502 * (double)k[6][2] + 1.6643771824549864 * (double)k[7][2] + -0.35032884874997366 * (double)k[8][2] + 0.3341791187130175 * (double)k[9][2] + 0.08192320648511571 * (double)k[10][2] + -0.022355307863886294 * (double)k[11][2]) / g[1];
   n5 += q * q;
-  q = (-0.18980075407240762 * (double)k[0][2] + 4.450312892752409 * (double)k[5][2] + 1.8915178993145003 * (double)k[6][2] + -5.801203960010585 * (double)k[7][2] + -0.4226823213237919 * (double)k[8][2] + -0.1521609496625161 * (double)k[9][2] + 0.20136540080403034 * (double)k[10][2] + 0.02265179219836082 * (double)k[11][2]) / sc_ang;
+  q = (-0.18980075407240762 * (double)k[0][2] + 4.450312892752409 * (double)k[5][2] + 1.8915178993145003 * (double)k[6][2] + -5.801203960010585 * (double)k[7][2] + -0.4226823213237919 * (double)k[8][2] + -0.1521609496625161 * (double)k[9][2] + 0.20136540080403034 * (double)k[10][2] + 0.02265179219836082 * (double)k[11][2]) / g[1];
   n3 += q * q;
-  q = (0.01312004499419488 * (double)k[0][3] + -1.2251564463762044 * (double)k[5][3] + -0.4957589496572502 * (double)k[6][3] + 1.6643771824549864 * (double)k[7][3] + -0.35032884874997366 * (double)k[8][3] + 0.3341791187130175 * (double)k[9][3] + 0.08192320648511571 * (double)k[10][3] + -0.022355307863886294 * (double)k[11][3]) / sc_vel;
+  q = (0.01312004499419488 * (double)k[0][3] + -1.2251564463762044 * (double)k[5][3] + -0.4957589496572502 * (double)k[6][3] + 1.6643771824549864 * (double)k[7][3] + -0.35032884874997366 * (double)k[8][3] + 0.3341791187130175 * (double)k[9][3] + 0.08192320648511571 * (double)k[10][3] + -0.022355307863886294 * (double)k[11][3]) / g[2];
   n5 += q * q;
-  q = (-0.18980075407240762 * (double)k[0][3] + 4.450312892752409 * (double)k[5][3] + 1.8915178993145003 * (double)k[6][3] + -5.801203960010585 * (double)k[7][3] + -0.4226823213237919 * (double)k[8][3] + -0.1521609496625161 * (double)k[9][3] + 0.20136540080403034 * (double)k[10][3] + 0.02265179219836082 * (double)k[11][3]) / sc_vel;
+  q = (-0.18980075407240762 * (double)k[0][3] + 4.450312892752409 * (double)k[5][3] + 1.8915178993145003 * (double)k[6][3] + -5.801203960010585 * (double)k[7][3] + -0.4226823213237919 * (double)k[8][3] + -0.1521609496625161 * (double)k[9][3] + 0.20136540080403034 * (double)k[10][3] + 0.02265179219836082 * (double)k[11][3]) / g[2];
   n3 += q * q;
-  q = (0.01312004499419488 * (double)k[0][4] + -1.2251564463762044 * (double)k[5][4] + -0.4957589496572502 * (double)k[6][4] + 1.6643771824549864 * (double)k[7][4] + -0.35032884874997366 * (double)k[8][4] + 0.3341791187130175 * (double)k[9][4] + 0.08192320648511571 * (double)k[10][4] + -0.022355307863886294 * (double)k[11][4]) / sc_vel;
+  q = (0.01312004499419488 * (double)k[0][4] + -1.2251564463762044 * (double)k[5][4] + -0.4957589496572502 * (double)k[6][4] + 1.6643771824549864 * (double)k[7][4] + -0.35032884874997366 * (double)k[8][4] + 0.3341791187130175 * (double)k[9][4] + 0.08192320648511571 * (double)k[10][4] + -0.022355307863886294 * (double)k[11][4]) / g[2];
   n5 += q * q;
-  q = (-0.18980075407240762 * (double)k[0][4] + 4.450312892752409 * (double)k[5][4] + 1.8915178993145003 * (double)k[6][4] + -5.801203960010585 * (double)k[7][4] + -0.4226823213237919 * (double)k[8][4] + -0.1521609496625161 * (double)k[9][4] + 0.20136540080403034 * (double)k[10][4] + 0.02265179219836082 * (double)k[11][4]) / sc_vel;
+  q = (-0.18980075407240762 * (double)k[0][4] + 4.450312892752409 * (double)k[5][4] + 1.8915178993145003 * (double)k[6][4] + -5.801203960010585 * (double)k[7][4] + -0.4226823213237919 * (double)k[8][4] + -0.1521609496625161 * (double)k[9][4] + 0.20136540080403034 * (double)k[10][4] + 0.02265179219836082 * (double)k[11][4]) / g[2];
   n3 += q * q;
-  q = (0.01312004499419488 * (double)k[0][5] + -1.2251564463762044 * (double)k[5][5] + -0.4957589496572502 * (double)k[6][5] + 1.6643771824549864 * (double)k[7][5] + -0.35032884874997366 * (double)k[8][5] + 0.3341791187130175 * (double)k[9][5] + 0.08192320648511571 * (double)k[10][5] + -0.022355307863886294 * (double)k[11][5]) / sc_vel;
+  q = (0.01312004499419488 * (double)k[0][5] + -1.2251564463762044 * (double)k[5][5] + -0.4957589496572502 * (double)k[6][5] + 1.6643771824549864 * (double)k[7][5] + -0.35032884874997366 * (double)k[8][5] + 0.3341791187130175 * (double)k[9][5] + 0.08192320648511571 * (double)k[10][5] + -0.022355307863886294 * (double)k[11][5]) / g[2];
   n5 += q * q;
-  q = (-0.18980075407240762 * (double)k[0][5] + 4.450312892752409 * (double)k[5][5] + 1.8915178993145003 * (double)k[6][5] + -5.801203960010585 * (double)k[7][5] + -0.4226823213237919 * (double)k[8][5] + -0.1521609496625161 * (double)k[9][5] + 0.20136540080403034 * (double)k[10][5] + 0.02265179219836082 * (double)k[11][5]) / sc_vel;
+  q = (-0.18980075407240762 * (double)k[0][5] + 4.450312892752409 * (double)k[5][5] + 1.8915178993145003 * (double)k[6][5] + -5.801203960010585 * (double)k[7][5] + -0.4226823213237919 * (double)k[8][5] + -0.1521609496625161 * (double)k[9][5] + 0.20136540080403034 * (double)k[10][5] + 0.02265179219836082 * (double)k[11][5]) / g[2];
   n3 += q * q;
   if (n5 == 0 && n3 == 0) return 0;
   d = fabs(h) * n5 / sqrt((n5 + 0.01 * n3) * BLUEROV2_NS);
