@@ -41,22 +41,40 @@ static inline double auvpolar_fm_cos_kernel(double y, double yl) {
   return w + (((1.0 - w) - hz) + (z * r - y * yl));
 }
 
-static inline double auvpolar_fm_sin(double x) {
+/* The call-free forms, for kernels printed with a domain flag (derivations/inline_c.py): the value
+ * when 1.4901161193847656e-08 <= |x| <= 1024.0 (the proven domain); outside it (NaN and Inf too) they set
+ * *bad to 1 and return a finite value that must not be used, and the caller evaluates the whole kernel
+ * again with libm's calls. No call in them, so a kernel using them keeps its values in registers. The
+ * argument is replaced by 0 before the reduction when it is out of range, so (int)k stays defined. */
+static inline double auvpolar_fm_sin_nc(double x, unsigned *bad) {
   double ax = fabs(x), y, yl, v;
-  int q;
-  if (!(ax >= 1.4901161193847656e-08 && ax <= 1024.0)) return sin(x);   /* NaN too */
-  y = auvpolar_fm_reduce(x, &yl, &q);
+  int q, in = ax >= 1.4901161193847656e-08 && ax <= 1024.0;
+  *bad |= (unsigned)!in;
+  y = auvpolar_fm_reduce(in ? x : 0.0, &yl, &q);
   v = (q & 1) ? auvpolar_fm_cos_kernel(y, yl) : auvpolar_fm_sin_kernel(y, yl);
   return (q & 2) ? -v : v;
 }
 
-static inline double auvpolar_fm_cos(double x) {
+static inline double auvpolar_fm_cos_nc(double x, unsigned *bad) {
   double ax = fabs(x), y, yl, v;
-  int q;
-  if (!(ax >= 1.4901161193847656e-08 && ax <= 1024.0)) return cos(x);
-  y = auvpolar_fm_reduce(x, &yl, &q);
+  int q, in = ax >= 1.4901161193847656e-08 && ax <= 1024.0;
+  *bad |= (unsigned)!in;
+  y = auvpolar_fm_reduce(in ? x : 0.0, &yl, &q);
   v = (q & 1) ? auvpolar_fm_sin_kernel(y, yl) : auvpolar_fm_cos_kernel(y, yl);
   return ((q + 1) & 2) ? -v : v;
+}
+
+/* The forms with the fallback, for CasADi's kernels: the call-free value in the domain, libm's outside */
+static inline double auvpolar_fm_sin(double x) {
+  unsigned bad = 0;
+  double v = auvpolar_fm_sin_nc(x, &bad);
+  return bad ? sin(x) : v;
+}
+
+static inline double auvpolar_fm_cos(double x) {
+  unsigned bad = 0;
+  double v = auvpolar_fm_cos_nc(x, &bad);
+  return bad ? cos(x) : v;
 }
 
 /* the kernels' calls (CasADi writes sin(...) and cos(...)) */
