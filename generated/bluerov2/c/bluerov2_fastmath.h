@@ -80,5 +80,9 @@ static inline double bluerov2_fm_cos(double x) {
 /* the kernels' calls (CasADi writes sin(...) and cos(...)) */
 #define sin(x) bluerov2_fm_sin(x)
 #define cos(x) bluerov2_fm_cos(x)
+#else
+/* no inline maths in this build: the call-free names are libm's calls and never flag */
+#define bluerov2_fm_sin_nc(x, bad) sin(x)
+#define bluerov2_fm_cos_nc(x, bad) cos(x)
 #endif
 #endif
