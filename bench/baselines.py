@@ -1,13 +1,6 @@
-"""What a user would write instead of the generated code, built from the same derivation.
-
-- `closed_loop(modules)`: SymPy `lambdify` of the paper law's forces (Eq. 9) and of the plant
-  (Eq. 1-2), glued by the polar map of DESIGN.md: a flat f(x, y, psi, u, v, r, p..., k...)
-  returning the six derivatives, for numpy/scipy ("numpy"), numba ("math") or JAX ("jax").
-- `reference()`: scipy DOP853 at rtol 1e-13 over Section 4: what every method is judged against.
-- `cvodes()`: casadi.integrator('cvodes') over the generated closed_loop_paper, the runtime's way.
-
-SymPy is imported here (bench is dev tooling); the runtime never imports it.
-"""
+"""What a user would write instead of the generated code, from the same derivation (bench/README.md):
+the lambdified closed loop, the DOP853 reference, CVODES. SymPy is imported here (bench is dev
+tooling); the runtime never imports it."""
 import math
 from functools import lru_cache
 
@@ -45,7 +38,8 @@ def random_states(n, seed=20261213):
 
 @lru_cache(maxsize=None)
 def closed_loop(modules="numpy"):
-    """f(x, y, psi, u, v, r, m_u, ..., d_r, k1, ..., k5) -> 6-tuple of derivatives, by lambdify."""
+    """f(x, y, psi, u, v, r, m_u, ..., d_r, k1, ..., k5) -> the six derivatives: lambdify of the paper
+    law's forces (Eq. 9) in the plant (Eq. 1-2); modules "numpy", "math" (for numba) or "jax"."""
     import sympy as sp
 
     from derivations.pipeline import derived_laws
@@ -63,17 +57,12 @@ def closed_loop(modules="numpy"):
     return sp.lambdify(args, tuple(plant), modules=modules, cse=True)
 
 
-def rhs(p, k):
-    """f(t, s) for scipy.integrate.solve_ivp, from the numpy closed loop."""
-    f, pk = closed_loop("numpy"), (*p, *k)
-    return lambda t, s: np.array(f(*s, *pk))
-
-
 def dop853(s0, p, k, t_end, rtol, atol):
     """scipy DOP853 of the lambdified closed loop over [0, t_end]: (state at t_end, RHS evaluations)."""
     from scipy.integrate import solve_ivp
 
-    sol = solve_ivp(rhs(p, k), (0.0, t_end), s0, method="DOP853", rtol=rtol, atol=atol)
+    f, pk = closed_loop("numpy"), (*p, *k)
+    sol = solve_ivp(lambda t, s: np.array(f(*s, *pk)), (0.0, t_end), s0, method="DOP853", rtol=rtol, atol=atol)
     if sol.status != 0:
         raise RuntimeError(f"DOP853 failed: {sol.message}")
     return sol.y[:, -1].copy(), int(sol.nfev)

@@ -1,18 +1,12 @@
-"""The bench's yardsticks: how an error is measured, and the accuracies the comparisons are held to.
-
-Used by the bench modules (recorded in results.json) and by tests/test_bench_*.py. Final states
-are compared with the weighting of the library's own step-doubling estimate: positions against
-e, velocities against |u|+|v|+|r|+e, the heading against 1, so that an error is judged against
-the size of what it is an error of, even at 1e-10 m from the target.
-"""
+"""The bench's yardsticks: how an error is measured, and the accuracies the comparisons are held to
+(recorded in results.json, read by tests/test_bench_*.py)."""
 import numpy as np
 
 
 # the goal table compares methods at equal accuracy: error <= this against the DOP853 reference
 ACCURACY = 1e-12
-# every adaptive method (the library's and the peers') is run at each of these rtol, the loosest
-# that meets ACCURACY is timed: 1-2-5 steps, so no method is held to a rung up to 10x tighter
-# than the one it needs (decades would cost each method up to 10x in rtol, 1.3-2.5x in work)
+# every adaptive method runs at each rtol, the loosest that meets ACCURACY is timed: 1-2-5 steps,
+# so no method is held to a rung up to 10x tighter than it needs (docs/integrators.md, "The bench")
 RTOL_LADDER = (1e-10, 5e-11, 2e-11, 1e-11, 5e-12, 2e-12, 1e-12, 5e-13, 2e-13, 1e-13)
 # one absolute tolerance for every adaptive method: far below every state component at the
 # capture radius (1e-10 m) times the tightest rtol, so the control is by rtol alone
@@ -24,7 +18,9 @@ FASTMATH_ULP = 4
 
 
 def scaled_error(a, b):
-    """max_i |a_i - b_i| / scale_i per row (a, b: (..., 6) states), scale as in the module doc."""
+    """max_i |a_i - b_i| / scale_i per row of (..., 6) states, weighed as the library's step-doubling
+    check weighs them: positions against e, velocities against |u|+|v|+|r|+e, the heading against 1,
+    so an error is judged against the size of what it is an error of, even at 1e-10 m from the target."""
     a, b = np.atleast_2d(a), np.atleast_2d(b)
     e = np.hypot(b[:, 0], b[:, 1])
     vel = np.abs(b[:, 3:6]).sum(axis=1)

@@ -1,11 +1,6 @@
-"""The bench's C, built through auvpolar.clib.build (which caches by the content it compiles):
-
-- `harness()`: the generated C with the library's strict flags (-O2, what the runtime loads) plus
-  bench/c/harness.c (timing loops over the public call and the bare kernel, the clock);
-  `harness(libm=True)` the same with libm's sin and cos in the kernels, as CasADi generates them;
-- `fastmath()`: the same plus the proposal bench/proposals/variant_fastmath.c (the kernels again,
-  with the inline sin, cos, atan2 of bench/proposals/fastmath.h).
-"""
+"""The bench's C, built through auvpolar.clib.build (cached by the content it compiles): `harness()`
+the library at its strict flags plus bench/c/harness.c's timing loops, `fastmath()` the same plus
+the proposal bench/proposals/variant_fastmath.c (bench/README.md)."""
 import ctypes
 import hashlib
 from pathlib import Path

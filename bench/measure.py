@@ -1,10 +1,7 @@
-"""How the bench times things and what it records about the machine.
-
-Every figure is a median over repeats measured round-robin (repeat r of every method before
-repeat r + 1 of any), so the load of the shared machine falls on all of them alike; every ratio
-is of two medians of one run. wall is what a user waits for; cpu is the process's CPU time.
-"""
+"""How the bench times things (round-robin medians: bench/README.md), finds its peers, and what it
+records about the machine."""
 import ctypes
+import importlib
 import os
 import platform
 import statistics
@@ -25,7 +22,7 @@ def med(xs):
 
 
 def timed(fn):
-    """A callable for interleave(): fn() timed by wall clock and process CPU time."""
+    """fn for interleave(): ((wall s, process CPU s), fn())."""
     def run():
         w, c = time.perf_counter(), time.process_time()
         out = fn()
@@ -51,6 +48,14 @@ def row(samples, scale=1.0, **extra):
             "wall_all": [x * scale for x in samples["wall"]], **extra}
 
 
+def peer(name, say):
+    """bench.peer_<name> (numba, jax), or None, said through say, where the bench extra is not installed."""
+    try:
+        return importlib.import_module(f"bench.peer_{name}")
+    except ImportError:
+        say(f"{'jax/diffrax' if name == 'jax' else name} not installed (the bench extra)")
+
+
 def cpuinfo_mhz():
     """The mean "cpu MHz" of /proc/cpuinfo over the cores now (nan where there is none)."""
     try:
@@ -61,8 +66,8 @@ def cpuinfo_mhz():
 
 
 def clock_ghz(h, n=10**8):
-    """The core clock from a calibrated loop: bench_clock runs 8 dependent integer adds (1 cycle
-    each) n times; cycles over the thread's CPU time, the fastest of 5 (time-sharing only slows it)."""
+    """The core clock: 8 n cycles of dependent adds (bench_clock) over the thread's CPU time, the
+    fastest of 5 (time-sharing only slows it)."""
     sink = ctypes.c_long()
     return max(8 * n / (h.bench_clock(n, ctypes.byref(sink)) and h.bench_last_cpu()) / 1e9 for _ in range(5))
 

@@ -1,11 +1,8 @@
-"""The JAX peer: diffrax's Tsit5 and Dopri8 with a PID step controller, jit-compiled; the batch is
-vmap over trajectories inside pmap over the two cores (XLA's CPU client makes one device per core
-only when asked to, before jax is imported: hence the flag below).
-
-The right-hand side is baselines.closed_loop("jax"). The tolerances are traced arguments, so a
-solver compiles once for every tolerance; the first call of each (compilation) is never timed.
-"""
+"""The JAX peer: diffrax's Tsit5 and Dopri8 with a PID step controller, jit-compiled once for every
+tolerance (they are traced arguments); the batch is vmap inside pmap over the cores, which XLA's
+CPU client makes only when asked before jax is imported: hence the flag below (bench/README.md)."""
 import os
+from functools import lru_cache
 
 os.environ.setdefault("XLA_FLAGS", "--xla_force_host_platform_device_count=2")
 os.environ.setdefault("JAX_PLATFORMS", "cpu")
@@ -40,19 +37,10 @@ def _solve_fn(name):
     return one
 
 
-_jit = {}
-
-
+@lru_cache(maxsize=None)
 def _compiled(name, batch):
-    key = (name, batch)
-    if key not in _jit:
-        one = _solve_fn(name)
-        if batch:
-            lanes = jax.vmap(one, in_axes=(0, None, None, None, None, None))
-            _jit[key] = jax.pmap(lanes, in_axes=(0, None, None, None, None, None))
-        else:
-            _jit[key] = jax.jit(one)
-    return _jit[key]
+    one, axes = _solve_fn(name), (0, None, None, None, None, None)    # over the starts only
+    return jax.pmap(jax.vmap(one, in_axes=axes), in_axes=axes) if batch else jax.jit(one)
 
 
 def rhs_per_step(name):

@@ -1,10 +1,8 @@
-"""The numba peer: Dormand-Prince 5(4), what a user writes in a page of Python with @njit.
+"""The numba peer: Dormand-Prince 5(4) as a user writes it in a page of Python with @njit, the
+textbook loop (Hairer, Norsett and Wanner, Solving ODEs I, II.4: FSAL, RMS error norm, PI step
+control); the batch is one trajectory per iteration of a `prange` loop (bench/README.md)."""
+from functools import lru_cache
 
-The right-hand side is baselines.closed_loop("math") compiled by numba; the loop is the textbook
-one (Hairer, Norsett and Wanner, Solving ODEs I, II.4): FSAL, error in the RMS norm with
-sc_i = atol + rtol max(|y_i|, |y_new,i|), a PI step controller. The batch is one trajectory
-per iteration of a `prange` loop.
-"""
 import numba
 import numpy as np
 
@@ -12,8 +10,8 @@ from . import baselines
 
 MAX_STEPS = 10**7     # attempted steps per trajectory: the loop's bound, whatever the floats do
 
-# Dormand-Prince 5(4): nodes, stage weights, 5th-order weights and 5th - 4th order weights
-C = np.array([0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1, 1])
+# Dormand-Prince 5(4): stage weights, 5th-order weights (the last row) and 5th - 4th order weights;
+# no nodes, as the closed loop is autonomous
 A = np.array([[0, 0, 0, 0, 0, 0], [1 / 5, 0, 0, 0, 0, 0], [3 / 40, 9 / 40, 0, 0, 0, 0],
               [44 / 45, -56 / 15, 32 / 9, 0, 0, 0], [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729, 0, 0],
               [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656, 0],
@@ -21,7 +19,8 @@ A = np.array([[0, 0, 0, 0, 0, 0], [1 / 5, 0, 0, 0, 0, 0], [3 / 40, 9 / 40, 0, 0,
 E = np.array([71 / 57600, 0, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525, -1 / 40])
 
 
-def _compile():
+@lru_cache(maxsize=None)
+def _fns():
     f = numba.njit(baselines.closed_loop("math"), fastmath=False)
 
     @numba.njit
@@ -83,15 +82,6 @@ def _compile():
             _, n_rhs[i], status[i] = dopri5(s0[i], pk, t_end, rtol, atol, e_stop, s_end[i])
 
     return dopri5, batch
-
-
-_compiled = []
-
-
-def _fns():
-    if not _compiled:
-        _compiled.extend(_compile())
-    return _compiled
 
 
 def solve(s0, p, k, t_end, rtol, atol, e_stop=0.0):

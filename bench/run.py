@@ -1,12 +1,5 @@
-"""`make bench`: the library against what users would pick instead, in one run.
-
-    .venv/bin/python -m bench.run            # full run: bench/results.json and bench/RESULTS.md
-    .venv/bin/python -m bench.run --quick    # smoke run (small sizes): out/bench-quick/
-    .venv/bin/python -m bench.run --report bench/results.json   # RESULTS.md again, nothing measured
-
-The measurements are bench/controller.py, bench/trajectory.py and bench/batch.py; the goals are
-issue 10's, as ratios of medians of this run (bench/README.md).
-"""
+"""`make bench`: the library against what users would pick instead, in one run (bench/README.md);
+the goals are issue 10's, as ratios of medians of this run."""
 import argparse
 import json
 import os
@@ -23,13 +16,13 @@ QUICK = dict(n_eval=10**4, reps_c=3, n_ulp=10**4, rtols=(1e-10, 1e-12), reps=1, 
              n_batch=64, n_peer=16, reps_batch=1, diffrax_batch=False)
 
 
-def _best(rows, prefix, exclude=()):
-    """(name, row) of the fastest row whose name starts with prefix and meets checks.ACCURACY, by
-    the CPU clock on either clock: the wall clock of a loaded machine would pick the luckiest sample
-    among rows of equal work (auto and dop853 at one rtol)."""
+def _best(rows, prefix, exclude=(), clk="cpu"):
+    """(name, row) of the fastest row on clk whose name starts with prefix and meets checks.ACCURACY.
+    A single trajectory is picked by the CPU clock on either clock: the wall clock of a loaded machine
+    would pick the luckiest sample among rows of equal work (auto and dop853 at one rtol)."""
     ok = [(n, r) for n, r in rows.items() if n.startswith(prefix) and not any(x in n for x in exclude)
           and r.get("error", 0.0) <= checks.ACCURACY]
-    return min(ok, key=lambda nr: nr[1]["cpu"]) if ok else (None, None)
+    return min(ok, key=lambda nr: nr[1][clk]) if ok else (None, None)
 
 
 def _goal(what, goal, value, by, op=">="):
@@ -62,12 +55,11 @@ def goals_at(res, clk):
         out.append(_goal("corrected law to e < 1e-6 m: CVODES / library auto", 3,
                          cv[clk] / auto[clk] if cv["arrived"] else None,
                          "CVODES " + ("ok" if cv["arrived"] else f"fails: {cv['status']}")))
-    fastest = lambda pred: min(((n, r) for n, r in bat.items() if pred(n)), key=lambda nr: nr[1]["wall"],
-                               default=(None, None))
     rk4 = bat.get("library rk4 batch")
-    lib = fastest(lambda n: n.startswith("library") and "rk4" not in n)
-    dfx = fastest(lambda n: n.startswith("diffrax"))
-    out.append(_goal(f"batch {res['batch']['n']:,} x 30 s, 2 threads: library's best, s", 1.5, lib[1] and lib[1]["wall"], lib[0], "<="))
+    lib, dfx = _best(bat, "library", ("rk4",), "wall"), _best(bat, "diffrax", clk="wall")
+    b = res["batch"]
+    out.append(_goal(f"batch {b['n']:,} x {b['t_final']:g} s, {b['threads']} threads: library's best, s", 1.5,
+                     lib[1] and lib[1]["wall"], lib[0], "<="))
     out.append(_goal("batch: library's RK4 batch / library's best", 4, lib[1] and rk4["wall"] / lib[1]["wall"], lib[0]))
     out.append(_goal("batch: diffrax's best / library's best", 12, lib[1] and dfx[1] and dfx[1]["wall"] / lib[1]["wall"],
                      f"{dfx[0]} / {lib[0]}"))

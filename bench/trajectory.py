@@ -1,16 +1,11 @@
-"""One trajectory: Section 4 with the paper's law, from s0 to t*, where the library's RK4 at dt 1e-3
-first has e < 1e-10 m (28.555 s). Every method integrates [0, t*]; its error is its state at t*
-against scipy DOP853 at rtol 1e-13 (checks.scaled_error). Each adaptive method runs once at every
-rtol of checks.RTOL_LADDER; the loosest that meets checks.ACCURACY is the one timed for the goals,
-next to the tolerances issue 10's table names. The corrected law runs to e < 1e-6 m, near the
-target where it turns stiff, against the project's CVODES at the runtime's tolerances.
-"""
+"""The single-trajectory part of `make bench`: Section 4 to t*, every method at equal accuracy, and
+the corrected law near the target (bench/README.md)."""
 import numpy as np
 
 from auvpolar import clib
 
 from . import baselines, checks
-from .measure import interleave, log, row, timed
+from .measure import interleave, log, peer, row, timed
 
 DT = 1e-3
 E_CAPTURE = 1e-10            # Section 4's capture radius (below 1e-9 m)
@@ -27,14 +22,14 @@ def capture_time(s0, p, k):
     return o.t_end
 
 
-def library(method, s0, p, k, t_end, law="paper", e_stop=None, atol=checks.ATOL):
-    """The library's C: solve(rtol) -> (state at t_end, RHS evaluations)."""
-    lib = clib.load()
+def library(method, s0, p, k, t_end, lib=None):
+    """The library's C (lib: clib.load() or another build): solve(rtol) -> (state at t_end, RHS evaluations)."""
+    lib = lib or clib.load()
     e_min = lib.constant("E_MIN")
 
     def solve(rtol):
-        tol = {"dt": DT} if method == "rk4" else {"rtol": rtol, "atol": atol}
-        o = lib.simulate(law, s0, p, k, t_final=t_end, e_stop=e_stop or e_min, sample_dt=t_end, check_every=0,
+        tol = {"dt": DT} if method == "rk4" else {"rtol": rtol, "atol": checks.ATOL}
+        o = lib.simulate("paper", s0, p, k, t_final=t_end, e_stop=e_min, sample_dt=t_end, check_every=0,
                          method=method, **tol)
         if o.status:
             raise RuntimeError(f"library {method}: {o.message}")
@@ -46,17 +41,11 @@ def methods(s0, p, k, t_end):
     """{name: solve(rtol)} of every adaptive method installed here."""
     out = {f"library {m}": library(m, s0, p, k, t_end) for m in ("dopri5", "dop853", "rodas4", "auto")}
     out["scipy DOP853"] = lambda r: baselines.dop853(s0, p, k, t_end, r, checks.ATOL)
-    try:
-        from . import peer_numba
-        out["numba dopri5"] = lambda r: peer_numba.solve(s0, p, k, t_end, r, checks.ATOL)
-    except ImportError:
-        log("  numba not installed (the bench extra): no numba row")
-    try:
-        from . import peer_jax
-        for name in peer_jax.SOLVERS:
-            out[f"diffrax {name}"] = lambda r, name=name: peer_jax.solve(name, s0, p, k, t_end, r, checks.ATOL)
-    except ImportError:
-        log("  jax/diffrax not installed (the bench extra): no diffrax rows")
+    nb, jx = peer("numba", log), peer("jax", log)
+    if nb:
+        out["numba dopri5"] = lambda r: nb.solve(s0, p, k, t_end, r, checks.ATOL)
+    for name in jx.SOLVERS if jx else ():
+        out[f"diffrax {name}"] = lambda r, name=name: jx.solve(name, s0, p, k, t_end, r, checks.ATOL)
     return out
 
 
@@ -88,15 +77,14 @@ def measure(cfg, s0, p, k):
         if name in solvers:
             runs.setdefault(f"{name} rtol {r:g}", (solvers[name], r))
     F = baselines.cvodes(t_star)
-    fns = {name: timed(lambda s=s, r=r: s(r)) for name, (s, r) in runs.items()}
-    fns["CVODES"] = timed(lambda: baselines.cvodes_run(F, s0, p, k))
-    log(f"  timing {len(fns)} methods, {cfg['reps']} rounds")
-    res = interleave(fns, cfg["reps"])
+    runs["CVODES"] = (lambda r: baselines.cvodes_run(F, s0, p, k), baselines.CVODES_RTOL)
+    log(f"  timing {len(runs)} methods, {cfg['reps']} rounds")
+    res = interleave({name: timed(lambda s=s, r=r: s(r)) for name, (s, r) in runs.items()}, cfg["reps"])
     rows = {}
     for name, samples in res.items():
         s, n = samples["result"]
-        rtol = runs[name][1] if name in runs else baselines.CVODES_RTOL
-        rows[name] = row(samples, 1e3, unit="ms", rtol=rtol, n_rhs=n, error=float(checks.scaled_error(s, ref)[0]))
+        rows[name] = row(samples, 1e3, unit="ms", rtol=runs[name][1], n_rhs=n,
+                         error=float(checks.scaled_error(s, ref)[0]))
     rows["CVODES"]["atol"] = baselines.CVODES_ATOL
     return {"t_star": t_star, "reference": {"rtol": baselines.REF_RTOL, "atol": baselines.REF_ATOL},
             "atol": checks.ATOL, "ladder": {n: {f"{r:g}": v for r, v in e.items()} for n, e in errs.items()},
@@ -104,18 +92,14 @@ def measure(cfg, s0, p, k):
 
 
 def corrected(cfg, s0, p, k):
-    """The corrected law to e < 1e-6 m: the library's auto method (meant to switch to Rosenbrock where
-    the law turns stiff) and RK4 at dt 1e-3, against CVODES at the runtime's tolerances (rtol 1e-10,
-    atol 1e-9 e_stop) to the same time. Slow (seconds per run): cfg["reps_corrected"] rounds."""
+    """The library's auto and RK4, then CVODES at the runtime's tolerances to where auto ended."""
     from auvpolar.scenario import RUN_DEFAULTS
 
     if not cfg["reps_corrected"]:
         return {"skipped": "quick mode"}
     rtol, atol, lib = RUN_DEFAULTS["rtol"], 1e-9 * E_CORRECTED, clib.load()
-    run = {"library auto": lambda: lib.simulate("corrected", s0, p, k, t_final=60.0, e_stop=E_CORRECTED,
-                                                sample_dt=60.0, check_every=0, method="auto", rtol=rtol, atol=atol),
-           "library rk4 dt 1e-3": lambda: lib.simulate("corrected", s0, p, k, t_final=60.0, dt=DT,
-                                                       e_stop=E_CORRECTED, sample_dt=60.0)}
+    sim = lambda **o: lambda: lib.simulate("corrected", s0, p, k, t_final=60.0, e_stop=E_CORRECTED, sample_dt=60.0, **o)
+    run = {"library auto": sim(check_every=0, method="auto", rtol=rtol, atol=atol), "library rk4 dt 1e-3": sim(dt=DT)}
     res = interleave({n: timed(fn) for n, fn in run.items()}, cfg["reps_corrected"])
     out = {"rtol": rtol, "atol": atol, "e_stop": E_CORRECTED, "rows": {}}
     for name, samples in res.items():
@@ -124,7 +108,13 @@ def corrected(cfg, s0, p, k):
                                 t_end=o.t_end, e_end=o.e_end, method_used=o.method, t_switch=o.t_switch)
     t_end = out["rows"]["library auto"]["t_end"]
     F = baselines.cvodes(t_end, rtol, atol, law="corrected")
-    samples = interleave({"CVODES": timed(lambda: _try(baselines.cvodes_run, F, s0, p, k))}, cfg["reps_corrected"])
+
+    def cvodes():       # ((state, RHS evaluations), None), or ((None, -1), the error's last line)
+        try:
+            return baselines.cvodes_run(F, s0, p, k), None
+        except RuntimeError as exc:
+            return (None, -1), str(exc).strip().splitlines()[-1]
+    samples = interleave({"CVODES": timed(cvodes)}, cfg["reps_corrected"])
     (s_cv, n_cv), failed = samples["CVODES"]["result"]
     out["rows"]["CVODES"] = row(samples["CVODES"], 1e3, unit="ms", n_rhs=n_cv, status=failed or "ok",
                                 arrived=not failed, t_end=t_end, max_num_steps=baselines.CVODES_MAX_STEPS)
@@ -132,11 +122,3 @@ def corrected(cfg, s0, p, k):
         s_lib = res["library auto"]["result"].samples[-1, 1:]
         out["library_auto_vs_cvodes"] = float(checks.scaled_error(s_lib, s_cv)[0])
     return out
-
-
-def _try(fn, *args):
-    """(fn(*args), None), or ((None, -1), the first line of the error) when it raises."""
-    try:
-        return fn(*args), None
-    except RuntimeError as exc:
-        return (None, -1), str(exc).strip().splitlines()[-1]

@@ -76,8 +76,8 @@ def test_goals_are_the_ratios_they_name():
           "scipy DOP853 rtol 1e-12": _row(400.0)}
     bat = {"library rk4 batch": _row(6.0), "library dop853 per trajectory": _row(1.0), "diffrax X": _row(30.0)}
     ctl = {"c_api": _row(30.0), "c_kernel": _row(25.0)}
-    res = {"trajectory": {"rows": s4, "corrected": {"skipped": "quick"}}, "batch": {"rows": bat, "n": 10**4},
-           "controller": {"rows": ctl}}
+    res = {"trajectory": {"rows": s4, "corrected": {"skipped": "quick"}},
+           "batch": {"rows": bat, "n": 10**4, "t_final": 30.0, "threads": 2}, "controller": {"rows": ctl}}
     got = {x["what"]: (x["measured"], x["met"]) for x in run.goals(res)}
     assert all(x["measured_cpu"] == x["measured"] for x in run.goals(res))   # cpu = wall in this fake
     # the library's best at the accuracy is dop853 (dopri5 is faster but misses 1e-12)
