@@ -90,37 +90,26 @@ def measure(cfg, p, k, chosen_rtol):
 RTOL = {"library dopri5": 1e-13, "library dop853": 1e-12, "library auto": 1e-12}
 
 
-def _compare(title, fns, reps, scale=None):
-    """Round-robin fns: each one's medians (times scale[name]) and their ratios to the first one's."""
-    res, first = interleave(fns, reps), next(iter(fns))
-    med_of = {c: {n: med(res[n][c]) * (scale or {}).get(n, 1.0) for n in fns} for c in ("wall", "cpu")}
-    print(f"{title}, medians of {reps} rounds (round-robin):")
-    for n in fns:
-        print(f"  {n:47s} wall {med_of['wall'][n]:7.3f} s  cpu {med_of['cpu'][n]:7.3f} s  time / {first}'s: "
-              + "  ".join(f"{c} {med_of[c][n] / med_of[c][first]:5.2f}" for c in ("wall", "cpu")))
+def _variants():
+    """--variants: the batch source's flags, built otherwise."""
+    base = [*clib.SIMD, *clib.NATIVE]
+    return {"BLOCK 32": base + ["-DAUVPOLAR_BLOCK=32"], "BLOCK 128": base + ["-DAUVPOLAR_BLOCK=128"],
+            "no -march=native (SSE2)": [*clib.SIMD, "-O3"],
+            "-ffp-contract=fast everywhere (RK4 kernels too)": base + ["-ffp-contract=fast"]}
 
 
-def variants(s0, p, k, reps):
-    """dop853 (rtol 1e-12) with the batch source built otherwise, one thread."""
-    base = list(clib.SIMD) + list(clib.NATIVE)
-    builds = {"as built (O3, native, 512-bit on AVX-512)": base, "BLOCK 32": base + ["-DAUVPOLAR_BLOCK=32"],
-              "BLOCK 128": base + ["-DAUVPOLAR_BLOCK=128"], "no -march=native (SSE2)": list(clib.SIMD) + ["-O3"],
-              "-ffp-contract=fast everywhere (RK4 kernels too)": base + ["-ffp-contract=fast"]}
-    _compare(f"DOP853 rtol 1e-12, {len(s0)} trajectories, 1 thread", {name: timed(
-        lambda lib=clib.load(simd=flags): lib.simulate_batch("paper", s0, p, k, **_tol("dop853", 1e-12))[1])
-        for name, flags in builds.items()}, reps)
-
-
-def against(s0, p, k, reps, other, n_diffrax, rtol=5e-12):
-    """DOP853 at rtol (make bench's choice at 5f2b926) built from this generated folder and from `other`
-    (e.g. an older commit's), and diffrax Dopri8 pmap(vmap) on the first n_diffrax starts: per 10^4."""
+def builds(s0, p, k, reps, threads, rtol, variants=False, other=None, n_diffrax=0):
+    """DOP853 at rtol on threads over s0, built as the library is, with _variants()' flags, and from
+    another generated folder (e.g. an older commit's); diffrax Dopri8 pmap(vmap) on the first n_diffrax
+    starts. Prints the medians per 10^4 starts and their ratios to the library's as built."""
     from auvpolar import paths
-    libs = {"this folder": clib.load()}
+    libs = {"as built (O3, native, 512-bit on AVX-512)": clib.load(),
+            **{name: clib.load(simd=f) for name, f in (_variants().items() if variants else ())}}
     if other:
         paths.use(other)
         libs[f"batch of {other}"] = clib.load()
         paths.use(None)
-    fns = {name: timed(lambda lib=lib: lib.simulate_batch("paper", s0, p, k, threads=THREADS,
+    fns = {name: timed(lambda lib=lib: lib.simulate_batch("paper", s0, p, k, threads=threads,
                                                           **_tol("dop853", rtol))[0]) for name, lib in libs.items()}
     scale = {name: 1e4 / len(s0) for name in fns}
     if n_diffrax:
@@ -130,7 +119,12 @@ def against(s0, p, k, reps, other, n_diffrax, rtol=5e-12):
                                                                    E_CAPTURE)[0])
         scale["diffrax Dopri8"] = 1e4 / len(sub)
         fns["diffrax Dopri8"]()   # compiled, untimed
-    _compare(f"DOP853 rtol {rtol:g}, {THREADS} threads, per 10^4 trajectories", fns, reps, scale)
+    res, first = interleave(fns, reps), next(iter(fns))
+    t = {c: {n: med(res[n][c]) * scale[n] for n in fns} for c in ("wall", "cpu")}
+    print(f"DOP853 rtol {rtol:g}, {threads} thread(s), per 10^4 trajectories, medians of {reps} rounds (round-robin):")
+    for n in fns:
+        print(f"  {n:47s} wall {t['wall'][n]:7.3f} s  cpu {t['cpu'][n]:7.3f} s  time / as built: "
+              + "  ".join(f"{c} {t[c][n] / t[c][first]:5.2f}" for c in ("wall", "cpu")))
 
 
 def main():
@@ -143,8 +137,8 @@ def main():
     a = ap.parse_args()
     _, p, k = baselines.scenario()
     s0 = baselines.random_states(a.n)
-    if a.against or a.diffrax:
-        return against(s0, p, k, a.reps, a.against, a.diffrax)
+    if a.against or a.diffrax:       # at make bench's choice of rtol at 5f2b926
+        return builds(s0, p, k, a.reps, THREADS, 5e-12, other=a.against, n_diffrax=a.diffrax)
     res = measure({"n_batch": a.n, "n_peer": 0, "reps_batch": a.reps}, p, k, RTOL)
     rows = res["rows"]
     print(f"{a.n} trajectories x {T_BATCH:g} s, {THREADS} threads, medians of {a.reps} rounds (round-robin):")
@@ -156,7 +150,7 @@ def main():
           f"{rows['library rk4 batch']['wall'] / best[0]:.2f} (>= 4); notes: {res['notes'] or 'none'}; "
           f"every trajectory arrived, finite: {res['check']['ok']}")
     if a.variants:
-        variants(s0[:min(a.n, 600)], p, k, a.reps)
+        builds(s0[:min(a.n, 600)], p, k, a.reps, 1, 1e-12, variants=True)
 
 
 if __name__ == "__main__":

@@ -1,17 +1,8 @@
-"""Campaign throughput: `auvpolar campaign` on a LocalCluster against the bare C batch, same cores.
+"""Campaign throughput (issue 11): `auvpolar campaign` on a LocalCluster against the bare C batch on
+the same cores, and the client's peak RSS per N (docs/campaigns.md, "Throughput").
 
-    .venv/bin/python -m bench.campaign                       # 10^5 x 30 s, condition all (issue 11)
+    .venv/bin/python -m bench.campaign                       # 10^5 x 30 s, condition all
     .venv/bin/python -m bench.campaign --samples 2000 --rss 500,1000,2000    # a quick look
-
-- bare: one process per core, each running the C batch (chunk.compute: truth.run_batch) over its
-  share of the trajectories in calls of --chunk rows, its inputs drawn before the clock starts;
-  nothing written.
-- campaign: the command line, LocalCluster with one worker per core, the same chunk size, every
-  row written to Parquet; draws, Dask, Arrow and the disk all on the clock.
-- ratio = campaign time / bare time, both measured in this run.
-- peak RSS of the campaign's client (VmHWM of its process) for each N of --rss: flat in N when the
-  rows are streamed per chunk.
-Writes out/bench-campaign/results.json and prints a table.
 """
 import argparse
 import json
@@ -62,16 +53,16 @@ def bare(args, samples, cores):
 
 
 def _hwm(pid):
+    """The peak RSS of process pid in bytes (VmHWM), 0 once it has gone."""
     try:
-        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-            if line.startswith("VmHWM:"):
-                return int(line.split()[1]) * 1024
-    except OSError:
-        return None
-    return None
+        return next(int(line.split()[1]) * 1024 for line in Path(f"/proc/{pid}/status").read_text().splitlines()
+                    if line.startswith("VmHWM:"))
+    except (OSError, StopIteration):
+        return 0
 
 
 def campaign(args, samples, cores, out):
+    """The command line into out (deleted after a success): its wall time and its client's peak RSS."""
     shutil.rmtree(out, ignore_errors=True)
     cmd = [sys.executable, "-m", "auvpolar", "campaign", "--law", args.law, "--samples", str(samples),
            *sum((["--vary", v] for v in VARY), []), "--mismatch", "0.2", "--seed", "1", "--conditions",
@@ -83,12 +74,12 @@ def campaign(args, samples, cores, out):
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     peak = 0
     while proc.poll() is None:
-        peak = max(peak, _hwm(proc.pid) or 0)
+        peak = max(peak, _hwm(proc.pid))
         time.sleep(0.2)
     wall = time.perf_counter() - t0
-    err = proc.stderr.read()
     if proc.returncode != 0:
-        raise SystemExit(f"campaign failed ({proc.returncode}): {err}")
+        raise SystemExit(f"campaign failed ({proc.returncode}): {proc.stderr.read()}")
+    shutil.rmtree(out, ignore_errors=True)
     return {"wall_s": wall, "client_peak_rss_bytes": peak}
 
 
@@ -115,9 +106,6 @@ def main(argv=None):
     for n in sorted({int(x) for x in args.rss.split(",") if x} - {args.samples}):
         res["rss"][n] = campaign(args, n, args.cores, out / f"rss-{n}")["client_peak_rss_bytes"]
     res["rss"][args.samples] = res["campaign"]["client_peak_rss_bytes"]
-    shutil.rmtree(out / "run", ignore_errors=True)
-    for n in res["rss"]:
-        shutil.rmtree(out / f"rss-{n}", ignore_errors=True)
     (out / "results.json").write_text(json.dumps(res, indent=2) + "\n")
     print(f"{args.samples} trajectories x {args.law} x {args.condition} on {args.cores} cores:")
     print(f"  bare C batch      {res['bare']['wall_s']:8.1f} s wall ({res['bare']['compute_s']:.1f} s in C per core)")

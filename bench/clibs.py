@@ -3,6 +3,7 @@ the library at its strict flags plus bench/c/harness.c's timing loops, `fastmath
 the proposal bench/proposals/variant_fastmath.c (bench/README.md)."""
 import ctypes
 import hashlib
+from functools import lru_cache
 from pathlib import Path
 
 from auvpolar import clib
@@ -24,39 +25,29 @@ def ptr(a, t=PD):
     return a.ctypes.data_as(t)
 
 
-def _sig(d, name, restype, *argtypes):
-    fn = getattr(d, name)
-    fn.restype, fn.argtypes = restype, list(argtypes)
+def _load(flags, sources, **sigs):
+    """The library at its strict flags plus flags and sources (under bench/, their folders on the
+    include path), with the signatures {name: (restype, *argtypes)}."""
+    includes = [x for folder in dict.fromkeys(s.split("/")[0] for s in sources) for x in ("-I", str(HERE / folder))]
+    d = ctypes.CDLL(str(clib.build(flags=(*clib.STRICT, *flags, *includes, _headers_key()),
+                                   extra_sources=[HERE / s for s in sources])))
+    for name, (restype, *argtypes) in sigs.items():
+        fn = getattr(d, name)
+        fn.restype, fn.argtypes = restype, argtypes
+    return d
 
 
-_libs = {}
-
-
+@lru_cache(maxsize=None)
 def harness(libm=False):
     """libm: the library built with -D<PREFIX>LIBM_MATHS, its kernels calling libm's sin and cos as
     CasADi writes them (the default build inlines the proven ones, derivations/fastmath.py)."""
-    key = "harness_libm" if libm else "harness"
-    if key not in _libs:
-        flags = ("-DAUVPOLAR_LIBM_MATHS",) if libm else ()
-        path = clib.build(flags=tuple(clib.STRICT) + flags + ("-I", str(HERE / "c"), _headers_key()),
-                          extra_sources=[HERE / "c" / "harness.c"])
-        d = ctypes.CDLL(str(path))
-        _sig(d, "bench_last_cpu", D)
-        _sig(d, "bench_tau_api", D, L, PD, PD, PD, PD, PL)
-        _sig(d, "bench_tau_kernel", D, L, PD, PD, PD, PD)
-        _sig(d, "bench_clock", D, L, PL)
-        _libs[key] = d
-    return _libs[key]
+    return _load(("-DAUVPOLAR_LIBM_MATHS",) if libm else (), ("c/harness.c",), bench_last_cpu=(D,),
+                 bench_tau_api=(D, L, PD, PD, PD, PD, PL), bench_tau_kernel=(D, L, PD, PD, PD, PD),
+                 bench_clock=(D, L, PL))
 
 
+@lru_cache(maxsize=None)
 def fastmath():
-    if "fm" not in _libs:
-        path = clib.build(flags=tuple(clib.STRICT) + ("-I", str(HERE / "c"), "-I", str(HERE / "proposals"),
-                                                      _headers_key()),
-                          extra_sources=[HERE / "c" / "harness.c", HERE / "proposals" / "variant_fastmath.c"])
-        d = ctypes.CDLL(str(path))
-        _sig(d, "bench_fm_last_cpu", D)
-        _sig(d, "bench_fm_tau_kernel", D, L, PD, PD, PD, PD)
-        _sig(d, "bench_fm_eval", None, ctypes.c_int, ctypes.c_int, L, PD, PD, PD)
-        _libs["fm"] = d
-    return _libs["fm"]
+    return _load((), ("c/harness.c", "proposals/variant_fastmath.c"), bench_fm_last_cpu=(D,),
+                 bench_fm_tau_kernel=(D, L, PD, PD, PD, PD),
+                 bench_fm_eval=(None, ctypes.c_int, ctypes.c_int, L, PD, PD, PD))

@@ -8,6 +8,7 @@ import statistics
 import subprocess
 import sys
 import time
+from importlib import metadata
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -80,19 +81,17 @@ def git_state():
     return {"commit": git("rev-parse", "HEAD"), "dirty": bool(changed)}
 
 
-def machine():
-    import casadi
-    import numpy as np
-    import scipy
+def _version(package):
+    try:
+        return metadata.version(package)
+    except metadata.PackageNotFoundError:
+        return None
 
+
+def machine():
     cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "")
     cc = subprocess.run(["gcc", "--version"], capture_output=True, text=True).stdout.splitlines()[0]
-    versions = {"python": platform.python_version(), "numpy": np.__version__, "scipy": scipy.__version__,
-                "casadi": casadi.__version__}
-    for name in ("jax", "diffrax", "numba"):
-        try:
-            versions[name] = __import__(name).__version__
-        except ImportError:
-            versions[name] = None
+    versions = {"python": platform.python_version(),
+                **{n: _version(n) for n in ("numpy", "scipy", "casadi", "jax", "diffrax", "numba")}}
     return {"cpu": cpu, "cores": os.cpu_count(), "compiler": cc, "versions": versions, **git_state(),
             "date_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "load_average_at_start": os.getloadavg()}
