@@ -28,7 +28,8 @@ def ptr(a, t=PD):
 def _load(flags, sources, **sigs):
     """The library at its strict flags plus flags and sources (under bench/, their folders on the
     include path), with the signatures {name: (restype, *argtypes)}."""
-    includes = [x for folder in dict.fromkeys(s.split("/")[0] for s in sources) for x in ("-I", str(HERE / folder))]
+    folders = dict.fromkeys(s.split("/")[0] for s in sources)
+    includes = [x for folder in folders for x in ("-I", str(HERE / folder))]
     d = ctypes.CDLL(str(clib.build(flags=(*clib.STRICT, *flags, *includes, _headers_key()),
                                    extra_sources=[HERE / s for s in sources])))
     for name, (restype, *argtypes) in sigs.items():

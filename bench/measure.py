@@ -8,7 +8,6 @@ import statistics
 import subprocess
 import sys
 import time
-from importlib import metadata
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -81,10 +80,10 @@ def git_state():
     return {"commit": git("rev-parse", "HEAD"), "dirty": bool(changed)}
 
 
-def _version(package):
-    try:
-        return metadata.version(package)
-    except metadata.PackageNotFoundError:
+def _version(module):
+    try:        # what the run imports: a peer that fails to import has no version, as it has no rows
+        return importlib.import_module(module).__version__
+    except ImportError:
         return None
 
 
