@@ -16,7 +16,7 @@ from .report import BANNER, GENERATOR
 from .section4 import read_defaults
 from .soa_c import soa_kernel
 from .inline_c import inline_rhs
-from . import fastmath, tableaus
+from . import fastmath, fastmath_atan2, tableaus
 
 TEMPLATES = Path(__file__).parent / "templates"
 
@@ -127,8 +127,10 @@ def _example(spec, ctx, reg):
 
 def _fastmath():
     """What fastmath.h.j2 prints: the constants and the proved bound (prove() raises if it fails)."""
-    b = fastmath.prove()
-    return {"c": fastmath.c_literals(), "ulp": f"{math.ceil(float(b['ulp_bound']) * 100) / 100:.2f}",
+    b, b2 = fastmath.prove(), fastmath_atan2.prove()
+    up = lambda q: f"{math.ceil(float(q) * 100) / 100:.2f}"
+    return {"c": fastmath.c_literals() | fastmath_atan2.c_literals(), "ulp": up(b["ulp_bound"]),
+            "ulp_atan2": up(b2["ulp_atan2"]), "ulp_hypot": up(b2["ulp_hypot"]), "atan2": fastmath_atan2.template_values(),
             "x_max": fastmath.X_MAX, "part_bits": fastmath.PART_BITS, "k_bits": fastmath.K_BITS}
 
 

@@ -26,7 +26,7 @@ def _pin_hash_seed():
 
 def artifacts(spec_path):
     """{relative path: text or bytes} of everything derive writes for the spec."""
-    from . import c_api, casadi_functions, codegen_c, fastmath, manifest, pipeline, report, truth
+    from . import c_api, casadi_functions, codegen_c, fastmath, fastmath_atan2, manifest, pipeline, report, truth
     from .spec import load_spec
 
     spec = load_spec(spec_path)
@@ -39,7 +39,8 @@ def artifacts(spec_path):
     files.update(codegen_c.c_files(spec, ctx, fn_specs, c_reg))
     files["proofs.json"] = report.proofs_json(obligations)
     # issue 10: the inline maths' proof (fastmath.prove raises, stopping the derivation, if it fails)
-    files["PROOFS.md"] = report.proofs_markdown(obligations, spec.description) + fastmath.proof_markdown(fastmath.prove())
+    files["PROOFS.md"] = (report.proofs_markdown(obligations, spec.description) + fastmath.proof_markdown(fastmath.prove())
+                          + fastmath_atan2.proof_markdown(fastmath_atan2.prove()))
     files["spec.json"] = manifest.manifest(spec, ctx, fn_specs, c_reg, obligations)
     return files
 

@@ -1,7 +1,8 @@
 """Inline sin and cos for the generated kernels (issue 10), and their proof: within 3 ulp of the true
-value for every double x with 2^-26 <= |x| <= X_MAX, so within 4 ulp of glibc, whose sin and cos on
-x86_64 are within 1 ulp (glibc manual, "Known Maximum Errors in Math Functions"). Outside that
-range (and for NaN, Inf) the C calls libm. The constants are written once, here; the template
+value for every double x with |x| <= X_MAX, so within 4 ulp of glibc, whose sin and cos on
+x86_64 are within 1 ulp (glibc manual, "Known Maximum Errors in Math Functions"). Below TINY sin
+returns x (so -0 and subnormals are exact, as glibc's) and cos is its kernel at k = 0. Outside
+that range (and for NaN, Inf) the C calls libm (atan2 and hypot: fastmath_atan2.py). The constants are written once, here; the template
 fastmath.h.j2 prints them and `make derive` runs `prove()` (a failed bound stops the derivation).
 
 The C (fastmath.h.j2): k = nearest(x 2/pi) (the 1.5 2^52 trick), t = x - k P1, (y, e) = TwoSum(t,
@@ -34,7 +35,9 @@ U = Fraction(1, 2 ** 53)
 K_BITS = 10                       # |k| < 2^K_BITS: what the exact products k P1, k P2 allow
 PART_BITS = 53 - K_BITS           # significant bits of P1 and P2
 X_MAX = 1024                      # the inline range's end, rad (|k| <= 652 there)
-TINY = Fraction(1, 2 ** 26)       # below it libm (sin x = x there; keeps -0 and subnormals exact)
+TINY = Fraction(1, 2 ** 26)       # below it sin returns x (keeps -0 and subnormals exact, as glibc)
+UNDERFLOW = Fraction(1, 2 ** 1075)  # the absolute error of a product that underflows (half the least subnormal)
+COS_MULS = 11                     # products in fm_cos_kernel: each may underflow once when |y| < 2^-511
 Y_MAX = Fraction(7854, 10000)     # above pi/4 + the rounding of k: the reduced interval's end
 SERIES_TERMS = 16                 # terms of the sin/cos series kept exactly; the rest is the tail
 ULP_BUDGET = 3                    # against the true value: glibc's own 1 ulp makes it 4 against glibc
@@ -253,12 +256,20 @@ def prove():
     cos_red = e_abs(Y) / cos_floor
     cos_total = (cos_kernel + U * (1 + cos_kernel)) * (1 + cos_red) + cos_red
     # odd quadrants: sin is +-cos and cos is -+sin, so each function's bound is the worse of the two
-    worst = max(sin_total, cos_total) / U
+    # the tiny range |x| < TINY: sin returns x, |sin x - x| <= |x|^3/6 (the series' alternating tail), so
+    # relative TINY^2/6 (a subnormal x: |x|^3/6 < 2^-3000, far below half its ulp); cos is the kernel at
+    # y = x, yl = 0 (k = 0: the reduction is exact), whose bound above holds for every |y| <= Y, plus the
+    # underflow of its products (at most COS_MULS absolute errors of 2^-1075, against cos >= 1 - 2^-53)
+    sin_tiny = TINY ** 2 / 6 / (1 - TINY ** 2 / 6)
+    cos_tiny = cos_total + COS_MULS * UNDERFLOW / (1 - TINY ** 2 / 2)
+    cos_minus_one = TINY ** 2 / 2 / U                    # |cos x - 1| in ulps of cos x (< 1: its spacing is u)
+    worst = max(sin_total, cos_total, sin_tiny, cos_tiny) / U
     if worst > ULP_BUDGET:
         raise AssertionError(f"inline sin/cos: proved only {float(worst):.3f} ulp, budget {ULP_BUDGET}")
     return {"ulp_sin_kernel": sin_total / U, "ulp_cos_kernel": cos_total / U, "ulp_bound": worst,
             "k_max": k, "r_min": rmin, "reduction_relative": sin_red, "poly_sin": pe_sin, "poly_cos": pe_cos,
-            "part_bits": red["bits"], "y_max": Y_MAX, "x_max": X_MAX, "tiny": TINY}
+            "part_bits": red["bits"], "y_max": Y_MAX, "x_max": X_MAX, "tiny": TINY,
+            "ulp_sin_tiny": sin_tiny / U, "ulp_cos_tiny": cos_tiny / U, "ulp_cos_minus_one": cos_minus_one}
 
 
 def proof_markdown(b):
@@ -266,7 +277,7 @@ def proof_markdown(b):
     f = float
     return "\n".join([
         "", "## Inline sin and cos (issue 10): **holds**", "",
-        f"For every double x with 2^-26 <= |x| <= {X_MAX} the inline sin and cos of the kernels "
+        f"For every double x with |x| <= {X_MAX} the inline sin and cos of the kernels "
         f"({'`'}fastmath.h{'`'}, derivations/fastmath.py) are within **{f(b['ulp_bound']):.3f} ulp** of the true value "
         f"(sin kernel {f(b['ulp_sin_kernel']):.3f}, cos kernel {f(b['ulp_cos_kernel']):.3f}), so within "
         f"{f(b['ulp_bound']) + GLIBC_ULP:.3f} ulp of glibc (documented within {GLIBC_ULP} ulp on x86_64); libm outside "
@@ -276,4 +287,7 @@ def proof_markdown(b):
         f"- least |x - k pi/2| over the doubles up to {X_MAX} (continued fractions): {f(b['r_min']):.4e}; "
         f"the reduction's relative error there {f(b['reduction_relative']):.3e};",
         f"- polynomial error on |y| <= {f(Y_MAX)}: sin {f(b['poly_sin']):.3e}, cos {f(b['poly_cos']):.3e} (relative);",
-        "- the kernels' rounding errors: Higham's gamma_n per monomial.", ""])
+        "- the kernels' rounding errors: Higham's gamma_n per monomial;",
+        f"- below 2^-26 sin returns x: |sin x - x| <= |x|^3/6, {f(b['ulp_sin_tiny']):.2e} ulp (-0 and subnormals "
+        f"exact); cos is its kernel at k = 0, {f(b['ulp_cos_tiny']):.3f} ulp with the underflow of its products "
+        f"(|cos x - 1| < {f(b['ulp_cos_minus_one']):.2f} ulp there).", ""])

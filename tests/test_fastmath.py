@@ -4,8 +4,8 @@ independent computations: glibc's sin and cos (within the proved bound plus glib
 1 ulp, so within 4 ulp) densely near the multiples of pi/2, at the ends of the reduced interval and
 of the inline range, on subnormals and huge values (libm's own result, bit for bit, where the
 header falls back), and mpmath at 40 digits (within the proved bound itself)."""
-import ctypes
 import math
+import platform
 import subprocess
 
 import mpmath as mp
@@ -15,41 +15,12 @@ import pytest
 from derivations import fastmath
 from auvpolar import clib
 from auvpolar.paths import generated_dir
-
-PROBE = r"""
-#include "auvpolar_fastmath.h"
-#ifndef AUVPOLAR_INLINE_MATHS
-#error "the inline maths are off in this build"
-#endif
-void probe(int which, long n, const double *x, double *out) {
-  long i;
-  for (i = 0; i < n; ++i) out[i] = which ? cos(x[i]) : sin(x[i]);
-}
-"""
+from fastmath_probe import build, same_bits, ulp_of
 
 
 @pytest.fixture(scope="module", params=["gcc", "clang"])
 def probe(request, tmp_path_factory):
-    tmp = tmp_path_factory.mktemp(request.param)
-    (tmp / "probe.c").write_text(PROBE)
-    lib = tmp / "probe.so"
-    subprocess.run([request.param, *clib.STRICT, "-fPIC", "-shared", "-I", str(generated_dir() / "c"),
-                    str(tmp / "probe.c"), "-lm", "-o", str(lib)], check=True, capture_output=True)
-    d = ctypes.CDLL(str(lib))
-    d.probe.argtypes = [ctypes.c_int, ctypes.c_long, ctypes.c_void_p, ctypes.c_void_p]
-
-    def run(which, x):
-        x = np.ascontiguousarray(x, dtype=np.float64)
-        out = np.empty_like(x)
-        d.probe(which, len(x), x.ctypes.data, out.ctypes.data)
-        return out
-    return run
-
-
-def ulp_of(v):
-    """The ulp of each |v|'s binade (the spacing of the doubles at v, below it at a power of 2)."""
-    a = np.abs(v)
-    return np.spacing(np.where(a == 0, 5e-324, a))
+    return build(request.param, tmp_path_factory.mktemp(request.param))
 
 
 def test_the_proof_holds_as_derive_runs_it():
@@ -89,18 +60,104 @@ def _points(rng):
 def test_within_4_ulp_of_glibc_and_libm_outside_the_range(probe):
     rng = np.random.default_rng(10)
     x = _points(rng)
-    x = x[(np.abs(x) >= 2.0 ** -26) & (np.abs(x) <= 1024)]
-    for which, ref in ((0, np.sin), (1, np.cos)):
-        got, want = probe(which, x), ref(x)
+    x = x[np.abs(x) <= 1024]
+    for fn, ref in (("sin", np.sin), ("cos", np.cos)):
+        got, want = probe(fn, x), ref(x)
         err = np.abs(got - want) / ulp_of(want)
-        assert err.max() <= float(fastmath.prove()["ulp_bound"]) + fastmath.GLIBC_ULP, (which, err.max(), x[err.argmax()])
-    # outside: libm's result itself (numpy calls the same glibc), including -0, subnormals, NaN, Inf
-    out = np.array([0.0, -0.0, 5e-324, -5e-324, 2.2e-308, 1e-10, -3e-9, np.nextafter(2.0 ** -26, 0),
-                    np.nextafter(1024.0, 2e3), 1025.0, -1e6, 1e22, 1.7e308, np.inf, -np.inf, np.nan])
+        assert err.max() <= float(fastmath.prove()["ulp_bound"]) + fastmath.GLIBC_ULP, (fn, err.max(), x[err.argmax()])
+    # outside: libm's result itself (numpy calls the same glibc), NaN, Inf
+    out = np.array([np.nextafter(1024.0, 2e3), 1025.0, -1e6, 1e22, 1.7e308, np.inf, -np.inf, np.nan])
     with np.errstate(invalid="ignore"):
-        for which, ref in ((0, np.sin), (1, np.cos)):
-            got, want = probe(which, out), ref(out)
-            assert np.array_equal(got.view(np.int64)[:-1], want.view(np.int64)[:-1]) and np.isnan(got[-1])
+        for fn, ref in (("sin", np.sin), ("cos", np.cos)):
+            got, want = probe(fn, out), ref(out)
+            assert same_bits(got[:-1], want[:-1]) and np.isnan(got[-1])
+            assert probe.nc(fn, out)[1].all()
+
+
+def test_the_tiny_range_is_inline_and_glibc_bit_for_bit(probe):
+    """Below 2^-26 (an angle of exactly 0 is a common start): no flag, and glibc's value bit for bit:
+    sin x = x (-0 and subnormals kept), cos its kernel (1 or 1 - 2^-53 near 2^-26)."""
+    rng = np.random.default_rng(12)
+    tiny = np.concatenate([[0.0, -0.0, 5e-324, -5e-324, 2.2250738585072014e-308, -2.225073858507201e-308,
+                            1e-10, -3e-9, np.nextafter(2.0 ** -26, 0), -np.nextafter(2.0 ** -26, 0), 2.0 ** -27],
+                           rng.choice([-1, 1], 60000) * 2.0 ** rng.uniform(-1074, -26, 60000),
+                           rng.choice([-1, 1], 20000) * 2.0 ** rng.uniform(-27.5, -26, 20000)])
+    tiny = tiny[np.abs(tiny) < 2.0 ** -26]
+    for fn, ref in (("sin", np.sin), ("cos", np.cos)):
+        got, bad = probe.nc(fn, tiny)
+        assert not bad.any()
+        assert same_bits(got, ref(tiny)), fn
+    assert (probe.nc("cos", tiny)[0] == 1 - 2.0 ** -53).any()     # the range near 2^-26 where cos < 1
+
+
+def _reference_f1c8d8b(x):
+    """The formulas of fastmath.h at f1c8d8b (branches on the quadrant), typed in numpy: the same IEEE
+    operations in the same order, so the branch-free C must give the same bits."""
+    c = {n: float(v) for n, v in fastmath.constants().items()}
+    big = 3.0 * 2.0 ** 51
+    k = (x * c["INVPIO2"] + big) - big
+    t = x - k * c["PIO2_1"]
+    b = -(k * c["PIO2_2"])
+    y = t + b
+    bb = y - t
+    yl = ((t - (y - bb)) + (b - bb)) - k * c["PIO2_3"]
+    q = k.astype(np.int64)
+    z = y * y
+    hz = 0.5 * z
+    r = c["S2"] + z * (c["S3"] + z * (c["S4"] + z * (c["S5"] + z * c["S6"])))
+    s = y + ((y * z) * (c["S1"] + z * r) + (yl - hz * yl))
+    w = 1.0 - hz
+    rc = z * (c["C1"] + z * (c["C2"] + z * (c["C3"] + z * (c["C4"] + z * (c["C5"] + z * c["C6"])))))
+    co = w + (((1.0 - w) - hz) + (z * rc - y * yl))
+    sin = np.where(q & 1, co, s)
+    cos = np.where(q & 1, s, co)
+    return np.where(q & 2, -sin, sin), np.where((q + 1) & 2, -cos, cos)
+
+
+def test_branch_free_values_are_those_of_the_branching_formulas(probe):
+    rng = np.random.default_rng(13)
+    x = _points(rng)
+    x = x[(np.abs(x) >= 2.0 ** -26) & (np.abs(x) <= 1024)]
+    want_sin, want_cos = _reference_f1c8d8b(x)
+    for fn, want in (("sin", want_sin), ("cos", want_cos)):
+        got, bad = probe.nc(fn, x)
+        assert not bad.any() and same_bits(got, want), fn
+        assert same_bits(probe(fn, x), want)        # fm_sin == fm_sin_nc where the flag stays 0
+
+
+ASM = r"""
+#include "auvpolar_fastmath.h"
+void sincos_nc(double x, double *s, double *c, unsigned *bad) {
+  *s = auvpolar_fm_sin_nc(x, bad);
+  *c = auvpolar_fm_cos_nc(x, bad);
+}
+double atan2_nc(double y, double x, unsigned *bad) { return auvpolar_fm_atan2_nc(y, x, bad); }
+double hypot_nc(double x, double y, unsigned *bad) { return auvpolar_fm_hypot_nc(x, y, bad); }
+"""
+
+
+@pytest.mark.skipif(platform.machine() != "x86_64", reason="reads x86-64 assembly")
+@pytest.mark.parametrize("cc", ["gcc", "clang"])
+def test_the_call_free_forms_compile_with_no_branch_and_no_call(cc, tmp_path):
+    """-O2 strict: sin and cos of one argument share one reduction (one conversion of k), and neither
+    they nor atan2 (one division) nor hypot (sqrtsd) holds a conditional jump or a call."""
+    (tmp_path / "a.c").write_text(ASM)
+    subprocess.run([cc, *clib.STRICT, "-S", "-I", str(generated_dir() / "c"), str(tmp_path / "a.c"),
+                    "-o", str(tmp_path / "a.s")], check=True, capture_output=True)
+    body, fn = {}, None
+    for line in (tmp_path / "a.s").read_text().splitlines():
+        label = line.split()[0] if line and not line[0].isspace() else ""
+        if label.endswith(":") and not label.startswith("."):     # a function's label (clang adds a comment)
+            fn = label[:-1]
+            body[fn] = []
+        elif fn and line.strip() and not line.strip().startswith("."):
+            body[fn].append(line.split()[0])
+    for name in ("sincos_nc", "atan2_nc", "hypot_nc"):
+        ops = body[name]
+        assert not [o for o in ops if o.startswith("j") and o != "jmp"], (name, ops)
+        assert not [o for o in ops if o.startswith("call")], name
+    assert sum(o.startswith("cvtt") for o in body["sincos_nc"]) == 1
+    assert sum(o.startswith("div") for o in body["atan2_nc"]) == 1
 
 
 def test_within_the_proved_bound_of_mpmath(probe):
@@ -109,7 +166,7 @@ def test_within_the_proved_bound_of_mpmath(probe):
                         rng.choice([-1, 1], 1000) * 2.0 ** rng.uniform(-26, 0, 1000)])
     mp.mp.dps = 40
     bound = float(fastmath.prove()["ulp_bound"])
-    for which, fn in ((0, mp.sin), (1, mp.cos)):
+    for which, fn in (("sin", mp.sin), ("cos", mp.cos)):
         got = probe(which, x)
         for g, v in zip(got, x):
             true = fn(mp.mpf(float(v)))

@@ -1,0 +1,86 @@
+"""The inline maths of generated/c/auvpolar_fastmath.h, compiled alone (gcc or clang, the strict flags)
+for tests/test_fastmath*.py: each function over numpy arrays, the call-free forms with their domain
+flag and the forms with libm's fallback (what CasADi's kernels call through the header's macros)."""
+import ctypes
+import subprocess
+
+import numpy as np
+
+from auvpolar import clib
+from auvpolar.paths import generated_dir
+
+PROBE = r"""
+#include "auvpolar_fastmath.h"
+#ifndef AUVPOLAR_INLINE_MATHS
+#error "the inline maths are off in this build"
+#endif
+void nc1(int which, long n, const double *x, double *out, unsigned *bad) {
+  long i;
+  for (i = 0; i < n; ++i) {
+    unsigned b = 0;
+    out[i] = which ? auvpolar_fm_cos_nc(x[i], &b) : auvpolar_fm_sin_nc(x[i], &b);
+    bad[i] = b;
+  }
+}
+void nc2(int which, long n, const double *a, const double *b, double *out, unsigned *bad) {
+  long i;
+  for (i = 0; i < n; ++i) {
+    unsigned f = 0;
+    out[i] = which ? auvpolar_fm_hypot_nc(a[i], b[i], &f) : auvpolar_fm_atan2_nc(a[i], b[i], &f);
+    bad[i] = f;
+  }
+}
+/* through the macros the kernels see: sin, cos, atan2, hypot (inline, libm outside the domain) */
+void fb(int which, long n, const double *a, const double *b, double *out) {
+  long i;
+  for (i = 0; i < n; ++i)
+    out[i] = which == 0 ? sin(b[i]) : which == 1 ? cos(b[i]) : which == 2 ? atan2(a[i], b[i]) : hypot(a[i], b[i]);
+}
+"""
+FNS = ("sin", "cos", "atan2", "hypot")
+
+
+def build(cc, tmp):
+    (tmp / "probe.c").write_text(PROBE)
+    lib = tmp / "probe.so"
+    subprocess.run([cc, *clib.STRICT, "-fPIC", "-shared", "-I", str(generated_dir() / "c"),
+                    str(tmp / "probe.c"), "-lm", "-o", str(lib)], check=True, capture_output=True)
+    return Probe(ctypes.CDLL(str(lib)))
+
+
+def _p(a):
+    return a.ctypes.data_as(ctypes.c_void_p)
+
+
+class Probe:
+    def __init__(self, d):
+        self.d = d
+
+    def nc(self, fn, *args):
+        """(values, bad flags) of fm_<fn>_nc: one argument for sin/cos, (y, x) or (x, y) for the others."""
+        args = [np.ascontiguousarray(a, dtype=np.float64) for a in args]
+        out, bad = np.empty_like(args[0]), np.zeros(len(args[0]), dtype=np.uint32)
+        if fn in ("sin", "cos"):
+            self.d.nc1(int(fn == "cos"), len(out), _p(args[0]), _p(out), _p(bad))
+        else:
+            self.d.nc2(int(fn == "hypot"), len(out), _p(args[0]), _p(args[1]), _p(out), _p(bad))
+        return out, bad.astype(bool)
+
+    def __call__(self, fn, *args):
+        """fm_<fn>: the kernels' call (inline in the domain, libm outside)."""
+        args = [np.ascontiguousarray(a, dtype=np.float64) for a in args]
+        if len(args) == 1:
+            args = [args[0], args[0]]
+        out = np.empty_like(args[0])
+        self.d.fb(FNS.index(fn), len(out), _p(args[0]), _p(args[1]), _p(out))
+        return out
+
+
+def ulp_of(v):
+    """The ulp of each |v|'s binade (the spacing of the doubles at v, below it at a power of 2)."""
+    a = np.abs(v)
+    return np.spacing(np.where(a == 0, 5e-324, a))
+
+
+def same_bits(a, b):
+    return np.array_equal(np.asarray(a).view(np.int64), np.asarray(b).view(np.int64))
