@@ -18,10 +18,17 @@
 #ifdef __SSE2__
 #include <emmintrin.h>
 #endif
+/* Inlined into every kernel: at -O2 gcc otherwise keeps one out-of-line copy per file and calls it,
+ * which costs what a libm call costs (every XMM register is caller-saved) */
+#if defined(__GNUC__)
+#define AUVPOLAR_FM_INLINE static inline __attribute__((always_inline))
+#else
+#define AUVPOLAR_FM_INLINE static inline
+#endif
 
 /* y + *yl = x - k pi/2 and *q = k: k = nearest(x 2/pi) (1.5 2^52 rounds to an integer), k P1 and
  * k P2 exact (43-bit parts, |k| < 2^10), x - k P1 exact, then TwoSum for the tail */
-static inline double auvpolar_fm_reduce(double x, double *yl, int *q) {
+AUVPOLAR_FM_INLINE double auvpolar_fm_reduce(double x, double *yl, int *q) {
   const double big = 6755399441055744.0;
   double k = (x * 0.6366197723675814 + big) - big;
   double t = x - k * 1.5707963267948344;
@@ -33,7 +40,7 @@ static inline double auvpolar_fm_reduce(double x, double *yl, int *q) {
 }
 
 /* sin(y + yl) on |y| <= pi/4: fdlibm's __kernel_sin polynomial, the tail to first order */
-static inline double auvpolar_fm_sin_kernel(double y, double yl) {
+AUVPOLAR_FM_INLINE double auvpolar_fm_sin_kernel(double y, double yl) {
   double z = y * y, hz = 0.5 * z;
   double r = 0.00833333333332249 + z * (-0.0001984126982985795 + z * (2.7557313707070068e-06 + z * (-2.5050760253406863e-08 + z * 1.58969099521155e-10)));
   double t = (y * z) * (-0.16666666666666632 + z * r);
@@ -41,7 +48,7 @@ static inline double auvpolar_fm_sin_kernel(double y, double yl) {
 }
 
 /* cos(y + yl) on |y| <= pi/4: fdlibm's __kernel_cos, 1 - z/2 split so its rounding error is kept */
-static inline double auvpolar_fm_cos_kernel(double y, double yl) {
+AUVPOLAR_FM_INLINE double auvpolar_fm_cos_kernel(double y, double yl) {
   double z = y * y, hz = 0.5 * z, w = 1.0 - hz;
   double r = z * (0.0416666666666666 + z * (-0.001388888888887411 + z * (2.480158728947673e-05 + z * (-2.7557314351390663e-07 + z * (2.087572321298175e-09 + z * -1.1359647557788195e-11)))));
   return w + (((1.0 - w) - hz) + (z * r - y * yl));
@@ -49,10 +56,10 @@ static inline double auvpolar_fm_cos_kernel(double y, double yl) {
 
 /* Bit-mask selects: m all ones picks a, 0 picks b. They compile to and/or (or blends), never to a
  * branch on data, so a random quadrant or octant costs no mispredict. */
-static inline uint64_t auvpolar_fm_bits(double x) { uint64_t b; memcpy(&b, &x, sizeof b); return b; }
-static inline double auvpolar_fm_from_bits(uint64_t b) { double x; memcpy(&x, &b, sizeof x); return x; }
-static inline uint64_t auvpolar_fm_mask(unsigned c) { return (uint64_t)0 - (uint64_t)(c & 1u); }
-static inline double auvpolar_fm_sel(uint64_t m, double a, double b) {
+AUVPOLAR_FM_INLINE uint64_t auvpolar_fm_bits(double x) { uint64_t b; memcpy(&b, &x, sizeof b); return b; }
+AUVPOLAR_FM_INLINE double auvpolar_fm_from_bits(uint64_t b) { double x; memcpy(&x, &b, sizeof x); return x; }
+AUVPOLAR_FM_INLINE uint64_t auvpolar_fm_mask(unsigned c) { return (uint64_t)0 - (uint64_t)(c & 1u); }
+AUVPOLAR_FM_INLINE double auvpolar_fm_sel(uint64_t m, double a, double b) {
   return auvpolar_fm_from_bits((auvpolar_fm_bits(a) & m) | (auvpolar_fm_bits(b) & ~m));
 }
 
@@ -63,7 +70,7 @@ static inline double auvpolar_fm_sel(uint64_t m, double a, double b) {
  * calls. No call and no branch in them (both kernels are evaluated, the quadrant selects), so a kernel
  * calling both of one argument shares the reduction and keeps its values in registers. The argument
  * is replaced by 0 before the reduction when it is out of range, so (int)k stays defined. */
-static inline double auvpolar_fm_sin_nc(double x, unsigned *bad) {
+AUVPOLAR_FM_INLINE double auvpolar_fm_sin_nc(double x, unsigned *bad) {
   double ax = fabs(x), y, yl, v;
   int q;
   unsigned in = ax <= 1024.0;
@@ -74,7 +81,7 @@ static inline double auvpolar_fm_sin_nc(double x, unsigned *bad) {
   return auvpolar_fm_sel(auvpolar_fm_mask(ax < 1.4901161193847656e-08), x, v);
 }
 
-static inline double auvpolar_fm_cos_nc(double x, unsigned *bad) {
+AUVPOLAR_FM_INLINE double auvpolar_fm_cos_nc(double x, unsigned *bad) {
   double ax = fabs(x), y, yl, v;
   int q;
   unsigned in = ax <= 1024.0;
@@ -88,7 +95,7 @@ static inline double auvpolar_fm_cos_nc(double x, unsigned *bad) {
  * scaled by a power of 2 into [2^-474, 2^1022] (exact), then fdlibm's reduction t -> (t - c)/(1 + c t)
  * about c = 0, 1/2, 1 (its numerator exact by Sterbenz), one division, fdlibm's atan polynomial on
  * |u| <= 0.19 (or t < 7/16), and the octant by a table of C + atan(c) in two parts: C + atan(v). */
-static inline double auvpolar_fm_atan2_nc(double y, double x, unsigned *bad) {
+AUVPOLAR_FM_INLINE double auvpolar_fm_atan2_nc(double y, double x, unsigned *bad) {
   static const double c_hi[12] = { 0.0, 0.4636476090008061, 0.7853981633974483, 1.5707963267948966, 1.1071487177940904, 0.7853981633974483, 1.5707963267948966, 2.0344439357957027, 2.356194490192345, 3.141592653589793, 2.677945044588987, 2.356194490192345 };
   static const double c_lo[12] = { 0.0, 2.2698777452961687e-17, 3.061616997868383e-17, 6.123233995736766e-17, 9.40447137356638e-17, 3.061616997868383e-17, 6.123233995736766e-17, 2.841996617907152e-17, 9.184850993605148e-17, 1.2246467991473532e-16, 1.5527705369303147e-16, 9.184850993605148e-17 };
   static const double ab_a[3] = { 1.0, 2.0, 1.0 }, ab_b[3] = { 0.0, 1.0, 1.0 };
@@ -123,7 +130,7 @@ static inline double auvpolar_fm_atan2_nc(double y, double x, unsigned *bad) {
 
 /* hypot(x, y) = sqrt(x x + y y) where no square over- or underflows: max(|x|, |y|) in
  * [3.054936363499605e-151, 3.273390607896142e+150], or both 0 (derivations/fastmath_atan2.py proves it) */
-static inline double auvpolar_fm_hypot_nc(double x, double y, unsigned *bad) {
+AUVPOLAR_FM_INLINE double auvpolar_fm_hypot_nc(double x, double y, unsigned *bad) {
   double ax = fabs(x), ay = fabs(y), m = auvpolar_fm_sel(auvpolar_fm_mask(ax > ay), ax, ay), s;
   unsigned in = (ax <= 3.273390607896142e+150) & (ay <= 3.273390607896142e+150) & ((m >= 3.054936363499605e-151) | (ax + ay == 0.0));
   *bad |= in ^ 1u;
@@ -138,25 +145,25 @@ static inline double auvpolar_fm_hypot_nc(double x, double y, unsigned *bad) {
 }
 
 /* The forms with the fallback, for CasADi's kernels: the call-free value in the domain, libm's outside */
-static inline double auvpolar_fm_sin(double x) {
+AUVPOLAR_FM_INLINE double auvpolar_fm_sin(double x) {
   unsigned bad = 0;
   double v = auvpolar_fm_sin_nc(x, &bad);
   return bad ? sin(x) : v;
 }
 
-static inline double auvpolar_fm_cos(double x) {
+AUVPOLAR_FM_INLINE double auvpolar_fm_cos(double x) {
   unsigned bad = 0;
   double v = auvpolar_fm_cos_nc(x, &bad);
   return bad ? cos(x) : v;
 }
 
-static inline double auvpolar_fm_atan2(double y, double x) {
+AUVPOLAR_FM_INLINE double auvpolar_fm_atan2(double y, double x) {
   unsigned bad = 0;
   double v = auvpolar_fm_atan2_nc(y, x, &bad);
   return bad ? atan2(y, x) : v;
 }
 
-static inline double auvpolar_fm_hypot(double x, double y) {
+AUVPOLAR_FM_INLINE double auvpolar_fm_hypot(double x, double y) {
   unsigned bad = 0;
   double v = auvpolar_fm_hypot_nc(x, y, &bad);
   return bad ? hypot(x, y) : v;
