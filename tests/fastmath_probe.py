@@ -30,11 +30,12 @@ void nc2(int which, long n, const double *a, const double *b, double *out, unsig
     bad[i] = f;
   }
 }
-/* through the macros the kernels see: sin, cos, atan2, hypot (inline, libm outside the domain) */
+/* the forms with libm's fallback: sin, cos, hypot through the macros the kernels see, atan2 by name
+ * (its macro is opt-in, -DAUVPOLAR_INLINE_ATAN2) */
 void fb(int which, long n, const double *a, const double *b, double *out) {
   long i;
   for (i = 0; i < n; ++i)
-    out[i] = which == 0 ? sin(b[i]) : which == 1 ? cos(b[i]) : which == 2 ? atan2(a[i], b[i]) : hypot(a[i], b[i]);
+    out[i] = which == 0 ? sin(b[i]) : which == 1 ? cos(b[i]) : which == 2 ? auvpolar_fm_atan2(a[i], b[i]) : hypot(a[i], b[i]);
 }
 """
 FNS = ("sin", "cos", "atan2", "hypot")

@@ -169,11 +169,16 @@ BLUEROV2_FM_INLINE double bluerov2_fm_hypot(double x, double y) {
   return bad ? hypot(x, y) : v;
 }
 
-/* the kernels' calls (CasADi writes sin(...), cos(...), atan2(...), hypot(...)) */
+/* the kernels' calls (CasADi writes sin(...), cos(...), hypot(...), atan2(...)). atan2 stays libm's
+ * unless -DBLUEROV2_INLINE_ATAN2: along a trajectory (bench.adaptive) the inline one, whose fallback
+ * call stays in the kernel, made each right-hand side about 15 % slower than glibc's; the call-free
+ * fm_atan2_nc is for kernels printed without libm calls */
 #define sin(x) bluerov2_fm_sin(x)
 #define cos(x) bluerov2_fm_cos(x)
-#define atan2(y, x) bluerov2_fm_atan2(y, x)
 #define hypot(x, y) bluerov2_fm_hypot(x, y)
+#ifdef BLUEROV2_INLINE_ATAN2
+#define atan2(y, x) bluerov2_fm_atan2(y, x)
+#endif
 #else
 /* no inline maths in this build: the call-free names are libm's calls and never flag */
 #define bluerov2_fm_sin_nc(x, bad) sin(x)
