@@ -2,8 +2,10 @@
 derivations/fastmath.py runs at `make derive` is re-run here, and the C is checked against
 independent computations: glibc's sin and cos (within the proved bound plus glibc's documented
 1 ulp, so within 4 ulp) densely near the multiples of pi/2, at the ends of the reduced interval and
-of the inline range, on subnormals and huge values (libm's own result, bit for bit, where the
-header falls back), and mpmath at 40 digits (within the proved bound itself)."""
+of the inline range; bit for bit against glibc below 2^-26 (subnormals, -0) and where the header
+falls back to libm (huge values, Inf, NaN); bit for bit against the branching formulas of f1c8d8b
+(typed in numpy); mpmath at 40 digits (within the proved bound itself); and the assembly of the
+call-free forms (no conditional jump, no call, one reduction for sin and cos of one angle)."""
 import math
 import platform
 import subprocess
