@@ -179,3 +179,25 @@ def test_the_proof_fails_where_it_should(monkeypatch):
             fa.prove()
     finally:
         fa.prove.cache_clear()
+
+
+def test_the_opt_in_atan2_macro_builds_the_kernels_and_maps_atan2(tmp_path):
+    """-DAUVPOLAR_INLINE_ATAN2 (off by default: measured slower than glibc's along a trajectory): the
+    kernels file still builds with the strict flags, and atan2(...) is then the proven inline one."""
+    import ctypes
+    import subprocess
+    from auvpolar import clib
+    inc = ["-I", str(generated_dir() / "c")]
+    subprocess.run(["gcc", *clib.STRICT, "-DAUVPOLAR_INLINE_ATAN2", *inc, "-c", str(generated_dir() / "c" / "auvpolar_kernels.c"),
+                    "-o", str(tmp_path / "k.o")], check=True, capture_output=True)
+    (tmp_path / "m.c").write_text('#include "auvpolar_fastmath.h"\n'
+                                  "double via_macro(double y, double x) { return atan2(y, x); }\n")
+    subprocess.run(["gcc", *clib.STRICT, "-DAUVPOLAR_INLINE_ATAN2", "-fPIC", "-shared", *inc, str(tmp_path / "m.c"),
+                    "-lm", "-o", str(tmp_path / "m.so")], check=True, capture_output=True)
+    f = ctypes.CDLL(str(tmp_path / "m.so")).via_macro
+    f.restype, f.argtypes = ctypes.c_double, [ctypes.c_double, ctypes.c_double]
+    rng = np.random.default_rng(25)
+    y, x = rng.uniform(-1, 1, (2, 3000))
+    got = np.array([f(a, b) for a, b in zip(y, x)])
+    want, _ = build("gcc", tmp_path).nc("atan2", y, x)
+    assert same_bits(got, want) and not same_bits(got, np.arctan2(y, x))
