@@ -206,6 +206,7 @@ def registry(spec):
                         "rhs": f"{prefix}k_rhs_{law.name}", "jac": f"{prefix}k_jac_{law.name}"},
             "soa_rhs": f"soa_rhs_{law.name}",
             "inline_rhs": f"inline_rhs_{law.name}",   # the adaptive steppers' own copy (inline_c.py)
+            "inline_tau": f"inline_tau_{law.name}",   # the public call's own copy (inline_c.py)
         })
         n_in_max, n_k_max = max(n_in_max, len(law.inputs)), max(n_k_max, len(law.gains))
 
@@ -241,9 +242,11 @@ def registry(spec):
         "states": states, "parameters": [d.name for d in model.parameters], "param_checks": param_checks,
         "polar": polar, "laws": laws, "functions": sorted(exported),
         "headers": [f"{stem}.h", f"{stem}_private.h", f"{stem}_kernels.h"] + (truth["headers"] if truth else [])
-        + [f"{stem}_fastmath.h"],
+        + [f"{stem}_fastmath.h", f"{stem}_inline.h"],
         # issue 10: the inline sin and cos every kernels file includes (derivations/fastmath.py)
         "fastmath_header": f"{stem}_fastmath.h",
+        # issue 10: the kernels printed again, inline and call-free, for the API and the steppers (inline_c.py)
+        "inline_header": f"{stem}_inline.h",
         "truth": truth,
         "methods": methods, "sim_options": fields(SIM_OPTIONS), "sim_result": fields(SIM_RESULT),
     }

@@ -15,7 +15,7 @@ from .casadi_functions import op_count
 from .report import BANNER, GENERATOR
 from .section4 import read_defaults
 from .soa_c import soa_kernel
-from .inline_c import inline_rhs
+from .inline_c import inline_kernel
 from . import fastmath, tableaus
 
 TEMPLATES = Path(__file__).parent / "templates"
@@ -140,16 +140,17 @@ def c_files(spec, ctx, fn_specs, reg):
                     for law in reg["laws"])
     soa_rhs = "\n".join(soa_kernel(by_name[f"closed_loop_{law['id']}"].function(), law["soa_rhs"], reg["prefix"],
                                   step=False, reciprocals=True) for law in reg["laws"])
-    inline = "\n".join(inline_rhs(_dense(by_name[f"closed_loop_{law['id']}"].function(), law["inline_rhs"]),
-                                   law["inline_rhs"], reg["prefix"])
-                        for law in reg["laws"])
+    # the call-free copies of the kernels that the API's and the adaptive steppers' files inline
+    inline = {kind: "\n".join(inline_kernel(_dense(by_name[f"{fn}_{law['id']}"].function(), law[kind]), law[kind],
+                                            reg["prefix"]) for law in reg["laws"])
+              for kind, fn in (("inline_rhs", "closed_loop"), ("inline_tau", "tau"))}
     scale = [{"position": 0, "angle": 1, "velocity": 2}[s["scale"]] for s in reg["states"]]
     env = _environment()
     common = {"banner": BANNER, "c": reg, "P": reg["prefix"], "MP": reg["macro_prefix"], "stem": reg["stem"],
               "spec_name": spec.name, "spec_file": Path(spec.path).name if spec.path else spec.name,
               "model_source": spec.model.source or spec.model.name,
               "forces": [d.name for d in spec.model.forces], "scale": scale, "kernels": soa, "rhs_kernels": soa_rhs,
-              "inline_rhs": inline,
+              "inline_rhs": inline["inline_rhs"], "inline_tau": inline["inline_tau"],
               "example": _example(spec, ctx, reg), "fm": _fastmath(),
               "t": {name.lower(): _tableau_literals(getattr(tableaus, name))
                     for name in ("DOPRI5", "DOP853", "RODAS4", "CONTROLLER")}}
@@ -173,6 +174,7 @@ def c_files(spec, ctx, fn_specs, reg):
         f"c/{reg['header']}": render("api.h.j2"),
         f"c/{reg['private_header']}": render("private.h.j2"),
         f"c/{reg['fastmath_header']}": render("fastmath.h.j2"),
+        f"c/{reg['inline_header']}": render("inline.h.j2"),
         f"c/{reg['sources'][0]}": render("api.c.j2"),
         f"c/{reg['batch_source']}": render("batch.c.j2"),
         f"c/{reg['adaptive_source']}": render("adaptive.c.j2"),

@@ -46,13 +46,17 @@ def soa_kernel(fn, cname, prefix, step=True, reciprocals=False):
             f"  SIMD_LOOP\n  for (j = 0; j < {mp}BLOCK; ++j) {{\n{lines}\n  }}\n}}\n")
 
 
-def statements(fn, names, read, output, divisor=None):
+def statements(fn, names, read, output, divisor=None, forms=None):
     """The C statements of fn's instructions, in order, one work variable w<slot> per work slot:
     (statements, slots used, the arrays read, {uniform read: name} of hoisted reciprocals,
     {(slot, version): name} of per-trajectory ones). `read` maps an input's name to its C form
-    ("s[{i}][j]"), `output` is the C form of output element i ("o[{i}][j]"), and `divisor`
-    (_divisors) names the divisions to print as products by a reciprocal (none by default)."""
+    ("s[{i}][j]"), `output` is the C form of output element i ("o[{i}][j]"), `divisor`
+    (_divisors) names the divisions to print as products by a reciprocal (none by default), and
+    `forms` ({op: "f({a},{b})"}) replaces the C form of those operations (inline_c.py's call-free maths)."""
     divisor = divisor or {}
+    binary, unary = dict(_BINARY), dict(_UNARY)
+    for op, form in (forms or {}).items():
+        (binary if op in _BINARY else unary)[op] = form
     body, used, read_args = [], set(), set()
     hoisted, shared = {}, {}   # reciprocal of a uniform read: its name; of a lane value: its name
     version = {}               # how many times each work slot has been written so far
@@ -80,12 +84,12 @@ def statements(fn, names, read, output, divisor=None):
                 name = shared[key]
             used.add(outs[0])
             body.append(f"{w(outs[0])}=({w(ins[0])}*{name});")
-        elif op in _BINARY:
+        elif op in binary:
             used.add(outs[0])
-            body.append(f"{w(outs[0])}=" + _BINARY[op].format(a=w(ins[0]), b=w(ins[1])) + ";")
-        elif op in _UNARY:
+            body.append(f"{w(outs[0])}=" + binary[op].format(a=w(ins[0]), b=w(ins[1])) + ";")
+        elif op in unary:
             used.add(outs[0])
-            body.append(f"{w(outs[0])}=" + _UNARY[op].format(a=w(ins[0])) + ";")
+            body.append(f"{w(outs[0])}=" + unary[op].format(a=w(ins[0])) + ";")
         else:
             raise NotImplementedError(f"{fn.name()}: SX operation {op} has no C form here")
         if op != ca.OP_OUTPUT:

@@ -15,7 +15,7 @@ AR ?= ar
 # `make NATIVE="-O3 -march=native"` uses this CPU's full vector width (AVX2, AVX-512) for the batch.
 SIMD_FLAGS ?= -fopenmp-simd -DAUVPOLAR_OMP_SIMD -fno-math-errno -fno-builtin-sin -fno-builtin-cos $(NATIVE)
 OBJS = auvpolar.o auvpolar_kernels.o auvpolar_batch.o auvpolar_adaptive.o auvpolar_truth.o auvpolar_truth_kernels.o
-HEADERS = auvpolar.h auvpolar_private.h auvpolar_kernels.h auvpolar_truth_kernels.h auvpolar_fastmath.h
+HEADERS = auvpolar.h auvpolar_private.h auvpolar_kernels.h auvpolar_truth_kernels.h auvpolar_fastmath.h auvpolar_inline.h
 
 all: libauvpolar.a example
 

@@ -15,7 +15,7 @@ AR ?= ar
 # `make NATIVE="-O3 -march=native"` uses this CPU's full vector width (AVX2, AVX-512) for the batch.
 SIMD_FLAGS ?= -fopenmp-simd -DBLUEROV2_OMP_SIMD -fno-math-errno -fno-builtin-sin -fno-builtin-cos $(NATIVE)
 OBJS = bluerov2.o bluerov2_kernels.o bluerov2_batch.o bluerov2_adaptive.o bluerov2_truth.o bluerov2_truth_kernels.o
-HEADERS = bluerov2.h bluerov2_private.h bluerov2_kernels.h bluerov2_truth_kernels.h bluerov2_fastmath.h
+HEADERS = bluerov2.h bluerov2_private.h bluerov2_kernels.h bluerov2_truth_kernels.h bluerov2_fastmath.h bluerov2_inline.h
 
 all: libbluerov2.a example
 

@@ -7,6 +7,7 @@
 #include <string.h>
 #include "bluerov2_private.h"
 #include "bluerov2_kernels.h"
+#include "bluerov2_inline.h"     /* inline_tau_<law>: the kernels printed again, call-free */
 
 #ifdef BLUEROV2_SINGLE
 #define REAL_MAX FLT_MAX
@@ -206,10 +207,13 @@ int bluerov2_tau_paper(const bluerov2_real x[BLUEROV2_NXI_PAPER], const bluerov2
     if (!all_finite(x, BLUEROV2_NXI_PAPER)) return BLUEROV2_ERR_NONFINITE_INPUT;
     if (!(x[0] >= BLUEROV2_E_MIN)) return BLUEROV2_ERR_E_SMALL;
   }
-  res_[0] = out;
-  KERNEL_CALL(bluerov2_k_tau_paper, x, p, k);
+  if (inline_tau_paper(x, p, k, 0, out)) {   /* outside the inline domain: CasADi's kernel */
+    res_[0] = out;
+    KERNEL_CALL(bluerov2_k_tau_paper, x, p, k);
+    if (rc_) return BLUEROV2_ERR_NONFINITE_RESULT;
+  }
   /* the forces finite: the same one test first, the loop only when their sum is not finite */
-  if (rc_ || (!((out[0] + out[1] + out[2]) * 0 == 0) && !all_finite(out, BLUEROV2_NTAU)))
+  if (!((out[0] + out[1] + out[2]) * 0 == 0) && !all_finite(out, BLUEROV2_NTAU))
     return BLUEROV2_ERR_NONFINITE_RESULT;
   memcpy(tau, out, sizeof out);
   return BLUEROV2_OK;
@@ -236,10 +240,13 @@ int bluerov2_tau_corrected(const bluerov2_real x[BLUEROV2_NXI_CORRECTED], const 
     if (!all_finite(x, BLUEROV2_NXI_CORRECTED)) return BLUEROV2_ERR_NONFINITE_INPUT;
     if (!(x[0] >= BLUEROV2_E_MIN)) return BLUEROV2_ERR_E_SMALL;
   }
-  res_[0] = out;
-  KERNEL_CALL(bluerov2_k_tau_corrected, x, p, k);
+  if (inline_tau_corrected(x, p, k, 0, out)) {   /* outside the inline domain: CasADi's kernel */
+    res_[0] = out;
+    KERNEL_CALL(bluerov2_k_tau_corrected, x, p, k);
+    if (rc_) return BLUEROV2_ERR_NONFINITE_RESULT;
+  }
   /* the forces finite: the same one test first, the loop only when their sum is not finite */
-  if (rc_ || (!((out[0] + out[1] + out[2]) * 0 == 0) && !all_finite(out, BLUEROV2_NTAU)))
+  if (!((out[0] + out[1] + out[2]) * 0 == 0) && !all_finite(out, BLUEROV2_NTAU))
     return BLUEROV2_ERR_NONFINITE_RESULT;
   memcpy(tau, out, sizeof out);
   return BLUEROV2_OK;
@@ -271,10 +278,13 @@ int bluerov2_tau_cartesian(const bluerov2_real x[BLUEROV2_NXI_CARTESIAN], const 
     rc_ = inputs_in_range(BLUEROV2_LAW_CARTESIAN, in);
     if (rc_) return rc_;
   }
-  res_[0] = out;
-  KERNEL_CALL(bluerov2_k_tau_cartesian, x, p, k, &in[0]);
+  if (inline_tau_cartesian(x, p, k, in, out)) {   /* outside the inline domain: CasADi's kernel */
+    res_[0] = out;
+    KERNEL_CALL(bluerov2_k_tau_cartesian, x, p, k, &in[0]);
+    if (rc_) return BLUEROV2_ERR_NONFINITE_RESULT;
+  }
   /* the forces finite: the same one test first, the loop only when their sum is not finite */
-  if (rc_ || (!((out[0] + out[1] + out[2]) * 0 == 0) && !all_finite(out, BLUEROV2_NTAU)))
+  if (!((out[0] + out[1] + out[2]) * 0 == 0) && !all_finite(out, BLUEROV2_NTAU))
     return BLUEROV2_ERR_NONFINITE_RESULT;
   memcpy(tau, out, sizeof out);
   return BLUEROV2_OK;
