@@ -36,3 +36,24 @@ def test_inline_rhs_matches_casadis_kernels_bit_for_bit(libs, law, method, rtol)
     assert a.n_steps > 50                 # a real run, not a trivial one
     assert a.t_arrival == b.t_arrival
     np.testing.assert_array_equal(a.samples, b.samples)
+
+
+# headings outside the inline maths' proven domain (|psi| > X_MAX = 1024 all run long; exactly 0 at
+# the start): the printed copies flag them and those evaluations are the kernels file's
+FALLBACK = [("paper", "dopri5", 2000.3), ("cartesian", "dop853", -1500.0), ("paper", "dop853", 0.0),
+            ("corrected", "rodas4", 1e-9)]
+
+
+@pytest.mark.parametrize("law, method, psi0", FALLBACK)
+def test_fallback_to_casadis_kernels_is_bit_for_bit(libs, law, method, psi0):
+    inline, casadi_rhs = libs
+    inputs = [[0.0]] if law == "cartesian" else []
+    s0 = list(S0)
+    s0[2] = psi0
+    runs = [lib.simulate(law, s0, P, K, *inputs, t_final=5.0, e_stop=1e-6, sample_dt=0.5, method=method,
+                         rtol=1e-8, atol=1e-24) for lib in (inline, casadi_rhs)]
+    a, b = runs
+    assert a.status == b.status == 0, (a.message, b.message)
+    assert (a.n_steps, a.n_rejected, a.n_rhs, a.n_jac) == (b.n_steps, b.n_rejected, b.n_rhs, b.n_jac)
+    assert a.n_steps > 20
+    np.testing.assert_array_equal(a.samples, b.samples)

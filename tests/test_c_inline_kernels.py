@@ -1,0 +1,104 @@
+"""Issue 10: the public controller calls run the laws' forces printed again as inline, call-free
+kernels (derivations/inline_c.py, <stem>_inline.h) and fall back to CasADi's kernel when an angle
+leaves the inline maths' proven domain. Either way the forces must be CasADi's kernel's, bit for bit.
+
+The independent computation is CasADi's own printed C: the kernels file's k_tau_<law>, called
+through its CasADi calling convention (argument and result arrays) in the same build. The states
+are varied ones inside the domain and ones whose angle is outside it (beyond X_MAX, huge,
+exactly 0, subnormal, below 2^-26): there the printed kernel's value is unusable, so a printer
+that dropped the flag fails here. The statuses of the detailed checks are
+tests/test_tau_fast_path.py's; the adaptive steppers' copies are tests/test_c_adaptive_inline.py's.
+"""
+import ctypes
+import json
+import math
+
+import numpy as np
+import pytest
+
+from auvpolar import clib
+from auvpolar.paths import generated_dir
+
+SPEC = json.loads((generated_dir() / "spec.json").read_text())
+LAWS = SPEC["c"]["laws"]
+P = [d["default"] for d in SPEC["model"]["parameters"]]
+K = [1.0, 1.0, 3.0, 2.0, 1.0]
+# angles outside the inline domain [2^-26, X_MAX] of fastmath.h (and its edge, inside)
+OUTSIDE = [2000.0, -2000.0, 1025.0, 1e300, -1e300, 0.0, -0.0, 5e-324, -1e-310, 1e-9, 2.0 ** -27]
+EDGE = [1024.0, -1024.0, 2.0 ** -26, math.pi, -math.pi]
+
+
+def states(law, rng, n):
+    """n varied states of the law's tau input (xi: e, phi, u, v, r; else s: x, y, psi, u, v, r),
+    then one per angle of OUTSIDE and EDGE: the angle the law takes sin and cos of is set to it."""
+    if LAWS[law]["tau_input"] == "xi":
+        base = np.column_stack([rng.uniform(0.1, 100, n), rng.uniform(-math.pi, math.pi, n), rng.uniform(-3, 3, (n, 3))])
+        angle = 1
+    else:
+        base = np.column_stack([rng.uniform(-100, 100, (n, 2)), rng.uniform(-math.pi, math.pi, n),
+                                rng.uniform(-3, 3, (n, 3))])
+        angle = 2
+    special = np.repeat(base[:1], len(OUTSIDE) + len(EDGE), axis=0)
+    special[:, angle] = OUTSIDE + EDGE
+    return np.vstack([base, special])
+
+
+def casadi_kernel(lib, law):
+    """fn(x, inputs) -> the forces of CasADi's kernel k_tau_<law> (its return code checked)."""
+    fn = getattr(lib.dll, LAWS[law]["kernels"]["tau"])
+    R = ctypes.POINTER(lib._real_t)
+    fn.restype = ctypes.c_int
+    fn.argtypes = [ctypes.POINTER(R), ctypes.POINTER(R), ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int]
+    p, k = lib.arr(P, len(P)), lib.arr(K, len(K))
+
+    def call(x, inputs):
+        x = lib.arr(x, len(x))
+        ins = [lib.arr([v], 1) for v in inputs]
+        out = np.full(SPEC["c"]["n_tau"], np.nan, dtype=lib.real)
+        args = (R * (3 + len(ins)))(*(lib.ptr(a) for a in (x, p, k, *ins)))
+        res = (R * 1)(lib.ptr(out))
+        assert fn(args, res, None, None, 0) == 0
+        return out
+    return call
+
+
+@pytest.fixture(scope="module", params=[("gcc", False), ("clang", False), ("gcc", True)],
+                ids=["gcc-double", "clang-double", "gcc-float"])
+def lib(request):
+    cc, single = request.param
+    return clib.load(single=single, cc=cc)
+
+
+@pytest.mark.parametrize("law", sorted(LAWS))
+def test_public_call_gives_casadis_kernel_bit_for_bit(lib, law):
+    rng = np.random.default_rng(10)
+    inputs = [0.3] * LAWS[law]["n_in"]
+    kernel = casadi_kernel(lib, law)
+    n_outside = 0
+    for x in states(law, rng, 3000):
+        with np.errstate(over="ignore"):
+            x = x.astype(lib.real)
+        rc, tau = lib.tau(law, x, P, K, inputs or None)
+        if not np.isfinite(x).all():        # 1e300 in the float build
+            assert rc == lib.codes["ERR_NONFINITE_INPUT"]
+            continue
+        ref = kernel(x, inputs)
+        if not np.isfinite(ref).all():      # CasADi's forces overflow (1e300): the output test's status
+            assert rc == lib.codes["ERR_NONFINITE_RESULT"], x
+            continue
+        assert rc == 0, (x, lib.strerror(rc))
+        # the bits, so that -0 against 0 counts too
+        assert np.array_equal(tau.view(np.uint8), ref.view(np.uint8)), (x, tau, ref)
+        n_outside += bool(abs(float(x[1 if LAWS[law]["tau_input"] == "xi" else 2])) > 1024)
+    assert n_outside >= 3          # the fallback's states were compared, not only refused
+
+
+def test_the_printed_kernels_are_call_free():
+    """The printed kernels call no function but the fastmath header's call-free forms (and, until
+    that header has theirs, libm's atan2 and hypot): a libm sin or cos in them would spill again."""
+    text = (generated_dir() / "c" / SPEC["c"]["inline_header"]).read_text()
+    bodies = text.split("static inline unsigned ")[1:]
+    assert len(bodies) == 2 * len(LAWS)
+    for body in bodies:
+        assert "sin(" not in body.replace("fm_sin_nc(", "") and "cos(" not in body.replace("fm_cos_nc(", "")
+        assert body.count("&bad)") == body.count("fm_sin_nc(") + body.count("fm_cos_nc(") > 0
