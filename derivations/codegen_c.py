@@ -140,10 +140,11 @@ def c_files(spec, ctx, fn_specs, reg):
                     for law in reg["laws"])
     soa_rhs = "\n".join(soa_kernel(by_name[f"closed_loop_{law['id']}"].function(), law["soa_rhs"], reg["prefix"],
                                   step=False, reciprocals=True) for law in reg["laws"])
-    # the call-free copies of the kernels that the API's and the adaptive steppers' files inline
+    # the call-free copies of the kernels that the API's and the adaptive steppers' files inline; the
+    # public tau calls write the forces only when finite, so their copies test that on registers
     inline = {kind: "\n".join(inline_kernel(_dense(by_name[f"{fn}_{law['id']}"].function(), law[kind]), law[kind],
-                                            reg["prefix"]) for law in reg["laws"])
-              for kind, fn in (("inline_rhs", "closed_loop"), ("inline_tau", "tau"))}
+                                            reg["prefix"], finite_output=finite) for law in reg["laws"])
+              for kind, fn, finite in (("inline_rhs", "closed_loop", False), ("inline_tau", "tau", True))}
     scale = [{"position": 0, "angle": 1, "velocity": 2}[s["scale"]] for s in reg["states"]]
     env = _environment()
     common = {"banner": BANNER, "c": reg, "P": reg["prefix"], "MP": reg["macro_prefix"], "stem": reg["stem"],

@@ -27,14 +27,18 @@ CALL_FREE = {
 _RESERVED = {"in", "bad"}
 
 
-def inline_kernel(fn, cname, prefix, forms=None):
+def inline_kernel(fn, cname, prefix, forms=None, finite_output=False):
     """C text of `static inline unsigned cname(const real *<in0>, const real *<in1>, const real *<in2>,
     const real *in, real *<out>)` for a function of three arrays (s or xi, p, k) and a law's scalar
     inputs (read from `in`, in order) with one output; `prefix` is the library's C prefix and `forms`
     the maths' C forms (CALL_FREE by default). Returns 0 with the output written, or nonzero with
     nothing written when an argument of the call-free maths fell outside its proven domain (a NaN or
     Inf too). The output is written after every input has been read, so it may alias one. The
-    header that holds it defines <PREFIX>FLATTEN (inline.h.j2: the maths inlined into it)."""
+    header that holds it defines <PREFIX>FLATTEN (inline.h.j2: the maths inlined into it).
+
+    finite_output=True also flags an output whose sum is not finite (an Inf or a NaN among them, or
+    finite values whose sum overflows): a caller that writes the output only when it is finite then
+    tests it on registers and never copies it, and its slow path decides."""
     forms = CALL_FREE if forms is None else forms
     names = [fn.name_in(i) for i in range(fn.n_in())]
     out = fn.name_out(0) if fn.n_out() == 1 else None
@@ -50,7 +54,9 @@ def inline_kernel(fn, cname, prefix, forms=None):
     decl = [f"{real} " + ", ".join([f"w{i}" for i in sorted(used)] + [f"y{i}" for i in range(n_out)]) + ";",
             "unsigned bad = 0;"]
     unused = [f"(void){a};" for a in (*names[:3], "in") if a not in read_args]
-    tail = ["if (bad) return bad;   /* outside the proven domain: the caller calls CasADi's kernel */",
+    finite = ([f"bad |= (unsigned)!(({' + '.join(f'y{i}' for i in range(n_out))}) * 0 == 0);   /* NaN if one is not finite */"]
+              if finite_output else [])
+    tail = [*finite, "if (bad) return bad;   /* outside the proven domain: the caller calls CasADi's kernel */",
             *(f"{out}[{i}]=y{i};" for i in range(n_out)), "return 0;"]
     lines = "\n".join("  " + line for line in [*decl, *unused, *body, *tail])
     params = ", ".join(f"const {real} *{n}" for n in (*names[:3], "in"))

@@ -196,14 +196,12 @@ int auvpolar_tau_paper(const auvpolar_real x[AUVPOLAR_NXI_PAPER], const auvpolar
     if (!all_finite(x, AUVPOLAR_NXI_PAPER)) return AUVPOLAR_ERR_NONFINITE_INPUT;
     if (!(x[0] >= AUVPOLAR_E_MIN)) return AUVPOLAR_ERR_E_SMALL;
   }
-  if (inline_tau_paper(x, p, k, 0, out)) {   /* outside the inline domain: CasADi's kernel */
-    res_[0] = out;
-    KERNEL_CALL(auvpolar_k_tau_paper, x, p, k);
-    if (rc_) return AUVPOLAR_ERR_NONFINITE_RESULT;
-  }
-  /* the forces finite: the same one test first, the loop only when their sum is not finite */
-  if (!((out[0] + out[1] + out[2]) * 0 == 0) && !all_finite(out, AUVPOLAR_NTAU))
-    return AUVPOLAR_ERR_NONFINITE_RESULT;
+  /* the common case: the printed kernel writes the forces straight into tau when they are finite
+   * and every angle was in the inline maths' domain; else CasADi's kernel decides */
+  if (!inline_tau_paper(x, p, k, 0, tau)) return AUVPOLAR_OK;
+  res_[0] = out;
+  KERNEL_CALL(auvpolar_k_tau_paper, x, p, k);
+  if (rc_ || !all_finite(out, AUVPOLAR_NTAU)) return AUVPOLAR_ERR_NONFINITE_RESULT;
   memcpy(tau, out, sizeof out);
   return AUVPOLAR_OK;
 }
@@ -228,14 +226,12 @@ int auvpolar_tau_corrected(const auvpolar_real x[AUVPOLAR_NXI_CORRECTED], const 
     if (!all_finite(x, AUVPOLAR_NXI_CORRECTED)) return AUVPOLAR_ERR_NONFINITE_INPUT;
     if (!(x[0] >= AUVPOLAR_E_MIN)) return AUVPOLAR_ERR_E_SMALL;
   }
-  if (inline_tau_corrected(x, p, k, 0, out)) {   /* outside the inline domain: CasADi's kernel */
-    res_[0] = out;
-    KERNEL_CALL(auvpolar_k_tau_corrected, x, p, k);
-    if (rc_) return AUVPOLAR_ERR_NONFINITE_RESULT;
-  }
-  /* the forces finite: the same one test first, the loop only when their sum is not finite */
-  if (!((out[0] + out[1] + out[2]) * 0 == 0) && !all_finite(out, AUVPOLAR_NTAU))
-    return AUVPOLAR_ERR_NONFINITE_RESULT;
+  /* the common case: the printed kernel writes the forces straight into tau when they are finite
+   * and every angle was in the inline maths' domain; else CasADi's kernel decides */
+  if (!inline_tau_corrected(x, p, k, 0, tau)) return AUVPOLAR_OK;
+  res_[0] = out;
+  KERNEL_CALL(auvpolar_k_tau_corrected, x, p, k);
+  if (rc_ || !all_finite(out, AUVPOLAR_NTAU)) return AUVPOLAR_ERR_NONFINITE_RESULT;
   memcpy(tau, out, sizeof out);
   return AUVPOLAR_OK;
 }
@@ -265,14 +261,12 @@ int auvpolar_tau_cartesian(const auvpolar_real x[AUVPOLAR_NXI_CARTESIAN], const 
     rc_ = inputs_in_range(AUVPOLAR_LAW_CARTESIAN, in);
     if (rc_) return rc_;
   }
-  if (inline_tau_cartesian(x, p, k, in, out)) {   /* outside the inline domain: CasADi's kernel */
-    res_[0] = out;
-    KERNEL_CALL(auvpolar_k_tau_cartesian, x, p, k, &in[0]);
-    if (rc_) return AUVPOLAR_ERR_NONFINITE_RESULT;
-  }
-  /* the forces finite: the same one test first, the loop only when their sum is not finite */
-  if (!((out[0] + out[1] + out[2]) * 0 == 0) && !all_finite(out, AUVPOLAR_NTAU))
-    return AUVPOLAR_ERR_NONFINITE_RESULT;
+  /* the common case: the printed kernel writes the forces straight into tau when they are finite
+   * and every angle was in the inline maths' domain; else CasADi's kernel decides */
+  if (!inline_tau_cartesian(x, p, k, in, tau)) return AUVPOLAR_OK;
+  res_[0] = out;
+  KERNEL_CALL(auvpolar_k_tau_cartesian, x, p, k, &in[0]);
+  if (rc_ || !all_finite(out, AUVPOLAR_NTAU)) return AUVPOLAR_ERR_NONFINITE_RESULT;
   memcpy(tau, out, sizeof out);
   return AUVPOLAR_OK;
 }

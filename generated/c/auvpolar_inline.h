@@ -115,6 +115,7 @@ AUVPOLAR_FLATTEN static inline unsigned inline_tau_paper(const auvpolar_real *xi
   w1=(w1-w4);
   w1=(w1/w7);
   y2=w1;
+  bad |= (unsigned)!((y0 + y1 + y2) * 0 == 0);   /* NaN if one is not finite */
   if (bad) return bad;   /* outside the proven domain: the caller calls CasADi's kernel */
   tau[0]=y0;
   tau[1]=y1;
@@ -232,6 +233,7 @@ AUVPOLAR_FLATTEN static inline unsigned inline_tau_corrected(const auvpolar_real
   w1=(w1-w9);
   w1=(w1/w2);
   y2=w1;
+  bad |= (unsigned)!((y0 + y1 + y2) * 0 == 0);   /* NaN if one is not finite */
   if (bad) return bad;   /* outside the proven domain: the caller calls CasADi's kernel */
   tau[0]=y0;
   tau[1]=y1;
@@ -353,6 +355,7 @@ AUVPOLAR_FLATTEN static inline unsigned inline_tau_cartesian(const auvpolar_real
   w0=(w0*w13);
   w1=(w1-w0);
   y2=w1;
+  bad |= (unsigned)!((y0 + y1 + y2) * 0 == 0);   /* NaN if one is not finite */
   if (bad) return bad;   /* outside the proven domain: the caller calls CasADi's kernel */
   tau[0]=y0;
   tau[1]=y1;

@@ -207,14 +207,12 @@ int bluerov2_tau_paper(const bluerov2_real x[BLUEROV2_NXI_PAPER], const bluerov2
     if (!all_finite(x, BLUEROV2_NXI_PAPER)) return BLUEROV2_ERR_NONFINITE_INPUT;
     if (!(x[0] >= BLUEROV2_E_MIN)) return BLUEROV2_ERR_E_SMALL;
   }
-  if (inline_tau_paper(x, p, k, 0, out)) {   /* outside the inline domain: CasADi's kernel */
-    res_[0] = out;
-    KERNEL_CALL(bluerov2_k_tau_paper, x, p, k);
-    if (rc_) return BLUEROV2_ERR_NONFINITE_RESULT;
-  }
-  /* the forces finite: the same one test first, the loop only when their sum is not finite */
-  if (!((out[0] + out[1] + out[2]) * 0 == 0) && !all_finite(out, BLUEROV2_NTAU))
-    return BLUEROV2_ERR_NONFINITE_RESULT;
+  /* the common case: the printed kernel writes the forces straight into tau when they are finite
+   * and every angle was in the inline maths' domain; else CasADi's kernel decides */
+  if (!inline_tau_paper(x, p, k, 0, tau)) return BLUEROV2_OK;
+  res_[0] = out;
+  KERNEL_CALL(bluerov2_k_tau_paper, x, p, k);
+  if (rc_ || !all_finite(out, BLUEROV2_NTAU)) return BLUEROV2_ERR_NONFINITE_RESULT;
   memcpy(tau, out, sizeof out);
   return BLUEROV2_OK;
 }
@@ -240,14 +238,12 @@ int bluerov2_tau_corrected(const bluerov2_real x[BLUEROV2_NXI_CORRECTED], const 
     if (!all_finite(x, BLUEROV2_NXI_CORRECTED)) return BLUEROV2_ERR_NONFINITE_INPUT;
     if (!(x[0] >= BLUEROV2_E_MIN)) return BLUEROV2_ERR_E_SMALL;
   }
-  if (inline_tau_corrected(x, p, k, 0, out)) {   /* outside the inline domain: CasADi's kernel */
-    res_[0] = out;
-    KERNEL_CALL(bluerov2_k_tau_corrected, x, p, k);
-    if (rc_) return BLUEROV2_ERR_NONFINITE_RESULT;
-  }
-  /* the forces finite: the same one test first, the loop only when their sum is not finite */
-  if (!((out[0] + out[1] + out[2]) * 0 == 0) && !all_finite(out, BLUEROV2_NTAU))
-    return BLUEROV2_ERR_NONFINITE_RESULT;
+  /* the common case: the printed kernel writes the forces straight into tau when they are finite
+   * and every angle was in the inline maths' domain; else CasADi's kernel decides */
+  if (!inline_tau_corrected(x, p, k, 0, tau)) return BLUEROV2_OK;
+  res_[0] = out;
+  KERNEL_CALL(bluerov2_k_tau_corrected, x, p, k);
+  if (rc_ || !all_finite(out, BLUEROV2_NTAU)) return BLUEROV2_ERR_NONFINITE_RESULT;
   memcpy(tau, out, sizeof out);
   return BLUEROV2_OK;
 }
@@ -278,14 +274,12 @@ int bluerov2_tau_cartesian(const bluerov2_real x[BLUEROV2_NXI_CARTESIAN], const 
     rc_ = inputs_in_range(BLUEROV2_LAW_CARTESIAN, in);
     if (rc_) return rc_;
   }
-  if (inline_tau_cartesian(x, p, k, in, out)) {   /* outside the inline domain: CasADi's kernel */
-    res_[0] = out;
-    KERNEL_CALL(bluerov2_k_tau_cartesian, x, p, k, &in[0]);
-    if (rc_) return BLUEROV2_ERR_NONFINITE_RESULT;
-  }
-  /* the forces finite: the same one test first, the loop only when their sum is not finite */
-  if (!((out[0] + out[1] + out[2]) * 0 == 0) && !all_finite(out, BLUEROV2_NTAU))
-    return BLUEROV2_ERR_NONFINITE_RESULT;
+  /* the common case: the printed kernel writes the forces straight into tau when they are finite
+   * and every angle was in the inline maths' domain; else CasADi's kernel decides */
+  if (!inline_tau_cartesian(x, p, k, in, tau)) return BLUEROV2_OK;
+  res_[0] = out;
+  KERNEL_CALL(bluerov2_k_tau_cartesian, x, p, k, &in[0]);
+  if (rc_ || !all_finite(out, BLUEROV2_NTAU)) return BLUEROV2_ERR_NONFINITE_RESULT;
   memcpy(tau, out, sizeof out);
   return BLUEROV2_OK;
 }

@@ -167,6 +167,7 @@ BLUEROV2_FLATTEN static inline unsigned inline_tau_paper(const bluerov2_real *xi
   w1=(w1-w4);
   w1=(w1/w8);
   y2=w1;
+  bad |= (unsigned)!((y0 + y1 + y2) * 0 == 0);   /* NaN if one is not finite */
   if (bad) return bad;   /* outside the proven domain: the caller calls CasADi's kernel */
   tau[0]=y0;
   tau[1]=y1;
@@ -342,6 +343,7 @@ BLUEROV2_FLATTEN static inline unsigned inline_tau_corrected(const bluerov2_real
   w1=(w1-w9);
   w1=(w1/w2);
   y2=w1;
+  bad |= (unsigned)!((y0 + y1 + y2) * 0 == 0);   /* NaN if one is not finite */
   if (bad) return bad;   /* outside the proven domain: the caller calls CasADi's kernel */
   tau[0]=y0;
   tau[1]=y1;
@@ -515,6 +517,7 @@ BLUEROV2_FLATTEN static inline unsigned inline_tau_cartesian(const bluerov2_real
   w0=(w0*w14);
   w1=(w1-w0);
   y2=w1;
+  bad |= (unsigned)!((y0 + y1 + y2) * 0 == 0);   /* NaN if one is not finite */
   if (bad) return bad;   /* outside the proven domain: the caller calls CasADi's kernel */
   tau[0]=y0;
   tau[1]=y1;
