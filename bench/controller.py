@@ -1,10 +1,11 @@
 """One controller evaluation (the paper law, Eq. 9): the public call against the bare kernel.
 
 Each C row is one C loop over n varied states, summing the forces so nothing is hoisted; the
-time per evaluation is the loop's thread CPU time over n. The bare kernel is CasADi's own
-generated code (auvpolar_k_tau_paper with libm's sin and cos, the build -DAUVPOLAR_LIBM_MATHS);
-the public call adds the input checks and the output test to the same kernel with the proven
-inline sin and cos (derivations/fastmath.py), which is timed alone too.
+time per evaluation is the loop's thread CPU time over n. The bare kernel (BARE, the goal's
+reference) is CasADi's own generated code (auvpolar_k_tau_paper with libm's sin and cos, the build
+-DAUVPOLAR_LIBM_MATHS). The public call (API) runs the input checks, then the law's forces printed
+again as an inline, call-free kernel (auvpolar_inline.h, derivations/inline_c.py), which is timed
+alone too (PRINTED), and CasADi's kernel only when an angle leaves the inline maths' domain.
 """
 import ctypes
 import math
@@ -13,6 +14,10 @@ import numpy as np
 
 from . import checks, clibs
 from .measure import interleave, row
+
+
+# the rows the goals read (bench/run.py): one name each
+API, BARE, PRINTED = "c_api", "c_kernel", "c_api_inline_kernel"
 
 
 def _loop(fn, getter, n, xi, p, k, api):
@@ -37,12 +42,15 @@ def measure(cfg, p, k):
     n = cfg["n_eval"]
     xi = states(n)
     loops = {
-        "c_api": (_loop(h.bench_tau_api, h.bench_last_cpu, n, xi, p, k, True),
-                  "`auvpolar_tau_paper`, the public call: checks (fast path) + its kernel with the proven inline sin/cos"),
+        API: (_loop(h.bench_tau_api, h.bench_last_cpu, n, xi, p, k, True),
+              "`auvpolar_tau_paper`, the public call: checks (fast path) + its printed call-free kernel (CasADi's "
+              "kernel outside the inline domain)"),
+        PRINTED: (_loop(h.bench_tau_inline, h.bench_last_cpu, n, xi, p, k, True),
+                  "the public call's own printed kernel alone: `inline_tau_paper`, call-free proven sin/cos, no checks"),
         "c_api_kernel": (_loop(h.bench_tau_kernel, h.bench_last_cpu, n, xi, p, k, False),
-                         "the public call's own kernel alone: `auvpolar_k_tau_paper` with the inline sin/cos"),
-        "c_kernel": (_loop(hl.bench_tau_kernel, hl.bench_last_cpu, n, xi, p, k, False),
-                     "`auvpolar_k_tau_paper` as CasADi generates it (libm's sin/cos), alone (no checks)"),
+                         "`auvpolar_k_tau_paper` with the inline sin/cos and their libm fallback (its fallback path)"),
+        BARE: (_loop(hl.bench_tau_kernel, hl.bench_last_cpu, n, xi, p, k, False),
+               "`auvpolar_k_tau_paper` as CasADi generates it (libm's sin/cos), alone (no checks)"),
         "c_api_libm": (_loop(hl.bench_tau_api, hl.bench_last_cpu, n, xi, p, k, True),
                        "the public call built with -DAUVPOLAR_LIBM_MATHS (libm's sin/cos)"),
         "proposal_inline_maths_kernel": (_loop(fm.bench_fm_tau_kernel, fm.bench_fm_last_cpu, n, xi, p, k, False),
@@ -55,7 +63,7 @@ def measure(cfg, p, k):
     ref, scale = tau.sum(axis=1), np.abs(tau).sum(axis=1).max()
     err = max(float(np.abs(res[name]["result"][0] - ref).max() / scale) for name in loops)
     ulps = checks.fastmath_ulps(fm, cfg["n_ulp"])
-    api_errors = res["c_api"]["result"][1] + res["c_api_libm"]["result"][1]
+    api_errors = res[API]["result"][1] + res["c_api_libm"]["result"][1] + res[PRINTED]["result"][1]
     out["check"] = {"loop_sums_vs_casadi": err, "tolerance": checks.TAU_TOL, "c_api_errors": api_errors,
                     "proposal_max_ulp_sampled": ulps, "ok": bool(err <= checks.TAU_TOL and api_errors == 0)}
     return out

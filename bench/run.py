@@ -71,9 +71,10 @@ def goals_at(res, clk):
     out.append(_goal("batch: library's RK4 batch / library's best", 4, lib[1] and rk4["wall"] / lib[1]["wall"], lib[0]))
     out.append(_goal("batch: diffrax's best / library's best", 12, lib[1] and dfx[1] and dfx[1]["wall"] / lib[1]["wall"],
                      f"{dfx[0]} / {lib[0]}"))
-    out.append(_goal("controller call, public API / bare kernel", 1, ctl["c_api"][clk] / ctl["c_kernel"][clk],
-                     "c_api / c_kernel", "<="))
-    out.append(_goal("controller call, public API, ns", 20, ctl["c_api"][clk], "c_api (proven inline sin/cos)", "<="))
+    api, bare = controller.API, controller.BARE
+    out.append(_goal("controller call, public API / bare kernel", 1, ctl[api][clk] / ctl[bare][clk],
+                     f"{api} / {bare}", "<="))
+    out.append(_goal("controller call, public API, ns", 20, ctl[api][clk], f"{api} (proven inline sin/cos)", "<="))
     return out
 
 

@@ -42,8 +42,10 @@ def test_timing_loops_compute_the_forces(scenario):
     h, fm = clibs.harness(), clibs.fastmath()
     acc, nerr = np.zeros(3), ctypes.c_long()
     args = (n, clibs.ptr(xi), clibs.ptr(p), clibs.ptr(k), clibs.ptr(acc))
-    h.bench_tau_api(*args, ctypes.byref(nerr))
-    assert nerr.value == 0 and np.abs(acc - tau.sum(axis=1)).max() <= checks.TAU_TOL * scale
+    for loop in (h.bench_tau_api, h.bench_tau_inline):     # the public call, its printed kernel alone
+        acc[:] = 0
+        loop(*args, ctypes.byref(nerr))
+        assert nerr.value == 0 and np.abs(acc - tau.sum(axis=1)).max() <= checks.TAU_TOL * scale
     for loop in (h.bench_tau_kernel, fm.bench_fm_tau_kernel):
         acc[:] = 0
         loop(*args)
@@ -75,7 +77,7 @@ def test_goals_are_the_ratios_they_name():
           "diffrax Tsit5 rtol 1e-12": _row(12.0), "numba dopri5 rtol 1e-10": _row(2.5, 1e-10),
           "scipy DOP853 rtol 1e-12": _row(400.0)}
     bat = {"library rk4 batch": _row(6.0), "library dop853 per trajectory": _row(1.0), "diffrax X": _row(30.0)}
-    ctl = {"c_api": _row(30.0), "c_kernel": _row(25.0)}
+    ctl = {controller.API: _row(30.0), controller.BARE: _row(25.0)}
     res = {"trajectory": {"rows": s4, "corrected": {"skipped": "quick"}}, "batch": {"rows": bat, "n": 10**4},
            "controller": {"rows": ctl}}
     got = {x["what"]: (x["measured"], x["met"]) for x in run.goals(res)}

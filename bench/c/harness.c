@@ -4,6 +4,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include "auvpolar_private.h"   /* the kernels' casadi_real: the kernel is timed alone too */
 #include "auvpolar_kernels.h"
+#include "auvpolar_inline.h"    /* the printed kernels, timed alone */
 
 #define BENCH_CPU_CLOCK CLOCK_THREAD_CPUTIME_ID
 #include "timing.h"
@@ -18,6 +19,17 @@ double bench_tau_api(long n, const double *xi, const double *p, const double *k,
 /* the same through the CasADi kernel auvpolar_k_tau_paper alone (no checks) */
 double bench_tau_kernel(long n, const double *xi, const double *p, const double *k, double acc[3]) {
   TAU_KERNEL_LOOP();
+}
+
+/* the public call's own printed kernel alone (auvpolar_inline.h: call-free sin and cos, no checks),
+ * called out of line as the kernels above are, so nothing of it is hoisted out of the loop */
+__attribute__((noinline)) static int inline_tau_paper_call(const double *x, const double *p, const double *k,
+                                                          double *tau) {
+  return (int)inline_tau_paper(x, p, k, 0, tau);
+}
+
+double bench_tau_inline(long n, const double *xi, const double *p, const double *k, double acc[3], long *nerr) {
+  TAU_LOOP(inline_tau_paper_call);
 }
 
 /* The clock: n iterations of a chain of 8 dependent integer adds (1 cycle each on any x86 core
