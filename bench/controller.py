@@ -67,3 +67,25 @@ def measure(cfg, p, k):
     out["check"] = {"loop_sums_vs_casadi": err, "tolerance": checks.TAU_TOL, "c_api_errors": api_errors,
                     "proposal_max_ulp_sampled": ulps, "ok": bool(err <= checks.TAU_TOL and api_errors == 0)}
     return out
+
+
+def main(argv=None):
+    """`PYTHONPATH=. .venv/bin/python -m bench.controller [--reps N] [--n N]`: the rows alone."""
+    import argparse
+    from . import baselines
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--reps", type=int, default=11)
+    ap.add_argument("--n", type=int, default=10**6)
+    a = ap.parse_args(argv)
+    _, p, k = baselines.scenario()
+    out = measure({"n_eval": a.n, "reps_c": a.reps, "n_ulp": 10**4}, p, k)
+    print("| loop | ns wall | ns cpu | via |\n|---|---|---|---|")
+    for name, r in out["rows"].items():
+        print(f"| {name} | {r['wall']:.1f} | {r['cpu']:.1f} | {r['via']} |")
+    rows = out["rows"]
+    print(f"\n{API} / {BARE} (cpu): {rows[API]['cpu'] / rows[BARE]['cpu']:.3f}; checks ok: {out['check']['ok']}")
+    return 0 if out["check"]["ok"] else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
