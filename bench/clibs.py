@@ -50,6 +50,7 @@ def harness(libm=False):
         _sig(d, "bench_tau_api", D, L, PD, PD, PD, PD, PL)
         _sig(d, "bench_tau_kernel", D, L, PD, PD, PD, PD)
         _sig(d, "bench_tau_inline", D, L, PD, PD, PD, PD, PL)
+        _sig(d, "bench_tau_prepared", D, L, PD, PD, PD, PD, PL)
         _sig(d, "bench_clock", D, L, PL)
         _libs[key] = d
     return _libs[key]

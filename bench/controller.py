@@ -47,6 +47,9 @@ def measure(cfg, p, k):
               "kernel outside the inline domain)"),
         PRINTED: (_loop(h.bench_tau_inline, h.bench_last_cpu, n, xi, p, k, True),
                   "the public call's own printed kernel alone: `inline_tau_paper`, call-free proven sin/cos, no checks"),
+        "c_api_prepared": (_loop(h.bench_tau_prepared, h.bench_last_cpu, n, xi, p, k, True),
+                           "`auvpolar_tau_paper_prepared`: p, k checked once by `auvpolar_prepare`, x per call "
+                           "(another API, not the public call of the goal)"),
         "c_api_kernel": (_loop(h.bench_tau_kernel, h.bench_last_cpu, n, xi, p, k, False),
                          "`auvpolar_k_tau_paper` with the inline sin/cos and their libm fallback (its fallback path)"),
         BARE: (_loop(hl.bench_tau_kernel, hl.bench_last_cpu, n, xi, p, k, False),
@@ -63,7 +66,7 @@ def measure(cfg, p, k):
     ref, scale = tau.sum(axis=1), np.abs(tau).sum(axis=1).max()
     err = max(float(np.abs(res[name]["result"][0] - ref).max() / scale) for name in loops)
     ulps = checks.fastmath_ulps(fm, cfg["n_ulp"])
-    api_errors = res[API]["result"][1] + res["c_api_libm"]["result"][1] + res[PRINTED]["result"][1]
+    api_errors = sum(res[name]["result"][1] for name in (API, PRINTED, "c_api_prepared", "c_api_libm"))
     out["check"] = {"loop_sums_vs_casadi": err, "tolerance": checks.TAU_TOL, "c_api_errors": api_errors,
                     "proposal_max_ulp_sampled": ulps, "ok": bool(err <= checks.TAU_TOL and api_errors == 0)}
     return out

@@ -198,7 +198,8 @@ def registry(spec):
             "singular_status": singular.get(law.chart.distance.name) if law.singular else None,
             "gain_checks": gain_checks, "inputs": inputs, "gains": [g.name for g in law.gains],
             "soa": f"soa_rk4_step_{law.name}",
-            "functions": {"tau": f"{prefix}tau_{law.name}", "rk4_step": f"{prefix}rk4_step",
+            "functions": {"tau": f"{prefix}tau_{law.name}", "tau_prepared": f"{prefix}tau_{law.name}_prepared",
+                          "rk4_step": f"{prefix}rk4_step",
                           "simulate": f"{prefix}simulate", "simulate_batch": f"{prefix}simulate_batch",
                           "check_run": f"{prefix}check_run", "run_start": f"{prefix}run_start",
                           "to_polar": f"{prefix}to_polar" if law.chart.polar else None},
@@ -226,6 +227,8 @@ def registry(spec):
                                          "check_run", "simulate", "run_start", "run_advance", "run_size",
                                          "doubling_norm", "simulate_batch")]
     exported += [law["functions"]["tau"] for law in laws] + ([f"{prefix}to_polar"] if polar else [])
+    # issue 10: a controller prepared once per vehicle (p and k checked once), x checked per call
+    exported += [f"{prefix}prepare", f"{prefix}controller_size"] + [law["functions"]["tau_prepared"] for law in laws]
     truth = truth_block(spec, prefix, code)   # issue 11: None for a model the truth plant does not apply to
     if truth:
         sources += truth["sources"]

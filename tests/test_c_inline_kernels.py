@@ -102,3 +102,74 @@ def test_the_printed_kernels_are_call_free():
     for body in bodies:
         assert "sin(" not in body.replace("fm_sin_nc(", "") and "cos(" not in body.replace("fm_cos_nc(", "")
         assert body.count("&bad)") == body.count("fm_sin_nc(") + body.count("fm_cos_nc(") > 0
+
+
+def prepared(lib, law, buf=None):
+    """(prepare(p, k) -> status, call(x, inputs) -> (status, forces)) of the prepared controller
+    in buf (a fresh zeroed one by default)."""
+    R = ctypes.POINTER(lib._real_t)
+    buf = ctypes.create_string_buffer(4096) if buf is None else buf
+    size = lib.dll[f"{lib.prefix}controller_size"]
+    size.restype = ctypes.c_ulong
+    assert size() <= len(buf)
+    prep = lib.dll[f"{lib.prefix}prepare"]
+    prep.argtypes, prep.restype = [ctypes.c_void_p, ctypes.c_int, R, R], ctypes.c_int
+    fn = lib.dll[LAWS[law]["functions"]["tau_prepared"]]
+    fn.argtypes = [ctypes.c_void_p, R, *([lib._real_t] * LAWS[law]["n_in"]), R]
+    fn.restype = ctypes.c_int
+
+    def prepare(p, k):
+        return prep(buf, LAWS[law]["index"], lib.ptr(lib.arr(p, len(P))), lib.ptr(lib.arr(k, len(K))))
+
+    def call(x, inputs):
+        out = np.full(SPEC["c"]["n_tau"], np.nan, dtype=lib.real)
+        rc = fn(buf, lib.ptr(lib.arr(x, len(x))), *[float(v) for v in inputs], lib.ptr(out))
+        return rc, out
+    prepare.buf = buf
+    return prepare, call
+
+
+@pytest.mark.parametrize("law", sorted(LAWS))
+def test_prepared_controller_gives_the_public_calls_status_and_forces(lib, law):
+    """The public call is the oracle (its statuses are tests/test_tau_fast_path.py's): p and k
+    refused by prepare with the status the call gives them; then, per x (varied, outside the
+    inline domain, corrupted) and input, the same status and the same bits."""
+    rng = np.random.default_rng(11)
+    prepare, call = prepared(lib, law)
+    x0 = states(law, rng, 1)[0]
+    inputs = [0.3] * LAWS[law]["n_in"]
+    for i in range(len(P) + len(K)):
+        for bad in (math.nan, math.inf, 0.0, -1.0):
+            p, k = list(P), list(K)
+            (p if i < len(P) else k)[i % len(P) if i < len(P) else i - len(P)] = bad
+            want, _ = lib.tau(law, x0, p, k, inputs or None)
+            assert want != 0 and prepare(p, k) == want
+    assert prepare(P, K) == 0
+    pool = [math.nan, math.inf, -math.inf, 0.0, -1.0, 1e-13, 5e-324, 1e308]
+    xs = list(states(law, rng, 300))
+    for _ in range(300):
+        x = states(law, rng, 1)[0]
+        x[rng.integers(len(x))] = pool[rng.integers(len(pool))]
+        xs.append(x)
+    seen = set()
+    for x in xs:
+        ins = list(inputs)
+        if ins and rng.random() < 0.1:
+            ins[0] = pool[rng.integers(len(pool))]
+        with np.errstate(over="ignore"):     # 1e308 in the float build: inf, as the C sees it
+            x = x.astype(lib.real)
+            want, ref = lib.tau(law, x, P, K, ins or None)
+            rc, tau = call(x, ins)
+        assert rc == want, x
+        if rc == 0:
+            assert np.array_equal(tau.view(np.uint8), ref.view(np.uint8)), x
+        else:
+            assert np.isnan(tau).all()      # nothing written
+        seen.add(rc)
+    assert len(seen) >= 2
+    # a struct never prepared, or prepared for another law, is refused
+    x = xs[0].astype(lib.real)
+    assert prepared(lib, law)[1](x, inputs)[0] == lib.codes["ERR_ARG"]
+    other = next(name for name in sorted(LAWS) if name != law)
+    assert prepared(lib, other, prepare.buf)[0](P, K) == 0
+    assert call(x, inputs)[0] == lib.codes["ERR_ARG"]

@@ -32,6 +32,20 @@ double bench_tau_inline(long n, const double *xi, const double *p, const double 
   TAU_LOOP(inline_tau_paper_call);
 }
 
+/* n evaluations through the prepared controller: p and k checked once, x per call */
+static auvpolar_controller bench_ctl;
+static int prepared_call(const double *x, const double *p, const double *k, double *tau) {
+  (void)p, (void)k;
+  return auvpolar_tau_paper_prepared(&bench_ctl, x, tau);
+}
+
+double bench_tau_prepared(long n, const double *xi, const double *p, const double *k, double acc[3], long *nerr) {
+  if (auvpolar_prepare(&bench_ctl, AUVPOLAR_LAW_PAPER, p, k)) { *nerr = n; return 0; }
+  {
+    TAU_LOOP(prepared_call);
+  }
+}
+
 /* The clock: n iterations of a chain of 8 dependent integer adds (1 cycle each on any x86 core
  * since 1993) take 8n cycles. */
 double bench_clock(long n, long *sink) {

@@ -170,6 +170,67 @@ int auvpolar_to_polar(const auvpolar_real s[AUVPOLAR_NS], auvpolar_real pol[3]) 
   return AUVPOLAR_OK;
 }
 
+/* The tau calls' slow path: an angle outside the inline maths' domain or forces not finite (the
+ * printed kernel wrote nothing): CasADi's kernel, and the forces written only when finite. */
+static int slow_inline_tau_paper(const auvpolar_real *x, const auvpolar_real *p, const auvpolar_real *k, const auvpolar_real *in,
+    auvpolar_real tau[AUVPOLAR_NTAU]) {
+  auvpolar_real out[AUVPOLAR_NTAU];
+  casadi_real *res_[1];
+  int rc_;
+  res_[0] = out;
+  KERNEL_CALL(auvpolar_k_tau_paper, x, p, k);
+  (void)in;
+  if (rc_ || !all_finite(out, AUVPOLAR_NTAU)) return AUVPOLAR_ERR_NONFINITE_RESULT;
+  memcpy(tau, out, sizeof out);
+  return AUVPOLAR_OK;
+}
+
+static int slow_inline_tau_corrected(const auvpolar_real *x, const auvpolar_real *p, const auvpolar_real *k, const auvpolar_real *in,
+    auvpolar_real tau[AUVPOLAR_NTAU]) {
+  auvpolar_real out[AUVPOLAR_NTAU];
+  casadi_real *res_[1];
+  int rc_;
+  res_[0] = out;
+  KERNEL_CALL(auvpolar_k_tau_corrected, x, p, k);
+  (void)in;
+  if (rc_ || !all_finite(out, AUVPOLAR_NTAU)) return AUVPOLAR_ERR_NONFINITE_RESULT;
+  memcpy(tau, out, sizeof out);
+  return AUVPOLAR_OK;
+}
+
+static int slow_inline_tau_cartesian(const auvpolar_real *x, const auvpolar_real *p, const auvpolar_real *k, const auvpolar_real *in,
+    auvpolar_real tau[AUVPOLAR_NTAU]) {
+  auvpolar_real out[AUVPOLAR_NTAU];
+  casadi_real *res_[1];
+  int rc_;
+  res_[0] = out;
+  KERNEL_CALL(auvpolar_k_tau_cartesian, x, p, k, &in[0]);
+  (void)in;
+  if (rc_ || !all_finite(out, AUVPOLAR_NTAU)) return AUVPOLAR_ERR_NONFINITE_RESULT;
+  memcpy(tau, out, sizeof out);
+  return AUVPOLAR_OK;
+}
+
+int auvpolar_prepare(auvpolar_controller *c, int law, const auvpolar_real p[AUVPOLAR_NP], const auvpolar_real *k) {
+  auvpolar_controller out;
+  int rc;
+  if (!c) return AUVPOLAR_ERR_ARG;
+  if (!known_law(law)) return AUVPOLAR_ERR_LAW;
+  rc = check_params(law, p, k);
+  if (rc) return rc;
+  memset(&out, 0, sizeof out);
+  out.law = law;
+  memcpy(out.p, p, sizeof out.p);
+  if (NK[law] > 0) memcpy(out.k, k, sizeof out.k[0] * (size_t)NK[law]);
+  out.prepared = AUVPOLAR_PREPARED;
+  *c = out;
+  return AUVPOLAR_OK;
+}
+
+unsigned long auvpolar_controller_size(void) {
+  return (unsigned long)sizeof(auvpolar_controller);
+}
+
 /* a < b ? a : b, one minsd; a NaN argument may be dropped, which is why the fast path tests
  * finiteness too */
 static auvpolar_real lesser(auvpolar_real a, auvpolar_real b) {
@@ -178,8 +239,6 @@ static auvpolar_real lesser(auvpolar_real a, auvpolar_real b) {
 
 int auvpolar_tau_paper(const auvpolar_real x[AUVPOLAR_NXI_PAPER], const auvpolar_real p[AUVPOLAR_NP], const auvpolar_real k[AUVPOLAR_NK_PAPER],
     auvpolar_real tau[AUVPOLAR_NTAU]) {
-  auvpolar_real out[AUVPOLAR_NTAU];
-  casadi_real *res_[1];
   int rc_;
   /* The common case in one test: every input finite (their sum times 0 is 0, where an inf or a
    * NaN makes it NaN; a finite sum that overflows only sends a valid call to the detailed checks;
@@ -199,17 +258,25 @@ int auvpolar_tau_paper(const auvpolar_real x[AUVPOLAR_NXI_PAPER], const auvpolar
   /* the common case: the printed kernel writes the forces straight into tau when they are finite
    * and every angle was in the inline maths' domain; else CasADi's kernel decides */
   if (!inline_tau_paper(x, p, k, 0, tau)) return AUVPOLAR_OK;
-  res_[0] = out;
-  KERNEL_CALL(auvpolar_k_tau_paper, x, p, k);
-  if (rc_ || !all_finite(out, AUVPOLAR_NTAU)) return AUVPOLAR_ERR_NONFINITE_RESULT;
-  memcpy(tau, out, sizeof out);
-  return AUVPOLAR_OK;
+  return slow_inline_tau_paper(x, p, k, 0, tau);
+}
+
+int auvpolar_tau_paper_prepared(const auvpolar_controller *c, const auvpolar_real x[AUVPOLAR_NXI_PAPER],
+    auvpolar_real tau[AUVPOLAR_NTAU]) {
+  /* p and k were checked by auvpolar_prepare: the tau call's test of the rest, in one */
+  if (!(c && x && tau && c->prepared == AUVPOLAR_PREPARED && c->law == AUVPOLAR_LAW_PAPER && (((((x[0] + x[1]) + (x[2] + (x[3] + x[4])))) * 0 == 0)
+         & (int)(x[0] >= AUVPOLAR_E_MIN)
+         ))) {
+    if (!c || c->prepared != AUVPOLAR_PREPARED || c->law != AUVPOLAR_LAW_PAPER || !x || !tau) return AUVPOLAR_ERR_ARG;
+    if (!all_finite(x, AUVPOLAR_NXI_PAPER)) return AUVPOLAR_ERR_NONFINITE_INPUT;
+    if (!(x[0] >= AUVPOLAR_E_MIN)) return AUVPOLAR_ERR_E_SMALL;
+  }
+  if (!inline_tau_paper(x, c->p, c->k, 0, tau)) return AUVPOLAR_OK;
+  return slow_inline_tau_paper(x, c->p, c->k, 0, tau);
 }
 
 int auvpolar_tau_corrected(const auvpolar_real x[AUVPOLAR_NXI_CORRECTED], const auvpolar_real p[AUVPOLAR_NP], const auvpolar_real k[AUVPOLAR_NK_CORRECTED],
     auvpolar_real tau[AUVPOLAR_NTAU]) {
-  auvpolar_real out[AUVPOLAR_NTAU];
-  casadi_real *res_[1];
   int rc_;
   /* The common case in one test: every input finite (their sum times 0 is 0, where an inf or a
    * NaN makes it NaN; a finite sum that overflows only sends a valid call to the detailed checks;
@@ -229,19 +296,27 @@ int auvpolar_tau_corrected(const auvpolar_real x[AUVPOLAR_NXI_CORRECTED], const 
   /* the common case: the printed kernel writes the forces straight into tau when they are finite
    * and every angle was in the inline maths' domain; else CasADi's kernel decides */
   if (!inline_tau_corrected(x, p, k, 0, tau)) return AUVPOLAR_OK;
-  res_[0] = out;
-  KERNEL_CALL(auvpolar_k_tau_corrected, x, p, k);
-  if (rc_ || !all_finite(out, AUVPOLAR_NTAU)) return AUVPOLAR_ERR_NONFINITE_RESULT;
-  memcpy(tau, out, sizeof out);
-  return AUVPOLAR_OK;
+  return slow_inline_tau_corrected(x, p, k, 0, tau);
+}
+
+int auvpolar_tau_corrected_prepared(const auvpolar_controller *c, const auvpolar_real x[AUVPOLAR_NXI_CORRECTED],
+    auvpolar_real tau[AUVPOLAR_NTAU]) {
+  /* p and k were checked by auvpolar_prepare: the tau call's test of the rest, in one */
+  if (!(c && x && tau && c->prepared == AUVPOLAR_PREPARED && c->law == AUVPOLAR_LAW_CORRECTED && (((((x[0] + x[1]) + (x[2] + (x[3] + x[4])))) * 0 == 0)
+         & (int)(x[0] >= AUVPOLAR_E_MIN)
+         ))) {
+    if (!c || c->prepared != AUVPOLAR_PREPARED || c->law != AUVPOLAR_LAW_CORRECTED || !x || !tau) return AUVPOLAR_ERR_ARG;
+    if (!all_finite(x, AUVPOLAR_NXI_CORRECTED)) return AUVPOLAR_ERR_NONFINITE_INPUT;
+    if (!(x[0] >= AUVPOLAR_E_MIN)) return AUVPOLAR_ERR_E_SMALL;
+  }
+  if (!inline_tau_corrected(x, c->p, c->k, 0, tau)) return AUVPOLAR_OK;
+  return slow_inline_tau_corrected(x, c->p, c->k, 0, tau);
 }
 
 int auvpolar_tau_cartesian(const auvpolar_real x[AUVPOLAR_NXI_CARTESIAN], const auvpolar_real p[AUVPOLAR_NP], const auvpolar_real k[AUVPOLAR_NK_CARTESIAN],
     auvpolar_real psi_d,
     auvpolar_real tau[AUVPOLAR_NTAU]) {
-  auvpolar_real out[AUVPOLAR_NTAU];
   const auvpolar_real in[AUVPOLAR_NIN_CARTESIAN] = {psi_d};
-  casadi_real *res_[1];
   int rc_;
   /* The common case in one test: every input finite (their sum times 0 is 0, where an inf or a
    * NaN makes it NaN; a finite sum that overflows only sends a valid call to the detailed checks;
@@ -264,11 +339,27 @@ int auvpolar_tau_cartesian(const auvpolar_real x[AUVPOLAR_NXI_CARTESIAN], const 
   /* the common case: the printed kernel writes the forces straight into tau when they are finite
    * and every angle was in the inline maths' domain; else CasADi's kernel decides */
   if (!inline_tau_cartesian(x, p, k, in, tau)) return AUVPOLAR_OK;
-  res_[0] = out;
-  KERNEL_CALL(auvpolar_k_tau_cartesian, x, p, k, &in[0]);
-  if (rc_ || !all_finite(out, AUVPOLAR_NTAU)) return AUVPOLAR_ERR_NONFINITE_RESULT;
-  memcpy(tau, out, sizeof out);
-  return AUVPOLAR_OK;
+  return slow_inline_tau_cartesian(x, p, k, in, tau);
+}
+
+int auvpolar_tau_cartesian_prepared(const auvpolar_controller *c, const auvpolar_real x[AUVPOLAR_NXI_CARTESIAN],
+    auvpolar_real psi_d,
+    auvpolar_real tau[AUVPOLAR_NTAU]) {
+  const auvpolar_real in[AUVPOLAR_NIN_CARTESIAN] = {psi_d};
+  int rc_;
+  /* p and k were checked by auvpolar_prepare: the tau call's test of the rest, in one */
+  if (!(c && x && tau && c->prepared == AUVPOLAR_PREPARED && c->law == AUVPOLAR_LAW_CARTESIAN && (((((x[0] + (x[1] + x[2])) + ((x[3] + x[4]) + (x[5] + in[0])))) * 0 == 0)
+         & (int)(fabs((double)in[0]) <= AUVPOLAR_PSI_D_MAX)
+         ))) {
+    if (!c || c->prepared != AUVPOLAR_PREPARED || c->law != AUVPOLAR_LAW_CARTESIAN || !x || !tau) return AUVPOLAR_ERR_ARG;
+    if (!all_finite(x, AUVPOLAR_NXI_CARTESIAN)) return AUVPOLAR_ERR_NONFINITE_INPUT;
+    rc_ = inputs_finite(AUVPOLAR_LAW_CARTESIAN, in);
+    if (rc_) return rc_;
+    rc_ = inputs_in_range(AUVPOLAR_LAW_CARTESIAN, in);
+    if (rc_) return rc_;
+  }
+  if (!inline_tau_cartesian(x, c->p, c->k, in, tau)) return AUVPOLAR_OK;
+  return slow_inline_tau_cartesian(x, c->p, c->k, in, tau);
 }
 
 int auvpolar_plant(const auvpolar_real s[AUVPOLAR_NS], const auvpolar_real tau[AUVPOLAR_NTAU], const auvpolar_real p[AUVPOLAR_NP], auvpolar_real s_dot[AUVPOLAR_NS]) {

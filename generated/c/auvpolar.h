@@ -164,6 +164,28 @@ int auvpolar_tau_cartesian(const auvpolar_real x[AUVPOLAR_NXI_CARTESIAN], const 
     auvpolar_real psi_d,
     auvpolar_real tau[AUVPOLAR_NTAU]);
 
+/* A controller prepared for one vehicle (issue 10): auvpolar_prepare checks the law, p and k once
+ * (the statuses of the tau calls' own checks of them) and keeps copies, so that each
+ * auvpolar_tau_<law>_prepared call checks only x and the law's inputs; the forces are the tau
+ * call's, bit for bit. Opaque: set only by auvpolar_prepare (a call with a struct it did not
+ * prepare, or prepared for another law, returns AUVPOLAR_ERR_ARG). */
+typedef struct {
+  unsigned long prepared;  /* AUVPOLAR_PREPARED once prepared */
+  int law;
+  auvpolar_real p[AUVPOLAR_NP], k[AUVPOLAR_NK_MAX + 1];
+} auvpolar_controller;
+#define AUVPOLAR_PREPARED 0x61757063UL
+int auvpolar_prepare(auvpolar_controller *c, int law, const auvpolar_real p[AUVPOLAR_NP], const auvpolar_real *k);
+/* sizeof(auvpolar_controller), for callers that allocate it without this header (ctypes). */
+unsigned long auvpolar_controller_size(void);
+int auvpolar_tau_paper_prepared(const auvpolar_controller *c, const auvpolar_real x[AUVPOLAR_NXI_PAPER],
+    auvpolar_real tau[AUVPOLAR_NTAU]);
+int auvpolar_tau_corrected_prepared(const auvpolar_controller *c, const auvpolar_real x[AUVPOLAR_NXI_CORRECTED],
+    auvpolar_real tau[AUVPOLAR_NTAU]);
+int auvpolar_tau_cartesian_prepared(const auvpolar_controller *c, const auvpolar_real x[AUVPOLAR_NXI_CARTESIAN],
+    auvpolar_real psi_d,
+    auvpolar_real tau[AUVPOLAR_NTAU]);
+
 /* The plant: s_dot = f(s, tau). */
 int auvpolar_plant(const auvpolar_real s[AUVPOLAR_NS], const auvpolar_real tau[AUVPOLAR_NTAU], const auvpolar_real p[AUVPOLAR_NP], auvpolar_real s_dot[AUVPOLAR_NS]);
 

@@ -180,6 +180,67 @@ int bluerov2_to_polar(const bluerov2_real s[BLUEROV2_NS], bluerov2_real pol[3]) 
   return BLUEROV2_OK;
 }
 
+/* The tau calls' slow path: an angle outside the inline maths' domain or forces not finite (the
+ * printed kernel wrote nothing): CasADi's kernel, and the forces written only when finite. */
+static int slow_inline_tau_paper(const bluerov2_real *x, const bluerov2_real *p, const bluerov2_real *k, const bluerov2_real *in,
+    bluerov2_real tau[BLUEROV2_NTAU]) {
+  bluerov2_real out[BLUEROV2_NTAU];
+  casadi_real *res_[1];
+  int rc_;
+  res_[0] = out;
+  KERNEL_CALL(bluerov2_k_tau_paper, x, p, k);
+  (void)in;
+  if (rc_ || !all_finite(out, BLUEROV2_NTAU)) return BLUEROV2_ERR_NONFINITE_RESULT;
+  memcpy(tau, out, sizeof out);
+  return BLUEROV2_OK;
+}
+
+static int slow_inline_tau_corrected(const bluerov2_real *x, const bluerov2_real *p, const bluerov2_real *k, const bluerov2_real *in,
+    bluerov2_real tau[BLUEROV2_NTAU]) {
+  bluerov2_real out[BLUEROV2_NTAU];
+  casadi_real *res_[1];
+  int rc_;
+  res_[0] = out;
+  KERNEL_CALL(bluerov2_k_tau_corrected, x, p, k);
+  (void)in;
+  if (rc_ || !all_finite(out, BLUEROV2_NTAU)) return BLUEROV2_ERR_NONFINITE_RESULT;
+  memcpy(tau, out, sizeof out);
+  return BLUEROV2_OK;
+}
+
+static int slow_inline_tau_cartesian(const bluerov2_real *x, const bluerov2_real *p, const bluerov2_real *k, const bluerov2_real *in,
+    bluerov2_real tau[BLUEROV2_NTAU]) {
+  bluerov2_real out[BLUEROV2_NTAU];
+  casadi_real *res_[1];
+  int rc_;
+  res_[0] = out;
+  KERNEL_CALL(bluerov2_k_tau_cartesian, x, p, k, &in[0]);
+  (void)in;
+  if (rc_ || !all_finite(out, BLUEROV2_NTAU)) return BLUEROV2_ERR_NONFINITE_RESULT;
+  memcpy(tau, out, sizeof out);
+  return BLUEROV2_OK;
+}
+
+int bluerov2_prepare(bluerov2_controller *c, int law, const bluerov2_real p[BLUEROV2_NP], const bluerov2_real *k) {
+  bluerov2_controller out;
+  int rc;
+  if (!c) return BLUEROV2_ERR_ARG;
+  if (!known_law(law)) return BLUEROV2_ERR_LAW;
+  rc = check_params(law, p, k);
+  if (rc) return rc;
+  memset(&out, 0, sizeof out);
+  out.law = law;
+  memcpy(out.p, p, sizeof out.p);
+  if (NK[law] > 0) memcpy(out.k, k, sizeof out.k[0] * (size_t)NK[law]);
+  out.prepared = BLUEROV2_PREPARED;
+  *c = out;
+  return BLUEROV2_OK;
+}
+
+unsigned long bluerov2_controller_size(void) {
+  return (unsigned long)sizeof(bluerov2_controller);
+}
+
 /* a < b ? a : b, one minsd; a NaN argument may be dropped, which is why the fast path tests
  * finiteness too */
 static bluerov2_real lesser(bluerov2_real a, bluerov2_real b) {
@@ -188,8 +249,6 @@ static bluerov2_real lesser(bluerov2_real a, bluerov2_real b) {
 
 int bluerov2_tau_paper(const bluerov2_real x[BLUEROV2_NXI_PAPER], const bluerov2_real p[BLUEROV2_NP], const bluerov2_real k[BLUEROV2_NK_PAPER],
     bluerov2_real tau[BLUEROV2_NTAU]) {
-  bluerov2_real out[BLUEROV2_NTAU];
-  casadi_real *res_[1];
   int rc_;
   /* The common case in one test: every input finite (their sum times 0 is 0, where an inf or a
    * NaN makes it NaN; a finite sum that overflows only sends a valid call to the detailed checks;
@@ -210,17 +269,25 @@ int bluerov2_tau_paper(const bluerov2_real x[BLUEROV2_NXI_PAPER], const bluerov2
   /* the common case: the printed kernel writes the forces straight into tau when they are finite
    * and every angle was in the inline maths' domain; else CasADi's kernel decides */
   if (!inline_tau_paper(x, p, k, 0, tau)) return BLUEROV2_OK;
-  res_[0] = out;
-  KERNEL_CALL(bluerov2_k_tau_paper, x, p, k);
-  if (rc_ || !all_finite(out, BLUEROV2_NTAU)) return BLUEROV2_ERR_NONFINITE_RESULT;
-  memcpy(tau, out, sizeof out);
-  return BLUEROV2_OK;
+  return slow_inline_tau_paper(x, p, k, 0, tau);
+}
+
+int bluerov2_tau_paper_prepared(const bluerov2_controller *c, const bluerov2_real x[BLUEROV2_NXI_PAPER],
+    bluerov2_real tau[BLUEROV2_NTAU]) {
+  /* p and k were checked by bluerov2_prepare: the tau call's test of the rest, in one */
+  if (!(c && x && tau && c->prepared == BLUEROV2_PREPARED && c->law == BLUEROV2_LAW_PAPER && (((((x[0] + x[1]) + (x[2] + (x[3] + x[4])))) * 0 == 0)
+         & (int)(x[0] >= BLUEROV2_E_MIN)
+         ))) {
+    if (!c || c->prepared != BLUEROV2_PREPARED || c->law != BLUEROV2_LAW_PAPER || !x || !tau) return BLUEROV2_ERR_ARG;
+    if (!all_finite(x, BLUEROV2_NXI_PAPER)) return BLUEROV2_ERR_NONFINITE_INPUT;
+    if (!(x[0] >= BLUEROV2_E_MIN)) return BLUEROV2_ERR_E_SMALL;
+  }
+  if (!inline_tau_paper(x, c->p, c->k, 0, tau)) return BLUEROV2_OK;
+  return slow_inline_tau_paper(x, c->p, c->k, 0, tau);
 }
 
 int bluerov2_tau_corrected(const bluerov2_real x[BLUEROV2_NXI_CORRECTED], const bluerov2_real p[BLUEROV2_NP], const bluerov2_real k[BLUEROV2_NK_CORRECTED],
     bluerov2_real tau[BLUEROV2_NTAU]) {
-  bluerov2_real out[BLUEROV2_NTAU];
-  casadi_real *res_[1];
   int rc_;
   /* The common case in one test: every input finite (their sum times 0 is 0, where an inf or a
    * NaN makes it NaN; a finite sum that overflows only sends a valid call to the detailed checks;
@@ -241,19 +308,27 @@ int bluerov2_tau_corrected(const bluerov2_real x[BLUEROV2_NXI_CORRECTED], const 
   /* the common case: the printed kernel writes the forces straight into tau when they are finite
    * and every angle was in the inline maths' domain; else CasADi's kernel decides */
   if (!inline_tau_corrected(x, p, k, 0, tau)) return BLUEROV2_OK;
-  res_[0] = out;
-  KERNEL_CALL(bluerov2_k_tau_corrected, x, p, k);
-  if (rc_ || !all_finite(out, BLUEROV2_NTAU)) return BLUEROV2_ERR_NONFINITE_RESULT;
-  memcpy(tau, out, sizeof out);
-  return BLUEROV2_OK;
+  return slow_inline_tau_corrected(x, p, k, 0, tau);
+}
+
+int bluerov2_tau_corrected_prepared(const bluerov2_controller *c, const bluerov2_real x[BLUEROV2_NXI_CORRECTED],
+    bluerov2_real tau[BLUEROV2_NTAU]) {
+  /* p and k were checked by bluerov2_prepare: the tau call's test of the rest, in one */
+  if (!(c && x && tau && c->prepared == BLUEROV2_PREPARED && c->law == BLUEROV2_LAW_CORRECTED && (((((x[0] + x[1]) + (x[2] + (x[3] + x[4])))) * 0 == 0)
+         & (int)(x[0] >= BLUEROV2_E_MIN)
+         ))) {
+    if (!c || c->prepared != BLUEROV2_PREPARED || c->law != BLUEROV2_LAW_CORRECTED || !x || !tau) return BLUEROV2_ERR_ARG;
+    if (!all_finite(x, BLUEROV2_NXI_CORRECTED)) return BLUEROV2_ERR_NONFINITE_INPUT;
+    if (!(x[0] >= BLUEROV2_E_MIN)) return BLUEROV2_ERR_E_SMALL;
+  }
+  if (!inline_tau_corrected(x, c->p, c->k, 0, tau)) return BLUEROV2_OK;
+  return slow_inline_tau_corrected(x, c->p, c->k, 0, tau);
 }
 
 int bluerov2_tau_cartesian(const bluerov2_real x[BLUEROV2_NXI_CARTESIAN], const bluerov2_real p[BLUEROV2_NP], const bluerov2_real k[BLUEROV2_NK_CARTESIAN],
     bluerov2_real psi_d,
     bluerov2_real tau[BLUEROV2_NTAU]) {
-  bluerov2_real out[BLUEROV2_NTAU];
   const bluerov2_real in[BLUEROV2_NIN_CARTESIAN] = {psi_d};
-  casadi_real *res_[1];
   int rc_;
   /* The common case in one test: every input finite (their sum times 0 is 0, where an inf or a
    * NaN makes it NaN; a finite sum that overflows only sends a valid call to the detailed checks;
@@ -277,11 +352,27 @@ int bluerov2_tau_cartesian(const bluerov2_real x[BLUEROV2_NXI_CARTESIAN], const 
   /* the common case: the printed kernel writes the forces straight into tau when they are finite
    * and every angle was in the inline maths' domain; else CasADi's kernel decides */
   if (!inline_tau_cartesian(x, p, k, in, tau)) return BLUEROV2_OK;
-  res_[0] = out;
-  KERNEL_CALL(bluerov2_k_tau_cartesian, x, p, k, &in[0]);
-  if (rc_ || !all_finite(out, BLUEROV2_NTAU)) return BLUEROV2_ERR_NONFINITE_RESULT;
-  memcpy(tau, out, sizeof out);
-  return BLUEROV2_OK;
+  return slow_inline_tau_cartesian(x, p, k, in, tau);
+}
+
+int bluerov2_tau_cartesian_prepared(const bluerov2_controller *c, const bluerov2_real x[BLUEROV2_NXI_CARTESIAN],
+    bluerov2_real psi_d,
+    bluerov2_real tau[BLUEROV2_NTAU]) {
+  const bluerov2_real in[BLUEROV2_NIN_CARTESIAN] = {psi_d};
+  int rc_;
+  /* p and k were checked by bluerov2_prepare: the tau call's test of the rest, in one */
+  if (!(c && x && tau && c->prepared == BLUEROV2_PREPARED && c->law == BLUEROV2_LAW_CARTESIAN && (((((x[0] + (x[1] + x[2])) + ((x[3] + x[4]) + (x[5] + in[0])))) * 0 == 0)
+         & (int)(fabs((double)in[0]) <= BLUEROV2_PSI_D_MAX)
+         ))) {
+    if (!c || c->prepared != BLUEROV2_PREPARED || c->law != BLUEROV2_LAW_CARTESIAN || !x || !tau) return BLUEROV2_ERR_ARG;
+    if (!all_finite(x, BLUEROV2_NXI_CARTESIAN)) return BLUEROV2_ERR_NONFINITE_INPUT;
+    rc_ = inputs_finite(BLUEROV2_LAW_CARTESIAN, in);
+    if (rc_) return rc_;
+    rc_ = inputs_in_range(BLUEROV2_LAW_CARTESIAN, in);
+    if (rc_) return rc_;
+  }
+  if (!inline_tau_cartesian(x, c->p, c->k, in, tau)) return BLUEROV2_OK;
+  return slow_inline_tau_cartesian(x, c->p, c->k, in, tau);
 }
 
 int bluerov2_plant(const bluerov2_real s[BLUEROV2_NS], const bluerov2_real tau[BLUEROV2_NTAU], const bluerov2_real p[BLUEROV2_NP], bluerov2_real s_dot[BLUEROV2_NS]) {

@@ -169,6 +169,28 @@ int bluerov2_tau_cartesian(const bluerov2_real x[BLUEROV2_NXI_CARTESIAN], const 
     bluerov2_real psi_d,
     bluerov2_real tau[BLUEROV2_NTAU]);
 
+/* A controller prepared for one vehicle (issue 10): bluerov2_prepare checks the law, p and k once
+ * (the statuses of the tau calls' own checks of them) and keeps copies, so that each
+ * bluerov2_tau_<law>_prepared call checks only x and the law's inputs; the forces are the tau
+ * call's, bit for bit. Opaque: set only by bluerov2_prepare (a call with a struct it did not
+ * prepare, or prepared for another law, returns BLUEROV2_ERR_ARG). */
+typedef struct {
+  unsigned long prepared;  /* BLUEROV2_PREPARED once prepared */
+  int law;
+  bluerov2_real p[BLUEROV2_NP], k[BLUEROV2_NK_MAX + 1];
+} bluerov2_controller;
+#define BLUEROV2_PREPARED 0x61757063UL
+int bluerov2_prepare(bluerov2_controller *c, int law, const bluerov2_real p[BLUEROV2_NP], const bluerov2_real *k);
+/* sizeof(bluerov2_controller), for callers that allocate it without this header (ctypes). */
+unsigned long bluerov2_controller_size(void);
+int bluerov2_tau_paper_prepared(const bluerov2_controller *c, const bluerov2_real x[BLUEROV2_NXI_PAPER],
+    bluerov2_real tau[BLUEROV2_NTAU]);
+int bluerov2_tau_corrected_prepared(const bluerov2_controller *c, const bluerov2_real x[BLUEROV2_NXI_CORRECTED],
+    bluerov2_real tau[BLUEROV2_NTAU]);
+int bluerov2_tau_cartesian_prepared(const bluerov2_controller *c, const bluerov2_real x[BLUEROV2_NXI_CARTESIAN],
+    bluerov2_real psi_d,
+    bluerov2_real tau[BLUEROV2_NTAU]);
+
 /* The plant: s_dot = f(s, tau). */
 int bluerov2_plant(const bluerov2_real s[BLUEROV2_NS], const bluerov2_real tau[BLUEROV2_NTAU], const bluerov2_real p[BLUEROV2_NP], bluerov2_real s_dot[BLUEROV2_NS]);
 
