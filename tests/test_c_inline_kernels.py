@@ -101,7 +101,7 @@ def test_the_printed_kernels_are_call_free():
     assert len(bodies) == 2 * len(LAWS)
     for body in bodies:
         assert "sin(" not in body.replace("fm_sin_nc(", "") and "cos(" not in body.replace("fm_cos_nc(", "")
-        assert body.count("&bad)") == body.count("fm_sin_nc(") + body.count("fm_cos_nc(") > 0
+        assert body.count("&bad)") == body.count("_nc(") >= body.count("fm_sin_nc(") + body.count("fm_cos_nc(") > 0
 
 
 def prepared(lib, law, buf=None):
