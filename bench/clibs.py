@@ -44,6 +44,7 @@ def harness(libm=False):
     CasADi writes them (the default build inlines the proven ones, derivations/fastmath.py)."""
     return _load(("-DAUVPOLAR_LIBM_MATHS",) if libm else (), ("c/harness.c",), bench_last_cpu=(D,),
                  bench_tau_api=(D, L, PD, PD, PD, PD, PL), bench_tau_kernel=(D, L, PD, PD, PD, PD),
+                 bench_tau_inline=(D, L, PD, PD, PD, PD, PL), bench_tau_prepared=(D, L, PD, PD, PD, PD, PL),
                  bench_clock=(D, L, PL))
 
 

@@ -198,7 +198,8 @@ def registry(spec):
             "singular_status": singular.get(law.chart.distance.name) if law.singular else None,
             "gain_checks": gain_checks, "inputs": inputs, "gains": [g.name for g in law.gains],
             "soa": f"soa_rk4_step_{law.name}",
-            "functions": {"tau": f"{prefix}tau_{law.name}", "rk4_step": f"{prefix}rk4_step",
+            "functions": {"tau": f"{prefix}tau_{law.name}", "tau_prepared": f"{prefix}tau_{law.name}_prepared",
+                          "rk4_step": f"{prefix}rk4_step",
                           "simulate": f"{prefix}simulate", "simulate_batch": f"{prefix}simulate_batch",
                           "check_run": f"{prefix}check_run", "run_start": f"{prefix}run_start",
                           "to_polar": f"{prefix}to_polar" if law.chart.polar else None},
@@ -206,6 +207,7 @@ def registry(spec):
                         "rhs": f"{prefix}k_rhs_{law.name}", "jac": f"{prefix}k_jac_{law.name}"},
             "soa_rhs": f"soa_rhs_{law.name}",
             "inline_rhs": f"inline_rhs_{law.name}",   # the adaptive steppers' own copy (inline_c.py)
+            "inline_tau": f"inline_tau_{law.name}",   # the public call's own copy (inline_c.py)
         })
         n_in_max, n_k_max = max(n_in_max, len(law.inputs)), max(n_k_max, len(law.gains))
 
@@ -225,6 +227,8 @@ def registry(spec):
                                          "check_run", "simulate", "run_start", "run_advance", "run_size",
                                          "doubling_norm", "simulate_batch")]
     exported += [law["functions"]["tau"] for law in laws] + ([f"{prefix}to_polar"] if polar else [])
+    # issue 10: a controller prepared once per vehicle (p and k checked once), x checked per call
+    exported += [f"{prefix}prepare", f"{prefix}controller_size"] + [law["functions"]["tau_prepared"] for law in laws]
     truth = truth_block(spec, prefix, code)   # issue 11: None for a model the truth plant does not apply to
     if truth:
         sources += truth["sources"]
@@ -241,9 +245,11 @@ def registry(spec):
         "states": states, "parameters": [d.name for d in model.parameters], "param_checks": param_checks,
         "polar": polar, "laws": laws, "functions": sorted(exported),
         "headers": [f"{stem}.h", f"{stem}_private.h", f"{stem}_kernels.h"] + (truth["headers"] if truth else [])
-        + [f"{stem}_fastmath.h"],
+        + [f"{stem}_fastmath.h", f"{stem}_inline.h"],
         # issue 10: the inline sin and cos every kernels file includes (derivations/fastmath.py)
         "fastmath_header": f"{stem}_fastmath.h",
+        # issue 10: the kernels printed again, inline and call-free, for the API and the steppers (inline_c.py)
+        "inline_header": f"{stem}_inline.h",
         "truth": truth,
         "methods": methods, "sim_options": fields(SIM_OPTIONS), "sim_result": fields(SIM_RESULT),
     }

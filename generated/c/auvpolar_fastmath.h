@@ -176,14 +176,20 @@ AUVPOLAR_FM_INLINE double auvpolar_fm_hypot(double x, double y) {
 #define sin(x) auvpolar_fm_sin(x)
 #define cos(x) auvpolar_fm_cos(x)
 #define hypot(x, y) auvpolar_fm_hypot(x, y)
+/* the printed call-free kernels' atan2 (derivations/inline_c.py) is the one CasADi's kernels use, so
+ * the two agree bit for bit and a flagged evaluation can fall back to CasADi's */
 #ifdef AUVPOLAR_INLINE_ATAN2
 #define atan2(y, x) auvpolar_fm_atan2(y, x)
+#define auvpolar_fm_atan2_cf(y, x, bad) auvpolar_fm_atan2_nc(y, x, bad)
+#else
+#define auvpolar_fm_atan2_cf(y, x, bad) atan2(y, x)
 #endif
 #else
 /* no inline maths in this build: the call-free names are libm's calls and never flag */
 #define auvpolar_fm_sin_nc(x, bad) sin(x)
 #define auvpolar_fm_cos_nc(x, bad) cos(x)
 #define auvpolar_fm_atan2_nc(y, x, bad) atan2(y, x)
+#define auvpolar_fm_atan2_cf(y, x, bad) atan2(y, x)
 #define auvpolar_fm_hypot_nc(x, y, bad) hypot(x, y)
 #endif
 #endif
