@@ -93,7 +93,7 @@ def _tableau_literals(value):
         return {k: _tableau_literals(v) for k, v in value.items()}
     if isinstance(value, (tuple, list)):
         return [_tableau_literals(v) for v in value]
-    if isinstance(value, int) and not isinstance(value, bool):
+    if isinstance(value, (int, str)) and not isinstance(value, bool):
         return value
     return tableaus.c_literal(value)
 
@@ -144,15 +144,18 @@ def c_files(spec, ctx, fn_specs, reg):
                                    law["inline_rhs"], reg["prefix"])
                         for law in reg["laws"])
     scale = [{"position": 0, "angle": 1, "velocity": 2}[s["scale"]] for s in reg["states"]]
+    # the adaptive methods' weights: the same groups, an angular rate apart (3, tableaus.ERROR_NORM)
+    norm_scale = [3 if k == 2 and s["unit"] == tableaus.ERROR_NORM["rate_unit"] else k
+                  for k, s in zip(scale, reg["states"])]
     env = _environment()
     common = {"banner": BANNER, "c": reg, "P": reg["prefix"], "MP": reg["macro_prefix"], "stem": reg["stem"],
               "spec_name": spec.name, "spec_file": Path(spec.path).name if spec.path else spec.name,
               "model_source": spec.model.source or spec.model.name,
-              "forces": [d.name for d in spec.model.forces], "scale": scale, "kernels": soa, "rhs_kernels": soa_rhs,
+              "forces": [d.name for d in spec.model.forces], "scale": scale, "norm_scale": norm_scale, "kernels": soa, "rhs_kernels": soa_rhs,
               "inline_rhs": inline,
               "example": _example(spec, ctx, reg), "fm": _fastmath(),
               "t": {name.lower(): _tableau_literals(getattr(tableaus, name))
-                    for name in ("DOPRI5", "DOP853", "RODAS4", "CONTROLLER")}}
+                    for name in ("DOPRI5", "DOP853", "RODAS4", "CONTROLLER", "ERROR_NORM")}}
 
     def render(template):
         return env.get_template(template).render(**common)

@@ -83,6 +83,12 @@ RODAS4 = {
 CONTROLLER = {"beta": 0.04, "safety": 0.9, "fac_min": 0.2, "fac_max": 10.0, "err_old_min": 1e-4,
               "stiff_steps": 15, "calm_steps": 6}
 
+# The error weights of the adaptive methods (docs/integrators.md, "Tolerances"): a state in
+# rate_unit (an angular rate, whose error integrates into an angle, weighed against 1) is weighed
+# against its own size plus rate_floor, the rate that turns 1 rad in 1 s, not against the
+# velocity group's |nu|_1 + e, which adds metres and metres per second to it.
+ERROR_NORM = {"rate_unit": "rad/s", "rate_floor": 1.0}
+
 
 
 def c_literal(x):

@@ -18,9 +18,11 @@
 #define REAL_EPS DBL_EPSILON
 #endif
 
-/* How the error norm weighs each state (as the step-doubling estimate of auvpolar.c):
- * 0 a position (against e), 1 an angle (against 1), 2 a velocity (against |nu| + e). */
-static const int SCALE[AUVPOLAR_NS] = {0, 0, 1, 2, 2, 2};
+/* How the error norm weighs each state (the groups of the step-doubling estimate of
+ * auvpolar.c, an angular rate apart): 0 a position (against e), 1 an angle (against 1),
+ * 2 a velocity (against |nu|_1 + e, nu all the states of kinds 2 and 3), 3 an angular rate (against its own
+ * size + RATE_FLOOR). */
+static const int SCALE[AUVPOLAR_NS] = {0, 0, 1, 2, 2, 3};
 
 /* Dormand-Prince 5(4) (derivations/tableaus.py: DOPRI5); the closed loop is autonomous, so the
  * nodes c are not needed here. Its stages and error weights are printed inline in the steppers
@@ -76,6 +78,9 @@ static const double ROS_C[6][6] = {
   {8.083246795921522, -7.981132988064893, -31.52159432874371, 16.31930543123136, -6.058818238834054},
 };
 static const double ROS_M[6] = {1.221224509226641, 6.019134481288629, 12.53708332932087, -0.687886036105895, 1.0, 1.0};
+
+/* An angular rate's weight is atol + rtol (|rate| + RATE_FLOOR) (derivations/tableaus.py: ERROR_NORM). */
+#define RATE_FLOOR 1.0
 
 /* The PI controller (derivations/tableaus.py: CONTROLLER). */
 #define PI_BETA 0.04
@@ -603,15 +608,22 @@ static void group_weights(const auvpolar_sim_options *opt, double e_a, double e_
   g[2] = opt->atol + opt->rtol * fmax(v_a + e_a, v_b + e_b);
 }
 
-/* The error weights sc_i of each state between a and b: its group's (group_weights). */
+/* An angular rate's weight between its values a and b (SCALE 3): atol + rtol (max |.| + RATE_FLOOR). */
+static double rate_weight(const auvpolar_sim_options *opt, double a, double b) {
+  return opt->atol + opt->rtol * (fmax(fabs(a), fabs(b)) + RATE_FLOOR);
+}
+
+/* The error weights sc_i of each state between a and b: its group's (group_weights), an angular
+ * rate's its own (rate_weight). */
 static void weights(const auvpolar_sim_options *opt, const auvpolar_real a[AUVPOLAR_NS], const auvpolar_real b[AUVPOLAR_NS],
                     double sc[AUVPOLAR_NS]) {
   double va = 0, vb = 0, g[3];
   int i;
   for (i = 0; i < AUVPOLAR_NS; ++i)
-    if (SCALE[i] == 2) { va += fabs((double)a[i]); vb += fabs((double)b[i]); }
+    if (SCALE[i] >= 2) { va += fabs((double)a[i]); vb += fabs((double)b[i]); }
   group_weights(opt, hypot((double)a[0], (double)a[1]), hypot((double)b[0], (double)b[1]), va, vb, g);
-  for (i = 0; i < AUVPOLAR_NS; ++i) sc[i] = g[SCALE[i]];
+  for (i = 0; i < AUVPOLAR_NS; ++i)
+    sc[i] = SCALE[i] == 3 ? rate_weight(opt, (double)a[i], (double)b[i]) : g[SCALE[i]];
 }
 
 /* Hairer's RMS norm of v / sc (a NaN propagates and fails every test). */
@@ -691,6 +703,7 @@ static double dopri5_paper(const auvpolar_run *run, const auvpolar_real *restric
   v_s = fabs((double)s[3]) + fabs((double)s[4]) + fabs((double)s[5]);
   v_n = fabs((double)s_new[3]) + fabs((double)s_new[4]) + fabs((double)s_new[5]);
   group_weights(&run->opt, e_s, e_n, v_s, v_n, g);
+  const double w_5 = rate_weight(&run->opt, (double)s[5], (double)s_new[5]);
   (void)q;
   /* Hairer's RMS norm of h sum_j E_j k_j over the weights */
   d = 0;
@@ -704,7 +717,7 @@ static double dopri5_paper(const auvpolar_run *run, const auvpolar_real *restric
   d += q * q;
   q = h * (0.0012326388888888888 * (double)k[0][4] + -0.0042527702905061394 * (double)k[2][4] + 0.03697916666666667 * (double)k[3][4] + -0.05086379716981132 * (double)k[4][4] + 0.0419047619047619 * (double)k[5][4] + -0.025 * (double)k[6][4]) / g[2];
   d += q * q;
-  q = h * (0.0012326388888888888 * (double)k[0][5] + -0.0042527702905061394 * (double)k[2][5] + 0.03697916666666667 * (double)k[3][5] + -0.05086379716981132 * (double)k[4][5] + 0.0419047619047619 * (double)k[5][5] + -0.025 * (double)k[6][5]) / g[2];
+  q = h * (0.0012326388888888888 * (double)k[0][5] + -0.0042527702905061394 * (double)k[2][5] + 0.03697916666666667 * (double)k[3][5] + -0.05086379716981132 * (double)k[4][5] + 0.0419047619047619 * (double)k[5][5] + -0.025 * (double)k[6][5]) / w_5;
   d += q * q;
   d = sqrt(d / AUVPOLAR_NS);
   return isfinite(d) ? d : INFINITY;
@@ -780,6 +793,7 @@ static double dop853_paper(const auvpolar_run *run, const auvpolar_real *restric
   v_s = fabs((double)s[3]) + fabs((double)s[4]) + fabs((double)s[5]);
   v_n = fabs((double)s_new[3]) + fabs((double)s_new[4]) + fabs((double)s_new[5]);
   group_weights(&run->opt, e_s, e_n, v_s, v_n, g);
+  const double w_5 = rate_weight(&run->opt, (double)s[5], (double)s_new[5]);
   (void)q;
   /* DOP853's norm of its two estimates, err5^2 / sqrt(err5^2 + 0.01 err3^2) (Hairer's dop853.f) */
   double n5 = 0, n3 = 0;
@@ -803,9 +817,9 @@ static double dop853_paper(const auvpolar_run *run, const auvpolar_real *restric
   n5 += q * q;
   q = (-0.18980075407240762 * (double)k[0][4] + 4.450312892752409 * (double)k[5][4] + 1.8915178993145003 * (double)k[6][4] + -5.801203960010585 * (double)k[7][4] + -0.4226823213237919 * (double)k[8][4] + -0.1521609496625161 * (double)k[9][4] + 0.20136540080403034 * (double)k[10][4] + 0.02265179219836082 * (double)k[11][4]) / g[2];
   n3 += q * q;
-  q = (0.01312004499419488 * (double)k[0][5] + -1.2251564463762044 * (double)k[5][5] + -0.4957589496572502 * (double)k[6][5] + 1.6643771824549864 * (double)k[7][5] + -0.35032884874997366 * (double)k[8][5] + 0.3341791187130175 * (double)k[9][5] + 0.08192320648511571 * (double)k[10][5] + -0.022355307863886294 * (double)k[11][5]) / g[2];
+  q = (0.01312004499419488 * (double)k[0][5] + -1.2251564463762044 * (double)k[5][5] + -0.4957589496572502 * (double)k[6][5] + 1.6643771824549864 * (double)k[7][5] + -0.35032884874997366 * (double)k[8][5] + 0.3341791187130175 * (double)k[9][5] + 0.08192320648511571 * (double)k[10][5] + -0.022355307863886294 * (double)k[11][5]) / w_5;
   n5 += q * q;
-  q = (-0.18980075407240762 * (double)k[0][5] + 4.450312892752409 * (double)k[5][5] + 1.8915178993145003 * (double)k[6][5] + -5.801203960010585 * (double)k[7][5] + -0.4226823213237919 * (double)k[8][5] + -0.1521609496625161 * (double)k[9][5] + 0.20136540080403034 * (double)k[10][5] + 0.02265179219836082 * (double)k[11][5]) / g[2];
+  q = (-0.18980075407240762 * (double)k[0][5] + 4.450312892752409 * (double)k[5][5] + 1.8915178993145003 * (double)k[6][5] + -5.801203960010585 * (double)k[7][5] + -0.4226823213237919 * (double)k[8][5] + -0.1521609496625161 * (double)k[9][5] + 0.20136540080403034 * (double)k[10][5] + 0.02265179219836082 * (double)k[11][5]) / w_5;
   n3 += q * q;
   if (n5 == 0 && n3 == 0) return 0;
   d = fabs(h) * n5 / sqrt((n5 + 0.01 * n3) * AUVPOLAR_NS);
@@ -858,6 +872,7 @@ static double dopri5_corrected(const auvpolar_run *run, const auvpolar_real *res
   v_s = fabs((double)s[3]) + fabs((double)s[4]) + fabs((double)s[5]);
   v_n = fabs((double)s_new[3]) + fabs((double)s_new[4]) + fabs((double)s_new[5]);
   group_weights(&run->opt, e_s, e_n, v_s, v_n, g);
+  const double w_5 = rate_weight(&run->opt, (double)s[5], (double)s_new[5]);
   (void)q;
   /* Hairer's RMS norm of h sum_j E_j k_j over the weights */
   d = 0;
@@ -871,7 +886,7 @@ static double dopri5_corrected(const auvpolar_run *run, const auvpolar_real *res
   d += q * q;
   q = h * (0.0012326388888888888 * (double)k[0][4] + -0.0042527702905061394 * (double)k[2][4] + 0.03697916666666667 * (double)k[3][4] + -0.05086379716981132 * (double)k[4][4] + 0.0419047619047619 * (double)k[5][4] + -0.025 * (double)k[6][4]) / g[2];
   d += q * q;
-  q = h * (0.0012326388888888888 * (double)k[0][5] + -0.0042527702905061394 * (double)k[2][5] + 0.03697916666666667 * (double)k[3][5] + -0.05086379716981132 * (double)k[4][5] + 0.0419047619047619 * (double)k[5][5] + -0.025 * (double)k[6][5]) / g[2];
+  q = h * (0.0012326388888888888 * (double)k[0][5] + -0.0042527702905061394 * (double)k[2][5] + 0.03697916666666667 * (double)k[3][5] + -0.05086379716981132 * (double)k[4][5] + 0.0419047619047619 * (double)k[5][5] + -0.025 * (double)k[6][5]) / w_5;
   d += q * q;
   d = sqrt(d / AUVPOLAR_NS);
   return isfinite(d) ? d : INFINITY;
@@ -947,6 +962,7 @@ static double dop853_corrected(const auvpolar_run *run, const auvpolar_real *res
   v_s = fabs((double)s[3]) + fabs((double)s[4]) + fabs((double)s[5]);
   v_n = fabs((double)s_new[3]) + fabs((double)s_new[4]) + fabs((double)s_new[5]);
   group_weights(&run->opt, e_s, e_n, v_s, v_n, g);
+  const double w_5 = rate_weight(&run->opt, (double)s[5], (double)s_new[5]);
   (void)q;
   /* DOP853's norm of its two estimates, err5^2 / sqrt(err5^2 + 0.01 err3^2) (Hairer's dop853.f) */
   double n5 = 0, n3 = 0;
@@ -970,9 +986,9 @@ static double dop853_corrected(const auvpolar_run *run, const auvpolar_real *res
   n5 += q * q;
   q = (-0.18980075407240762 * (double)k[0][4] + 4.450312892752409 * (double)k[5][4] + 1.8915178993145003 * (double)k[6][4] + -5.801203960010585 * (double)k[7][4] + -0.4226823213237919 * (double)k[8][4] + -0.1521609496625161 * (double)k[9][4] + 0.20136540080403034 * (double)k[10][4] + 0.02265179219836082 * (double)k[11][4]) / g[2];
   n3 += q * q;
-  q = (0.01312004499419488 * (double)k[0][5] + -1.2251564463762044 * (double)k[5][5] + -0.4957589496572502 * (double)k[6][5] + 1.6643771824549864 * (double)k[7][5] + -0.35032884874997366 * (double)k[8][5] + 0.3341791187130175 * (double)k[9][5] + 0.08192320648511571 * (double)k[10][5] + -0.022355307863886294 * (double)k[11][5]) / g[2];
+  q = (0.01312004499419488 * (double)k[0][5] + -1.2251564463762044 * (double)k[5][5] + -0.4957589496572502 * (double)k[6][5] + 1.6643771824549864 * (double)k[7][5] + -0.35032884874997366 * (double)k[8][5] + 0.3341791187130175 * (double)k[9][5] + 0.08192320648511571 * (double)k[10][5] + -0.022355307863886294 * (double)k[11][5]) / w_5;
   n5 += q * q;
-  q = (-0.18980075407240762 * (double)k[0][5] + 4.450312892752409 * (double)k[5][5] + 1.8915178993145003 * (double)k[6][5] + -5.801203960010585 * (double)k[7][5] + -0.4226823213237919 * (double)k[8][5] + -0.1521609496625161 * (double)k[9][5] + 0.20136540080403034 * (double)k[10][5] + 0.02265179219836082 * (double)k[11][5]) / g[2];
+  q = (-0.18980075407240762 * (double)k[0][5] + 4.450312892752409 * (double)k[5][5] + 1.8915178993145003 * (double)k[6][5] + -5.801203960010585 * (double)k[7][5] + -0.4226823213237919 * (double)k[8][5] + -0.1521609496625161 * (double)k[9][5] + 0.20136540080403034 * (double)k[10][5] + 0.02265179219836082 * (double)k[11][5]) / w_5;
   n3 += q * q;
   if (n5 == 0 && n3 == 0) return 0;
   d = fabs(h) * n5 / sqrt((n5 + 0.01 * n3) * AUVPOLAR_NS);
@@ -1025,6 +1041,7 @@ static double dopri5_cartesian(const auvpolar_run *run, const auvpolar_real *res
   v_s = fabs((double)s[3]) + fabs((double)s[4]) + fabs((double)s[5]);
   v_n = fabs((double)s_new[3]) + fabs((double)s_new[4]) + fabs((double)s_new[5]);
   group_weights(&run->opt, e_s, e_n, v_s, v_n, g);
+  const double w_5 = rate_weight(&run->opt, (double)s[5], (double)s_new[5]);
   (void)q;
   /* Hairer's RMS norm of h sum_j E_j k_j over the weights */
   d = 0;
@@ -1038,7 +1055,7 @@ static double dopri5_cartesian(const auvpolar_run *run, const auvpolar_real *res
   d += q * q;
   q = h * (0.0012326388888888888 * (double)k[0][4] + -0.0042527702905061394 * (double)k[2][4] + 0.03697916666666667 * (double)k[3][4] + -0.05086379716981132 * (double)k[4][4] + 0.0419047619047619 * (double)k[5][4] + -0.025 * (double)k[6][4]) / g[2];
   d += q * q;
-  q = h * (0.0012326388888888888 * (double)k[0][5] + -0.0042527702905061394 * (double)k[2][5] + 0.03697916666666667 * (double)k[3][5] + -0.05086379716981132 * (double)k[4][5] + 0.0419047619047619 * (double)k[5][5] + -0.025 * (double)k[6][5]) / g[2];
+  q = h * (0.0012326388888888888 * (double)k[0][5] + -0.0042527702905061394 * (double)k[2][5] + 0.03697916666666667 * (double)k[3][5] + -0.05086379716981132 * (double)k[4][5] + 0.0419047619047619 * (double)k[5][5] + -0.025 * (double)k[6][5]) / w_5;
   d += q * q;
   d = sqrt(d / AUVPOLAR_NS);
   return isfinite(d) ? d : INFINITY;
@@ -1114,6 +1131,7 @@ static double dop853_cartesian(const auvpolar_run *run, const auvpolar_real *res
   v_s = fabs((double)s[3]) + fabs((double)s[4]) + fabs((double)s[5]);
   v_n = fabs((double)s_new[3]) + fabs((double)s_new[4]) + fabs((double)s_new[5]);
   group_weights(&run->opt, e_s, e_n, v_s, v_n, g);
+  const double w_5 = rate_weight(&run->opt, (double)s[5], (double)s_new[5]);
   (void)q;
   /* DOP853's norm of its two estimates, err5^2 / sqrt(err5^2 + 0.01 err3^2) (Hairer's dop853.f) */
   double n5 = 0, n3 = 0;
@@ -1137,9 +1155,9 @@ static double dop853_cartesian(const auvpolar_run *run, const auvpolar_real *res
   n5 += q * q;
   q = (-0.18980075407240762 * (double)k[0][4] + 4.450312892752409 * (double)k[5][4] + 1.8915178993145003 * (double)k[6][4] + -5.801203960010585 * (double)k[7][4] + -0.4226823213237919 * (double)k[8][4] + -0.1521609496625161 * (double)k[9][4] + 0.20136540080403034 * (double)k[10][4] + 0.02265179219836082 * (double)k[11][4]) / g[2];
   n3 += q * q;
-  q = (0.01312004499419488 * (double)k[0][5] + -1.2251564463762044 * (double)k[5][5] + -0.4957589496572502 * (double)k[6][5] + 1.6643771824549864 * (double)k[7][5] + -0.35032884874997366 * (double)k[8][5] + 0.3341791187130175 * (double)k[9][5] + 0.08192320648511571 * (double)k[10][5] + -0.022355307863886294 * (double)k[11][5]) / g[2];
+  q = (0.01312004499419488 * (double)k[0][5] + -1.2251564463762044 * (double)k[5][5] + -0.4957589496572502 * (double)k[6][5] + 1.6643771824549864 * (double)k[7][5] + -0.35032884874997366 * (double)k[8][5] + 0.3341791187130175 * (double)k[9][5] + 0.08192320648511571 * (double)k[10][5] + -0.022355307863886294 * (double)k[11][5]) / w_5;
   n5 += q * q;
-  q = (-0.18980075407240762 * (double)k[0][5] + 4.450312892752409 * (double)k[5][5] + 1.8915178993145003 * (double)k[6][5] + -5.801203960010585 * (double)k[7][5] + -0.4226823213237919 * (double)k[8][5] + -0.1521609496625161 * (double)k[9][5] + 0.20136540080403034 * (double)k[10][5] + 0.02265179219836082 * (double)k[11][5]) / g[2];
+  q = (-0.18980075407240762 * (double)k[0][5] + 4.450312892752409 * (double)k[5][5] + 1.8915178993145003 * (double)k[6][5] + -5.801203960010585 * (double)k[7][5] + -0.4226823213237919 * (double)k[8][5] + -0.1521609496625161 * (double)k[9][5] + 0.20136540080403034 * (double)k[10][5] + 0.02265179219836082 * (double)k[11][5]) / w_5;
   n3 += q * q;
   if (n5 == 0 && n3 == 0) return 0;
   d = fabs(h) * n5 / sqrt((n5 + 0.01 * n3) * AUVPOLAR_NS);

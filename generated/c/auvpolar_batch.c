@@ -2260,10 +2260,12 @@ static void judge_dopri5(lanes *L, const auvpolar_sim_options *opt, double watch
     va += fabs((double)L->s[3][j]); vb += fabs((double)L->sn[3][j]);
     va += fabs((double)L->s[4][j]); vb += fabs((double)L->sn[4][j]);
     va += fabs((double)L->s[5][j]); vb += fabs((double)L->sn[5][j]);
-    /* the weights' reciprocals, one per kind of state (a position's, a velocity's): 2 vector
-     * divisions per lane instead of one or two per component; each quotient moves by <= 1 ulp */
+    /* the weights' reciprocals, one per kind of state (a position's, a velocity's) and one per
+     * angular rate: 3 vector divisions per lane instead of one or two per component; each
+     * quotient moves by <= 1 ulp */
     const double inv_sc0 = 1.0 / (opt->atol + opt->rtol * MAX2(ea, eb));
     const double inv_sc2 = 1.0 / (opt->atol + opt->rtol * MAX2(va + ea, vb + eb));
+    const double inv_r5 = 1.0 / (opt->atol + opt->rtol * (MAX2(fabs((double)L->s[5][j]), fabs((double)L->sn[5][j])) + 1.0));
     q = hs * (0.0012326388888888888 * (double)L->kk[0][0][j] + -0.0042527702905061394 * (double)L->kk[2][0][j] + 0.03697916666666667 * (double)L->kk[3][0][j] + -0.05086379716981132 * (double)L->kk[4][0][j] + 0.0419047619047619 * (double)L->kk[5][0][j] + -0.025 * (double)L->kk[6][0][j]) * inv_sc0;
     sum += q * q;
     q = hs * (0.0012326388888888888 * (double)L->kk[0][1][j] + -0.0042527702905061394 * (double)L->kk[2][1][j] + 0.03697916666666667 * (double)L->kk[3][1][j] + -0.05086379716981132 * (double)L->kk[4][1][j] + 0.0419047619047619 * (double)L->kk[5][1][j] + -0.025 * (double)L->kk[6][1][j]) * inv_sc0;
@@ -2274,7 +2276,7 @@ static void judge_dopri5(lanes *L, const auvpolar_sim_options *opt, double watch
     sum += q * q;
     q = hs * (0.0012326388888888888 * (double)L->kk[0][4][j] + -0.0042527702905061394 * (double)L->kk[2][4][j] + 0.03697916666666667 * (double)L->kk[3][4][j] + -0.05086379716981132 * (double)L->kk[4][4][j] + 0.0419047619047619 * (double)L->kk[5][4][j] + -0.025 * (double)L->kk[6][4][j]) * inv_sc2;
     sum += q * q;
-    q = hs * (0.0012326388888888888 * (double)L->kk[0][5][j] + -0.0042527702905061394 * (double)L->kk[2][5][j] + 0.03697916666666667 * (double)L->kk[3][5][j] + -0.05086379716981132 * (double)L->kk[4][5][j] + 0.0419047619047619 * (double)L->kk[5][5][j] + -0.025 * (double)L->kk[6][5][j]) * inv_sc2;
+    q = hs * (0.0012326388888888888 * (double)L->kk[0][5][j] + -0.0042527702905061394 * (double)L->kk[2][5][j] + 0.03697916666666667 * (double)L->kk[3][5][j] + -0.05086379716981132 * (double)L->kk[4][5][j] + 0.0419047619047619 * (double)L->kk[5][5][j] + -0.025 * (double)L->kk[6][5][j]) * inv_r5;
     sum += q * q;
     err = sqrt(sum / AUVPOLAR_NS);
     /* Hairer's h |lambda| from the last stage (y, at c = 1) and s_new; a value that is not finite
@@ -2472,10 +2474,12 @@ static void judge_dop853(lanes *L, const auvpolar_sim_options *opt, double watch
     va += fabs((double)L->s[3][j]); vb += fabs((double)L->sn[3][j]);
     va += fabs((double)L->s[4][j]); vb += fabs((double)L->sn[4][j]);
     va += fabs((double)L->s[5][j]); vb += fabs((double)L->sn[5][j]);
-    /* the weights' reciprocals, one per kind of state (a position's, a velocity's): 2 vector
-     * divisions per lane instead of one or two per component; each quotient moves by <= 1 ulp */
+    /* the weights' reciprocals, one per kind of state (a position's, a velocity's) and one per
+     * angular rate: 3 vector divisions per lane instead of one or two per component; each
+     * quotient moves by <= 1 ulp */
     const double inv_sc0 = 1.0 / (opt->atol + opt->rtol * MAX2(ea, eb));
     const double inv_sc2 = 1.0 / (opt->atol + opt->rtol * MAX2(va + ea, vb + eb));
+    const double inv_r5 = 1.0 / (opt->atol + opt->rtol * (MAX2(fabs((double)L->s[5][j]), fabs((double)L->sn[5][j])) + 1.0));
     q = (0.01312004499419488 * (double)L->kk[0][0][j] + -1.2251564463762044 * (double)L->kk[5][0][j] + -0.4957589496572502 * (double)L->kk[6][0][j] + 1.6643771824549864 * (double)L->kk[7][0][j] + -0.35032884874997366 * (double)L->kk[8][0][j] + 0.3341791187130175 * (double)L->kk[9][0][j] + 0.08192320648511571 * (double)L->kk[10][0][j] + -0.022355307863886294 * (double)L->kk[11][0][j]) * inv_sc0;
     n5 += q * q;
     q = (-0.18980075407240762 * (double)L->kk[0][0][j] + 4.450312892752409 * (double)L->kk[5][0][j] + 1.8915178993145003 * (double)L->kk[6][0][j] + -5.801203960010585 * (double)L->kk[7][0][j] + -0.4226823213237919 * (double)L->kk[8][0][j] + -0.1521609496625161 * (double)L->kk[9][0][j] + 0.20136540080403034 * (double)L->kk[10][0][j] + 0.02265179219836082 * (double)L->kk[11][0][j]) * inv_sc0;
@@ -2496,9 +2500,9 @@ static void judge_dop853(lanes *L, const auvpolar_sim_options *opt, double watch
     n5 += q * q;
     q = (-0.18980075407240762 * (double)L->kk[0][4][j] + 4.450312892752409 * (double)L->kk[5][4][j] + 1.8915178993145003 * (double)L->kk[6][4][j] + -5.801203960010585 * (double)L->kk[7][4][j] + -0.4226823213237919 * (double)L->kk[8][4][j] + -0.1521609496625161 * (double)L->kk[9][4][j] + 0.20136540080403034 * (double)L->kk[10][4][j] + 0.02265179219836082 * (double)L->kk[11][4][j]) * inv_sc2;
     n3 += q * q;
-    q = (0.01312004499419488 * (double)L->kk[0][5][j] + -1.2251564463762044 * (double)L->kk[5][5][j] + -0.4957589496572502 * (double)L->kk[6][5][j] + 1.6643771824549864 * (double)L->kk[7][5][j] + -0.35032884874997366 * (double)L->kk[8][5][j] + 0.3341791187130175 * (double)L->kk[9][5][j] + 0.08192320648511571 * (double)L->kk[10][5][j] + -0.022355307863886294 * (double)L->kk[11][5][j]) * inv_sc2;
+    q = (0.01312004499419488 * (double)L->kk[0][5][j] + -1.2251564463762044 * (double)L->kk[5][5][j] + -0.4957589496572502 * (double)L->kk[6][5][j] + 1.6643771824549864 * (double)L->kk[7][5][j] + -0.35032884874997366 * (double)L->kk[8][5][j] + 0.3341791187130175 * (double)L->kk[9][5][j] + 0.08192320648511571 * (double)L->kk[10][5][j] + -0.022355307863886294 * (double)L->kk[11][5][j]) * inv_r5;
     n5 += q * q;
-    q = (-0.18980075407240762 * (double)L->kk[0][5][j] + 4.450312892752409 * (double)L->kk[5][5][j] + 1.8915178993145003 * (double)L->kk[6][5][j] + -5.801203960010585 * (double)L->kk[7][5][j] + -0.4226823213237919 * (double)L->kk[8][5][j] + -0.1521609496625161 * (double)L->kk[9][5][j] + 0.20136540080403034 * (double)L->kk[10][5][j] + 0.02265179219836082 * (double)L->kk[11][5][j]) * inv_sc2;
+    q = (-0.18980075407240762 * (double)L->kk[0][5][j] + 4.450312892752409 * (double)L->kk[5][5][j] + 1.8915178993145003 * (double)L->kk[6][5][j] + -5.801203960010585 * (double)L->kk[7][5][j] + -0.4226823213237919 * (double)L->kk[8][5][j] + -0.1521609496625161 * (double)L->kk[9][5][j] + 0.20136540080403034 * (double)L->kk[10][5][j] + 0.02265179219836082 * (double)L->kk[11][5][j]) * inv_r5;
     n3 += q * q;
     /* every arm is computed (no division under a branch: the loop stays vector), then chosen */
     q = (n5 + 0.01 * n3) * AUVPOLAR_NS;
