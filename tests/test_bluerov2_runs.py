@@ -48,13 +48,19 @@ def runs(ideal_scenario, tmp_path_factory):
 
 def test_every_law_reaches_the_target(runs):
     e_stop = TOML["run"]["e_stop"]
+    # the last row is the arrival: an instant where the dense output has e < e_stop, the state
+    # there from one more step of the method; each of the two is within the error weights of x and
+    # y (RMS norm <= 1 over 6 states: |dx|, |dy| <= sqrt(6) (atol + rtol e)), so e is within
+    # 2 sqrt(12) (atol + rtol e_stop) of e_stop (the runtime's rtol 1e-10, atol 1e-9 e_stop)
+    from auvpolar.scenario import RUN_DEFAULTS
+    e_max = e_stop + 2 * 12 ** 0.5 * (1e-9 * e_stop + RUN_DEFAULTS["rtol"] * e_stop)
     for backend, by_law in runs.items():
         assert sorted(by_law) == sorted(LAWS)
         for law, (summary, traj) in by_law.items():
             assert summary["status"] == "arrived", (backend, law, summary["message"])
             e = np.hypot(traj["x"], traj["y"])
             assert e[0] == pytest.approx(TOML["initial"]["e0"], rel=1e-14)
-            assert e[-1] < e_stop * (1 + 1e-9), (backend, law)
+            assert e[-1] < e_max, (backend, law)
 
 
 def test_the_backends_agree(runs):
