@@ -70,7 +70,8 @@ def build(spec, laws):
                                   "Eq. (3) inverted: e, theta, phi = wrap(psi - theta) to (-pi, pi]"))
     plant = model.plant()
     specs.append(FunctionSpec("plant", (("s", s), ("tau", tau), ("p", p)),
-                              (("s_dot", to_sx(plant, {**env_s, **env_p, **dict(zip(model.tau, ca.vertsplit(tau)))})),),
+                              (("s_dot", to_sx(plant, {**env_s, **env_p, **dict(zip(model.tau, ca.vertsplit(tau)))},
+                                               model.p)),),
                               f"{model.source}: s_dot = f(s, tau)"))
 
     for spec_law in spec.laws:
@@ -83,6 +84,7 @@ def build(spec, laws):
         env_q = env_polar if spec_law.chart.polar else _chart_env(spec_law, model, env_s, env_in)
         env_state = {**env_s, **env_p, **env_k, **env_in, **env_q}
         ins = (("s", s), ("p", p), ("k", k)) + extra
+        fixed = set(model.p) | set(spec_law.k) | set(env_in)    # state-free: off the critical path
         if spec_law.singular:
             known = set(spec_law.coordinates) | set(model.nu) | set(model.p) | set(spec_law.k) | set(env_in)
             missing = sorted(law.tau.free_symbols - known, key=lambda t: t.name)
@@ -93,13 +95,13 @@ def build(spec, laws):
             xi = ca.SX.sym("xi", len(spec_law.coordinates) + len(model.nu))
             env_xi = {**dict(zip(spec_law.coordinates + model.nu, ca.vertsplit(xi))), **env_p, **env_k, **env_in}
             specs.append(FunctionSpec(f"tau_{name}", (("xi", xi), ("p", p), ("k", k)) + extra,
-                                      (("tau", to_sx(law.tau, env_xi)),),
+                                      (("tau", to_sx(law.tau, env_xi, fixed)),),
                                       f"forces and torque of the {name} law, {model.source} + error dynamics"))
-        tau_s = to_sx(law.tau, env_state)
+        tau_s = to_sx(law.tau, env_state, fixed)
         if not spec_law.singular:
             specs.append(FunctionSpec(f"tau_{name}", ins, (("tau", tau_s),),
                                       f"forces and torque of the {name} law, {model.source} + error dynamics"))
-        s_dot = to_sx(plant, {**env_s, **env_p, **dict(zip(model.tau, ca.vertsplit(tau_s)))})
+        s_dot = to_sx(plant, {**env_s, **env_p, **dict(zip(model.tau, ca.vertsplit(tau_s)))}, model.p)
         cl = FunctionSpec(f"closed_loop_{name}", ins, (("s_dot", ca.cse(s_dot)),),
                           f"{model.source} closed by the {name} law")
         specs.append(cl)
