@@ -35,7 +35,7 @@ def inline_kernel(fn, cname, prefix, forms=None, finite_output=False):
     the maths' C forms (CALL_FREE by default). Returns 0 with the output written, or nonzero with
     nothing written when an argument of the call-free maths fell outside its proven domain (a NaN or
     Inf too). The output is written after every input has been read, so it may alias one. The
-    header that holds it defines <PREFIX>FLATTEN (inline.h.j2: the maths inlined into it).
+    call-free maths are always inlined into it (fastmath.h.j2's FM_INLINE), so no call is left.
 
     finite_output=True also flags an output whose sum is not finite (an Inf or a NaN among them, or
     finite values whose sum overflows): a caller that writes the output only when it is finite then
@@ -62,4 +62,4 @@ def inline_kernel(fn, cname, prefix, forms=None, finite_output=False):
     lines = "\n".join("  " + line for line in [*decl, *unused, *body, *tail])
     params = ", ".join(f"const {real} *{n}" for n in (*names[:3], "in"))
     return (f"/* {fn.name()}, inline and call-free: {fn.n_instructions()} instructions */\n"
-            f"{prefix.upper()}FLATTEN static inline unsigned {cname}({params},\n    {real} *{out}) {{\n{lines}\n}}\n")
+            f"static inline unsigned {cname}({params},\n    {real} *{out}) {{\n{lines}\n}}\n")
