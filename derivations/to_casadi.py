@@ -3,6 +3,7 @@
 `env` maps SymPy sub-expressions (symbols, or whole terms such as sin(phi)) to SX values, so
 a caller can hand in sin(phi) computed by algebra instead of a call to sin.
 """
+import heapq
 import math
 
 import casadi as ca
@@ -22,8 +23,6 @@ _UNARY = {sp.sin: ca.sin, sp.cos: ca.cos, sp.tan: ca.tan, sp.exp: ca.exp, sp.log
           Wrap: wrap_angle}
 _UNARY_OP = {sp.sin: ca.OP_SIN, sp.cos: ca.OP_COS, sp.tan: ca.OP_TAN, sp.exp: ca.OP_EXP, sp.log: ca.OP_LOG}
 
-
-import heapq
 
 # Latencies in cycles, only to order the trees below (a kernel's real ones vary by CPU and maths):
 # an add or a product 4, a division 15, the calls about what their inline forms take.
