@@ -1,8 +1,11 @@
-"""The library's explicit pairs on Section 4, per evaluation: RHS evaluations, time per evaluation,
-time and error of DOPRI5 and DOP853 at each rtol of checks.RTOL_LADDER, round-robin against other
-builds of the library (a saved .so, e.g. one built at an older commit) and numba's DOPRI5.
+"""The library's methods on Section 4, per evaluation: RHS evaluations, time per evaluation, time and
+error of RK4 at dt 1e-3, DOPRI5 at rtol 1e-10 and DOP853 at each rtol of checks.RTOL_LADDER,
+round-robin against other builds of the library and numba's DOPRI5. Another build is NAME=PATH (a
+saved .so, e.g. one built at an older commit) or NAME=-DFLAG[,-DFLAG...] (this commit's C with the
+flags added to the strict ones: libm=-DAUVPOLAR_LIBM_MATHS times the proven inline maths against libm's,
+docs/inline-maths.md).
 
-    PYTHONPATH=. .venv/bin/python -m bench.adaptive [--reps N] [NAME=path/to/libauvpolar.so ...]
+    PYTHONPATH=. .venv/bin/python -m bench.adaptive [--reps N] [NAME=PATH | NAME=-DFLAG ...]
 
 The time per evaluation is the median process CPU time over the evaluations (the ctypes call's
 ~30 us included, as in `make bench`). docs/integrators.md quotes its table.
@@ -15,16 +18,20 @@ from . import baselines, checks, trajectory
 from .measure import interleave, med, timed
 
 
+def _lib(spec):
+    return clib.load(flags=[*clib.STRICT, *spec.split(",")]) if spec.startswith("-D") else clib.CLib(spec)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("libs", nargs="*", help="NAME=path of another build of the library")
+    ap.add_argument("libs", nargs="*", help="NAME=PATH of another build of the library, or NAME=-DFLAG[,...]")
     ap.add_argument("--reps", type=int, default=15)
     a = ap.parse_args(argv)
     s0, p, k = baselines.scenario()
     t_star = trajectory.capture_time(s0, p, k)
     ref = baselines.reference(t_star)
-    libs = {"HEAD": clib.load(), **{n: clib.CLib(path) for n, path in (x.split("=", 1) for x in a.libs)}}
-    cases = [("dopri5", 1e-10)] + [("dop853", r) for r in checks.RTOL_LADDER]
+    libs = {"HEAD": clib.load(), **{n: _lib(spec) for n, spec in (x.split("=", 1) for x in a.libs)}}
+    cases = [("rk4", None), ("dopri5", 1e-10)] + [("dop853", r) for r in checks.RTOL_LADDER]
     fns, meta = {}, {}
 
     def add(name, solve):
@@ -33,13 +40,8 @@ def main(argv=None):
         fns[name] = timed(solve)
     for lib_name, lib in libs.items():
         for m, r in cases:
-            def solve(lib=lib, m=m, r=r):
-                o = lib.simulate("paper", s0, p, k, t_final=t_star, e_stop=lib.constant("E_MIN"), sample_dt=t_star,
-                                 check_every=0, method=m, rtol=r, atol=checks.ATOL)
-                if o.status:
-                    raise RuntimeError(f"{lib_name} {m} rtol {r:g}: {o.message}")
-                return o.samples[-1, 1:], int(o.n_rhs)
-            add(f"{lib_name} {m} rtol {r:g}", solve)
+            solve = trajectory.library(m, s0, p, k, t_star, lib)
+            add(f"{lib_name} {m} " + (f"dt {trajectory.DT:g}" if r is None else f"rtol {r:g}"), lambda s=solve, r=r: s(r))
     try:
         from . import peer_numba
         add("numba dopri5 rtol 1e-10", lambda: peer_numba.solve(s0, p, k, t_star, 1e-10, checks.ATOL))

@@ -1,7 +1,7 @@
 """The batch part of `make bench` (bench/README.md). Called directly, the library's rows alone; with
---variants, the batch source built otherwise (one thread, CPU clock); with --against / --diffrax,
-DOP853 built from another generated folder and diffrax Dopri8 (docs/integrators.md quotes both):
-    .venv/bin/python -m bench.batch [--n 2000] [--reps 3] [--variants] [--against OLD/generated] [--diffrax N]
+--against / --diffrax, DOP853 built from another generated folder and diffrax Dopri8 (docs/integrators.md
+quotes both):
+    .venv/bin/python -m bench.batch [--n 2000] [--reps 3] [--against OLD/generated] [--diffrax N]
 """
 import argparse
 
@@ -90,21 +90,12 @@ def measure(cfg, p, k, chosen_rtol):
 RTOL = {"library dopri5": 1e-13, "library dop853": 1e-12, "library auto": 1e-12}
 
 
-def _variants():
-    """--variants: the batch source's flags, built otherwise."""
-    base = [*clib.SIMD, *clib.NATIVE]
-    return {"BLOCK 32": base + ["-DAUVPOLAR_BLOCK=32"], "BLOCK 128": base + ["-DAUVPOLAR_BLOCK=128"],
-            "no -march=native (SSE2)": [*clib.SIMD, "-O3"],
-            "-ffp-contract=fast everywhere (RK4 kernels too)": base + ["-ffp-contract=fast"]}
-
-
-def builds(s0, p, k, reps, threads, rtol, variants=False, other=None, n_diffrax=0):
-    """DOP853 at rtol on threads over s0, built as the library is, with _variants()' flags, and from
-    another generated folder (e.g. an older commit's); diffrax Dopri8 pmap(vmap) on the first n_diffrax
-    starts. Prints the medians per 10^4 starts and their ratios to the library's as built."""
+def builds(s0, p, k, reps, threads, rtol, other=None, n_diffrax=0):
+    """DOP853 at rtol on threads over s0, built as the library is and from another generated folder
+    (e.g. an older commit's); diffrax Dopri8 pmap(vmap) on the first n_diffrax starts. Prints the
+    medians per 10^4 starts and their ratios to the library's as built."""
     from auvpolar import paths
-    libs = {"as built (O3, native, 512-bit on AVX-512)": clib.load(),
-            **{name: clib.load(simd=f) for name, f in (_variants().items() if variants else ())}}
+    libs = {"as built (O3, native, 512-bit on AVX-512)": clib.load()}
     if other:
         paths.use(other)
         libs[f"batch of {other}"] = clib.load()
@@ -131,7 +122,6 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=2000)
     ap.add_argument("--reps", type=int, default=3)
-    ap.add_argument("--variants", action="store_true")
     ap.add_argument("--against", metavar="GENERATED", help="also time the batch of another generated folder")
     ap.add_argument("--diffrax", type=int, default=0, metavar="N", help="also time diffrax Dopri8 on N starts")
     a = ap.parse_args()
@@ -149,8 +139,6 @@ def main():
     print(f"goals, best = {best[1]}: at 10^4, {best[0] * 1e4 / a.n:.2f} s (<= 1.5); RK4 batch / best "
           f"{rows['library rk4 batch']['wall'] / best[0]:.2f} (>= 4); notes: {res['notes'] or 'none'}; "
           f"every trajectory arrived, finite: {res['check']['ok']}")
-    if a.variants:
-        builds(s0[:min(a.n, 600)], p, k, a.reps, 1, 1e-12, variants=True)
 
 
 if __name__ == "__main__":

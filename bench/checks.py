@@ -13,8 +13,6 @@ RTOL_LADDER = (1e-10, 5e-11, 2e-11, 1e-11, 5e-12, 2e-12, 1e-12, 5e-13, 2e-13, 1e
 ATOL = 1e-24
 # one evaluation of the forces: C, CasADi and lambdify, relative to the largest force component
 TAU_TOL = 1e-12
-# the inline sin, cos, atan2 of the proposal against glibc's, the bound issue 10 sets
-FASTMATH_ULP = 4
 
 
 def scaled_error(a, b):
@@ -33,25 +31,3 @@ def tau_error(a, b):
     a, b = np.atleast_2d(a), np.atleast_2d(b)
     return float((np.abs(a - b).max(axis=1) / np.abs(b).max(axis=1)).max())
 
-
-def fastmath_ulps(fm, n, seed=0):
-    """max |inline - glibc| / ulp(glibc) over n random arguments per case (fm: clibs.fastmath())."""
-    import ctypes
-
-    rng = np.random.default_rng(seed)
-    cases = {
-        "sin_100": (0, rng.uniform(-100, 100, n), None),
-        "cos_100": (1, rng.uniform(-100, 100, n), None),
-        "sin_small": (0, rng.uniform(-1, 1, n) * 10.0 ** rng.uniform(-12, 0, n), None),
-        "cos_1.6e6": (1, rng.uniform(-1.6e6, 1.6e6, n), None),
-        "atan2": (2, rng.normal(size=n) * 10.0 ** rng.uniform(-12, 3, n), rng.normal(size=n) * 10.0 ** rng.uniform(-12, 3, n)),
-    }
-    ptr = lambda v: v.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
-    out = {}
-    for name, (which, x, y) in cases.items():
-        y = x if y is None else y
-        a, b = np.zeros(n), np.zeros(n)
-        fm.bench_fm_eval(which, 1, n, ptr(x), ptr(y), ptr(a))
-        fm.bench_fm_eval(which, 0, n, ptr(x), ptr(y), ptr(b))
-        out[name] = float((np.abs(a - b) / np.spacing(np.abs(b))).max())
-    return out

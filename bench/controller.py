@@ -38,37 +38,31 @@ def states(n, seed=7):
 def measure(cfg, p, k):
     import auvpolar.generated as g
 
-    h, hl, fm = clibs.harness(), clibs.harness(libm=True), clibs.fastmath()
+    h, hl = clibs.harness(), clibs.harness(libm=True)
     n = cfg["n_eval"]
     xi = states(n)
-    loops = {
-        API: (_loop(h.bench_tau_api, h.bench_last_cpu, n, xi, p, k, True),
-              "`auvpolar_tau_paper`, the public call: checks (fast path) + its printed call-free kernel (CasADi's "
-              "kernel outside the inline domain)"),
-        PRINTED: (_loop(h.bench_tau_inline, h.bench_last_cpu, n, xi, p, k, True),
-                  "the public call's own printed kernel alone: `inline_tau_paper`, call-free proven sin/cos, no checks"),
-        "c_api_prepared": (_loop(h.bench_tau_prepared, h.bench_last_cpu, n, xi, p, k, True),
-                           "`auvpolar_tau_paper_prepared`: p, k checked once by `auvpolar_prepare`, x per call "
-                           "(another API, not the public call of the goal)"),
-        "c_api_kernel": (_loop(h.bench_tau_kernel, h.bench_last_cpu, n, xi, p, k, False),
-                         "`auvpolar_k_tau_paper` with the inline sin/cos and their libm fallback (its fallback path)"),
-        BARE: (_loop(hl.bench_tau_kernel, hl.bench_last_cpu, n, xi, p, k, False),
-               "`auvpolar_k_tau_paper` as CasADi generates it (libm's sin/cos), alone (no checks)"),
-        "c_api_libm": (_loop(hl.bench_tau_api, hl.bench_last_cpu, n, xi, p, k, True),
-                       "the public call built with -DAUVPOLAR_LIBM_MATHS (libm's sin/cos)"),
-        "proposal_inline_maths_kernel": (_loop(fm.bench_fm_tau_kernel, fm.bench_fm_last_cpu, n, xi, p, k, False),
-                                         "proposal: the kernel with fdlibm-style sin/cos/atan2 (bench/proposals/)"),
+    rows = {  # name: (library, loop, an API call (counts its error codes), what it runs)
+        API: (h, "api", True, "`auvpolar_tau_paper`, the public call: checks (fast path) + its printed call-free kernel "
+                              "(CasADi's kernel outside the inline domain)"),
+        PRINTED: (h, "inline", True, "the public call's own printed kernel alone: `inline_tau_paper`, call-free proven "
+                                     "sin/cos, no checks"),
+        "c_api_prepared": (h, "prepared", True, "`auvpolar_tau_paper_prepared`: p, k checked once by `auvpolar_prepare`, "
+                                                "x per call (another API, not the public call of the goal)"),
+        "c_api_kernel": (h, "kernel", False, "`auvpolar_k_tau_paper` with the inline sin/cos and their libm fallback "
+                                             "(its fallback path)"),
+        BARE: (hl, "kernel", False, "`auvpolar_k_tau_paper` as CasADi generates it (libm's sin/cos), alone (no checks)"),
+        "c_api_libm": (hl, "api", True, "the public call built with -DAUVPOLAR_LIBM_MATHS (libm's sin/cos)"),
     }
-    res = interleave({name: fn for name, (fn, _) in loops.items()}, cfg["reps_c"])
-    out = {"n_states": n, "rows": {name: row(res[name], 1e9, unit="ns", via=via) for name, (_, via) in loops.items()}}
+    res = interleave({name: _loop(getattr(lib, f"bench_tau_{loop}"), lib.bench_last_cpu, n, xi, p, k, api)
+                      for name, (lib, loop, api, _) in rows.items()}, cfg["reps_c"])
+    out = {"n_states": n, "rows": {name: row(res[name], 1e9, unit="ns", via=r[3]) for name, r in rows.items()}}
     # every loop computed the forces CasADi computes (sums over the states), with no error code
     tau = np.array(g.tau_paper.map(n)(xi.T, p, k))
     ref, scale = tau.sum(axis=1), np.abs(tau).sum(axis=1).max()
-    err = max(float(np.abs(res[name]["result"][0] - ref).max() / scale) for name in loops)
-    ulps = checks.fastmath_ulps(fm, cfg["n_ulp"])
-    api_errors = sum(res[name]["result"][1] for name in (API, PRINTED, "c_api_prepared", "c_api_libm"))
+    err = max(float(np.abs(res[name]["result"][0] - ref).max() / scale) for name in rows)
+    api_errors = sum(res[name]["result"][1] for name in rows)
     out["check"] = {"loop_sums_vs_casadi": err, "tolerance": checks.TAU_TOL, "c_api_errors": api_errors,
-                    "proposal_max_ulp_sampled": ulps, "ok": bool(err <= checks.TAU_TOL and api_errors == 0)}
+                    "ok": bool(err <= checks.TAU_TOL and api_errors == 0)}
     return out
 
 
@@ -81,7 +75,7 @@ def main(argv=None):
     ap.add_argument("--n", type=int, default=10**6)
     a = ap.parse_args(argv)
     _, p, k = baselines.scenario()
-    out = measure({"n_eval": a.n, "reps_c": a.reps, "n_ulp": 10**4}, p, k)
+    out = measure({"n_eval": a.n, "reps_c": a.reps}, p, k)
     print("| loop | ns wall | ns cpu | via |\n|---|---|---|---|")
     for name, r in out["rows"].items():
         print(f"| {name} | {r['wall']:.1f} | {r['cpu']:.1f} | {r['via']} |")

@@ -6,17 +6,16 @@ from functools import lru_cache
 import numba
 import numpy as np
 
+from derivations.tableaus import DOPRI5
+
 from . import baselines
 
 MAX_STEPS = 10**7     # attempted steps per trajectory: the loop's bound, whatever the floats do
 
-# Dormand-Prince 5(4): stage weights, 5th-order weights (the last row) and 5th - 4th order weights;
-# no nodes, as the closed loop is autonomous
-A = np.array([[0, 0, 0, 0, 0, 0], [1 / 5, 0, 0, 0, 0, 0], [3 / 40, 9 / 40, 0, 0, 0, 0],
-              [44 / 45, -56 / 15, 32 / 9, 0, 0, 0], [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729, 0, 0],
-              [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656, 0],
-              [35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84]])
-E = np.array([71 / 57600, 0, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525, -1 / 40])
+# Dormand-Prince 5(4), the library's tableau (derivations/tableaus.py): stage weights, 5th-order
+# weights (the last row) and 5th - 4th order weights; no nodes, as the closed loop is autonomous
+A = np.array([[float(a) for a in row] + [0.0] * (6 - len(row)) for row in DOPRI5["a"]])
+E = np.array([float(e) for e in DOPRI5["e"]])
 
 
 @lru_cache(maxsize=None)

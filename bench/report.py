@@ -78,8 +78,5 @@ def markdown(r):
             f"\n## One controller evaluation\n\n{c['n_states']:,} varied states, one C loop each, per evaluation; the "
             f"forces of every loop agree with CasADi's to {_f(c['check']['loop_sums_vs_casadi'], 2)} (sums).\n",
             _table(["loop", "wall", "cpu", "via"], [[n, f"{_f(x['wall'])} ns", f"{_f(x['cpu'])} ns", x["via"]]
-                                                    for n, x in c["rows"].items()]),
-            "\nThe proposal's inline maths against glibc, largest error over random samples (ulp): "
-            + ", ".join(f"{k} {_f(v)}" for k, v in c["check"]["proposal_max_ulp_sampled"].items())
-            + " (sampled only: not the proof issue 10 asks for, see bench/proposals/README.md).\n"]
+                                                    for n, x in c["rows"].items()])]
     return "\n".join(out)

@@ -39,17 +39,16 @@ def test_timing_loops_compute_the_forces(scenario):
     xi = controller.states(n)
     tau = np.array(g.tau_paper.map(n)(xi.T, p, k))
     scale = np.abs(tau).sum(axis=1).max()
-    h, fm = clibs.harness(), clibs.fastmath()
+    h = clibs.harness()
     acc, nerr = np.zeros(3), ctypes.c_long()
     args = (n, clibs.ptr(xi), clibs.ptr(p), clibs.ptr(k), clibs.ptr(acc))
-    for loop in (h.bench_tau_api, h.bench_tau_inline):     # the public call, its printed kernel alone
+    for loop in (h.bench_tau_api, h.bench_tau_inline, h.bench_tau_prepared):   # the public calls, the printed kernel
         acc[:] = 0
         loop(*args, ctypes.byref(nerr))
         assert nerr.value == 0 and np.abs(acc - tau.sum(axis=1)).max() <= checks.TAU_TOL * scale
-    for loop in (h.bench_tau_kernel, fm.bench_fm_tau_kernel):
-        acc[:] = 0
-        loop(*args)
-        assert np.abs(acc - tau.sum(axis=1)).max() <= checks.TAU_TOL * scale
+    acc[:] = 0
+    h.bench_tau_kernel(*args)
+    assert np.abs(acc - tau.sum(axis=1)).max() <= checks.TAU_TOL * scale
     # a refused state is counted, not summed
     xi[3, 0] = 0.0
     h.bench_tau_api(*args, ctypes.byref(nerr))
