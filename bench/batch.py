@@ -26,7 +26,7 @@ def _tol(method, rtol):
     return dict(t_final=T_BATCH, e_stop=E_CAPTURE, method=method, rtol=rtol, atol=checks.ATOL, check_every=0)
 
 
-def _library_runs(lib, s0, p, k, chosen_rtol, notes):
+def _library_runs(lib, s0, p, k, chosen_rtol):
     """{name: (trajectories, fn, RHS evaluations per trajectory)} of the library's batch methods."""
     sub = s0[:max(1, min(len(s0), 200))]
     rk4_steps = lambda: np.ceil(lib.simulate_batch("paper", sub, p, k, t_final=T_BATCH, dt=DT, e_stop=E_CAPTURE,
@@ -34,19 +34,11 @@ def _library_runs(lib, s0, p, k, chosen_rtol, notes):
     runs = {"library rk4 batch": (len(s0), lambda: lib.simulate_batch(
         "paper", s0, p, k, t_final=T_BATCH, dt=DT, e_stop=E_CAPTURE, check_every=0, threads=THREADS)[0],
         4 * float(rk4_steps().mean()))}
-    for m in METHODS:
+    for m in METHODS:     # that the lanes end where simulate ends: tests/test_batch_lanes.py
         r = chosen_rtol.get(f"library {m}")
         if r is None:
             continue
         tol = _tol(m, r)
-        try:      # the batch runs method m only if it ends where simulate(method=m) ends
-            b = lib.simulate_batch("paper", s0[:2], p, k, **tol)[0]
-            s = [lib.simulate("paper", x, p, k, sample_dt=T_BATCH, **tol).samples[-1, 1:] for x in s0[:2]]
-            if checks.scaled_error(b, np.array(s)).max() > 1e-6:
-                raise ValueError("simulate_batch accepts it, but its result is not simulate's")
-        except (ValueError, TypeError) as exc:
-            notes.append(f"library {m} batch: not available ({exc})")
-            continue
         n_rhs = float(np.mean([lib.simulate("paper", x, p, k, sample_dt=T_BATCH, **tol).n_rhs for x in sub]))
         runs[f"library {m} batch rtol {r:g}"] = (len(s0), lambda tol=tol: lib.simulate_batch(
             "paper", s0, p, k, threads=THREADS, **tol)[0], n_rhs)
@@ -58,7 +50,7 @@ def measure(cfg, p, k, chosen_rtol):
     s0 = baselines.random_states(n)
     sub = s0[:n_peer]
     notes = []
-    runs = _library_runs(clib.load(), s0, p, k, chosen_rtol, notes)
+    runs = _library_runs(clib.load(), s0, p, k, chosen_rtol)
     nb, jx = (peer("numba", notes.append), peer("jax", notes.append)) if n_peer else (None, None)
     r = chosen_rtol.get("numba dopri5")
     if nb and r:
