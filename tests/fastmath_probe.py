@@ -30,6 +30,14 @@ void nc2(int which, long n, const double *a, const double *b, double *out, unsig
     bad[i] = f;
   }
 }
+/* 1 when the header evaluates sin and cos on two lanes (AUVPOLAR_FM_VECTOR), 0 for the scalar forms */
+int fm_vector(void) {
+#ifdef AUVPOLAR_FM_VECTOR
+  return 1;
+#else
+  return 0;
+#endif
+}
 /* the forms with libm's fallback: sin, cos, hypot through the macros the kernels see, atan2 by name
  * (its macro is opt-in, -DAUVPOLAR_INLINE_ATAN2) */
 void fb(int which, long n, const double *a, const double *b, double *out) {
@@ -41,10 +49,12 @@ void fb(int which, long n, const double *a, const double *b, double *out) {
 FNS = ("sin", "cos", "atan2", "hypot")
 
 
-def build(cc, tmp):
+def build(cc, tmp, flags=(), include=None):
+    """The probe compiled by cc at the strict flags plus flags, with the header of include (a folder;
+    generated/c by default)."""
     (tmp / "probe.c").write_text(PROBE)
     lib = tmp / "probe.so"
-    subprocess.run([cc, *clib.STRICT, "-fPIC", "-shared", "-I", str(generated_dir() / "c"),
+    subprocess.run([cc, *clib.STRICT, *flags, "-fPIC", "-shared", "-I", str(include or generated_dir() / "c"),
                     str(tmp / "probe.c"), "-lm", "-o", str(lib)], check=True, capture_output=True)
     return Probe(ctypes.CDLL(str(lib)))
 
@@ -56,6 +66,11 @@ def _p(a):
 class Probe:
     def __init__(self, d):
         self.d = d
+
+    @property
+    def vector(self):
+        """The header's two-lane sin and cos are in this build."""
+        return bool(self.d.fm_vector())
 
     def nc(self, fn, *args):
         """(values, bad flags) of fm_<fn>_nc: one argument for sin/cos, (y, x) or (x, y) for the others."""

@@ -133,18 +133,23 @@ void sincos_nc(double x, double *s, double *c, unsigned *bad) {
   *s = auvpolar_fm_sin_nc(x, bad);
   *c = auvpolar_fm_cos_nc(x, bad);
 }
+double sin_nc(double x, unsigned *bad) { return auvpolar_fm_sin_nc(x, bad); }
 double atan2_nc(double y, double x, unsigned *bad) { return auvpolar_fm_atan2_nc(y, x, bad); }
 double hypot_nc(double x, double y, unsigned *bad) { return auvpolar_fm_hypot_nc(x, y, bad); }
 """
 
 
-@pytest.mark.skipif(platform.machine() != "x86_64", reason="reads x86-64 assembly")
-@pytest.mark.parametrize("cc", ["gcc", "clang"])
-def test_the_call_free_forms_compile_with_no_branch_and_no_call(cc, tmp_path):
-    """-O2 strict: sin and cos of one argument share one reduction (one conversion of k), and neither
-    they nor atan2 (one division) nor hypot (sqrtsd) holds a conditional jump or a call."""
+FP_ARITHMETIC = ("add", "sub", "mul", "div")
+
+
+def _fp_ops(ops):
+    return sum(o.startswith(FP_ARITHMETIC) and o.endswith(("sd", "pd")) for o in ops)
+
+
+def _assembly(cc, tmp_path, flags=()):
+    """{function: [mnemonic]} of ASM compiled at -O2 strict."""
     (tmp_path / "a.c").write_text(ASM)
-    subprocess.run([cc, *clib.STRICT, "-S", "-I", str(generated_dir() / "c"), str(tmp_path / "a.c"),
+    subprocess.run([cc, *clib.STRICT, *flags, "-S", "-I", str(generated_dir() / "c"), str(tmp_path / "a.c"),
                     "-o", str(tmp_path / "a.s")], check=True, capture_output=True)
     body, fn = {}, None
     for line in (tmp_path / "a.s").read_text().splitlines():
@@ -154,11 +159,29 @@ def test_the_call_free_forms_compile_with_no_branch_and_no_call(cc, tmp_path):
             body[fn] = []
         elif fn and line.strip() and not line.strip().startswith("."):
             body[fn].append(line.split()[0])
-    for name in ("sincos_nc", "atan2_nc", "hypot_nc"):
+    return body
+
+
+@pytest.mark.skipif(platform.machine() != "x86_64", reason="reads x86-64 assembly")
+@pytest.mark.parametrize("form", ["vector", "scalar"])
+@pytest.mark.parametrize("cc", ["gcc", "clang"])
+def test_the_call_free_forms_compile_with_no_branch_and_no_call(cc, form, tmp_path):
+    """-O2 strict, both forms of sin and cos (two lanes, the default here, and -DAUVPOLAR_FM_SCALAR):
+    sin and cos of one argument share one reduction and one evaluation of the kernels (no more FP
+    arithmetic than sin alone), and neither they nor atan2 (one division) nor hypot (sqrtsd) holds a
+    conditional jump or a call. The scalar form converts k to an integer once for its selects; the
+    two-lane form reads k's bits in the vector registers, with fewer FP instructions."""
+    body = _assembly(cc, tmp_path, () if form == "vector" else ("-DAUVPOLAR_FM_SCALAR",))
+    for name in ("sincos_nc", "sin_nc", "atan2_nc", "hypot_nc"):
         ops = body[name]
         assert not [o for o in ops if o.startswith("j") and o != "jmp"], (name, ops)
         assert not [o for o in ops if o.startswith("call")], name
-    assert sum(o.startswith("cvtt") for o in body["sincos_nc"]) == 1
+    assert _fp_ops(body["sincos_nc"]) <= _fp_ops(body["sin_nc"]) + 2
+    assert sum(o.startswith("cvtt") for o in body["sincos_nc"]) == (form == "scalar")
+    if form == "vector":
+        (tmp_path / "scalar").mkdir()
+        scalar = _assembly(cc, tmp_path / "scalar", ("-DAUVPOLAR_FM_SCALAR",))
+        assert _fp_ops(body["sincos_nc"]) < _fp_ops(scalar["sincos_nc"]) - 10
     assert sum(o.startswith("div") for o in body["atan2_nc"]) == 1
 
 

@@ -18,6 +18,13 @@
 #ifdef __SSE2__
 #include <emmintrin.h>
 #endif
+/* sin and cos on two lanes (GCC/Clang vector extensions) where the target has 2-wide double vectors:
+ * fewer FP instructions, the same bits (fm_sincos_kernel); -DBLUEROV2_FM_SCALAR keeps the scalar forms */
+#if defined(__GNUC__) && !defined(BLUEROV2_FM_SCALAR) && (defined(__SSE2__) || defined(__aarch64__))
+#define BLUEROV2_FM_VECTOR 1
+typedef double bluerov2_fm_v2 __attribute__((vector_size(16)));
+typedef uint64_t bluerov2_fm_v2u __attribute__((vector_size(16)));
+#endif
 /* Inlined into every kernel: at -O2 gcc otherwise keeps one out-of-line copy per file and calls it,
  * which costs what a libm call costs (every XMM register is caller-saved) */
 #if defined(__GNUC__)
@@ -26,11 +33,12 @@
 #define BLUEROV2_FM_INLINE static inline
 #endif
 
-/* y + *yl = x - k pi/2 and *q = k: k = nearest(x 2/pi) (1.5 2^52 rounds to an integer), k P1 and
- * k P2 exact (43-bit parts, |k| < 2^10), x - k P1 exact, then TwoSum for the tail */
-BLUEROV2_FM_INLINE double bluerov2_fm_reduce(double x, double *yl, int *q) {
+/* y + *yl = x - k pi/2, *kb = k + 1.5 2^52 (its last bits are k's) and *q = k: k = nearest(x 2/pi) (1.5
+ * 2^52 rounds to an integer), k P1 and k P2 exact (43-bit parts, |k| < 2^10), x - k P1 exact, then
+ * TwoSum for the tail */
+BLUEROV2_FM_INLINE double bluerov2_fm_reduce(double x, double *yl, double *kb, int *q) {
   const double big = 6755399441055744.0;
-  double k = (x * 0.6366197723675814 + big) - big;
+  double k = (*kb = x * 0.6366197723675814 + big) - big;
   double t = x - k * 1.5707963267948344;
   double b = -(k * 6.223372171896261e-14);
   double y = t + b, bb = y - t;
@@ -70,26 +78,77 @@ BLUEROV2_FM_INLINE double bluerov2_fm_sel(uint64_t m, double a, double b) {
  * calls. No call and no branch in them (both kernels are evaluated, the quadrant selects), so a kernel
  * calling both of one argument shares the reduction and keeps its values in registers. The argument
  * is replaced by 0 before the reduction when it is out of range, so (int)k stays defined. */
+#ifdef BLUEROV2_FM_VECTOR
+/* (sin, cos)(y + yl) on |y| <= pi/4: fm_sin_kernel on lane 0, fm_cos_kernel on lane 1, each lane the
+ * same IEEE operations in the same order as there (so the same bits): the two Horner chains (five
+ * steps each) in one, then the tails in pairs */
+BLUEROV2_FM_INLINE bluerov2_fm_v2 bluerov2_fm_sincos_kernel(double y, double yl) {
+  double z = y * y, hz = 0.5 * z, w = 1.0 - hz;
+  bluerov2_fm_v2 zz = {z, z}, p = { 1.58969099521155e-10, -1.1359647557788195e-11 }, q, d;
+  p = (bluerov2_fm_v2){ -2.5050760253406863e-08, 2.087572321298175e-09 } + zz * p;
+  p = (bluerov2_fm_v2){ 2.7557313707070068e-06, -2.7557314351390663e-07 } + zz * p;
+  p = (bluerov2_fm_v2){ -0.0001984126982985795, 2.480158728947673e-05 } + zz * p;
+  p = (bluerov2_fm_v2){ 0.00833333333332249, -0.001388888888887411 } + zz * p;
+  p = (bluerov2_fm_v2){ -0.16666666666666632, 0.0416666666666666 } + zz * p;
+  q = p * (bluerov2_fm_v2){y * z, z};                              /* sin's t, cos's r */
+  d = (bluerov2_fm_v2){yl, z * q[1]} - (bluerov2_fm_v2){hz, y} * (bluerov2_fm_v2){yl, yl};
+  return (bluerov2_fm_v2){y, w} + ((bluerov2_fm_v2){q[0], (1.0 - w) - hz} + d);
+}
+
+/* m all ones picks a's lane, 0 picks b's */
+BLUEROV2_FM_INLINE bluerov2_fm_v2 bluerov2_fm_vsel(bluerov2_fm_v2u m, bluerov2_fm_v2 a, bluerov2_fm_v2 b) {
+  return (bluerov2_fm_v2)(((bluerov2_fm_v2u)a & m) | ((bluerov2_fm_v2u)b & ~m));
+}
+
+/* (sin x, cos x) from the kernels' pair at quadrant k, read from kb's last bits in the vector
+ * registers: k odd swaps the lanes, bit 1 of k (sin) and of k + 1 (cos) is the sign */
+BLUEROV2_FM_INLINE bluerov2_fm_v2 bluerov2_fm_quadrant(bluerov2_fm_v2 sc, double kb) {
+  const bluerov2_fm_v2u one = {1, 1}, sign = {(uint64_t)1 << 63, (uint64_t)1 << 63}, shift = {62, 62};
+  bluerov2_fm_v2u b = (bluerov2_fm_v2u)(bluerov2_fm_v2){kb, kb};
+  bluerov2_fm_v2 v = bluerov2_fm_vsel((bluerov2_fm_v2u){0, 0} - (b & one), (bluerov2_fm_v2){sc[1], sc[0]}, sc);
+  return (bluerov2_fm_v2)((bluerov2_fm_v2u)v ^ (((b + (bluerov2_fm_v2u){0, 1}) << shift) & sign));
+}
+
+/* (sin x, cos x) on two lanes: |x| and the domain's and the tiny range's masks on the vector of x
+ * (its lane 1 never tiny); the argument is replaced by 0 before the reduction when it is out of
+ * range, so (int)k stays defined */
+BLUEROV2_FM_INLINE bluerov2_fm_v2 bluerov2_fm_sincos_nc(double x, unsigned *bad) {
+  const bluerov2_fm_v2u magnitude = {~((uint64_t)1 << 63), ~((uint64_t)1 << 63)};
+  bluerov2_fm_v2 xx = {x, x}, ax = (bluerov2_fm_v2)((bluerov2_fm_v2u)xx & magnitude);
+  bluerov2_fm_v2u in = (bluerov2_fm_v2u)(ax <= (bluerov2_fm_v2){ 1024.0, 1024.0 });
+  double y, yl, kb;
+  int q;
+  *bad |= (unsigned)in[0] + 1u;                                /* all ones + 1 = 0 inside */
+  y = bluerov2_fm_reduce(((bluerov2_fm_v2)((bluerov2_fm_v2u)xx & in))[0], &yl, &kb, &q);
+  return bluerov2_fm_vsel((bluerov2_fm_v2u)(ax < (bluerov2_fm_v2){ 1.4901161193847656e-08, 0.0 }), xx,
+                        bluerov2_fm_quadrant(bluerov2_fm_sincos_kernel(y, yl), kb));
+}
+
+BLUEROV2_FM_INLINE double bluerov2_fm_sin_nc(double x, unsigned *bad) { return bluerov2_fm_sincos_nc(x, bad)[0]; }
+BLUEROV2_FM_INLINE double bluerov2_fm_cos_nc(double x, unsigned *bad) { return bluerov2_fm_sincos_nc(x, bad)[1]; }
+#else
 BLUEROV2_FM_INLINE double bluerov2_fm_sin_nc(double x, unsigned *bad) {
-  double ax = fabs(x), y, yl, v;
+  double ax = fabs(x), y, yl, kb, v;
   int q;
   unsigned in = ax <= 1024.0;
   *bad |= in ^ 1u;
-  y = bluerov2_fm_reduce(bluerov2_fm_sel(bluerov2_fm_mask(in), x, 0.0), &yl, &q);
+  y = bluerov2_fm_reduce(bluerov2_fm_sel(bluerov2_fm_mask(in), x, 0.0), &yl, &kb, &q);
   v = bluerov2_fm_sel(bluerov2_fm_mask((unsigned)q), bluerov2_fm_cos_kernel(y, yl), bluerov2_fm_sin_kernel(y, yl));
   v = bluerov2_fm_from_bits(bluerov2_fm_bits(v) ^ ((uint64_t)((unsigned)q & 2u) << 62));
   return bluerov2_fm_sel(bluerov2_fm_mask(ax < 1.4901161193847656e-08), x, v);
 }
 
 BLUEROV2_FM_INLINE double bluerov2_fm_cos_nc(double x, unsigned *bad) {
-  double ax = fabs(x), y, yl, v;
+  double ax = fabs(x), y, yl, kb, v;
   int q;
   unsigned in = ax <= 1024.0;
   *bad |= in ^ 1u;
-  y = bluerov2_fm_reduce(bluerov2_fm_sel(bluerov2_fm_mask(in), x, 0.0), &yl, &q);
+  y = bluerov2_fm_reduce(bluerov2_fm_sel(bluerov2_fm_mask(in), x, 0.0), &yl, &kb, &q);
   v = bluerov2_fm_sel(bluerov2_fm_mask((unsigned)q), bluerov2_fm_sin_kernel(y, yl), bluerov2_fm_cos_kernel(y, yl));
   return bluerov2_fm_from_bits(bluerov2_fm_bits(v) ^ ((uint64_t)(((unsigned)q + 1u) & 2u) << 62));
 }
+
+#endif
 
 /* atan2(y, x) for finite y, x (derivations/fastmath_atan2.py proves it): lo/hi = min/max of |y|, |x|
  * scaled by a power of 2 into [2^-474, 2^1022] (exact), then fdlibm's reduction t -> (t - c)/(1 + c t)
