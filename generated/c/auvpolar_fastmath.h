@@ -74,59 +74,52 @@ AUVPOLAR_FM_INLINE double auvpolar_fm_sel(uint64_t m, double a, double b) {
 /* The call-free forms, for kernels printed with a domain flag (derivations/inline_c.py): the value
  * when |x| <= 1024.0 (the proven domain; below 1.4901161193847656e-08 sin x = x, so -0 and subnormals stay
  * exact, and cos is its kernel at k = 0); outside it (NaN and Inf too) they set *bad to 1 and return a
- * finite value that must not be used, and the caller evaluates the whole kernel again with libm's
- * calls. No call and no branch in them (both kernels are evaluated, the quadrant selects), so a kernel
- * calling both of one argument shares the reduction and keeps its values in registers. The argument
- * is replaced by 0 before the reduction when it is out of range, so (int)k stays defined. */
+ * value that must not be used, and the caller evaluates the whole kernel again with libm's calls. No
+ * call and no branch in them (both kernels are evaluated, the quadrant selects), so a kernel calling
+ * both of one argument shares the reduction and keeps its values in registers. */
 #ifdef AUVPOLAR_FM_VECTOR
 /* (sin, cos)(y + yl) on |y| <= pi/4: fm_sin_kernel on lane 0, fm_cos_kernel on lane 1, each lane the
  * same IEEE operations in the same order as there (so the same bits): the two Horner chains (five
- * steps each) in one, then the tails in pairs */
+ * steps each) and their products with y z and z in one; the tails stay scalar (pairing them measured
+ * slower in the kernels: more shuffles on the result's path) */
 AUVPOLAR_FM_INLINE auvpolar_fm_v2 auvpolar_fm_sincos_kernel(double y, double yl) {
   double z = y * y, hz = 0.5 * z, w = 1.0 - hz;
-  auvpolar_fm_v2 zz = {z, z}, p = { 1.58969099521155e-10, -1.1359647557788195e-11 }, q, d;
+  auvpolar_fm_v2 zz = {z, z}, p = { 1.58969099521155e-10, -1.1359647557788195e-11 };
   p = (auvpolar_fm_v2){ -2.5050760253406863e-08, 2.087572321298175e-09 } + zz * p;
   p = (auvpolar_fm_v2){ 2.7557313707070068e-06, -2.7557314351390663e-07 } + zz * p;
   p = (auvpolar_fm_v2){ -0.0001984126982985795, 2.480158728947673e-05 } + zz * p;
   p = (auvpolar_fm_v2){ 0.00833333333332249, -0.001388888888887411 } + zz * p;
   p = (auvpolar_fm_v2){ -0.16666666666666632, 0.0416666666666666 } + zz * p;
-  q = p * (auvpolar_fm_v2){y * z, z};                              /* sin's t, cos's r */
-  d = (auvpolar_fm_v2){yl, z * q[1]} - (auvpolar_fm_v2){hz, y} * (auvpolar_fm_v2){yl, yl};
-  return (auvpolar_fm_v2){y, w} + ((auvpolar_fm_v2){q[0], (1.0 - w) - hz} + d);
+  p = p * (auvpolar_fm_v2){y * z, z};                              /* sin's t, cos's r */
+  return (auvpolar_fm_v2){y + (p[0] + (yl - hz * yl)), w + (((1.0 - w) - hz) + (z * p[1] - y * yl))};
 }
 
-/* m all ones picks a's lane, 0 picks b's */
-AUVPOLAR_FM_INLINE auvpolar_fm_v2 auvpolar_fm_vsel(auvpolar_fm_v2u m, auvpolar_fm_v2 a, auvpolar_fm_v2 b) {
-  return (auvpolar_fm_v2)(((auvpolar_fm_v2u)a & m) | ((auvpolar_fm_v2u)b & ~m));
-}
-
-/* (sin x, cos x) from the kernels' pair at quadrant k, read from kb's last bits in the vector
- * registers: k odd swaps the lanes, bit 1 of k (sin) and of k + 1 (cos) is the sign */
-AUVPOLAR_FM_INLINE auvpolar_fm_v2 auvpolar_fm_quadrant(auvpolar_fm_v2 sc, double kb) {
-  const auvpolar_fm_v2u one = {1, 1}, sign = {(uint64_t)1 << 63, (uint64_t)1 << 63}, shift = {62, 62};
-  auvpolar_fm_v2u b = (auvpolar_fm_v2u)(auvpolar_fm_v2){kb, kb};
-  auvpolar_fm_v2 v = auvpolar_fm_vsel((auvpolar_fm_v2u){0, 0} - (b & one), (auvpolar_fm_v2){sc[1], sc[0]}, sc);
-  return (auvpolar_fm_v2)((auvpolar_fm_v2u)v ^ (((b + (auvpolar_fm_v2u){0, 1}) << shift) & sign));
-}
-
-/* (sin x, cos x) on two lanes: |x| and the domain's and the tiny range's masks on the vector of x
- * (its lane 1 never tiny); the argument is replaced by 0 before the reduction when it is out of
- * range, so (int)k stays defined */
+/* (sin x, cos x) on two lanes. k is read from kb's last bits in the vector registers (no conversion
+ * to an integer, so x needs no clamp before the reduction: outside the domain the lanes hold
+ * garbage, flagged): k odd swaps the kernels' lanes, bit 1 of k (sin) and of k + 1 (cos) is the
+ * sign; below 1.4901161193847656e-08 lane 0 is x (k = 0 there: no swap, no sign). The masks do not depend on the
+ * kernels, so the result's path is one shuffle, and, two ors and a xor. */
 AUVPOLAR_FM_INLINE auvpolar_fm_v2 auvpolar_fm_sincos_nc(double x, unsigned *bad) {
-  const auvpolar_fm_v2u magnitude = {~((uint64_t)1 << 63), ~((uint64_t)1 << 63)};
-  auvpolar_fm_v2 xx = {x, x}, ax = (auvpolar_fm_v2)((auvpolar_fm_v2u)xx & magnitude);
-  auvpolar_fm_v2u in = (auvpolar_fm_v2u)(ax <= (auvpolar_fm_v2){ 1024.0, 1024.0 });
+  const auvpolar_fm_v2u magnitude = {~((uint64_t)1 << 63), ~((uint64_t)1 << 63)}, sign = {(uint64_t)1 << 63, (uint64_t)1 << 63};
+  const auvpolar_fm_v2u one = {1, 1}, shift = {62, 62};
+  auvpolar_fm_v2 xx = {x, x}, ax = (auvpolar_fm_v2)((auvpolar_fm_v2u)xx & magnitude), sc;
+  auvpolar_fm_v2u tiny = (auvpolar_fm_v2u)(ax < (auvpolar_fm_v2){ 1.4901161193847656e-08, 0.0 }), b, odd;
   double y, yl, kb;
   int q;
-  *bad |= (unsigned)in[0] + 1u;                                /* all ones + 1 = 0 inside */
-  y = auvpolar_fm_reduce(((auvpolar_fm_v2)((auvpolar_fm_v2u)xx & in))[0], &yl, &kb, &q);
-  return auvpolar_fm_vsel((auvpolar_fm_v2u)(ax < (auvpolar_fm_v2){ 1.4901161193847656e-08, 0.0 }), xx,
-                        auvpolar_fm_quadrant(auvpolar_fm_sincos_kernel(y, yl), kb));
+  *bad |= (unsigned)(fabs(x) <= 1024.0) ^ 1u;
+  y = auvpolar_fm_reduce(x, &yl, &kb, &q);
+  b = (auvpolar_fm_v2u)(auvpolar_fm_v2){kb, kb};
+  odd = (auvpolar_fm_v2u){0, 0} - (b & one);
+  sc = auvpolar_fm_sincos_kernel(y, yl);
+  return (auvpolar_fm_v2)((((auvpolar_fm_v2u)sc & ~(odd | tiny)) | ((auvpolar_fm_v2u)(auvpolar_fm_v2){sc[1], sc[0]} & odd)
+                        | ((auvpolar_fm_v2u)xx & tiny)) ^ (((b + (auvpolar_fm_v2u){0, 1}) << shift) & sign));
 }
 
 AUVPOLAR_FM_INLINE double auvpolar_fm_sin_nc(double x, unsigned *bad) { return auvpolar_fm_sincos_nc(x, bad)[0]; }
 AUVPOLAR_FM_INLINE double auvpolar_fm_cos_nc(double x, unsigned *bad) { return auvpolar_fm_sincos_nc(x, bad)[1]; }
 #else
+/* the scalar form: the argument is replaced by 0 before the reduction when it is out of range, so
+ * (int)k stays defined (and the value finite) */
 AUVPOLAR_FM_INLINE double auvpolar_fm_sin_nc(double x, unsigned *bad) {
   double ax = fabs(x), y, yl, kb, v;
   int q;
