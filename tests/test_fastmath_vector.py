@@ -113,3 +113,28 @@ def test_the_check_catches_one_lane_changed(pair, tmp_path, lane, name):
     t = x * (2 / np.pi)
     even = x[(np.round(t).astype(np.int64) % 2 == 0) & (np.abs(np.abs(t - np.round(t)) - 0.5) > 1e-6)]
     assert _agree(moved, sca, even) == [["sin"], ["cos"]][lane], (cc, lane, name)
+
+
+def _has_fma():
+    try:
+        return " fma " in open("/proc/cpuinfo").read()
+    except OSError:
+        return False
+
+
+@pytest.mark.skipif(not _has_fma(), reason="needs an x86-64 host with FMA")
+@pytest.mark.parametrize("form", [(), ("-DAUVPOLAR_FM_SCALAR",)], ids=["vector", "scalar"])
+def test_no_fused_multiply_add_where_the_compiler_could_fuse(tmp_path, form):
+    """The proofs count one rounding per operation. clang contracts a * b + c into an FMA by default
+    wherever the target has one (-mfma here, every aarch64): the header turns that off in its
+    functions, so a build with FMA gives the bits of the default build (gcc does not contract at
+    -std=c99)."""
+    x = _angles()
+    x = x[np.abs(x) <= fastmath.X_MAX]
+    for cc in ("clang", "gcc"):
+        folders = [tmp_path / f"{cc}_plain", tmp_path / f"{cc}_fma"]
+        for f in folders:
+            f.mkdir()
+        plain, fma = build(cc, folders[0], form), build(cc, folders[1], (*form, "-mfma"))
+        for fn in ("sin", "cos"):
+            assert same_bits(fma.nc(fn, x)[0], plain.nc(fn, x)[0]), (cc, form, fn)

@@ -25,6 +25,13 @@
 typedef double auvpolar_fm_v2 __attribute__((vector_size(16)));
 typedef uint64_t auvpolar_fm_v2u __attribute__((vector_size(16)));
 #endif
+/* One rounding per operation, as the proofs count them: no fused multiply-add in these functions
+ * (clang contracts a * b + c by default, on aarch64 or with FMA enabled; gcc does not at -std=c99) */
+#if defined(__clang__)
+#define AUVPOLAR_FM_EXACT_OPS _Pragma("STDC FP_CONTRACT OFF")
+#else
+#define AUVPOLAR_FM_EXACT_OPS
+#endif
 /* Inlined into every kernel: at -O2 gcc otherwise keeps one out-of-line copy per file and calls it,
  * which costs what a libm call costs (every XMM register is caller-saved) */
 #if defined(__GNUC__)
@@ -37,6 +44,7 @@ typedef uint64_t auvpolar_fm_v2u __attribute__((vector_size(16)));
  * 2^52 rounds to an integer), k P1 and k P2 exact (43-bit parts, |k| < 2^10), x - k P1 exact, then
  * TwoSum for the tail */
 AUVPOLAR_FM_INLINE double auvpolar_fm_reduce(double x, double *yl, double *kb, int *q) {
+  AUVPOLAR_FM_EXACT_OPS
   const double big = 6755399441055744.0;
   double k = (*kb = x * 0.6366197723675814 + big) - big;
   double t = x - k * 1.5707963267948344;
@@ -49,6 +57,7 @@ AUVPOLAR_FM_INLINE double auvpolar_fm_reduce(double x, double *yl, double *kb, i
 
 /* sin(y + yl) on |y| <= pi/4: fdlibm's __kernel_sin polynomial, the tail to first order */
 AUVPOLAR_FM_INLINE double auvpolar_fm_sin_kernel(double y, double yl) {
+  AUVPOLAR_FM_EXACT_OPS
   double z = y * y, hz = 0.5 * z;
   double r = 0.00833333333332249 + z * (-0.0001984126982985795 + z * (2.7557313707070068e-06 + z * (-2.5050760253406863e-08 + z * 1.58969099521155e-10)));
   double t = (y * z) * (-0.16666666666666632 + z * r);
@@ -57,6 +66,7 @@ AUVPOLAR_FM_INLINE double auvpolar_fm_sin_kernel(double y, double yl) {
 
 /* cos(y + yl) on |y| <= pi/4: fdlibm's __kernel_cos, 1 - z/2 split so its rounding error is kept */
 AUVPOLAR_FM_INLINE double auvpolar_fm_cos_kernel(double y, double yl) {
+  AUVPOLAR_FM_EXACT_OPS
   double z = y * y, hz = 0.5 * z, w = 1.0 - hz;
   double r = z * (0.0416666666666666 + z * (-0.001388888888887411 + z * (2.480158728947673e-05 + z * (-2.7557314351390663e-07 + z * (2.087572321298175e-09 + z * -1.1359647557788195e-11)))));
   return w + (((1.0 - w) - hz) + (z * r - y * yl));
@@ -83,6 +93,7 @@ AUVPOLAR_FM_INLINE double auvpolar_fm_sel(uint64_t m, double a, double b) {
  * steps each) and their products with y z and z in one; the tails stay scalar (pairing them measured
  * slower in the kernels: more shuffles on the result's path) */
 AUVPOLAR_FM_INLINE auvpolar_fm_v2 auvpolar_fm_sincos_kernel(double y, double yl) {
+  AUVPOLAR_FM_EXACT_OPS
   double z = y * y, hz = 0.5 * z, w = 1.0 - hz;
   auvpolar_fm_v2 zz = {z, z}, p = { 1.58969099521155e-10, -1.1359647557788195e-11 };
   p = (auvpolar_fm_v2){ -2.5050760253406863e-08, 2.087572321298175e-09 } + zz * p;
@@ -148,6 +159,7 @@ AUVPOLAR_FM_INLINE double auvpolar_fm_cos_nc(double x, unsigned *bad) {
  * about c = 0, 1/2, 1 (its numerator exact by Sterbenz), one division, fdlibm's atan polynomial on
  * |u| <= 0.19 (or t < 7/16), and the octant by a table of C + atan(c) in two parts: C + atan(v). */
 AUVPOLAR_FM_INLINE double auvpolar_fm_atan2_nc(double y, double x, unsigned *bad) {
+  AUVPOLAR_FM_EXACT_OPS
   static const double c_hi[12] = { 0.0, 0.4636476090008061, 0.7853981633974483, 1.5707963267948966, 1.1071487177940904, 0.7853981633974483, 1.5707963267948966, 2.0344439357957027, 2.356194490192345, 3.141592653589793, 2.677945044588987, 2.356194490192345 };
   static const double c_lo[12] = { 0.0, 2.2698777452961687e-17, 3.061616997868383e-17, 6.123233995736766e-17, 9.40447137356638e-17, 3.061616997868383e-17, 6.123233995736766e-17, 2.841996617907152e-17, 9.184850993605148e-17, 1.2246467991473532e-16, 1.5527705369303147e-16, 9.184850993605148e-17 };
   static const double ab_a[3] = { 1.0, 2.0, 1.0 }, ab_b[3] = { 0.0, 1.0, 1.0 };
@@ -183,6 +195,7 @@ AUVPOLAR_FM_INLINE double auvpolar_fm_atan2_nc(double y, double x, unsigned *bad
 /* hypot(x, y) = sqrt(x x + y y) where no square over- or underflows: max(|x|, |y|) in
  * [3.054936363499605e-151, 3.273390607896142e+150], or both 0 (derivations/fastmath_atan2.py proves it) */
 AUVPOLAR_FM_INLINE double auvpolar_fm_hypot_nc(double x, double y, unsigned *bad) {
+  AUVPOLAR_FM_EXACT_OPS
   double ax = fabs(x), ay = fabs(y), m = auvpolar_fm_sel(auvpolar_fm_mask(ax > ay), ax, ay), s;
   unsigned in = (ax <= 3.273390607896142e+150) & (ay <= 3.273390607896142e+150) & ((m >= 3.054936363499605e-151) | (ax + ay == 0.0));
   *bad |= in ^ 1u;
