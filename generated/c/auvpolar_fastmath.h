@@ -40,10 +40,10 @@ typedef uint64_t auvpolar_fm_v2u __attribute__((vector_size(16)));
 #define AUVPOLAR_FM_INLINE static inline
 #endif
 
-/* y + *yl = x - k pi/2, *kb = k + 1.5 2^52 (its last bits are k's) and *q = k: k = nearest(x 2/pi) (1.5
+/* y + *yl = x - k pi/2, *k_out = k and *kb = k + 1.5 2^52 (its last bits are k's): k = nearest(x 2/pi) (1.5
  * 2^52 rounds to an integer), k P1 and k P2 exact (43-bit parts, |k| < 2^10), x - k P1 exact, then
  * TwoSum for the tail */
-AUVPOLAR_FM_INLINE double auvpolar_fm_reduce(double x, double *yl, double *kb, int *q) {
+AUVPOLAR_FM_INLINE double auvpolar_fm_reduce(double x, double *yl, double *k_out, double *kb) {
   AUVPOLAR_FM_EXACT_OPS
   const double big = 6755399441055744.0;
   double k = (*kb = x * 0.6366197723675814 + big) - big;
@@ -51,7 +51,7 @@ AUVPOLAR_FM_INLINE double auvpolar_fm_reduce(double x, double *yl, double *kb, i
   double b = -(k * 6.223372171896261e-14);
   double y = t + b, bb = y - t;
   *yl = ((t - (y - bb)) + (b - bb)) - k * 3.5215598651832e-27;
-  *q = (int)k;
+  *k_out = k;
   return y;
 }
 
@@ -115,10 +115,9 @@ AUVPOLAR_FM_INLINE auvpolar_fm_v2 auvpolar_fm_sincos_nc(double x, unsigned *bad)
   const auvpolar_fm_v2u one = {1, 1}, shift = {62, 62};
   auvpolar_fm_v2 xx = {x, x}, ax = (auvpolar_fm_v2)((auvpolar_fm_v2u)xx & magnitude), sc;
   auvpolar_fm_v2u tiny = (auvpolar_fm_v2u)(ax < (auvpolar_fm_v2){ 1.4901161193847656e-08, 0.0 }), b, odd;
-  double y, yl, kb;
-  int q;
+  double y, yl, k, kb;
   *bad |= (unsigned)(fabs(x) <= 1024.0) ^ 1u;
-  y = auvpolar_fm_reduce(x, &yl, &kb, &q);
+  y = auvpolar_fm_reduce(x, &yl, &k, &kb);
   b = (auvpolar_fm_v2u)(auvpolar_fm_v2){kb, kb};
   odd = (auvpolar_fm_v2u){0, 0} - (b & one);
   sc = auvpolar_fm_sincos_kernel(y, yl);
@@ -132,22 +131,24 @@ AUVPOLAR_FM_INLINE double auvpolar_fm_cos_nc(double x, unsigned *bad) { return a
 /* the scalar form: the argument is replaced by 0 before the reduction when it is out of range, so
  * (int)k stays defined (and the value finite) */
 AUVPOLAR_FM_INLINE double auvpolar_fm_sin_nc(double x, unsigned *bad) {
-  double ax = fabs(x), y, yl, kb, v;
+  double ax = fabs(x), y, yl, k, kb, v;
   int q;
   unsigned in = ax <= 1024.0;
   *bad |= in ^ 1u;
-  y = auvpolar_fm_reduce(auvpolar_fm_sel(auvpolar_fm_mask(in), x, 0.0), &yl, &kb, &q);
+  y = auvpolar_fm_reduce(auvpolar_fm_sel(auvpolar_fm_mask(in), x, 0.0), &yl, &k, &kb);
+  q = (int)k;
   v = auvpolar_fm_sel(auvpolar_fm_mask((unsigned)q), auvpolar_fm_cos_kernel(y, yl), auvpolar_fm_sin_kernel(y, yl));
   v = auvpolar_fm_from_bits(auvpolar_fm_bits(v) ^ ((uint64_t)((unsigned)q & 2u) << 62));
   return auvpolar_fm_sel(auvpolar_fm_mask(ax < 1.4901161193847656e-08), x, v);
 }
 
 AUVPOLAR_FM_INLINE double auvpolar_fm_cos_nc(double x, unsigned *bad) {
-  double ax = fabs(x), y, yl, kb, v;
+  double ax = fabs(x), y, yl, k, kb, v;
   int q;
   unsigned in = ax <= 1024.0;
   *bad |= in ^ 1u;
-  y = auvpolar_fm_reduce(auvpolar_fm_sel(auvpolar_fm_mask(in), x, 0.0), &yl, &kb, &q);
+  y = auvpolar_fm_reduce(auvpolar_fm_sel(auvpolar_fm_mask(in), x, 0.0), &yl, &k, &kb);
+  q = (int)k;
   v = auvpolar_fm_sel(auvpolar_fm_mask((unsigned)q), auvpolar_fm_sin_kernel(y, yl), auvpolar_fm_cos_kernel(y, yl));
   return auvpolar_fm_from_bits(auvpolar_fm_bits(v) ^ ((uint64_t)(((unsigned)q + 1u) & 2u) << 62));
 }
