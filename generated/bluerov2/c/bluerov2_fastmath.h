@@ -18,6 +18,20 @@
 #ifdef __SSE2__
 #include <emmintrin.h>
 #endif
+/* sin and cos on two lanes (GCC/Clang vector extensions) where the target has 2-wide double vectors:
+ * fewer FP instructions, the same bits (fm_sincos_kernel); -DBLUEROV2_FM_SCALAR keeps the scalar forms */
+#if defined(__GNUC__) && !defined(BLUEROV2_FM_SCALAR) && (defined(__SSE2__) || defined(__aarch64__))
+#define BLUEROV2_FM_VECTOR 1
+typedef double bluerov2_fm_v2 __attribute__((vector_size(16)));
+typedef uint64_t bluerov2_fm_v2u __attribute__((vector_size(16)));
+#endif
+/* One rounding per operation, as the proofs count them: no fused multiply-add in these functions
+ * (clang contracts a * b + c by default, on aarch64 or with FMA enabled; gcc does not at -std=c99) */
+#if defined(__clang__)
+#define BLUEROV2_FM_EXACT_OPS _Pragma("STDC FP_CONTRACT OFF")
+#else
+#define BLUEROV2_FM_EXACT_OPS
+#endif
 /* Inlined into every kernel: at -O2 gcc otherwise keeps one out-of-line copy per file and calls it,
  * which costs what a libm call costs (every XMM register is caller-saved) */
 #if defined(__GNUC__)
@@ -26,21 +40,24 @@
 #define BLUEROV2_FM_INLINE static inline
 #endif
 
-/* y + *yl = x - k pi/2 and *q = k: k = nearest(x 2/pi) (1.5 2^52 rounds to an integer), k P1 and
- * k P2 exact (43-bit parts, |k| < 2^10), x - k P1 exact, then TwoSum for the tail */
-BLUEROV2_FM_INLINE double bluerov2_fm_reduce(double x, double *yl, int *q) {
+/* y + *yl = x - k pi/2, *k_out = k and *kb = k + 1.5 2^52 (its last bits are k's): k = nearest(x 2/pi) (1.5
+ * 2^52 rounds to an integer), k P1 and k P2 exact (43-bit parts, |k| < 2^10), x - k P1 exact, then
+ * TwoSum for the tail */
+BLUEROV2_FM_INLINE double bluerov2_fm_reduce(double x, double *yl, double *k_out, double *kb) {
+  BLUEROV2_FM_EXACT_OPS
   const double big = 6755399441055744.0;
-  double k = (x * 0.6366197723675814 + big) - big;
+  double k = (*kb = x * 0.6366197723675814 + big) - big;
   double t = x - k * 1.5707963267948344;
   double b = -(k * 6.223372171896261e-14);
   double y = t + b, bb = y - t;
   *yl = ((t - (y - bb)) + (b - bb)) - k * 3.5215598651832e-27;
-  *q = (int)k;
+  *k_out = k;
   return y;
 }
 
 /* sin(y + yl) on |y| <= pi/4: fdlibm's __kernel_sin polynomial, the tail to first order */
 BLUEROV2_FM_INLINE double bluerov2_fm_sin_kernel(double y, double yl) {
+  BLUEROV2_FM_EXACT_OPS
   double z = y * y, hz = 0.5 * z;
   double r = 0.00833333333332249 + z * (-0.0001984126982985795 + z * (2.7557313707070068e-06 + z * (-2.5050760253406863e-08 + z * 1.58969099521155e-10)));
   double t = (y * z) * (-0.16666666666666632 + z * r);
@@ -49,6 +66,7 @@ BLUEROV2_FM_INLINE double bluerov2_fm_sin_kernel(double y, double yl) {
 
 /* cos(y + yl) on |y| <= pi/4: fdlibm's __kernel_cos, 1 - z/2 split so its rounding error is kept */
 BLUEROV2_FM_INLINE double bluerov2_fm_cos_kernel(double y, double yl) {
+  BLUEROV2_FM_EXACT_OPS
   double z = y * y, hz = 0.5 * z, w = 1.0 - hz;
   double r = z * (0.0416666666666666 + z * (-0.001388888888887411 + z * (2.480158728947673e-05 + z * (-2.7557314351390663e-07 + z * (2.087572321298175e-09 + z * -1.1359647557788195e-11)))));
   return w + (((1.0 - w) - hz) + (z * r - y * yl));
@@ -66,36 +84,83 @@ BLUEROV2_FM_INLINE double bluerov2_fm_sel(uint64_t m, double a, double b) {
 /* The call-free forms, for kernels printed with a domain flag (derivations/inline_c.py): the value
  * when |x| <= 1024.0 (the proven domain; below 1.4901161193847656e-08 sin x = x, so -0 and subnormals stay
  * exact, and cos is its kernel at k = 0); outside it (NaN and Inf too) they set *bad to 1 and return a
- * finite value that must not be used, and the caller evaluates the whole kernel again with libm's
- * calls. No call and no branch in them (both kernels are evaluated, the quadrant selects), so a kernel
- * calling both of one argument shares the reduction and keeps its values in registers. The argument
- * is replaced by 0 before the reduction when it is out of range, so (int)k stays defined. */
+ * value that must not be used, and the caller evaluates the whole kernel again with libm's calls. No
+ * call and no branch in them (both kernels are evaluated, the quadrant selects), so a kernel calling
+ * both of one argument shares the reduction and keeps its values in registers. */
+#ifdef BLUEROV2_FM_VECTOR
+/* (sin, cos)(y + yl) on |y| <= pi/4: fm_sin_kernel on lane 0, fm_cos_kernel on lane 1, each lane the
+ * same IEEE operations in the same order as there (so the same bits): the two Horner chains (five
+ * steps each) and their products with y z and z in one; the tails stay scalar (pairing them measured
+ * slower in the kernels: more shuffles on the result's path) */
+BLUEROV2_FM_INLINE bluerov2_fm_v2 bluerov2_fm_sincos_kernel(double y, double yl) {
+  BLUEROV2_FM_EXACT_OPS
+  double z = y * y, hz = 0.5 * z, w = 1.0 - hz;
+  bluerov2_fm_v2 zz = {z, z}, p = { 1.58969099521155e-10, -1.1359647557788195e-11 };
+  p = (bluerov2_fm_v2){ -2.5050760253406863e-08, 2.087572321298175e-09 } + zz * p;
+  p = (bluerov2_fm_v2){ 2.7557313707070068e-06, -2.7557314351390663e-07 } + zz * p;
+  p = (bluerov2_fm_v2){ -0.0001984126982985795, 2.480158728947673e-05 } + zz * p;
+  p = (bluerov2_fm_v2){ 0.00833333333332249, -0.001388888888887411 } + zz * p;
+  p = (bluerov2_fm_v2){ -0.16666666666666632, 0.0416666666666666 } + zz * p;
+  p = p * (bluerov2_fm_v2){y * z, z};                              /* sin's t, cos's r */
+  return (bluerov2_fm_v2){y + (p[0] + (yl - hz * yl)), w + (((1.0 - w) - hz) + (z * p[1] - y * yl))};
+}
+
+/* (sin x, cos x) on two lanes. k is read from kb's last bits in the vector registers (no conversion
+ * to an integer, so x needs no clamp before the reduction: outside the domain the lanes hold
+ * garbage, flagged): k odd swaps the kernels' lanes, bit 1 of k (sin) and of k + 1 (cos) is the
+ * sign; below 1.4901161193847656e-08 lane 0 is x (k = 0 there: no swap, no sign). The masks do not depend on the
+ * kernels, so the result's path is one shuffle, and, two ors and a xor. */
+BLUEROV2_FM_INLINE bluerov2_fm_v2 bluerov2_fm_sincos_nc(double x, unsigned *bad) {
+  const bluerov2_fm_v2u magnitude = {~((uint64_t)1 << 63), ~((uint64_t)1 << 63)}, sign = {(uint64_t)1 << 63, (uint64_t)1 << 63};
+  const bluerov2_fm_v2u one = {1, 1}, shift = {62, 62};
+  bluerov2_fm_v2 xx = {x, x}, ax = (bluerov2_fm_v2)((bluerov2_fm_v2u)xx & magnitude), sc;
+  bluerov2_fm_v2u tiny = (bluerov2_fm_v2u)(ax < (bluerov2_fm_v2){ 1.4901161193847656e-08, 0.0 }), b, odd;
+  double y, yl, k, kb;
+  *bad |= (unsigned)(fabs(x) <= 1024.0) ^ 1u;
+  y = bluerov2_fm_reduce(x, &yl, &k, &kb);
+  b = (bluerov2_fm_v2u)(bluerov2_fm_v2){kb, kb};
+  odd = (bluerov2_fm_v2u){0, 0} - (b & one);
+  sc = bluerov2_fm_sincos_kernel(y, yl);
+  return (bluerov2_fm_v2)((((bluerov2_fm_v2u)sc & ~(odd | tiny)) | ((bluerov2_fm_v2u)(bluerov2_fm_v2){sc[1], sc[0]} & odd)
+                        | ((bluerov2_fm_v2u)xx & tiny)) ^ (((b + (bluerov2_fm_v2u){0, 1}) << shift) & sign));
+}
+
+BLUEROV2_FM_INLINE double bluerov2_fm_sin_nc(double x, unsigned *bad) { return bluerov2_fm_sincos_nc(x, bad)[0]; }
+BLUEROV2_FM_INLINE double bluerov2_fm_cos_nc(double x, unsigned *bad) { return bluerov2_fm_sincos_nc(x, bad)[1]; }
+#else
+/* the scalar form: the argument is replaced by 0 before the reduction when it is out of range, so
+ * (int)k stays defined (and the value finite) */
 BLUEROV2_FM_INLINE double bluerov2_fm_sin_nc(double x, unsigned *bad) {
-  double ax = fabs(x), y, yl, v;
+  double ax = fabs(x), y, yl, k, kb, v;
   int q;
   unsigned in = ax <= 1024.0;
   *bad |= in ^ 1u;
-  y = bluerov2_fm_reduce(bluerov2_fm_sel(bluerov2_fm_mask(in), x, 0.0), &yl, &q);
+  y = bluerov2_fm_reduce(bluerov2_fm_sel(bluerov2_fm_mask(in), x, 0.0), &yl, &k, &kb);
+  q = (int)k;
   v = bluerov2_fm_sel(bluerov2_fm_mask((unsigned)q), bluerov2_fm_cos_kernel(y, yl), bluerov2_fm_sin_kernel(y, yl));
   v = bluerov2_fm_from_bits(bluerov2_fm_bits(v) ^ ((uint64_t)((unsigned)q & 2u) << 62));
   return bluerov2_fm_sel(bluerov2_fm_mask(ax < 1.4901161193847656e-08), x, v);
 }
 
 BLUEROV2_FM_INLINE double bluerov2_fm_cos_nc(double x, unsigned *bad) {
-  double ax = fabs(x), y, yl, v;
+  double ax = fabs(x), y, yl, k, kb, v;
   int q;
   unsigned in = ax <= 1024.0;
   *bad |= in ^ 1u;
-  y = bluerov2_fm_reduce(bluerov2_fm_sel(bluerov2_fm_mask(in), x, 0.0), &yl, &q);
+  y = bluerov2_fm_reduce(bluerov2_fm_sel(bluerov2_fm_mask(in), x, 0.0), &yl, &k, &kb);
+  q = (int)k;
   v = bluerov2_fm_sel(bluerov2_fm_mask((unsigned)q), bluerov2_fm_sin_kernel(y, yl), bluerov2_fm_cos_kernel(y, yl));
   return bluerov2_fm_from_bits(bluerov2_fm_bits(v) ^ ((uint64_t)(((unsigned)q + 1u) & 2u) << 62));
 }
+
+#endif
 
 /* atan2(y, x) for finite y, x (derivations/fastmath_atan2.py proves it): lo/hi = min/max of |y|, |x|
  * scaled by a power of 2 into [2^-474, 2^1022] (exact), then fdlibm's reduction t -> (t - c)/(1 + c t)
  * about c = 0, 1/2, 1 (its numerator exact by Sterbenz), one division, fdlibm's atan polynomial on
  * |u| <= 0.19 (or t < 7/16), and the octant by a table of C + atan(c) in two parts: C + atan(v). */
 BLUEROV2_FM_INLINE double bluerov2_fm_atan2_nc(double y, double x, unsigned *bad) {
+  BLUEROV2_FM_EXACT_OPS
   static const double c_hi[12] = { 0.0, 0.4636476090008061, 0.7853981633974483, 1.5707963267948966, 1.1071487177940904, 0.7853981633974483, 1.5707963267948966, 2.0344439357957027, 2.356194490192345, 3.141592653589793, 2.677945044588987, 2.356194490192345 };
   static const double c_lo[12] = { 0.0, 2.2698777452961687e-17, 3.061616997868383e-17, 6.123233995736766e-17, 9.40447137356638e-17, 3.061616997868383e-17, 6.123233995736766e-17, 2.841996617907152e-17, 9.184850993605148e-17, 1.2246467991473532e-16, 1.5527705369303147e-16, 9.184850993605148e-17 };
   static const double ab_a[3] = { 1.0, 2.0, 1.0 }, ab_b[3] = { 0.0, 1.0, 1.0 };
@@ -131,6 +196,7 @@ BLUEROV2_FM_INLINE double bluerov2_fm_atan2_nc(double y, double x, unsigned *bad
 /* hypot(x, y) = sqrt(x x + y y) where no square over- or underflows: max(|x|, |y|) in
  * [3.054936363499605e-151, 3.273390607896142e+150], or both 0 (derivations/fastmath_atan2.py proves it) */
 BLUEROV2_FM_INLINE double bluerov2_fm_hypot_nc(double x, double y, unsigned *bad) {
+  BLUEROV2_FM_EXACT_OPS
   double ax = fabs(x), ay = fabs(y), m = bluerov2_fm_sel(bluerov2_fm_mask(ax > ay), ax, ay), s;
   unsigned in = (ax <= 3.273390607896142e+150) & (ay <= 3.273390607896142e+150) & ((m >= 3.054936363499605e-151) | (ax + ay == 0.0));
   *bad |= in ^ 1u;
