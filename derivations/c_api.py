@@ -4,6 +4,7 @@ One source each: the templates of derivations/templates/ render the header, the 
 Makefile from `registry(spec)`, and spec.json carries the same dict under "c", so the runtime reads
 the flags, the constants and the status list from there and never types them again.
 """
+from . import c_fast_path
 from .spec import SpecError
 
 # The codes every spec's library has, at the same values in every library.
@@ -197,6 +198,8 @@ def registry(spec):
             "singular_index": list(law.coordinates).index(law.chart.distance) if law.singular else None,
             "singular_status": singular.get(law.chart.distance.name) if law.singular else None,
             "gain_checks": gain_checks, "inputs": inputs, "gains": [g.name for g in law.gains],
+            # issue 10: the public call's fast path, p and k two per load (c_fast_path)
+            "fast_pairs": c_fast_path.plan(len(model.parameters), param_checks, len(law.gains), gain_checks),
             "soa": f"soa_rk4_step_{law.name}",
             "functions": {"tau": f"{prefix}tau_{law.name}", "tau_prepared": f"{prefix}tau_{law.name}_prepared",
                           "rk4_step": f"{prefix}rk4_step",

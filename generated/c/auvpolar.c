@@ -15,6 +15,14 @@
 #define REAL_MAX DBL_MAX
 #endif
 
+/* The tau calls' fast path reads p and k two per load where the double build has SSE2 (every
+ * x86-64; derivations/c_fast_path.py picks the pairs): half the loads, adds and mins of one value
+ * at a time, which every other build (and -DAUVPOLAR_SCALAR_CHECKS) keeps. Same decision either way. */
+#if defined(__SSE2__) && !defined(AUVPOLAR_SINGLE) && !defined(AUVPOLAR_SCALAR_CHECKS)
+#define PAIR_CHECKS 1
+#include <emmintrin.h>
+#endif
+
 /* Per law, by its enum value: gains, inputs, and the status when its singular distance is
  * too small (0 for a law without a singularity). */
 static const int NK[AUVPOLAR_NLAWS] = {AUVPOLAR_NK_PAPER, AUVPOLAR_NK_CORRECTED, AUVPOLAR_NK_CARTESIAN};
@@ -236,19 +244,35 @@ unsigned long auvpolar_controller_size(void) {
 static auvpolar_real lesser(auvpolar_real a, auvpolar_real b) {
   return a < b ? a : b;
 }
+#ifdef PAIR_CHECKS
+/* the same two at a time (minpd): a NaN may be dropped here too */
+static inline __m128d pair_least(__m128d a, __m128d b) { return _mm_min_pd(a, b); }
+static inline __m128d pair_sum(__m128d a, __m128d b) { return _mm_add_pd(a, b); }
+static inline __m128d pair_at(const auvpolar_real *v) { return _mm_loadu_pd(v); }
+static inline double lane_least(__m128d v) { return lesser(_mm_cvtsd_f64(v), _mm_cvtsd_f64(_mm_unpackhi_pd(v, v))); }
+static inline double lane_sum(__m128d v) { return _mm_cvtsd_f64(v) + _mm_cvtsd_f64(_mm_unpackhi_pd(v, v)); }
+#endif
 
 int auvpolar_tau_paper(const auvpolar_real x[AUVPOLAR_NXI_PAPER], const auvpolar_real p[AUVPOLAR_NP], const auvpolar_real k[AUVPOLAR_NK_PAPER],
     auvpolar_real tau[AUVPOLAR_NTAU]) {
   int rc_;
   /* The common case in one test: every input finite (their sum times 0 is 0, where an inf or a
    * NaN makes it NaN; a finite sum that overflows only sends a valid call to the detailed checks;
-   * summed as a tree, so its latency is a few adds) and every declared constraint met, combined
-   * with & (of ints: clang's -Wbitwise-instead-of-logical) so that it costs no branch per value. Only when it fails do the detailed checks run,
-   * to name the status in their order. */
-  if (!(p && x && tau && k && (((((((x[0] + x[1]) + (x[2] + x[3])) + ((x[4] + p[0]) + (p[1] + p[2]))) + (((p[3] + p[4]) + (p[5] + k[0])) + ((k[1] + k[2]) + (k[3] + k[4]))))) * 0 == 0)
-         & (int)(lesser(lesser(lesser(p[0], p[1]), lesser(p[2], lesser(p[3], p[4]))), lesser(lesser(p[5], lesser(k[0], k[1])), lesser(k[2], lesser(k[3], k[4])))) > 0)
-         & (int)(x[0] >= AUVPOLAR_E_MIN)
-         ))) {
+   * summed as a tree, so its latency is a few adds) and every declared constraint met (the least
+   * value of each), one predicted branch per clause. Only when it fails do the detailed checks
+   * run, to name the status in their order. */
+#ifdef PAIR_CHECKS
+  if (!(p && x && tau && k
+         && (((x[0] + x[1]) + (x[2] + (x[3] + x[4]))) + lane_sum(pair_sum(pair_sum(pair_at(&p[0]), pair_sum(pair_at(&p[2]), pair_at(&p[4]))), pair_sum(pair_at(&k[0]), pair_sum(pair_at(&k[2]), pair_at(&k[3])))))) * 0 == 0
+         && lane_least(pair_least(pair_least(pair_at(&p[0]), pair_least(pair_at(&p[2]), pair_at(&p[4]))), pair_least(pair_at(&k[0]), pair_least(pair_at(&k[2]), pair_at(&k[3]))))) > 0
+         && x[0] >= AUVPOLAR_E_MIN
+         )) {
+#else
+  if (!(p && x && tau && k && (((((x[0] + x[1]) + (x[2] + x[3])) + ((x[4] + p[0]) + (p[1] + p[2]))) + (((p[3] + p[4]) + (p[5] + k[0])) + ((k[1] + k[2]) + (k[3] + k[4]))))) * 0 == 0
+         && lesser(lesser(lesser(p[0], p[1]), lesser(p[2], lesser(p[3], p[4]))), lesser(lesser(p[5], lesser(k[0], k[1])), lesser(k[2], lesser(k[3], k[4])))) > 0
+         && x[0] >= AUVPOLAR_E_MIN
+         )) {
+#endif
     rc_ = check_params(AUVPOLAR_LAW_PAPER, p, k);
     if (rc_) return rc_;
     if (!x || !tau) return AUVPOLAR_ERR_ARG;
@@ -265,7 +289,7 @@ int auvpolar_tau_paper_prepared(const auvpolar_controller *c, const auvpolar_rea
     auvpolar_real tau[AUVPOLAR_NTAU]) {
   /* p and k were checked by auvpolar_prepare: the tau call's test of the rest, in one */
   if (!(c && x && tau && c->prepared == AUVPOLAR_PREPARED && c->law == AUVPOLAR_LAW_PAPER && (((((x[0] + x[1]) + (x[2] + (x[3] + x[4])))) * 0 == 0)
-         & (int)(x[0] >= AUVPOLAR_E_MIN)
+         && x[0] >= AUVPOLAR_E_MIN
          ))) {
     if (!c || c->prepared != AUVPOLAR_PREPARED || c->law != AUVPOLAR_LAW_PAPER || !x || !tau) return AUVPOLAR_ERR_ARG;
     if (!all_finite(x, AUVPOLAR_NXI_PAPER)) return AUVPOLAR_ERR_NONFINITE_INPUT;
@@ -280,13 +304,21 @@ int auvpolar_tau_corrected(const auvpolar_real x[AUVPOLAR_NXI_CORRECTED], const 
   int rc_;
   /* The common case in one test: every input finite (their sum times 0 is 0, where an inf or a
    * NaN makes it NaN; a finite sum that overflows only sends a valid call to the detailed checks;
-   * summed as a tree, so its latency is a few adds) and every declared constraint met, combined
-   * with & (of ints: clang's -Wbitwise-instead-of-logical) so that it costs no branch per value. Only when it fails do the detailed checks run,
-   * to name the status in their order. */
-  if (!(p && x && tau && k && (((((((x[0] + x[1]) + (x[2] + x[3])) + ((x[4] + p[0]) + (p[1] + p[2]))) + (((p[3] + p[4]) + (p[5] + k[0])) + ((k[1] + k[2]) + (k[3] + k[4]))))) * 0 == 0)
-         & (int)(lesser(lesser(lesser(p[0], p[1]), lesser(p[2], lesser(p[3], p[4]))), lesser(lesser(p[5], lesser(k[0], k[1])), lesser(k[2], lesser(k[3], k[4])))) > 0)
-         & (int)(x[0] >= AUVPOLAR_E_MIN)
-         ))) {
+   * summed as a tree, so its latency is a few adds) and every declared constraint met (the least
+   * value of each), one predicted branch per clause. Only when it fails do the detailed checks
+   * run, to name the status in their order. */
+#ifdef PAIR_CHECKS
+  if (!(p && x && tau && k
+         && (((x[0] + x[1]) + (x[2] + (x[3] + x[4]))) + lane_sum(pair_sum(pair_sum(pair_at(&p[0]), pair_sum(pair_at(&p[2]), pair_at(&p[4]))), pair_sum(pair_at(&k[0]), pair_sum(pair_at(&k[2]), pair_at(&k[3])))))) * 0 == 0
+         && lane_least(pair_least(pair_least(pair_at(&p[0]), pair_least(pair_at(&p[2]), pair_at(&p[4]))), pair_least(pair_at(&k[0]), pair_least(pair_at(&k[2]), pair_at(&k[3]))))) > 0
+         && x[0] >= AUVPOLAR_E_MIN
+         )) {
+#else
+  if (!(p && x && tau && k && (((((x[0] + x[1]) + (x[2] + x[3])) + ((x[4] + p[0]) + (p[1] + p[2]))) + (((p[3] + p[4]) + (p[5] + k[0])) + ((k[1] + k[2]) + (k[3] + k[4]))))) * 0 == 0
+         && lesser(lesser(lesser(p[0], p[1]), lesser(p[2], lesser(p[3], p[4]))), lesser(lesser(p[5], lesser(k[0], k[1])), lesser(k[2], lesser(k[3], k[4])))) > 0
+         && x[0] >= AUVPOLAR_E_MIN
+         )) {
+#endif
     rc_ = check_params(AUVPOLAR_LAW_CORRECTED, p, k);
     if (rc_) return rc_;
     if (!x || !tau) return AUVPOLAR_ERR_ARG;
@@ -303,7 +335,7 @@ int auvpolar_tau_corrected_prepared(const auvpolar_controller *c, const auvpolar
     auvpolar_real tau[AUVPOLAR_NTAU]) {
   /* p and k were checked by auvpolar_prepare: the tau call's test of the rest, in one */
   if (!(c && x && tau && c->prepared == AUVPOLAR_PREPARED && c->law == AUVPOLAR_LAW_CORRECTED && (((((x[0] + x[1]) + (x[2] + (x[3] + x[4])))) * 0 == 0)
-         & (int)(x[0] >= AUVPOLAR_E_MIN)
+         && x[0] >= AUVPOLAR_E_MIN
          ))) {
     if (!c || c->prepared != AUVPOLAR_PREPARED || c->law != AUVPOLAR_LAW_CORRECTED || !x || !tau) return AUVPOLAR_ERR_ARG;
     if (!all_finite(x, AUVPOLAR_NXI_CORRECTED)) return AUVPOLAR_ERR_NONFINITE_INPUT;
@@ -320,13 +352,21 @@ int auvpolar_tau_cartesian(const auvpolar_real x[AUVPOLAR_NXI_CARTESIAN], const 
   int rc_;
   /* The common case in one test: every input finite (their sum times 0 is 0, where an inf or a
    * NaN makes it NaN; a finite sum that overflows only sends a valid call to the detailed checks;
-   * summed as a tree, so its latency is a few adds) and every declared constraint met, combined
-   * with & (of ints: clang's -Wbitwise-instead-of-logical) so that it costs no branch per value. Only when it fails do the detailed checks run,
-   * to name the status in their order. */
-  if (!(p && x && tau && k && (((((((x[0] + x[1]) + (x[2] + x[3])) + ((x[4] + x[5]) + (p[0] + (p[1] + p[2])))) + (((p[3] + p[4]) + (p[5] + k[0])) + ((k[1] + k[2]) + (k[3] + (k[4] + in[0])))))) * 0 == 0)
-         & (int)(lesser(lesser(lesser(p[0], p[1]), lesser(p[2], lesser(p[3], p[4]))), lesser(lesser(p[5], lesser(k[0], k[1])), lesser(k[2], lesser(k[3], k[4])))) > 0)
-         & (int)(fabs((double)in[0]) <= AUVPOLAR_PSI_D_MAX)
-         ))) {
+   * summed as a tree, so its latency is a few adds) and every declared constraint met (the least
+   * value of each), one predicted branch per clause. Only when it fails do the detailed checks
+   * run, to name the status in their order. */
+#ifdef PAIR_CHECKS
+  if (!(p && x && tau && k
+         && (((x[0] + (x[1] + x[2])) + ((x[3] + x[4]) + (x[5] + in[0]))) + lane_sum(pair_sum(pair_sum(pair_at(&p[0]), pair_sum(pair_at(&p[2]), pair_at(&p[4]))), pair_sum(pair_at(&k[0]), pair_sum(pair_at(&k[2]), pair_at(&k[3])))))) * 0 == 0
+         && lane_least(pair_least(pair_least(pair_at(&p[0]), pair_least(pair_at(&p[2]), pair_at(&p[4]))), pair_least(pair_at(&k[0]), pair_least(pair_at(&k[2]), pair_at(&k[3]))))) > 0
+         && fabs((double)in[0]) <= AUVPOLAR_PSI_D_MAX
+         )) {
+#else
+  if (!(p && x && tau && k && (((((x[0] + x[1]) + (x[2] + x[3])) + ((x[4] + x[5]) + (p[0] + (p[1] + p[2])))) + (((p[3] + p[4]) + (p[5] + k[0])) + ((k[1] + k[2]) + (k[3] + (k[4] + in[0])))))) * 0 == 0
+         && lesser(lesser(lesser(p[0], p[1]), lesser(p[2], lesser(p[3], p[4]))), lesser(lesser(p[5], lesser(k[0], k[1])), lesser(k[2], lesser(k[3], k[4])))) > 0
+         && fabs((double)in[0]) <= AUVPOLAR_PSI_D_MAX
+         )) {
+#endif
     rc_ = check_params(AUVPOLAR_LAW_CARTESIAN, p, k);
     if (rc_) return rc_;
     if (!x || !tau) return AUVPOLAR_ERR_ARG;
@@ -349,7 +389,7 @@ int auvpolar_tau_cartesian_prepared(const auvpolar_controller *c, const auvpolar
   int rc_;
   /* p and k were checked by auvpolar_prepare: the tau call's test of the rest, in one */
   if (!(c && x && tau && c->prepared == AUVPOLAR_PREPARED && c->law == AUVPOLAR_LAW_CARTESIAN && (((((x[0] + (x[1] + x[2])) + ((x[3] + x[4]) + (x[5] + in[0])))) * 0 == 0)
-         & (int)(fabs((double)in[0]) <= AUVPOLAR_PSI_D_MAX)
+         && fabs((double)in[0]) <= AUVPOLAR_PSI_D_MAX
          ))) {
     if (!c || c->prepared != AUVPOLAR_PREPARED || c->law != AUVPOLAR_LAW_CARTESIAN || !x || !tau) return AUVPOLAR_ERR_ARG;
     if (!all_finite(x, AUVPOLAR_NXI_CARTESIAN)) return AUVPOLAR_ERR_NONFINITE_INPUT;

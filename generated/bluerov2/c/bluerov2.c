@@ -15,6 +15,14 @@
 #define REAL_MAX DBL_MAX
 #endif
 
+/* The tau calls' fast path reads p and k two per load where the double build has SSE2 (every
+ * x86-64; derivations/c_fast_path.py picks the pairs): half the loads, adds and mins of one value
+ * at a time, which every other build (and -DBLUEROV2_SCALAR_CHECKS) keeps. Same decision either way. */
+#if defined(__SSE2__) && !defined(BLUEROV2_SINGLE) && !defined(BLUEROV2_SCALAR_CHECKS)
+#define PAIR_CHECKS 1
+#include <emmintrin.h>
+#endif
+
 /* Per law, by its enum value: gains, inputs, and the status when its singular distance is
  * too small (0 for a law without a singularity). */
 static const int NK[BLUEROV2_NLAWS] = {BLUEROV2_NK_PAPER, BLUEROV2_NK_CORRECTED, BLUEROV2_NK_CARTESIAN};
@@ -246,20 +254,37 @@ unsigned long bluerov2_controller_size(void) {
 static bluerov2_real lesser(bluerov2_real a, bluerov2_real b) {
   return a < b ? a : b;
 }
+#ifdef PAIR_CHECKS
+/* the same two at a time (minpd): a NaN may be dropped here too */
+static inline __m128d pair_least(__m128d a, __m128d b) { return _mm_min_pd(a, b); }
+static inline __m128d pair_sum(__m128d a, __m128d b) { return _mm_add_pd(a, b); }
+static inline __m128d pair_at(const bluerov2_real *v) { return _mm_loadu_pd(v); }
+static inline double lane_least(__m128d v) { return lesser(_mm_cvtsd_f64(v), _mm_cvtsd_f64(_mm_unpackhi_pd(v, v))); }
+static inline double lane_sum(__m128d v) { return _mm_cvtsd_f64(v) + _mm_cvtsd_f64(_mm_unpackhi_pd(v, v)); }
+#endif
 
 int bluerov2_tau_paper(const bluerov2_real x[BLUEROV2_NXI_PAPER], const bluerov2_real p[BLUEROV2_NP], const bluerov2_real k[BLUEROV2_NK_PAPER],
     bluerov2_real tau[BLUEROV2_NTAU]) {
   int rc_;
   /* The common case in one test: every input finite (their sum times 0 is 0, where an inf or a
    * NaN makes it NaN; a finite sum that overflows only sends a valid call to the detailed checks;
-   * summed as a tree, so its latency is a few adds) and every declared constraint met, combined
-   * with & (of ints: clang's -Wbitwise-instead-of-logical) so that it costs no branch per value. Only when it fails do the detailed checks run,
-   * to name the status in their order. */
-  if (!(p && x && tau && k && (((((((x[0] + x[1]) + (x[2] + (x[3] + x[4]))) + ((p[0] + p[1]) + (p[2] + (p[3] + p[4])))) + (((p[5] + p[6]) + (p[7] + (p[8] + p[9]))) + ((p[10] + (k[0] + k[1])) + (k[2] + (k[3] + k[4])))))) * 0 == 0)
-         & (int)(lesser(lesser(lesser(p[0], lesser(p[1], p[2])), lesser(lesser(p[3], p[4]), lesser(p[5], p[8]))), lesser(lesser(p[9], lesser(p[10], k[0])), lesser(lesser(k[1], k[2]), lesser(k[3], k[4])))) > 0)
-         & (int)(lesser(p[6], p[7]) >= 0)
-         & (int)(x[0] >= BLUEROV2_E_MIN)
-         ))) {
+   * summed as a tree, so its latency is a few adds) and every declared constraint met (the least
+   * value of each), one predicted branch per clause. Only when it fails do the detailed checks
+   * run, to name the status in their order. */
+#ifdef PAIR_CHECKS
+  if (!(p && x && tau && k
+         && (((x[0] + x[1]) + (x[2] + (x[3] + x[4]))) + lane_sum(pair_sum(pair_sum(pair_sum(pair_at(&p[0]), pair_at(&p[2])), pair_sum(pair_at(&p[4]), pair_at(&p[6]))), pair_sum(pair_sum(pair_at(&p[8]), pair_at(&p[9])), pair_sum(pair_at(&k[0]), pair_sum(pair_at(&k[2]), pair_at(&k[3]))))))) * 0 == 0
+         && lane_least(pair_least(pair_least(pair_least(pair_at(&p[0]), pair_at(&p[2])), pair_least(pair_at(&p[4]), pair_at(&p[8]))), pair_least(pair_least(pair_at(&p[9]), pair_at(&k[0])), pair_least(pair_at(&k[2]), pair_at(&k[3]))))) > 0
+         && lane_least(pair_at(&p[6])) >= 0
+         && x[0] >= BLUEROV2_E_MIN
+         )) {
+#else
+  if (!(p && x && tau && k && (((((x[0] + x[1]) + (x[2] + (x[3] + x[4]))) + ((p[0] + p[1]) + (p[2] + (p[3] + p[4])))) + (((p[5] + p[6]) + (p[7] + (p[8] + p[9]))) + ((p[10] + (k[0] + k[1])) + (k[2] + (k[3] + k[4])))))) * 0 == 0
+         && lesser(lesser(lesser(p[0], lesser(p[1], p[2])), lesser(lesser(p[3], p[4]), lesser(p[5], p[8]))), lesser(lesser(p[9], lesser(p[10], k[0])), lesser(lesser(k[1], k[2]), lesser(k[3], k[4])))) > 0
+         && lesser(p[6], p[7]) >= 0
+         && x[0] >= BLUEROV2_E_MIN
+         )) {
+#endif
     rc_ = check_params(BLUEROV2_LAW_PAPER, p, k);
     if (rc_) return rc_;
     if (!x || !tau) return BLUEROV2_ERR_ARG;
@@ -276,7 +301,7 @@ int bluerov2_tau_paper_prepared(const bluerov2_controller *c, const bluerov2_rea
     bluerov2_real tau[BLUEROV2_NTAU]) {
   /* p and k were checked by bluerov2_prepare: the tau call's test of the rest, in one */
   if (!(c && x && tau && c->prepared == BLUEROV2_PREPARED && c->law == BLUEROV2_LAW_PAPER && (((((x[0] + x[1]) + (x[2] + (x[3] + x[4])))) * 0 == 0)
-         & (int)(x[0] >= BLUEROV2_E_MIN)
+         && x[0] >= BLUEROV2_E_MIN
          ))) {
     if (!c || c->prepared != BLUEROV2_PREPARED || c->law != BLUEROV2_LAW_PAPER || !x || !tau) return BLUEROV2_ERR_ARG;
     if (!all_finite(x, BLUEROV2_NXI_PAPER)) return BLUEROV2_ERR_NONFINITE_INPUT;
@@ -291,14 +316,23 @@ int bluerov2_tau_corrected(const bluerov2_real x[BLUEROV2_NXI_CORRECTED], const 
   int rc_;
   /* The common case in one test: every input finite (their sum times 0 is 0, where an inf or a
    * NaN makes it NaN; a finite sum that overflows only sends a valid call to the detailed checks;
-   * summed as a tree, so its latency is a few adds) and every declared constraint met, combined
-   * with & (of ints: clang's -Wbitwise-instead-of-logical) so that it costs no branch per value. Only when it fails do the detailed checks run,
-   * to name the status in their order. */
-  if (!(p && x && tau && k && (((((((x[0] + x[1]) + (x[2] + (x[3] + x[4]))) + ((p[0] + p[1]) + (p[2] + (p[3] + p[4])))) + (((p[5] + p[6]) + (p[7] + (p[8] + p[9]))) + ((p[10] + (k[0] + k[1])) + (k[2] + (k[3] + k[4])))))) * 0 == 0)
-         & (int)(lesser(lesser(lesser(p[0], lesser(p[1], p[2])), lesser(lesser(p[3], p[4]), lesser(p[5], p[8]))), lesser(lesser(p[9], lesser(p[10], k[0])), lesser(lesser(k[1], k[2]), lesser(k[3], k[4])))) > 0)
-         & (int)(lesser(p[6], p[7]) >= 0)
-         & (int)(x[0] >= BLUEROV2_E_MIN)
-         ))) {
+   * summed as a tree, so its latency is a few adds) and every declared constraint met (the least
+   * value of each), one predicted branch per clause. Only when it fails do the detailed checks
+   * run, to name the status in their order. */
+#ifdef PAIR_CHECKS
+  if (!(p && x && tau && k
+         && (((x[0] + x[1]) + (x[2] + (x[3] + x[4]))) + lane_sum(pair_sum(pair_sum(pair_sum(pair_at(&p[0]), pair_at(&p[2])), pair_sum(pair_at(&p[4]), pair_at(&p[6]))), pair_sum(pair_sum(pair_at(&p[8]), pair_at(&p[9])), pair_sum(pair_at(&k[0]), pair_sum(pair_at(&k[2]), pair_at(&k[3]))))))) * 0 == 0
+         && lane_least(pair_least(pair_least(pair_least(pair_at(&p[0]), pair_at(&p[2])), pair_least(pair_at(&p[4]), pair_at(&p[8]))), pair_least(pair_least(pair_at(&p[9]), pair_at(&k[0])), pair_least(pair_at(&k[2]), pair_at(&k[3]))))) > 0
+         && lane_least(pair_at(&p[6])) >= 0
+         && x[0] >= BLUEROV2_E_MIN
+         )) {
+#else
+  if (!(p && x && tau && k && (((((x[0] + x[1]) + (x[2] + (x[3] + x[4]))) + ((p[0] + p[1]) + (p[2] + (p[3] + p[4])))) + (((p[5] + p[6]) + (p[7] + (p[8] + p[9]))) + ((p[10] + (k[0] + k[1])) + (k[2] + (k[3] + k[4])))))) * 0 == 0
+         && lesser(lesser(lesser(p[0], lesser(p[1], p[2])), lesser(lesser(p[3], p[4]), lesser(p[5], p[8]))), lesser(lesser(p[9], lesser(p[10], k[0])), lesser(lesser(k[1], k[2]), lesser(k[3], k[4])))) > 0
+         && lesser(p[6], p[7]) >= 0
+         && x[0] >= BLUEROV2_E_MIN
+         )) {
+#endif
     rc_ = check_params(BLUEROV2_LAW_CORRECTED, p, k);
     if (rc_) return rc_;
     if (!x || !tau) return BLUEROV2_ERR_ARG;
@@ -315,7 +349,7 @@ int bluerov2_tau_corrected_prepared(const bluerov2_controller *c, const bluerov2
     bluerov2_real tau[BLUEROV2_NTAU]) {
   /* p and k were checked by bluerov2_prepare: the tau call's test of the rest, in one */
   if (!(c && x && tau && c->prepared == BLUEROV2_PREPARED && c->law == BLUEROV2_LAW_CORRECTED && (((((x[0] + x[1]) + (x[2] + (x[3] + x[4])))) * 0 == 0)
-         & (int)(x[0] >= BLUEROV2_E_MIN)
+         && x[0] >= BLUEROV2_E_MIN
          ))) {
     if (!c || c->prepared != BLUEROV2_PREPARED || c->law != BLUEROV2_LAW_CORRECTED || !x || !tau) return BLUEROV2_ERR_ARG;
     if (!all_finite(x, BLUEROV2_NXI_CORRECTED)) return BLUEROV2_ERR_NONFINITE_INPUT;
@@ -332,14 +366,23 @@ int bluerov2_tau_cartesian(const bluerov2_real x[BLUEROV2_NXI_CARTESIAN], const 
   int rc_;
   /* The common case in one test: every input finite (their sum times 0 is 0, where an inf or a
    * NaN makes it NaN; a finite sum that overflows only sends a valid call to the detailed checks;
-   * summed as a tree, so its latency is a few adds) and every declared constraint met, combined
-   * with & (of ints: clang's -Wbitwise-instead-of-logical) so that it costs no branch per value. Only when it fails do the detailed checks run,
-   * to name the status in their order. */
-  if (!(p && x && tau && k && (((((((x[0] + x[1]) + (x[2] + (x[3] + x[4]))) + ((x[5] + (p[0] + p[1])) + (p[2] + (p[3] + p[4])))) + (((p[5] + (p[6] + p[7])) + (p[8] + (p[9] + p[10]))) + ((k[0] + (k[1] + k[2])) + (k[3] + (k[4] + in[0])))))) * 0 == 0)
-         & (int)(lesser(lesser(lesser(p[0], lesser(p[1], p[2])), lesser(lesser(p[3], p[4]), lesser(p[5], p[8]))), lesser(lesser(p[9], lesser(p[10], k[0])), lesser(lesser(k[1], k[2]), lesser(k[3], k[4])))) > 0)
-         & (int)(lesser(p[6], p[7]) >= 0)
-         & (int)(fabs((double)in[0]) <= BLUEROV2_PSI_D_MAX)
-         ))) {
+   * summed as a tree, so its latency is a few adds) and every declared constraint met (the least
+   * value of each), one predicted branch per clause. Only when it fails do the detailed checks
+   * run, to name the status in their order. */
+#ifdef PAIR_CHECKS
+  if (!(p && x && tau && k
+         && (((x[0] + (x[1] + x[2])) + ((x[3] + x[4]) + (x[5] + in[0]))) + lane_sum(pair_sum(pair_sum(pair_sum(pair_at(&p[0]), pair_at(&p[2])), pair_sum(pair_at(&p[4]), pair_at(&p[6]))), pair_sum(pair_sum(pair_at(&p[8]), pair_at(&p[9])), pair_sum(pair_at(&k[0]), pair_sum(pair_at(&k[2]), pair_at(&k[3]))))))) * 0 == 0
+         && lane_least(pair_least(pair_least(pair_least(pair_at(&p[0]), pair_at(&p[2])), pair_least(pair_at(&p[4]), pair_at(&p[8]))), pair_least(pair_least(pair_at(&p[9]), pair_at(&k[0])), pair_least(pair_at(&k[2]), pair_at(&k[3]))))) > 0
+         && lane_least(pair_at(&p[6])) >= 0
+         && fabs((double)in[0]) <= BLUEROV2_PSI_D_MAX
+         )) {
+#else
+  if (!(p && x && tau && k && (((((x[0] + x[1]) + (x[2] + (x[3] + x[4]))) + ((x[5] + (p[0] + p[1])) + (p[2] + (p[3] + p[4])))) + (((p[5] + (p[6] + p[7])) + (p[8] + (p[9] + p[10]))) + ((k[0] + (k[1] + k[2])) + (k[3] + (k[4] + in[0])))))) * 0 == 0
+         && lesser(lesser(lesser(p[0], lesser(p[1], p[2])), lesser(lesser(p[3], p[4]), lesser(p[5], p[8]))), lesser(lesser(p[9], lesser(p[10], k[0])), lesser(lesser(k[1], k[2]), lesser(k[3], k[4])))) > 0
+         && lesser(p[6], p[7]) >= 0
+         && fabs((double)in[0]) <= BLUEROV2_PSI_D_MAX
+         )) {
+#endif
     rc_ = check_params(BLUEROV2_LAW_CARTESIAN, p, k);
     if (rc_) return rc_;
     if (!x || !tau) return BLUEROV2_ERR_ARG;
@@ -362,7 +405,7 @@ int bluerov2_tau_cartesian_prepared(const bluerov2_controller *c, const bluerov2
   int rc_;
   /* p and k were checked by bluerov2_prepare: the tau call's test of the rest, in one */
   if (!(c && x && tau && c->prepared == BLUEROV2_PREPARED && c->law == BLUEROV2_LAW_CARTESIAN && (((((x[0] + (x[1] + x[2])) + ((x[3] + x[4]) + (x[5] + in[0])))) * 0 == 0)
-         & (int)(fabs((double)in[0]) <= BLUEROV2_PSI_D_MAX)
+         && fabs((double)in[0]) <= BLUEROV2_PSI_D_MAX
          ))) {
     if (!c || c->prepared != BLUEROV2_PREPARED || c->law != BLUEROV2_LAW_CARTESIAN || !x || !tau) return BLUEROV2_ERR_ARG;
     if (!all_finite(x, BLUEROV2_NXI_CARTESIAN)) return BLUEROV2_ERR_NONFINITE_INPUT;
