@@ -95,11 +95,11 @@ def build(spec, laws):
             xi = ca.SX.sym("xi", len(spec_law.coordinates) + len(model.nu))
             env_xi = {**dict(zip(spec_law.coordinates + model.nu, ca.vertsplit(xi))), **env_p, **env_k, **env_in}
             specs.append(FunctionSpec(f"tau_{name}", (("xi", xi), ("p", p), ("k", k)) + extra,
-                                      (("tau", to_sx(law.tau, env_xi, fixed)),),
+                                      (("tau", to_sx(law.tau, env_xi, fixed, factor=True)),),
                                       f"forces and torque of the {name} law, {model.source} + error dynamics"))
         tau_s = to_sx(law.tau, env_state, fixed)
-        if not spec_law.singular:
-            specs.append(FunctionSpec(f"tau_{name}", ins, (("tau", tau_s),),
+        if not spec_law.singular:     # the controller's call: its op count matters
+            specs.append(FunctionSpec(f"tau_{name}", ins, (("tau", to_sx(law.tau, env_state, fixed, factor=True)),),
                                       f"forces and torque of the {name} law, {model.source} + error dynamics"))
         s_dot = to_sx(plant, {**env_s, **env_p, **dict(zip(model.tau, ca.vertsplit(tau_s)))}, model.p)
         cl = FunctionSpec(f"closed_loop_{name}", ins, (("s_dot", ca.cse(s_dot)),),

@@ -9,6 +9,7 @@ import math
 import casadi as ca
 import sympy as sp
 
+from .common_factors import factored
 from .spec import Wrap
 
 
@@ -100,8 +101,12 @@ def _is_negative_power(f):
     return f.is_Pow and f.exp.is_Number and f.exp < 0
 
 
-def to_sx(expr, env, fixed=frozenset()):
+def to_sx(expr, env, fixed=frozenset(), factor=False):
     """expr as CasADi SX, with env's values for its symbols (and any sub-expressions env names).
+
+    factor: for a kernel whose op count matters next to its latency (the controller's call):
+    sums with their common factors taken out first (common_factors.factored), and each repeated
+    subexpression computed once (CasADi's cse).
 
     fixed: the symbols whose values do not depend on the state (parameters, gains, a law's inputs).
     Sums and products are trees ordered by when their operands are ready (_tree); a product
@@ -203,6 +208,7 @@ def to_sx(expr, env, fixed=frozenset()):
         memo[node], ready[node] = out, t
         return out
 
-    if isinstance(expr, sp.MatrixBase):
-        return ca.vertcat(*[walk(c) for c in expr])
-    return walk(sp.sympify(expr))
+    if factor:
+        expr = factored(expr, fixed)
+    out = ca.vertcat(*[walk(c) for c in expr]) if isinstance(expr, sp.MatrixBase) else walk(sp.sympify(expr))
+    return ca.cse(out) if factor else out     # the products the forces repeat (r e, k1 m_u) once

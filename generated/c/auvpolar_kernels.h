@@ -3,9 +3,9 @@
  * derivations/derive.py; operation counts (one call):
  *   auvpolar_k_to_polar: 22 ops (add 4, atan2 2, cos 2, div 1, hypot 1, mul 5, neg 3, sin 2, sub 2)
  *   auvpolar_k_plant: 35 ops (add 3, cos 1, div 3, mul 21, sin 1, sub 6)
- *   auvpolar_k_tau_paper: 68 ops (add 5, cos 1, div 1, mul 47, sin 1, sub 13)
- *   auvpolar_k_tau_corrected: 87 ops (add 6, cos 1, div 3, mul 61, sin 1, sq 1, sub 14)
- *   auvpolar_k_tau_cartesian: 80 ops (add 9, ceil 1, cos 1, div 1, mul 49, sin 1, sub 18)
+ *   auvpolar_k_tau_paper: 53 ops (add 4, cos 1, div 1, mul 32, sin 1, sub 14)
+ *   auvpolar_k_tau_corrected: 58 ops (add 5, cos 1, div 1, mul 35, sin 1, sub 15)
+ *   auvpolar_k_tau_cartesian: 65 ops (add 11, ceil 1, cos 1, div 1, mul 35, sin 1, sub 15)
  *   auvpolar_k_rk4_step_paper: 472 ops (add 94, atan2 4, cos 4, div 21, hypot 4, mul 245, neg 4, sin 4, sub 80, twice 12)
  *   auvpolar_k_rk4_step_corrected: 532 ops (add 98, atan2 4, cos 4, div 21, hypot 4, mul 293, neg 4, sin 4, sq 4, sub 84, twice 12)
  *   auvpolar_k_rk4_step_cartesian: 444 ops (add 94, ceil 4, cos 4, div 9, mul 225, sin 4, sub 92, twice 12)

@@ -3,9 +3,9 @@
  * derivations/derive.py; operation counts (one call):
  *   bluerov2_k_to_polar: 22 ops (add 4, atan2 2, cos 2, div 1, hypot 1, mul 5, neg 3, sin 2, sub 2)
  *   bluerov2_k_plant: 68 ops (add 8, cos 1, div 15, fabs 3, mul 31, sin 1, sub 9)
- *   bluerov2_k_tau_paper: 110 ops (add 16, cos 1, div 1, fabs 3, mul 74, sin 1, sub 14)
- *   bluerov2_k_tau_corrected: 135 ops (add 15, cos 1, div 3, fabs 3, mul 94, sin 1, sq 1, sub 17)
- *   bluerov2_k_tau_cartesian: 122 ops (add 19, ceil 1, cos 1, div 1, fabs 3, mul 76, sin 1, sub 20)
+ *   bluerov2_k_tau_paper: 72 ops (add 12, cos 1, div 1, fabs 3, mul 40, sin 1, sub 14)
+ *   bluerov2_k_tau_corrected: 77 ops (add 13, cos 1, div 1, fabs 3, mul 43, sin 1, sub 15)
+ *   bluerov2_k_tau_cartesian: 84 ops (add 19, ceil 1, cos 1, div 1, fabs 3, mul 43, sin 1, sub 15)
  *   bluerov2_k_rk4_step_paper: 729 ops (add 153, atan2 4, cos 4, div 33, fabs 12, hypot 4, mul 407, neg 4, sin 4, sub 92, twice 12)
  *   bluerov2_k_rk4_step_corrected: 813 ops (add 149, atan2 4, cos 4, div 33, fabs 12, hypot 4, mul 479, neg 4, sin 4, sq 4, sub 104, twice 12)
  *   bluerov2_k_rk4_step_cartesian: 685 ops (add 153, ceil 4, cos 4, div 21, fabs 12, mul 371, sin 4, sub 104, twice 12)
