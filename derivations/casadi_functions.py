@@ -97,11 +97,14 @@ def build(spec, laws):
             specs.append(FunctionSpec(f"tau_{name}", (("xi", xi), ("p", p), ("k", k)) + extra,
                                       (("tau", to_sx(law.tau, env_xi, fixed, factor=True)),),
                                       f"forces and torque of the {name} law, {model.source} + error dynamics"))
-        tau_s = to_sx(law.tau, env_state, fixed)
-        if not spec_law.singular:     # the controller's call: its op count matters
+        else:     # the controller's call: its op count matters
             specs.append(FunctionSpec(f"tau_{name}", ins, (("tau", to_sx(law.tau, env_state, fixed, factor=True)),),
                                       f"forces and torque of the {name} law, {model.source} + error dynamics"))
-        s_dot = to_sx(plant, {**env_s, **env_p, **dict(zip(model.tau, ca.vertsplit(tau_s)))}, model.p)
+        # the plant closed by the law in SymPy: the law's terms that the plant's cancel (m_v r v,
+        # d_u u, the Coriolis u v (m_u - m_v), ~1e304 each at far states) are gone before any
+        # rounding, and the sums are factored as the controller's are (fewer ops, none after sin)
+        closed = plant.xreplace(dict(zip(model.tau, law.tau)))
+        s_dot = to_sx(closed, env_state, fixed, factor=True)
         cl = FunctionSpec(f"closed_loop_{name}", ins, (("s_dot", ca.cse(s_dot)),),
                           f"{model.source} closed by the {name} law")
         specs.append(cl)

@@ -1,6 +1,6 @@
-"""Sums rewritten with their common factors taken out, for kernels bound by their op count.
+"""Sums rewritten with their common factors taken out, for kernels whose op count matters.
 
-The controller's call is throughput-bound (each op a uop on the two FP ports), so
+The controller's call and the closed loop (to_sx(..., factor=True)) pay for every op, so
 `d_u u - k1 m_u u - k3 u` costs less as `(d_u - k1 m_u - k3) u`. `factored` does it for every
 spec at once: a sum's terms are split into a state-free coefficient and a monomial of varying
 factors; terms with the same monomial add their coefficients; then, greedily (a multivariate
@@ -29,14 +29,15 @@ def factored(expr, fixed):
 
 def _factored(expr, fixed):
     # a quotient (N / e) distributes over N's terms, so that each term's e cancels where it can
-    expr = sp.expand(expr, deep=False)
+    expr = sp.expand(expr)
     if not expr.is_Add or expr.free_symbols <= fixed:
         return expr
     by_monomial = {}      # dict keeps the terms' order: the result does not depend on hashing
     for term in expr.args:
         coeff, monomial = _split(term, fixed)
         by_monomial.setdefault(monomial, []).append(coeff)
-    entries = [(sp.Add(*coeffs), dict(monomial)) for monomial, coeffs in by_monomial.items()]
+    # a state-free sum as one term of its common factor: (k2 k5 + 1) / m_r, not k2 k5 / m_r + 1 / m_r
+    entries = [(sp.factor_terms(sp.Add(*coeffs)), dict(monomial)) for monomial, coeffs in by_monomial.items()]
     # a factor taken out of a term with a late factor (sin(phi): a function of the state) would
     # put a product after it, on the call's critical path; such terms keep their own product,
     # whose early factors meet before the late one (to_sx's trees)

@@ -58,15 +58,17 @@ def statements(fn, names, read, output, divisor=None, forms=None):
     for op, form in (forms or {}).items():
         (binary if op in _BINARY else unary)[op] = form
     body, used, read_args = [], set(), set()
+    spare = _read_only_as_hoisted_divisor(fn, divisor)
     hoisted, shared = {}, {}   # reciprocal of a uniform read: its name; of a lane value: its name
     version = {}               # how many times each work slot has been written so far
     for k in range(fn.n_instructions()):
         op, ins, outs = fn.instruction_id(k), fn.instruction_input(k), fn.instruction_output(k)
         w = lambda i: f"w{i}"
         if op == ca.OP_INPUT:
-            used.add(outs[0])
             read_args.add(read[names[ins[0]]].split("[")[0])
-            body.append(f"{w(outs[0])}={read[names[ins[0]]].format(i=ins[1])};")
+            if (outs[0], version.get(outs[0], 0) + 1) not in spare:
+                used.add(outs[0])
+                body.append(f"{w(outs[0])}={read[names[ins[0]]].format(i=ins[1])};")
         elif op == ca.OP_OUTPUT:
             body.append(output.format(i=outs[1]) + f"={w(ins[0])};")
         elif op == ca.OP_CONST:
@@ -95,6 +97,22 @@ def statements(fn, names, read, output, divisor=None, forms=None):
         if op != ca.OP_OUTPUT:
             version[outs[0]] = version.get(outs[0], 0) + 1
     return body, used, read_args, hoisted, shared
+
+
+def _read_only_as_hoisted_divisor(fn, divisor):
+    """The (work slot, version) of the uniform reads whose every use is a division that the loop
+    does as a product with a hoisted reciprocal (m_u in k3 / m_u): the loop need not read them."""
+    uses, version = {}, {}
+    for k in range(fn.n_instructions()):
+        op, ins, outs = fn.instruction_id(k), fn.instruction_input(k), fn.instruction_output(k)
+        if op not in (ca.OP_INPUT, ca.OP_CONST):
+            for pos, j in enumerate(ins):
+                key = (j, version.get(j, 0))
+                if j >= 0 and not (op == ca.OP_DIV and pos == 1 and divisor.get(key, (None,))[0]):
+                    uses[key] = uses.get(key, 0) + 1
+        if op != ca.OP_OUTPUT:
+            version[outs[0]] = version.get(outs[0], 0) + 1
+    return {key for key, (uniform, _) in divisor.items() if uniform and not uses.get(key)}
 
 
 def _divisors(fn, names, read):

@@ -104,7 +104,8 @@ def _is_negative_power(f):
 def to_sx(expr, env, fixed=frozenset(), factor=False):
     """expr as CasADi SX, with env's values for its symbols (and any sub-expressions env names).
 
-    factor: for a kernel whose op count matters next to its latency (the controller's call):
+    factor: for kernels whose op count matters next to their latency (the controller's call, the
+    closed loop: docs/inline-maths.md, "Common factors"):
     sums with their common factors taken out first (common_factors.factored), and each repeated
     subexpression computed once (CasADi's cse).
 
@@ -132,8 +133,8 @@ def to_sx(expr, env, fixed=frozenset(), factor=False):
             return const_mul(coeff, rest)
         # the constant's magnitude and the state-free factors as one state-free node (CSE shares
         # it), then one tree with the state's factors; the sign last, so that a and -a are rounded
-        # alike and cancel exactly (the closed loop subtracts the plant's u v (m_u - m_v) from the
-        # law's, both ~1e304 at far states)
+        # alike and cancel exactly (a law's term and the plant's it cancels, ~1e304 at far states,
+        # where they meet in SX rather than in SymPy)
         state_free = [f for f in rest if is_fixed(f)]
         size = abs(coeff)
         items = [timed(sp.Mul(size, *state_free))] if state_free or size != 1 else []

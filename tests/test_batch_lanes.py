@@ -67,7 +67,7 @@ def test_edge_cases_end_as_simulate(lib):
     kw = dict(t_final=12.0, e_stop=1e-4, method="dop853", rtol=1e-10, atol=1e-18, max_steps=1000)
     s0 = base.copy()
     s0[5, :2] = [3e-5, -2e-5]              # inside e_stop: ends at t = 0
-    s0[17, 3] = 1e150                      # a surge of 1e150 m/s: max_steps on simulate's loop
+    s0[17, 5] = 1e150                      # a yaw rate of 1e150 rad/s: max_steps on simulate's loop
     s0[40, :2] *= 20                       # far away: t_final, not arrived
     s_end, t_end, status = lib.simulate_batch("paper", s0, P, K, threads=1, **kw)
     ref = _scalar(lib, "paper", s0, K, None, kw)
@@ -85,10 +85,11 @@ def test_edge_cases_end_as_simulate(lib):
 
 
 def test_non_finite_lane_ends_as_simulate(lib):
-    """A start whose forces overflow on the first steps (v = 1e300): non-finite stages, handed to
-    simulate's loop, which ends the run with its own status; the other lanes are not disturbed."""
+    """A start whose right-hand side overflows (v = 1e308: v' = -(k1 + k4 / m_v) v is beyond
+    double): non-finite stages, handed to simulate's loop, which ends the run with its own
+    status; the other lanes are not disturbed."""
     s0 = random_starts(clib.BLOCK + 3, seed=12)
-    s0[2, 4] = 1e300
+    s0[2, 4] = 1e308
     kw = dict(t_final=5.0, e_stop=1e-3, method="dopri5", rtol=1e-9, atol=1e-15, max_steps=2000)
     s_end, t_end, status = lib.simulate_batch("paper", s0, P, K, **kw)
     ref = _scalar(lib, "paper", s0, K, None, kw)

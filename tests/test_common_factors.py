@@ -5,6 +5,7 @@ values match SymPy's law at 40 digits within a rounding bound."""
 import random
 
 import casadi as ca
+import mpmath
 import numpy as np
 import pytest
 import sympy as sp
@@ -126,3 +127,26 @@ def test_factored_tau_matches_sympy_at_40_digits(laws, functions, name):
             exact = c.evalf(40, subs=at)
             scale = sum(abs(t.evalf(40, subs=at)) for t in parts)
             assert abs(g - float(exact)) <= 32 * EPS * float(scale), (name, c)
+
+
+def test_closed_loop_at_a_far_state_has_no_cancellation_noise(laws, functions):
+    """u = v = 1e152: the Coriolis m_u u v, ~1e304, is in the law's tau_r (over e) and in the
+    plant. Closed in SymPy it cancels before any rounding, so r' is within a few ulp of its
+    remaining terms (~1e152); rounded separately the two left ~1e288 of noise."""
+    cl_fn = {f.name: f for f in casadi_functions.build(SPEC, laws)}["closed_loop_paper"].function()
+    model = SPEC.model
+    closed = sp.expand(model.plant().xreplace(dict(zip(model.tau, laws["paper"].tau)))[5])
+    s = [1.0, 2.0, 0.3, 1e152, 1e152, 1.0]
+    p = [1.1274, 1.8902, 0.1278, 0.0385, 0.1183, 0.0308]   # Section 4's vehicle and gains
+    k = [1.0, 1.0, 3.0, 2.0, 1.0]
+    mpmath.mp.dps = 40
+    x, y, psi = (mpmath.mpf(c) for c in s[:3])
+    phi = psi - mpmath.atan2(-y, -x)
+    phi -= 2 * mpmath.pi * mpmath.ceil((phi - mpmath.pi) / (2 * mpmath.pi))
+    at = {**dict(zip(model.s, s)), **dict(zip(model.p, p)), **dict(zip(SPEC.laws[0].k, k)),
+          sy.e: mpmath.sqrt(x * x + y * y), sy.phi: phi}
+    exact = closed.evalf(40, subs=at)
+    scale = sum(abs(t.evalf(40, subs=at)) for t in sp.Add.make_args(closed))
+    got = float(np.array(cl_fn(s, p, k)).ravel()[5])
+    assert float(scale) < 1e160                       # what is left is ~1e152, not ~1e304
+    assert abs(got - float(exact)) <= 64 * EPS * float(scale)
