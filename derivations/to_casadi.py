@@ -9,6 +9,7 @@ import math
 import casadi as ca
 import sympy as sp
 
+from .common_factors import factored
 from .spec import Wrap
 
 
@@ -100,8 +101,13 @@ def _is_negative_power(f):
     return f.is_Pow and f.exp.is_Number and f.exp < 0
 
 
-def to_sx(expr, env, fixed=frozenset()):
+def to_sx(expr, env, fixed=frozenset(), factor=False):
     """expr as CasADi SX, with env's values for its symbols (and any sub-expressions env names).
+
+    factor: for kernels whose op count matters next to their latency (the controller's call, the
+    closed loop: docs/inline-maths.md, "Common factors"):
+    sums with their common factors taken out first (common_factors.factored), and each repeated
+    subexpression computed once (CasADi's cse).
 
     fixed: the symbols whose values do not depend on the state (parameters, gains, a law's inputs).
     Sums and products are trees ordered by when their operands are ready (_tree); a product
@@ -127,8 +133,8 @@ def to_sx(expr, env, fixed=frozenset()):
             return const_mul(coeff, rest)
         # the constant's magnitude and the state-free factors as one state-free node (CSE shares
         # it), then one tree with the state's factors; the sign last, so that a and -a are rounded
-        # alike and cancel exactly (the closed loop subtracts the plant's u v (m_u - m_v) from the
-        # law's, both ~1e304 at far states)
+        # alike and cancel exactly (a law's term and the plant's it cancels, ~1e304 at far states,
+        # where they meet in SX rather than in SymPy)
         state_free = [f for f in rest if is_fixed(f)]
         size = abs(coeff)
         items = [timed(sp.Mul(size, *state_free))] if state_free or size != 1 else []
@@ -203,6 +209,7 @@ def to_sx(expr, env, fixed=frozenset()):
         memo[node], ready[node] = out, t
         return out
 
-    if isinstance(expr, sp.MatrixBase):
-        return ca.vertcat(*[walk(c) for c in expr])
-    return walk(sp.sympify(expr))
+    if factor:
+        expr = factored(expr, fixed)
+    out = ca.vertcat(*[walk(c) for c in expr]) if isinstance(expr, sp.MatrixBase) else walk(sp.sympify(expr))
+    return ca.cse(out) if factor else out     # the products the forces repeat (r e, k1 m_u) once
