@@ -125,13 +125,14 @@ def _example(spec, ctx, reg):
     return {"p": p, "s0": s0, "k": k, "inputs": inputs, "k_ptrs": k_ptrs, "in_ptrs": in_ptrs}
 
 
-def _fastmath():
+def _fastmath(prefix):
     """What fastmath.h.j2 prints: the constants and the proved bound (prove() raises if it fails)."""
     b, b2 = fastmath.prove(), fastmath_atan2.prove()
     up = lambda q: f"{math.ceil(float(q) * 100) / 100:.2f}"
     return {"c": fastmath.c_literals() | fastmath_atan2.c_literals(), "ulp": up(b["ulp_bound"]),
             "ulp_atan2": up(b2["ulp_atan2"]), "ulp_hypot": up(b2["ulp_hypot"]), "atan2": fastmath_atan2.template_values(),
-            "x_max": fastmath.X_MAX, "part_bits": fastmath.PART_BITS, "k_bits": fastmath.K_BITS}
+            "x_max": fastmath.X_MAX, "part_bits": fastmath.PART_BITS, "k_bits": fastmath.K_BITS,
+            "poly": fastmath.c_polys(prefix)}
 
 
 def c_files(spec, ctx, fn_specs, reg):
@@ -158,7 +159,7 @@ def c_files(spec, ctx, fn_specs, reg):
               "forces": [d.name for d in spec.model.forces], "scale": scale, "norm_scale": norm_scale,
               "kernels": soa, "rhs_kernels": soa_rhs,
               "inline_rhs": inline["inline_rhs"], "inline_tau": inline["inline_tau"],
-              "example": _example(spec, ctx, reg), "fm": _fastmath(),
+              "example": _example(spec, ctx, reg), "fm": _fastmath(reg["prefix"]),
               "t": {name.lower(): _tableau_literals(getattr(tableaus, name))
                     for name in ("DOPRI5", "DOP853", "RODAS4", "CONTROLLER", "ERROR_NORM")}}
 

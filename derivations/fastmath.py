@@ -23,7 +23,14 @@ The proof, in exact rational arithmetic (u = 2^-53, round to nearest, no underfl
    last convergent p/q of alpha with q < 2^53 (best approximation). The continued fraction is
    taken from rational bounds of pi (mpmath at 700 bits, +-2^-690), only its terms common to both.
 4. The polynomials' approximation error: fastmath-free series arithmetic on exact rationals (see
-   poly_error); the kernels' rounding errors: Higham's gamma_n per monomial.
+   poly_error); the kernels' rounding errors: Higham's gamma_n per monomial, each n counted on the
+   evaluation tree POLY that the C is printed from (rounding_counts, c_poly).
+
+The evaluation (one for both forms of the C, so their bits agree): with z = y y, z2 = z z, z4 = z2 z2,
+P(z) = (c1 + z c2) + z2 (c3 + z c4) + z4 (c5 + z c6) (Estrin: the pairs and the powers side by side, 5
+dependent operations after z where Horner has 10), then sin's T = (y z) P_s and cos's z r = z2 P_c,
+and the tails added before the leading term: sin = y + (T + (yl - z/2 yl)),
+cos = w + (z r + (((1 - w) - z/2) - y yl)) with w = 1 - z/2.
 """
 from fractions import Fraction
 from functools import lru_cache
@@ -37,7 +44,6 @@ PART_BITS = 53 - K_BITS           # significant bits of P1 and P2
 X_MAX = 1024                      # the inline range's end, rad (|k| <= 652 there)
 TINY = Fraction(1, 2 ** 26)       # below it sin returns x (keeps -0 and subnormals exact, as glibc)
 UNDERFLOW = Fraction(1, 2 ** 1075)  # the absolute error of a product that underflows (half the least subnormal)
-COS_MULS = 11                     # products in fm_cos_kernel: each may underflow once when |y| < 2^-511
 Y_MAX = Fraction(7854, 10000)     # above pi/4 + the rounding of k: the reduced interval's end
 SERIES_TERMS = 16                 # terms of the sin/cos series kept exactly; the rest is the tail
 ULP_BUDGET = 3                    # against the true value: glibc's own 1 ulp makes it 4 against glibc
@@ -48,6 +54,63 @@ SIN_COEFFS = ("-1.66666666666666324348e-01", "8.33333333332248946124e-03", "-1.9
               "2.75573137070700676789e-06", "-2.50507602534068634195e-08", "1.58969099521155010221e-10")
 COS_COEFFS = ("4.16666666666666019037e-02", "-1.38888888888741095749e-03", "2.48015872894767294178e-05",
               "-2.75573143513906633035e-07", "2.08757232129817482790e-09", "-1.13596475577881948265e-11")
+
+
+# The polynomial sum c_i z^(i-1), i = 1..6, as the C evaluates it: ("+", a, b), ("*", power, a), or a
+# coefficient's index; POWERS: each power of z (its exponent, the roundings in it: z = fl(y y) holds 1,
+# z2 = fl(z z) 2 + 1, z4 = fl(z2 z2) 6 + 1). Pairs first, then the two halves joined by z2 and z4.
+POLY = ("+", ("+", ("+", 1, ("*", "z", 2)), ("*", "z2", ("+", 3, ("*", "z", 4)))),
+        ("*", "z4", ("+", 5, ("*", "z", 6))))
+POWERS = {"z": (1, 1), "z2": (2, 3), "z4": (4, 7)}
+
+
+def rounding_counts(node=None):
+    """{i: (exponent of z, roundings)} of each coefficient's monomial in the evaluated tree: every
+    operation on its path from the leaf to the root rounds it once, and a power of z brings its own."""
+    node = POLY if node is None else node
+    if isinstance(node, int):
+        return {node: (0, 0)}
+    op, a, b = node
+    if op == "+":
+        out = {**rounding_counts(a), **rounding_counts(b)}
+        assert len(out) == len(rounding_counts(a)) + len(rounding_counts(b)), "a coefficient used twice"
+        return {i: (e, n + 1) for i, (e, n) in out.items()}
+    e, n = POWERS[a]
+    return {i: (ei + e, ni + n + 1) for i, (ei, ni) in rounding_counts(b).items()}
+
+
+def poly_counts():
+    """[roundings of c_1 z^0, ..., c_6 z^5] in P, checked to be the polynomial (each c_i once, at z^(i-1))."""
+    counts = rounding_counts()
+    assert sorted(counts) == list(range(1, 7)) and all(e == i - 1 for i, (e, _) in counts.items()), counts
+    return [counts[i][1] for i in range(1, 7)]
+
+
+def poly_products(node=None):
+    """The products in P (each may underflow once)."""
+    node = POLY if node is None else node
+    if not isinstance(node, tuple):
+        return 0
+    return (node[0] == "*") + poly_products(node[1]) + poly_products(node[2])
+
+
+def c_poly(coeff, power, node=None):
+    """P printed in C: coeff(i) the i-th coefficient's literal, power(name) the power's variable."""
+    node = POLY if node is None else node
+    if isinstance(node, int):
+        return coeff(node)
+    op, a, b = node
+    if op == "+":
+        return f"({c_poly(coeff, power, a)} + {c_poly(coeff, power, b)})"
+    return f"{power(a)} * {c_poly(coeff, power, b)}"
+
+
+def c_polys(prefix):
+    """The template's polynomials: the two-lane one ({sin's, cos's} pairs) and the scalar sin's, cos's."""
+    lits = c_literals()
+    lanes = lambda i: f"(({prefix}fm_v2){{ {lits[f'S{i}']}, {lits[f'C{i}']} }})"
+    return {"v2": c_poly(lanes, lambda name: "z" + name),       # zz, zz2, zz4: the powers on both lanes
+            "sin": c_poly(lambda i: lits[f"S{i}"], str), "cos": c_poly(lambda i: lits[f"C{i}"], str)}
 
 
 def _pi_bounds():
@@ -228,15 +291,16 @@ def prove():
     pe_sin, pe_cos = poly_error()
     S = [abs(c[f"S{i}"]) for i in range(1, 7)]
     C = [abs(c[f"C{i}"]) for i in range(1, 7)]
-    # sin(y + yl) ~ y + (T + (yl - hz yl)); terms relative to |y|, y_min <= |y| <= Y (k = 0: |y| >= TINY
+    n = poly_counts()                                   # roundings of c_i z^(i-1) in P
+    # sin(y + yl) ~ y + (T + (yl - hz yl)), T = fl(fl(y z) P): each monomial of P 3 roundings more; terms relative to |y|, y_min <= |y| <= Y (k = 0: |y| >= TINY
     # and B = 0, which the same bound covers: every term in B only grows it)
     lo = min(y_min, TINY)
     sin_terms = (
-        [(gamma(4 + 3 * i) * S[i], 2 * i + 2) for i in range(6)]                     # T's roundings
+        [(gamma(n[i] + 3) * S[i], 2 * i + 2) for i in range(6)]                      # T's roundings
         + [(U * a, 0), (U * B, -1), (gamma(3) * a / 2, 2), (gamma(3) * B / 2, 1)]     # yl - hz yl
         + [(a / 24, 4), (B / 24, 3)]                                                  # yl (cos y - 1 + z/2)
         + [(a * a / 2, 1), (a * B, 0), (B * B / 2, -1)]                               # yl^2 / 2
-        + [(U * (1 + gamma(20)) * S[i], 2 * i + 2) for i in range(6)]                # fl(T + V)
+        + [(U * (1 + gamma(n[i] + 3)) * S[i], 2 * i + 2) for i in range(6)]          # fl(T + V)
         + [(U * (1 + gamma(3)) * a, 0), (U * (1 + gamma(3)) * B, -1),
            (U * (1 + gamma(3)) * a / 2, 2), (U * (1 + gamma(3)) * B / 2, 1)])
     lead = 1 / ((1 - a - B / lo) * (1 - z / 6))          # |y| / |sin(y + yl)|
@@ -244,13 +308,16 @@ def prove():
     # |sin rho - sin r| / |sin r| for k != 0: e_abs(y) / |r| with |y| <= (|r| + |k| (|P3| + |T3|)) / (1 - u)
     sin_red = ((e_abs(0) / rmin + U * U * (1 + (kp3 + kt3) / rmin) / (1 - U))) / (1 - z / 6)
     sin_total = (sin_kernel + U * (1 + sin_kernel)) * (1 + sin_red) + sin_red
-    # cos(y + yl) ~ w + (((1 - w) - hz) + (z r - y yl)); absolute terms, largest at |y| = Y
+    # cos(y + yl) ~ w + (z r + (((1 - w) - hz) - y yl)), z r = fl(z2 P): each monomial of P 4 roundings
+    # more (z2's 3, the product). 1 - w is exact (Sterbenz), and so is (1 - w) - hz: the rounding error
+    # of w = fl(1 - hz), at most U. Absolute terms, largest at |y| = Y
     yl_max = a * Y + B
-    zr = sum(gamma(2 + 3 * (i + 1)) * C[i] * z ** (i + 2) for i in range(6))
-    zr_abs = sum(C[i] * z ** (i + 2) for i in range(6)) * (1 + gamma(20))
-    y_yl = Y * yl_max * (1 + U)
+    zr = sum(gamma(n[i] + 4) * C[i] * z ** (i + 2) for i in range(6))
+    zr_abs = sum((1 + gamma(n[i] + 4)) * C[i] * z ** (i + 2) for i in range(6))
+    y_yl = Y * yl_max * (1 + U)                           # |fl(y yl)|
+    tail_abs = (U + y_yl) * (1 + U)                       # |fl(((1 - w) - hz) - fl(y yl))|
     cos_abs = (U * z / 2 + zr + U * y_yl + yl_max * Y ** 3 / 6 + yl_max ** 2 / 2
-               + U * (zr_abs + y_yl) + U * (U + zr_abs + y_yl))
+               + U * (U + y_yl) + U * (zr_abs + tail_abs))
     cos_floor = 1 - z / 2                                 # cos(y + yl) >= cos(Y)
     cos_kernel = cos_abs / cos_floor + pe_cos * (1 + yl_max / cos_floor)
     cos_red = e_abs(Y) / cos_floor
@@ -259,9 +326,11 @@ def prove():
     # the tiny range |x| < TINY: sin returns x, |sin x - x| <= |x|^3/6 (the series' alternating tail), so
     # relative TINY^2/6 (a subnormal x: |x|^3/6 < 2^-3000, far below half its ulp); cos is the kernel at
     # y = x, yl = 0 (k = 0: the reduction is exact), whose bound above holds for every |y| <= Y, plus the
-    # underflow of its products (at most COS_MULS absolute errors of 2^-1075, against cos >= 1 - 2^-53)
+    # underflow of its products (z, hz, z2, z4, P's, z2 P, y yl: each at most 2^-1075 absolute, never
+    # magnified (every later factor is below 1), against cos >= 1 - 2^-53)
     sin_tiny = TINY ** 2 / 6 / (1 - TINY ** 2 / 6)
-    cos_tiny = cos_total + COS_MULS * UNDERFLOW / (1 - TINY ** 2 / 2)
+    cos_muls = 6 + poly_products()
+    cos_tiny = cos_total + cos_muls * UNDERFLOW / (1 - TINY ** 2 / 2)
     cos_minus_one = TINY ** 2 / 2 / U                    # |cos x - 1| in ulps of cos x (< 1: its spacing is u)
     worst = max(sin_total, cos_total, sin_tiny, cos_tiny) / U
     if worst > ULP_BUDGET:

@@ -92,9 +92,10 @@ def test_the_tiny_range_is_inline_and_glibc_bit_for_bit(probe):
     assert (probe.nc("cos", tiny)[0] == 1 - 2.0 ** -53).any()     # the range near 2^-26 where cos < 1
 
 
-def _reference_f1c8d8b(x):
-    """The formulas of fastmath.h at f1c8d8b (branches on the quadrant), typed in numpy: the same IEEE
-    operations in the same order, so the branch-free C must give the same bits."""
+def _reference(x):
+    """The formulas of fastmath.h (the reduction of f1c8d8b, the kernels' polynomials by Estrin's
+    scheme since est10), with branches on the quadrant, typed in numpy: the same IEEE operations in
+    the same order, so the branch-free C must give the same bits."""
     c = {n: float(v) for n, v in fastmath.constants().items()}
     big = 3.0 * 2.0 ** 51
     k = (x * c["INVPIO2"] + big) - big
@@ -106,11 +107,12 @@ def _reference_f1c8d8b(x):
     q = k.astype(np.int64)
     z = y * y
     hz = 0.5 * z
-    r = c["S2"] + z * (c["S3"] + z * (c["S4"] + z * (c["S5"] + z * c["S6"])))
-    s = y + ((y * z) * (c["S1"] + z * r) + (yl - hz * yl))
+    z2 = z * z
+    z4 = z2 * z2
+    estrin = lambda f: ((c[f + "1"] + z * c[f + "2"]) + z2 * (c[f + "3"] + z * c[f + "4"])) + z4 * (c[f + "5"] + z * c[f + "6"])
+    s = y + ((y * z) * estrin("S") + (yl - hz * yl))
     w = 1.0 - hz
-    rc = z * (c["C1"] + z * (c["C2"] + z * (c["C3"] + z * (c["C4"] + z * (c["C5"] + z * c["C6"])))))
-    co = w + (((1.0 - w) - hz) + (z * rc - y * yl))
+    co = w + (z2 * estrin("C") + (((1.0 - w) - hz) - y * yl))
     sin = np.where(q & 1, co, s)
     cos = np.where(q & 1, s, co)
     return np.where(q & 2, -sin, sin), np.where((q + 1) & 2, -cos, cos)
@@ -120,7 +122,7 @@ def test_branch_free_values_are_those_of_the_branching_formulas(probe):
     rng = np.random.default_rng(13)
     x = _points(rng)
     x = x[(np.abs(x) >= 2.0 ** -26) & (np.abs(x) <= 1024)]
-    want_sin, want_cos = _reference_f1c8d8b(x)
+    want_sin, want_cos = _reference(x)
     for fn, want in (("sin", want_sin), ("cos", want_cos)):
         got, bad = probe.nc(fn, x)
         assert not bad.any() and same_bits(got, want), fn
@@ -144,6 +146,12 @@ FP_ARITHMETIC = ("add", "sub", "mul", "div")
 
 def _fp_ops(ops):
     return sum(o.startswith(FP_ARITHMETIC) and o.endswith(("sd", "pd")) for o in ops)
+
+
+def _fp_lane_ops(ops):
+    """The FP arithmetic counted per lane (a packed op is two): clang's SLP vectorizer pairs the scalar
+    form's two kernels in one function and not in another, which changes the instructions, not the work."""
+    return _fp_ops(ops) + sum(o.startswith(FP_ARITHMETIC) and o.endswith("pd") for o in ops)
 
 
 def _assembly(cc, tmp_path, flags=()):
@@ -176,7 +184,7 @@ def test_the_call_free_forms_compile_with_no_branch_and_no_call(cc, form, tmp_pa
         ops = body[name]
         assert not [o for o in ops if o.startswith("j") and o != "jmp"], (name, ops)
         assert not [o for o in ops if o.startswith("call")], name
-    assert _fp_ops(body["sincos_nc"]) <= _fp_ops(body["sin_nc"]) + 2
+    assert _fp_lane_ops(body["sincos_nc"]) <= _fp_lane_ops(body["sin_nc"]) + 2
     assert sum(o.startswith("cvtt") for o in body["sincos_nc"]) == (form == "scalar")
     if form == "vector":
         (tmp_path / "scalar").mkdir()
