@@ -8,7 +8,7 @@ fastmath.h.j2 prints them and `make derive` runs `prove()` (a failed bound stops
 The C (fastmath.h.j2): k = nearest(x 2/pi) (the 1.5 2^52 trick), t = x - k P1, (y, e) = TwoSum(t,
 -k P2), y_tail = e - k P3; then fdlibm's kernels (Sun Microsystems 1993, their published minimax
 coefficients) on y with the tail's first-order terms: sin(y + yl) ~ y + (T + (yl - z/2 yl)),
-cos(y + yl) ~ w + (((1 - w) - z/2) + (z r - y yl)).
+cos(y + yl) ~ w + (z r + (((1 - w) - z/2) - y yl)) (the evaluation below).
 
 The proof, in exact rational arithmetic (u = 2^-53, round to nearest, no underflow in the range):
 1. k: fl(x c) is within |x| |c - 2/pi| + u |x c| of x 2/pi, the trick rounds it to an integer, so
