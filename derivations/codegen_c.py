@@ -15,7 +15,7 @@ from .casadi_functions import op_count
 from .report import BANNER, GENERATOR
 from .section4 import read_defaults
 from .soa_c import soa_kernel
-from .inline_c import inline_kernel
+from .inline_c import inline_kernel, prepared_kernel
 from . import fastmath, fastmath_atan2, tableaus
 
 TEMPLATES = Path(__file__).parent / "templates"
@@ -147,6 +147,9 @@ def c_files(spec, ctx, fn_specs, reg):
     inline = {kind: "\n".join(inline_kernel(_dense(by_name[f"{fn}_{law['id']}"].function(), law[kind]), law[kind],
                                             reg["prefix"], finite_output=finite) for law in reg["laws"])
               for kind, fn, finite in (("inline_rhs", "closed_loop", False), ("inline_tau", "tau", True))}
+    # the prepared calls' copies: the laws' parameter-only nodes computed once by prepare
+    prepared = [prepared_kernel(_dense(by_name[f"tau_{law['id']}"].function(), law["inline_tau"]), law["inline_tau"],
+                                reg["prefix"], finite_output=True) for law in reg["laws"]]
     scale = [{"position": 0, "angle": 1, "velocity": 2}[s["scale"]] for s in reg["states"]]
     # the adaptive methods' weights: the same groups, an angular rate apart (3, tableaus.ERROR_NORM)
     norm_scale = [3 if k == 2 and s["unit"] == tableaus.ERROR_NORM["rate_unit"] else k
@@ -158,6 +161,8 @@ def c_files(spec, ctx, fn_specs, reg):
               "forces": [d.name for d in spec.model.forces], "scale": scale, "norm_scale": norm_scale,
               "kernels": soa, "rhs_kernels": soa_rhs,
               "inline_rhs": inline["inline_rhs"], "inline_tau": inline["inline_tau"],
+              "inline_tau_prepared": "\n".join(f"{pre}\n{call}" for call, pre, _ in prepared),
+              "n_pre_max": max(n for _, _, n in prepared),
               "example": _example(spec, ctx, reg), "fm": _fastmath(),
               "t": {name.lower(): _tableau_literals(getattr(tableaus, name))
                     for name in ("DOPRI5", "DOP853", "RODAS4", "CONTROLLER", "ERROR_NORM")}}

@@ -11,6 +11,8 @@ printed kernel writes nothing and returns nonzero, and the caller evaluates CasA
 tests/test_c_inline_kernels.py and tests/test_c_adaptive_inline.py compare them. Only CasADi's
 public instruction API is read, through derivations/soa_c.py's statements() (one walk, one table).
 """
+import re
+
 import casadi as ca
 
 from .soa_c import statements
@@ -25,7 +27,9 @@ CALL_FREE = {
     ca.OP_ATAN2: "{P}fm_atan2_cf({a},{b},&bad)",   # libm's unless -D<PREFIX>INLINE_ATAN2 (fastmath.h.j2)
 }
 # what a printed kernel names itself: an input or output of the function must not clash with them
-_RESERVED = {"in", "bad"}
+_RESERVED = {"in", "bad", "pre"}
+# a work variable on the left of a statement
+_WORK = re.compile(r"\bw\d+\b")
 
 
 def inline_kernel(fn, cname, prefix, forms=None, finite_output=False):
@@ -48,18 +52,106 @@ def inline_kernel(fn, cname, prefix, forms=None, finite_output=False):
     if any(fn.nnz_in(i) != 1 for i in range(3, fn.n_in())):
         raise ValueError(f"{fn.name()}: the inputs after the third must be scalars")
     read = {n: n + "[{i}]" for n in names[:3]} | {n: f"in[{i}]" for i, n in enumerate(names[3:])}
-    real = prefix + "real"
-    n_out = fn.nnz_out(0)
-    body, used, read_args, _, _ = statements(fn, names, read, "y{i}",
-                                             forms={op: f.replace("{P}", prefix) for op, f in forms.items()})
-    decl = [f"{real} " + ", ".join([f"w{i}" for i in sorted(used)] + [f"y{i}" for i in range(n_out)]) + ";",
+    body, _, _, _, _ = statements(fn, names, read, "y{i}",
+                                  forms={op: f.replace("{P}", prefix) for op, f in forms.items()})
+    return _kernel_text(fn, cname, prefix + "real", names, body, finite_output)
+
+
+def _kernel_text(fn, cname, real, names, body, finite_output, stored=None):
+    """The C function around the statements `body` (one per instruction of fn, or fewer): its
+    declarations, the domain flag, the finiteness test and the writes of the output. `stored`
+    (a prepared kernel's) adds the parameter `const real *stored` after k."""
+    out, n_out = fn.name_out(0), fn.nnz_out(0)
+    text = "\n".join(body)
+    used = sorted({int(w[1:]) for line in body for w in _WORK.findall(line.split("=")[0])})
+    decl = [f"{real} " + ", ".join([f"w{i}" for i in used] + [f"y{i}" for i in range(n_out)]) + ";",
             "unsigned bad = 0;"]
-    unused = [f"(void){a};" for a in (*names[:3], "in") if a not in read_args]
+    unused = [f"(void){a};" for a in (*names[:3], "in") if not re.search(rf"\b{a}\[", text)]
     finite = ([f"bad |= (unsigned)!(({' + '.join(f'y{i}' for i in range(n_out))}) * 0 == 0);   /* NaN if one is not finite */"]
               if finite_output else [])
     tail = [*finite, "if (bad) return bad;   /* outside the proven domain: the caller calls CasADi's kernel */",
             *(f"{out}[{i}]=y{i};" for i in range(n_out)), "return 0;"]
     lines = "\n".join("  " + line for line in [*decl, *unused, *body, *tail])
-    params = ", ".join(f"const {real} *{n}" for n in (*names[:3], "in"))
-    return (f"/* {fn.name()}, inline and call-free: {fn.n_instructions()} instructions */\n"
+    params = ", ".join(f"const {real} *{n}" for n in (*names[:3], *([stored] if stored else []), "in"))
+    what = "inline and call-free" if not stored else f"its parameter nodes read from {stored}[]"
+    return (f"/* {fn.name()}, {what}: {len(body)} instructions */\n"
             f"static inline unsigned {cname}({params},\n    {real} *{out}) {{\n{lines}\n}}\n")
+
+
+# the inputs of a kernel of (state, p, k, scalar inputs...) that a prepared controller fixes
+_PARAMETER_INPUTS = (1, 2)
+
+
+def _reads(fn):
+    """{instruction: the instructions whose values it reads} of fn (work slots resolved)."""
+    producer, reads = {}, {}
+    for k in range(fn.n_instructions()):
+        op, ins, outs = fn.instruction_id(k), fn.instruction_input(k), fn.instruction_output(k)
+        reads[k] = [producer[j] for j in ins if j >= 0] if op not in (ca.OP_INPUT, ca.OP_CONST) else []
+        if op != ca.OP_OUTPUT:
+            producer[outs[0]] = k
+    return reads
+
+
+def parameter_nodes(fn, parameters=_PARAMETER_INPUTS):
+    """(state_free, stored): the instructions of fn whose value depends on the inputs `parameters`
+    (p and k) and constants alone, and those of them that a prepared call reads from its
+    controller: the operations (not the reads of p or k, not the constants) whose value an output
+    or an instruction that depends on the state uses."""
+    reads, state_free = _reads(fn), set()
+    for k in range(fn.n_instructions()):
+        op = fn.instruction_id(k)
+        if op == ca.OP_INPUT:
+            if fn.instruction_input(k)[0] in parameters:
+                state_free.add(k)
+        elif op != ca.OP_OUTPUT and all(a in state_free for a in reads[k]):
+            state_free.add(k)   # a constant too
+    stored = {a for k in range(fn.n_instructions()) if k not in state_free for a in reads[k]
+              if a in state_free and fn.instruction_id(a) not in (ca.OP_INPUT, ca.OP_CONST)}
+    return state_free, stored
+
+
+def _closure(reads, roots, leaves=()):
+    """roots and every instruction they read, transitively, not reading past `leaves`."""
+    out, todo = set(), list(roots)
+    while todo:
+        k = todo.pop()
+        if k not in out:
+            out.add(k)
+            if k not in leaves:
+                todo += reads[k]
+    return out
+
+
+def prepared_kernel(fn, cname, prefix, forms=None, finite_output=False):
+    """(call, prepare, n) for a prepared controller: the C text of `static inline unsigned
+    cname_prepared(<in0>, p, k, const real *pre, in, <out>)`, inline_kernel's function with each of
+    the n stored parameter nodes (parameter_nodes) read from pre[] instead of computed and the rest
+    the same instructions in the same order; and of `static inline void cname_pre(p, k, real *pre)`, which
+    computes those nodes by the same instructions in the same order: the same bits."""
+    forms = CALL_FREE if forms is None else forms
+    names = [fn.name_in(i) for i in range(fn.n_in())]
+    real = prefix + "real"
+    state_free, stored = parameter_nodes(fn)
+    index = {k: j for j, k in enumerate(sorted(stored))}
+    reads = _reads(fn)
+    read = {n: n + "[{i}]" for n in names[:3]} | {n: f"in[{i}]" for i, n in enumerate(names[3:])}
+    body, _, _, _, _ = statements(fn, names, read, "y{i}",
+                                  forms={op: f.replace("{P}", prefix) for op, f in forms.items()})
+    if len(body) != fn.n_instructions():
+        raise ValueError(f"{fn.name()}: not one statement per instruction")
+    slot = lambda k: f"w{fn.instruction_output(k)[0]}"
+    # prepare: the stored nodes and what they are computed from, each stored once computed
+    pre_side = sorted(_closure(reads, stored))
+    pre_body = [line for k in pre_side for line in (body[k], *([f"pre[{index[k]}]={slot(k)};"] if k in index else []))]
+    decl = [f"{real} " + ", ".join(sorted({slot(k) for k in pre_side}, key=lambda w: int(w[1:]))) + ";"] if stored else []
+    unused = [f"(void){a};" for a in (names[1], names[2], "pre") if not re.search(rf"\b{a}\[", "\n".join(pre_body))]
+    prepare = (f"/* {fn.name()}'s {len(stored)} stored parameter nodes, for {cname}_prepared */\n"
+               f"static inline void {cname}_pre(const {real} *{names[1]}, const {real} *{names[2]}, {real} *pre) {{\n"
+               + "\n".join("  " + line for line in [*decl, *unused, *pre_body]) + "\n}\n")
+    # the call: what the state's instructions read, down to the stored nodes
+    state_side = [k for k in range(fn.n_instructions()) if k not in state_free]
+    call_side = sorted(_closure(reads, state_side, leaves=stored))
+    call_body = [f"{slot(k)}=pre[{index[k]}];" if k in index else body[k] for k in call_side]
+    call = _kernel_text(fn, cname + "_prepared", real, names, call_body, finite_output, stored="pre")
+    return call, prepare, len(stored)

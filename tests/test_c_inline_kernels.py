@@ -99,7 +99,7 @@ def test_the_printed_kernels_are_call_free():
     spill again."""
     text = (generated_dir() / "c" / SPEC["c"]["inline_header"]).read_text()
     bodies = text.split("static inline unsigned ")[1:]
-    assert len(bodies) == 2 * len(LAWS)
+    assert len(bodies) == 3 * len(LAWS)   # tau, closed loop, the prepared call's tau
     for body in bodies:
         assert "sin(" not in body.replace("fm_sin_nc(", "") and "cos(" not in body.replace("fm_cos_nc(", "")
         assert "hypot(" not in body.replace("fm_hypot_nc(", "")

@@ -230,6 +230,12 @@ int auvpolar_prepare(auvpolar_controller *c, int law, const auvpolar_real p[AUVP
   out.law = law;
   memcpy(out.p, p, sizeof out.p);
   if (NK[law] > 0) memcpy(out.k, k, sizeof out.k[0] * (size_t)NK[law]);
+  switch (law) {   /* the law's parameter-only nodes, as its prepared call reads them */
+    case AUVPOLAR_LAW_PAPER: inline_tau_paper_pre(out.p, out.k, out.pre); break;
+    case AUVPOLAR_LAW_CORRECTED: inline_tau_corrected_pre(out.p, out.k, out.pre); break;
+    case AUVPOLAR_LAW_CARTESIAN: inline_tau_cartesian_pre(out.p, out.k, out.pre); break;
+    default: break;
+  }
   out.prepared = AUVPOLAR_PREPARED;
   *c = out;
   return AUVPOLAR_OK;
@@ -295,7 +301,7 @@ int auvpolar_tau_paper_prepared(const auvpolar_controller *c, const auvpolar_rea
     if (!all_finite(x, AUVPOLAR_NXI_PAPER)) return AUVPOLAR_ERR_NONFINITE_INPUT;
     if (!(x[0] >= AUVPOLAR_E_MIN)) return AUVPOLAR_ERR_E_SMALL;
   }
-  if (!inline_tau_paper(x, c->p, c->k, 0, tau)) return AUVPOLAR_OK;
+  if (!inline_tau_paper_prepared(x, c->p, c->k, c->pre, 0, tau)) return AUVPOLAR_OK;
   return slow_inline_tau_paper(x, c->p, c->k, 0, tau);
 }
 
@@ -341,7 +347,7 @@ int auvpolar_tau_corrected_prepared(const auvpolar_controller *c, const auvpolar
     if (!all_finite(x, AUVPOLAR_NXI_CORRECTED)) return AUVPOLAR_ERR_NONFINITE_INPUT;
     if (!(x[0] >= AUVPOLAR_E_MIN)) return AUVPOLAR_ERR_E_SMALL;
   }
-  if (!inline_tau_corrected(x, c->p, c->k, 0, tau)) return AUVPOLAR_OK;
+  if (!inline_tau_corrected_prepared(x, c->p, c->k, c->pre, 0, tau)) return AUVPOLAR_OK;
   return slow_inline_tau_corrected(x, c->p, c->k, 0, tau);
 }
 
@@ -398,7 +404,7 @@ int auvpolar_tau_cartesian_prepared(const auvpolar_controller *c, const auvpolar
     rc_ = inputs_in_range(AUVPOLAR_LAW_CARTESIAN, in);
     if (rc_) return rc_;
   }
-  if (!inline_tau_cartesian(x, c->p, c->k, in, tau)) return AUVPOLAR_OK;
+  if (!inline_tau_cartesian_prepared(x, c->p, c->k, c->pre, in, tau)) return AUVPOLAR_OK;
   return slow_inline_tau_cartesian(x, c->p, c->k, in, tau);
 }
 

@@ -39,6 +39,7 @@ typedef double auvpolar_real;
 #define AUVPOLAR_NLAWS 3
 #define AUVPOLAR_NK_MAX 5
 #define AUVPOLAR_NIN_MAX 1
+#define AUVPOLAR_NPRE_MAX 10  /* the most parameter-only nodes a law's prepared call stores */
 #define AUVPOLAR_ROW 7  /* a sample row: (t, s) */
 #define AUVPOLAR_NK_PAPER 5
 #define AUVPOLAR_NIN_PAPER 0
@@ -173,6 +174,7 @@ typedef struct {
   unsigned long prepared;  /* AUVPOLAR_PREPARED once prepared */
   int law;
   auvpolar_real p[AUVPOLAR_NP], k[AUVPOLAR_NK_MAX + 1];
+  auvpolar_real pre[AUVPOLAR_NPRE_MAX + 1];  /* the law's parameter-only nodes, computed once */
 } auvpolar_controller;
 #define AUVPOLAR_PREPARED 0x61757063UL
 int auvpolar_prepare(auvpolar_controller *c, int law, const auvpolar_real p[AUVPOLAR_NP], const auvpolar_real *k);

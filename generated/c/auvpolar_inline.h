@@ -5,7 +5,9 @@
  * (derivations/inline_c.py): the same instructions in the same order, with the same maths, so the
  * same values bit for bit wherever they return 0. Nonzero (an angle outside the inline maths' proven
  * domain, a NaN or an Inf; nothing written) sends that evaluation to CasADi's kernel (libm's maths
- * there): auvpolar.c's public calls and auvpolar_adaptive.c's steppers do. */
+ * there): auvpolar.c's public calls and auvpolar_adaptive.c's steppers do. The prepared
+ * calls' copies (tau_<law>_prepared) read the law's parameter-only nodes from the controller, where
+ * tau_<law>_pre put them, computed by the same instructions: the same bits again. */
 #ifndef AUVPOLAR_INLINE_H
 #define AUVPOLAR_INLINE_H
 #include "auvpolar_private.h"
@@ -617,6 +619,372 @@ static inline unsigned inline_rhs_cartesian(const auvpolar_real *s, const auvpol
   s_dot[3]=y3;
   s_dot[4]=y4;
   s_dot[5]=y5;
+  return 0;
+}
+
+/* inline_tau_paper's 10 stored parameter nodes, for inline_tau_paper_prepared */
+static inline void inline_tau_paper_pre(const auvpolar_real *p, const auvpolar_real *k, auvpolar_real *pre) {
+  auvpolar_real w1, w2, w3, w4, w5, w7, w13, w14;
+  w1=p[3];
+  w2=k[2];
+  w1=(w1-w2);
+  w3=k[0];
+  w4=p[0];
+  w5=(w3*w4);
+  pre[0]=w5;
+  w1=(w1-w5);
+  pre[1]=w1;
+  w7=p[1];
+  w2=(w3*w2);
+  pre[2]=w2;
+  w5=p[4];
+  w13=k[3];
+  w5=(w5-w13);
+  w14=(w3*w7);
+  pre[3]=w14;
+  w5=(w5-w14);
+  pre[4]=w5;
+  w3=(w3*w13);
+  pre[5]=w3;
+  w1=p[5];
+  w14=k[4];
+  w1=(w1-w14);
+  w2=k[1];
+  w3=p[2];
+  w3=(w2*w3);
+  pre[6]=w3;
+  w1=(w1-w3);
+  pre[7]=w1;
+  w7=(w7-w4);
+  pre[8]=w7;
+  w7=1.0;
+  w2=(w2*w14);
+  w7=(w7+w2);
+  pre[9]=w7;
+}
+
+/* inline_tau_paper, its parameter nodes read from pre[]: 61 instructions */
+static inline unsigned inline_tau_paper_prepared(const auvpolar_real *xi, const auvpolar_real *p, const auvpolar_real *k, const auvpolar_real *pre, const auvpolar_real *in,
+    auvpolar_real *tau) {
+  auvpolar_real w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w14, y0, y1, y2;
+  unsigned bad = 0;
+  (void)k;
+  (void)in;
+  w0=xi[2];
+  w4=p[0];
+  w5=pre[0];
+  w1=pre[1];
+  w1=(w0*w1);
+  w6=xi[3];
+  w7=p[1];
+  w8=xi[4];
+  w9=(w7*w8);
+  w9=(w6*w9);
+  w1=(w1-w9);
+  w9=xi[0];
+  w2=pre[2];
+  w2=(w9*w2);
+  w10=xi[1];
+  w11=auvpolar_fm_cos_nc(w10,&bad);
+  w2=(w2*w11);
+  w1=(w1+w2);
+  w2=(w8*w9);
+  w5=(w5*w2);
+  w12=auvpolar_fm_sin_nc(w10,&bad);
+  w5=(w5*w12);
+  w1=(w1-w5);
+  y0=w1;
+  w1=(w4*w8);
+  w1=(w0*w1);
+  w14=pre[3];
+  w5=pre[4];
+  w5=(w6*w5);
+  w1=(w1+w5);
+  w3=pre[5];
+  w3=(w9*w3);
+  w3=(w3*w12);
+  w1=(w1-w3);
+  w14=(w14*w2);
+  w14=(w14*w11);
+  w1=(w1-w14);
+  y1=w1;
+  w3=pre[6];
+  w1=pre[7];
+  w8=(w8*w1);
+  w1=(w0*w6);
+  w7=pre[8];
+  w1=(w1*w7);
+  w7=pre[9];
+  w10=(w10*w7);
+  w1=(w1-w10);
+  w8=(w8+w1);
+  w0=(w0*w3);
+  w1=0.5;
+  w10=2.0;
+  w10=(w10/w9);
+  w1=(w1*w10);
+  w0=(w0*w1);
+  w0=(w0*w12);
+  w8=(w8-w0);
+  w6=(w6*w3);
+  w6=(w6*w1);
+  w6=(w6*w11);
+  w8=(w8-w6);
+  y2=w8;
+  bad |= (unsigned)!((y0 + y1 + y2) * 0 == 0);   /* NaN if one is not finite */
+  if (bad) return bad;   /* outside the proven domain: the caller calls CasADi's kernel */
+  tau[0]=y0;
+  tau[1]=y1;
+  tau[2]=y2;
+  return 0;
+}
+
+/* inline_tau_corrected's 10 stored parameter nodes, for inline_tau_corrected_prepared */
+static inline void inline_tau_corrected_pre(const auvpolar_real *p, const auvpolar_real *k, auvpolar_real *pre) {
+  auvpolar_real w1, w2, w3, w4, w5, w7, w12, w15, w16;
+  w1=p[3];
+  w2=k[2];
+  w1=(w1-w2);
+  w3=k[0];
+  w4=p[0];
+  w5=(w3*w4);
+  pre[0]=w5;
+  w1=(w1-w5);
+  pre[1]=w1;
+  w7=p[1];
+  w2=(w3*w2);
+  pre[2]=w2;
+  w2=p[4];
+  w5=k[3];
+  w2=(w2-w5);
+  w16=(w3*w7);
+  pre[3]=w16;
+  w2=(w2-w16);
+  pre[4]=w2;
+  w3=(w3*w5);
+  pre[5]=w3;
+  w1=p[5];
+  w12=k[4];
+  w1=(w1-w12);
+  w16=k[1];
+  w15=p[2];
+  w15=(w16*w15);
+  pre[6]=w15;
+  w1=(w1-w15);
+  pre[7]=w1;
+  w7=(w7-w4);
+  pre[8]=w7;
+  w7=1.0;
+  w16=(w16*w12);
+  w7=(w7+w16);
+  pre[9]=w7;
+}
+
+/* inline_tau_corrected, its parameter nodes read from pre[]: 66 instructions */
+static inline unsigned inline_tau_corrected_prepared(const auvpolar_real *xi, const auvpolar_real *p, const auvpolar_real *k, const auvpolar_real *pre, const auvpolar_real *in,
+    auvpolar_real *tau) {
+  auvpolar_real w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, y0, y1, y2;
+  unsigned bad = 0;
+  (void)k;
+  (void)in;
+  w0=xi[2];
+  w4=p[0];
+  w5=pre[0];
+  w1=pre[1];
+  w1=(w0*w1);
+  w6=xi[3];
+  w7=p[1];
+  w8=xi[4];
+  w9=(w7*w8);
+  w9=(w6*w9);
+  w1=(w1-w9);
+  w9=xi[1];
+  w10=0.5;
+  w11=2.0;
+  w12=xi[0];
+  w11=(w11/w12);
+  w10=(w10*w11);
+  w11=(w9*w10);
+  w13=auvpolar_fm_sin_nc(w9,&bad);
+  w14=(w11*w13);
+  w1=(w1-w14);
+  w2=pre[2];
+  w2=(w12*w2);
+  w14=auvpolar_fm_cos_nc(w9,&bad);
+  w2=(w2*w14);
+  w15=(w8*w12);
+  w5=(w5*w15);
+  w5=(w5*w13);
+  w2=(w2-w5);
+  w1=(w1+w2);
+  y0=w1;
+  w1=(w4*w8);
+  w1=(w0*w1);
+  w16=pre[3];
+  w2=pre[4];
+  w2=(w6*w2);
+  w1=(w1+w2);
+  w11=(w11*w14);
+  w1=(w1-w11);
+  w3=pre[5];
+  w12=(w12*w3);
+  w12=(w12*w13);
+  w16=(w16*w15);
+  w16=(w16*w14);
+  w12=(w12+w16);
+  w1=(w1-w12);
+  y1=w1;
+  w15=pre[6];
+  w1=pre[7];
+  w8=(w8*w1);
+  w1=(w0*w6);
+  w7=pre[8];
+  w1=(w1*w7);
+  w7=pre[9];
+  w9=(w9*w7);
+  w1=(w1-w9);
+  w8=(w8+w1);
+  w0=(w0*w15);
+  w0=(w0*w10);
+  w0=(w0*w13);
+  w8=(w8-w0);
+  w6=(w6*w15);
+  w6=(w6*w10);
+  w6=(w6*w14);
+  w8=(w8-w6);
+  y2=w8;
+  bad |= (unsigned)!((y0 + y1 + y2) * 0 == 0);   /* NaN if one is not finite */
+  if (bad) return bad;   /* outside the proven domain: the caller calls CasADi's kernel */
+  tau[0]=y0;
+  tau[1]=y1;
+  tau[2]=y2;
+  return 0;
+}
+
+/* inline_tau_cartesian's 9 stored parameter nodes, for inline_tau_cartesian_prepared */
+static inline void inline_tau_cartesian_pre(const auvpolar_real *p, const auvpolar_real *k, auvpolar_real *pre) {
+  auvpolar_real w0, w1, w2, w5, w6, w10, w11, w12, w14, w15, w16;
+  w0=k[0];
+  w1=p[0];
+  w2=(w0*w1);
+  pre[0]=w2;
+  w10=1.0;
+  w11=k[2];
+  w12=(w0*w11);
+  w12=(w10+w12);
+  pre[1]=w12;
+  w14=p[3];
+  w14=(w14-w11);
+  w14=(w14-w2);
+  pre[2]=w14;
+  w15=p[1];
+  w6=(w0*w15);
+  pre[3]=w6;
+  w14=k[3];
+  w0=(w0*w14);
+  w0=(w10+w0);
+  pre[4]=w0;
+  w16=p[4];
+  w16=(w16-w14);
+  w16=(w16-w6);
+  pre[5]=w16;
+  w15=(w15-w1);
+  pre[6]=w15;
+  w15=p[5];
+  w1=k[4];
+  w15=(w15-w1);
+  w11=k[1];
+  w5=p[2];
+  w5=(w11*w5);
+  w15=(w15-w5);
+  pre[7]=w15;
+  w11=(w11*w1);
+  w10=(w10+w11);
+  pre[8]=w10;
+}
+
+/* inline_tau_cartesian, its parameter nodes read from pre[]: 71 instructions */
+static inline unsigned inline_tau_cartesian_prepared(const auvpolar_real *s, const auvpolar_real *p, const auvpolar_real *k, const auvpolar_real *pre, const auvpolar_real *in,
+    auvpolar_real *tau) {
+  auvpolar_real w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, y0, y1, y2;
+  unsigned bad = 0;
+  (void)k;
+  w1=p[0];
+  w2=pre[0];
+  w3=s[5];
+  w4=s[0];
+  w5=(w3*w4);
+  w6=(w2*w5);
+  w7=s[2];
+  w8=auvpolar_fm_sin_nc(w7,&bad);
+  w6=(w6*w8);
+  w9=s[1];
+  w12=pre[1];
+  w13=(w9*w12);
+  w13=(w13*w8);
+  w6=(w6-w13);
+  w13=s[3];
+  w14=pre[2];
+  w14=(w13*w14);
+  w11=s[4];
+  w15=p[1];
+  w16=(w15*w3);
+  w16=(w11*w16);
+  w14=(w14-w16);
+  w12=(w4*w12);
+  w16=auvpolar_fm_cos_nc(w7,&bad);
+  w12=(w12*w16);
+  w14=(w14-w12);
+  w12=(w3*w9);
+  w2=(w2*w12);
+  w2=(w2*w16);
+  w14=(w14-w2);
+  w6=(w6+w14);
+  y0=w6;
+  w6=pre[3];
+  w5=(w6*w5);
+  w5=(w5*w16);
+  w0=pre[4];
+  w9=(w9*w0);
+  w9=(w9*w16);
+  w5=(w5-w9);
+  w12=(w6*w12);
+  w12=(w12*w8);
+  w9=(w1*w3);
+  w9=(w13*w9);
+  w16=pre[5];
+  w16=(w11*w16);
+  w9=(w9+w16);
+  w4=(w4*w0);
+  w4=(w4*w8);
+  w9=(w9+w4);
+  w12=(w12+w9);
+  w5=(w5+w12);
+  y1=w5;
+  w13=(w13*w11);
+  w15=pre[6];
+  w13=(w13*w15);
+  w15=pre[7];
+  w3=(w3*w15);
+  w13=(w13+w3);
+  w10=pre[8];
+  w11=in[0];
+  w7=(w7-w11);
+  w11=6.283185307179586;
+  w1=3.141592653589793;
+  w1=(w7-w1);
+  w1=(w1/w11);
+  w1=ceil(w1);
+  w11=(w11*w1);
+  w7=(w7-w11);
+  w10=(w10*w7);
+  w13=(w13-w10);
+  y2=w13;
+  bad |= (unsigned)!((y0 + y1 + y2) * 0 == 0);   /* NaN if one is not finite */
+  if (bad) return bad;   /* outside the proven domain: the caller calls CasADi's kernel */
+  tau[0]=y0;
+  tau[1]=y1;
+  tau[2]=y2;
   return 0;
 }
 

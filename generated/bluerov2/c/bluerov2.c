@@ -240,6 +240,12 @@ int bluerov2_prepare(bluerov2_controller *c, int law, const bluerov2_real p[BLUE
   out.law = law;
   memcpy(out.p, p, sizeof out.p);
   if (NK[law] > 0) memcpy(out.k, k, sizeof out.k[0] * (size_t)NK[law]);
+  switch (law) {   /* the law's parameter-only nodes, as its prepared call reads them */
+    case BLUEROV2_LAW_PAPER: inline_tau_paper_pre(out.p, out.k, out.pre); break;
+    case BLUEROV2_LAW_CORRECTED: inline_tau_corrected_pre(out.p, out.k, out.pre); break;
+    case BLUEROV2_LAW_CARTESIAN: inline_tau_cartesian_pre(out.p, out.k, out.pre); break;
+    default: break;
+  }
   out.prepared = BLUEROV2_PREPARED;
   *c = out;
   return BLUEROV2_OK;
@@ -307,7 +313,7 @@ int bluerov2_tau_paper_prepared(const bluerov2_controller *c, const bluerov2_rea
     if (!all_finite(x, BLUEROV2_NXI_PAPER)) return BLUEROV2_ERR_NONFINITE_INPUT;
     if (!(x[0] >= BLUEROV2_E_MIN)) return BLUEROV2_ERR_E_SMALL;
   }
-  if (!inline_tau_paper(x, c->p, c->k, 0, tau)) return BLUEROV2_OK;
+  if (!inline_tau_paper_prepared(x, c->p, c->k, c->pre, 0, tau)) return BLUEROV2_OK;
   return slow_inline_tau_paper(x, c->p, c->k, 0, tau);
 }
 
@@ -355,7 +361,7 @@ int bluerov2_tau_corrected_prepared(const bluerov2_controller *c, const bluerov2
     if (!all_finite(x, BLUEROV2_NXI_CORRECTED)) return BLUEROV2_ERR_NONFINITE_INPUT;
     if (!(x[0] >= BLUEROV2_E_MIN)) return BLUEROV2_ERR_E_SMALL;
   }
-  if (!inline_tau_corrected(x, c->p, c->k, 0, tau)) return BLUEROV2_OK;
+  if (!inline_tau_corrected_prepared(x, c->p, c->k, c->pre, 0, tau)) return BLUEROV2_OK;
   return slow_inline_tau_corrected(x, c->p, c->k, 0, tau);
 }
 
@@ -414,7 +420,7 @@ int bluerov2_tau_cartesian_prepared(const bluerov2_controller *c, const bluerov2
     rc_ = inputs_in_range(BLUEROV2_LAW_CARTESIAN, in);
     if (rc_) return rc_;
   }
-  if (!inline_tau_cartesian(x, c->p, c->k, in, tau)) return BLUEROV2_OK;
+  if (!inline_tau_cartesian_prepared(x, c->p, c->k, c->pre, in, tau)) return BLUEROV2_OK;
   return slow_inline_tau_cartesian(x, c->p, c->k, in, tau);
 }
 

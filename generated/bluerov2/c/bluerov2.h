@@ -39,6 +39,7 @@ typedef double bluerov2_real;
 #define BLUEROV2_NLAWS 3
 #define BLUEROV2_NK_MAX 5
 #define BLUEROV2_NIN_MAX 1
+#define BLUEROV2_NPRE_MAX 12  /* the most parameter-only nodes a law's prepared call stores */
 #define BLUEROV2_ROW 7  /* a sample row: (t, s) */
 #define BLUEROV2_NK_PAPER 5
 #define BLUEROV2_NIN_PAPER 0
@@ -178,6 +179,7 @@ typedef struct {
   unsigned long prepared;  /* BLUEROV2_PREPARED once prepared */
   int law;
   bluerov2_real p[BLUEROV2_NP], k[BLUEROV2_NK_MAX + 1];
+  bluerov2_real pre[BLUEROV2_NPRE_MAX + 1];  /* the law's parameter-only nodes, computed once */
 } bluerov2_controller;
 #define BLUEROV2_PREPARED 0x61757063UL
 int bluerov2_prepare(bluerov2_controller *c, int law, const bluerov2_real p[BLUEROV2_NP], const bluerov2_real *k);

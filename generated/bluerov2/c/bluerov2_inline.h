@@ -5,7 +5,9 @@
  * (derivations/inline_c.py): the same instructions in the same order, with the same maths, so the
  * same values bit for bit wherever they return 0. Nonzero (an angle outside the inline maths' proven
  * domain, a NaN or an Inf; nothing written) sends that evaluation to CasADi's kernel (libm's maths
- * there): bluerov2.c's public calls and bluerov2_adaptive.c's steppers do. */
+ * there): bluerov2.c's public calls and bluerov2_adaptive.c's steppers do. The prepared
+ * calls' copies (tau_<law>_prepared) read the law's parameter-only nodes from the controller, where
+ * tau_<law>_pre put them, computed by the same instructions: the same bits again. */
 #ifndef BLUEROV2_INLINE_H
 #define BLUEROV2_INLINE_H
 #include "bluerov2_private.h"
@@ -866,6 +868,460 @@ static inline unsigned inline_rhs_cartesian(const bluerov2_real *s, const bluero
   s_dot[3]=y3;
   s_dot[4]=y4;
   s_dot[5]=y5;
+  return 0;
+}
+
+/* inline_tau_paper's 12 stored parameter nodes, for inline_tau_paper_prepared */
+static inline void inline_tau_paper_pre(const bluerov2_real *p, const bluerov2_real *k, bluerov2_real *pre) {
+  bluerov2_real w1, w2, w3, w4, w5, w6, w7, w8, w9, w14, w16;
+  w1=p[5];
+  w2=k[2];
+  w1=(w1-w2);
+  w3=k[0];
+  w4=p[0];
+  w5=(w3*w4);
+  w6=p[2];
+  w7=(w3*w6);
+  w7=(w5+w7);
+  w1=(w1-w7);
+  pre[0]=w1;
+  w8=p[3];
+  w9=(w4+w8);
+  pre[1]=w9;
+  w2=(w3*w2);
+  pre[2]=w2;
+  w4=(w4+w6);
+  pre[3]=w4;
+  w14=(w3*w4);
+  pre[4]=w14;
+  w1=p[6];
+  w14=k[3];
+  w1=(w1-w14);
+  w16=(w3*w8);
+  w5=(w5+w16);
+  w1=(w1-w5);
+  pre[5]=w1;
+  w14=(w3*w14);
+  pre[6]=w14;
+  w3=(w3*w9);
+  pre[7]=w3;
+  w1=p[7];
+  w2=k[4];
+  w1=(w1-w2);
+  w3=p[1];
+  w9=k[1];
+  w14=(w3*w9);
+  w4=p[4];
+  w5=(w9*w4);
+  w14=(w14+w5);
+  w1=(w1-w14);
+  pre[8]=w1;
+  w8=(w8-w6);
+  pre[9]=w8;
+  w8=1.0;
+  w2=(w9*w2);
+  w8=(w8+w2);
+  pre[10]=w8;
+  w3=(w3+w4);
+  w9=(w9*w3);
+  pre[11]=w9;
+}
+
+/* inline_tau_paper, its parameter nodes read from pre[]: 76 instructions */
+static inline unsigned inline_tau_paper_prepared(const bluerov2_real *xi, const bluerov2_real *p, const bluerov2_real *k, const bluerov2_real *pre, const bluerov2_real *in,
+    bluerov2_real *tau) {
+  bluerov2_real w0, w1, w2, w3, w4, w5, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, y0, y1, y2;
+  unsigned bad = 0;
+  (void)k;
+  (void)in;
+  w0=xi[2];
+  w1=pre[0];
+  w1=(w0*w1);
+  w7=p[8];
+  w7=(w7*w0);
+  w8=fabs(w0);
+  w7=(w7*w8);
+  w9=pre[1];
+  w10=xi[4];
+  w11=xi[3];
+  w12=(w10*w11);
+  w12=(w9*w12);
+  w7=(w7-w12);
+  w1=(w1+w7);
+  w7=xi[0];
+  w2=pre[2];
+  w2=(w7*w2);
+  w12=xi[1];
+  w13=bluerov2_fm_cos_nc(w12,&bad);
+  w2=(w2*w13);
+  w1=(w1+w2);
+  w2=(w10*w7);
+  w4=pre[3];
+  w14=pre[4];
+  w14=(w2*w14);
+  w15=bluerov2_fm_sin_nc(w12,&bad);
+  w14=(w14*w15);
+  w1=(w1-w14);
+  y0=w1;
+  w1=pre[5];
+  w1=(w11*w1);
+  w5=(w10*w0);
+  w4=(w4*w5);
+  w5=p[9];
+  w5=(w5*w11);
+  w16=fabs(w11);
+  w5=(w5*w16);
+  w4=(w4+w5);
+  w1=(w1+w4);
+  w14=pre[6];
+  w14=(w7*w14);
+  w14=(w14*w15);
+  w1=(w1-w14);
+  w3=pre[7];
+  w2=(w2*w3);
+  w2=(w2*w13);
+  w1=(w1-w2);
+  y1=w1;
+  w1=pre[8];
+  w1=(w10*w1);
+  w14=p[10];
+  w14=(w14*w10);
+  w10=fabs(w10);
+  w14=(w14*w10);
+  w10=(w0*w11);
+  w8=pre[9];
+  w10=(w10*w8);
+  w8=pre[10];
+  w12=(w12*w8);
+  w10=(w10-w12);
+  w14=(w14+w10);
+  w1=(w1+w14);
+  w9=pre[11];
+  w0=(w0*w9);
+  w3=0.5;
+  w4=2.0;
+  w4=(w4/w7);
+  w3=(w3*w4);
+  w0=(w0*w3);
+  w0=(w0*w15);
+  w1=(w1-w0);
+  w11=(w11*w9);
+  w11=(w11*w3);
+  w11=(w11*w13);
+  w1=(w1-w11);
+  y2=w1;
+  bad |= (unsigned)!((y0 + y1 + y2) * 0 == 0);   /* NaN if one is not finite */
+  if (bad) return bad;   /* outside the proven domain: the caller calls CasADi's kernel */
+  tau[0]=y0;
+  tau[1]=y1;
+  tau[2]=y2;
+  return 0;
+}
+
+/* inline_tau_corrected's 12 stored parameter nodes, for inline_tau_corrected_prepared */
+static inline void inline_tau_corrected_pre(const bluerov2_real *p, const bluerov2_real *k, bluerov2_real *pre) {
+  bluerov2_real w1, w2, w3, w4, w5, w6, w7, w8, w9, w13, w14, w17, w18;
+  w1=p[5];
+  w2=k[2];
+  w1=(w1-w2);
+  w3=k[0];
+  w4=p[0];
+  w5=(w3*w4);
+  w6=p[2];
+  w7=(w3*w6);
+  w7=(w5+w7);
+  w1=(w1-w7);
+  pre[0]=w1;
+  w8=p[3];
+  w9=(w4+w8);
+  pre[1]=w9;
+  w2=(w3*w2);
+  pre[2]=w2;
+  w4=(w4+w6);
+  pre[3]=w4;
+  w18=(w3*w4);
+  pre[4]=w18;
+  w1=p[6];
+  w2=k[3];
+  w1=(w1-w2);
+  w18=(w3*w8);
+  w5=(w5+w18);
+  w1=(w1-w5);
+  pre[5]=w1;
+  w2=(w3*w2);
+  pre[6]=w2;
+  w3=(w3*w9);
+  pre[7]=w3;
+  w1=p[7];
+  w14=k[4];
+  w1=(w1-w14);
+  w17=p[1];
+  w3=k[1];
+  w9=(w17*w3);
+  w2=p[4];
+  w13=(w3*w2);
+  w9=(w9+w13);
+  w1=(w1-w9);
+  pre[8]=w1;
+  w8=(w8-w6);
+  pre[9]=w8;
+  w8=1.0;
+  w14=(w3*w14);
+  w8=(w8+w14);
+  pre[10]=w8;
+  w17=(w17+w2);
+  w3=(w3*w17);
+  pre[11]=w3;
+}
+
+/* inline_tau_corrected, its parameter nodes read from pre[]: 81 instructions */
+static inline unsigned inline_tau_corrected_prepared(const bluerov2_real *xi, const bluerov2_real *p, const bluerov2_real *k, const bluerov2_real *pre, const bluerov2_real *in,
+    bluerov2_real *tau) {
+  bluerov2_real w0, w1, w2, w3, w4, w5, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17, w18, y0, y1, y2;
+  unsigned bad = 0;
+  (void)k;
+  (void)in;
+  w0=xi[2];
+  w1=pre[0];
+  w1=(w0*w1);
+  w7=p[8];
+  w7=(w7*w0);
+  w8=fabs(w0);
+  w7=(w7*w8);
+  w9=pre[1];
+  w10=xi[4];
+  w11=xi[3];
+  w12=(w10*w11);
+  w12=(w9*w12);
+  w7=(w7-w12);
+  w1=(w1+w7);
+  w7=xi[1];
+  w12=0.5;
+  w13=2.0;
+  w14=xi[0];
+  w13=(w13/w14);
+  w12=(w12*w13);
+  w13=(w7*w12);
+  w15=bluerov2_fm_sin_nc(w7,&bad);
+  w16=(w13*w15);
+  w1=(w1-w16);
+  w2=pre[2];
+  w2=(w14*w2);
+  w16=bluerov2_fm_cos_nc(w7,&bad);
+  w2=(w2*w16);
+  w17=(w10*w14);
+  w4=pre[3];
+  w18=pre[4];
+  w18=(w17*w18);
+  w18=(w18*w15);
+  w2=(w2-w18);
+  w1=(w1+w2);
+  y0=w1;
+  w1=pre[5];
+  w1=(w11*w1);
+  w5=(w10*w0);
+  w4=(w4*w5);
+  w5=p[9];
+  w5=(w5*w11);
+  w18=fabs(w11);
+  w5=(w5*w18);
+  w4=(w4+w5);
+  w1=(w1+w4);
+  w13=(w13*w16);
+  w1=(w1-w13);
+  w2=pre[6];
+  w14=(w14*w2);
+  w14=(w14*w15);
+  w3=pre[7];
+  w17=(w17*w3);
+  w17=(w17*w16);
+  w14=(w14+w17);
+  w1=(w1-w14);
+  y1=w1;
+  w1=pre[8];
+  w1=(w10*w1);
+  w9=p[10];
+  w9=(w9*w10);
+  w10=fabs(w10);
+  w9=(w9*w10);
+  w10=(w0*w11);
+  w8=pre[9];
+  w10=(w10*w8);
+  w8=pre[10];
+  w7=(w7*w8);
+  w10=(w10-w7);
+  w9=(w9+w10);
+  w1=(w1+w9);
+  w3=pre[11];
+  w0=(w0*w3);
+  w0=(w0*w12);
+  w0=(w0*w15);
+  w1=(w1-w0);
+  w11=(w11*w3);
+  w11=(w11*w12);
+  w11=(w11*w16);
+  w1=(w1-w11);
+  y2=w1;
+  bad |= (unsigned)!((y0 + y1 + y2) * 0 == 0);   /* NaN if one is not finite */
+  if (bad) return bad;   /* outside the proven domain: the caller calls CasADi's kernel */
+  tau[0]=y0;
+  tau[1]=y1;
+  tau[2]=y2;
+  return 0;
+}
+
+/* inline_tau_cartesian's 11 stored parameter nodes, for inline_tau_cartesian_prepared */
+static inline void inline_tau_cartesian_pre(const bluerov2_real *p, const bluerov2_real *k, bluerov2_real *pre) {
+  bluerov2_real w1, w2, w3, w4, w5, w6, w7, w8, w10, w12, w13, w14, w16, w17, w18;
+  w3=k[0];
+  w4=p[0];
+  w5=p[2];
+  w6=(w4+w5);
+  pre[0]=w6;
+  w7=(w3*w6);
+  pre[1]=w7;
+  w12=1.0;
+  w13=k[2];
+  w14=(w3*w13);
+  w14=(w12+w14);
+  pre[2]=w14;
+  w16=p[5];
+  w16=(w16-w13);
+  w13=(w3*w4);
+  w17=(w3*w5);
+  w17=(w13+w17);
+  w16=(w16-w17);
+  pre[3]=w16;
+  w18=p[3];
+  w4=(w4+w18);
+  pre[4]=w4;
+  w4=(w3*w4);
+  pre[5]=w4;
+  w8=k[3];
+  w16=(w3*w8);
+  w16=(w12+w16);
+  pre[6]=w16;
+  w4=p[6];
+  w4=(w4-w8);
+  w3=(w3*w18);
+  w13=(w13+w3);
+  w4=(w4-w13);
+  pre[7]=w4;
+  w2=p[7];
+  w14=k[4];
+  w2=(w2-w14);
+  w4=p[1];
+  w1=k[1];
+  w4=(w4*w1);
+  w10=p[4];
+  w10=(w1*w10);
+  w4=(w4+w10);
+  w2=(w2-w4);
+  pre[8]=w2;
+  w18=(w18-w5);
+  pre[9]=w18;
+  w1=(w1*w14);
+  w12=(w12+w1);
+  pre[10]=w12;
+}
+
+/* inline_tau_cartesian, its parameter nodes read from pre[]: 86 instructions */
+static inline unsigned inline_tau_cartesian_prepared(const bluerov2_real *s, const bluerov2_real *p, const bluerov2_real *k, const bluerov2_real *pre, const bluerov2_real *in,
+    bluerov2_real *tau) {
+  bluerov2_real w0, w1, w2, w3, w4, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17, w18, w19, w20, y0, y1, y2;
+  unsigned bad = 0;
+  (void)k;
+  w0=s[5];
+  w1=s[0];
+  w2=(w0*w1);
+  w6=pre[0];
+  w7=pre[1];
+  w8=(w2*w7);
+  w9=s[2];
+  w10=bluerov2_fm_sin_nc(w9,&bad);
+  w8=(w8*w10);
+  w11=s[1];
+  w14=pre[2];
+  w15=(w11*w14);
+  w15=(w15*w10);
+  w8=(w8-w15);
+  w15=s[3];
+  w16=pre[3];
+  w16=(w15*w16);
+  w17=p[8];
+  w17=(w17*w15);
+  w18=fabs(w15);
+  w17=(w17*w18);
+  w4=pre[4];
+  w19=s[4];
+  w20=(w0*w19);
+  w20=(w4*w20);
+  w17=(w17-w20);
+  w16=(w16+w17);
+  w14=(w1*w14);
+  w17=bluerov2_fm_cos_nc(w9,&bad);
+  w14=(w14*w17);
+  w16=(w16-w14);
+  w14=(w0*w11);
+  w7=(w14*w7);
+  w7=(w7*w17);
+  w16=(w16-w7);
+  w8=(w8+w16);
+  y0=w8;
+  w4=pre[5];
+  w2=(w2*w4);
+  w2=(w2*w17);
+  w16=pre[6];
+  w11=(w11*w16);
+  w11=(w11*w17);
+  w2=(w2-w11);
+  w14=(w14*w4);
+  w14=(w14*w10);
+  w4=pre[7];
+  w4=(w19*w4);
+  w13=(w0*w15);
+  w6=(w6*w13);
+  w13=p[9];
+  w13=(w13*w19);
+  w3=fabs(w19);
+  w13=(w13*w3);
+  w6=(w6+w13);
+  w4=(w4+w6);
+  w1=(w1*w16);
+  w1=(w1*w10);
+  w4=(w4+w1);
+  w14=(w14+w4);
+  w2=(w2+w14);
+  y1=w2;
+  w2=pre[8];
+  w2=(w0*w2);
+  w15=(w15*w19);
+  w18=pre[9];
+  w15=(w15*w18);
+  w18=p[10];
+  w18=(w18*w0);
+  w0=fabs(w0);
+  w18=(w18*w0);
+  w15=(w15+w18);
+  w2=(w2+w15);
+  w12=pre[10];
+  w1=in[0];
+  w9=(w9-w1);
+  w1=6.283185307179586;
+  w14=3.141592653589793;
+  w14=(w9-w14);
+  w14=(w14/w1);
+  w14=ceil(w14);
+  w1=(w1*w14);
+  w9=(w9-w1);
+  w12=(w12*w9);
+  w2=(w2-w12);
+  y2=w2;
+  bad |= (unsigned)!((y0 + y1 + y2) * 0 == 0);   /* NaN if one is not finite */
+  if (bad) return bad;   /* outside the proven domain: the caller calls CasADi's kernel */
+  tau[0]=y0;
+  tau[1]=y1;
+  tau[2]=y2;
   return 0;
 }
 
