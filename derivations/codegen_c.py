@@ -143,13 +143,17 @@ def c_files(spec, ctx, fn_specs, reg):
     soa_rhs = "\n".join(soa_kernel(by_name[f"closed_loop_{law['id']}"].function(), law["soa_rhs"], reg["prefix"],
                                   step=False, reciprocals=True) for law in reg["laws"])
     # the call-free copies of the kernels that the API's and the adaptive steppers' files inline; the
-    # public tau calls write the forces only when finite, so their copies test that on registers
+    # public tau calls write the forces only when finite, so their copies test that on registers; they
+    # are always inlined into the calls (inline.h.j2's TAU_INLINE: measured faster than gcc's call)
+    tau_inline = reg["macro_prefix"] + "TAU_INLINE"
     inline = {kind: "\n".join(inline_kernel(_dense(by_name[f"{fn}_{law['id']}"].function(), law[kind]), law[kind],
-                                            reg["prefix"], finite_output=finite) for law in reg["laws"])
-              for kind, fn, finite in (("inline_rhs", "closed_loop", False), ("inline_tau", "tau", True))}
+                                            reg["prefix"], finite_output=finite, qualifier=qualifier)
+                              for law in reg["laws"])
+              for kind, fn, finite, qualifier in (("inline_rhs", "closed_loop", False, "static inline"),
+                                                  ("inline_tau", "tau", True, tau_inline))}
     # the prepared calls' copies: the laws' parameter-only nodes computed once by prepare
     prepared = [prepared_kernel(_dense(by_name[f"tau_{law['id']}"].function(), law["inline_tau"]), law["inline_tau"],
-                                reg["prefix"], finite_output=True) for law in reg["laws"]]
+                                reg["prefix"], finite_output=True, qualifier=tau_inline) for law in reg["laws"]]
     scale = [{"position": 0, "angle": 1, "velocity": 2}[s["scale"]] for s in reg["states"]]
     # the adaptive methods' weights: the same groups, an angular rate apart (3, tableaus.ERROR_NORM)
     norm_scale = [3 if k == 2 and s["unit"] == tableaus.ERROR_NORM["rate_unit"] else k

@@ -32,7 +32,7 @@ _RESERVED = {"in", "bad", "pre"}
 _WORK = re.compile(r"\bw\d+\b")
 
 
-def inline_kernel(fn, cname, prefix, forms=None, finite_output=False):
+def inline_kernel(fn, cname, prefix, forms=None, finite_output=False, qualifier="static inline"):
     """C text of `static inline unsigned cname(const real *<in0>, const real *<in1>, const real *<in2>,
     const real *in, real *<out>)` for a function of three arrays (s or xi, p, k) and a law's scalar
     inputs (read from `in`, in order) with one output; `prefix` is the library's C prefix and `forms`
@@ -43,7 +43,8 @@ def inline_kernel(fn, cname, prefix, forms=None, finite_output=False):
 
     finite_output=True also flags an output whose sum is not finite (an Inf or a NaN among them, or
     finite values whose sum overflows): a caller that writes the output only when it is finite then
-    tests it on registers and never copies it, and its slow path decides."""
+    tests it on registers and never copies it, and its slow path decides. `qualifier` is what the
+    function is declared with (a macro that forces inlining, for the public tau calls)."""
     forms = CALL_FREE if forms is None else forms
     names = [fn.name_in(i) for i in range(fn.n_in())]
     out = fn.name_out(0) if fn.n_out() == 1 else None
@@ -54,10 +55,10 @@ def inline_kernel(fn, cname, prefix, forms=None, finite_output=False):
     read = {n: n + "[{i}]" for n in names[:3]} | {n: f"in[{i}]" for i, n in enumerate(names[3:])}
     body, _, _, _, _ = statements(fn, names, read, "y{i}",
                                   forms={op: f.replace("{P}", prefix) for op, f in forms.items()})
-    return _kernel_text(fn, cname, prefix + "real", names, body, finite_output)
+    return _kernel_text(fn, cname, prefix + "real", names, body, finite_output, qualifier)
 
 
-def _kernel_text(fn, cname, real, names, body, finite_output, stored=None):
+def _kernel_text(fn, cname, real, names, body, finite_output, qualifier, stored=None):
     """The C function around the statements `body` (one per instruction of fn, or fewer): its
     declarations, the domain flag, the finiteness test and the writes of the output. `stored`
     (a prepared kernel's) adds the parameter `const real *stored` after k."""
@@ -75,7 +76,7 @@ def _kernel_text(fn, cname, real, names, body, finite_output, stored=None):
     params = ", ".join(f"const {real} *{n}" for n in (*names[:3], *([stored] if stored else []), "in"))
     what = "inline and call-free" if not stored else f"its parameter nodes read from {stored}[]"
     return (f"/* {fn.name()}, {what}: {len(body)} instructions */\n"
-            f"static inline unsigned {cname}({params},\n    {real} *{out}) {{\n{lines}\n}}\n")
+            f"{qualifier} unsigned {cname}({params},\n    {real} *{out}) {{\n{lines}\n}}\n")
 
 
 # the inputs of a kernel of (state, p, k, scalar inputs...) that a prepared controller fixes
@@ -123,7 +124,7 @@ def _closure(reads, roots, leaves=()):
     return out
 
 
-def prepared_kernel(fn, cname, prefix, forms=None, finite_output=False):
+def prepared_kernel(fn, cname, prefix, forms=None, finite_output=False, qualifier="static inline"):
     """(call, prepare, n) for a prepared controller: the C text of `static inline unsigned
     cname_prepared(<in0>, p, k, const real *pre, in, <out>)`, inline_kernel's function with each of
     the n stored parameter nodes (parameter_nodes) read from pre[] instead of computed and the rest
@@ -153,5 +154,5 @@ def prepared_kernel(fn, cname, prefix, forms=None, finite_output=False):
     state_side = [k for k in range(fn.n_instructions()) if k not in state_free]
     call_side = sorted(_closure(reads, state_side, leaves=stored))
     call_body = [f"{slot(k)}=pre[{index[k]}];" if k in index else body[k] for k in call_side]
-    call = _kernel_text(fn, cname + "_prepared", real, names, call_body, finite_output, stored="pre")
+    call = _kernel_text(fn, cname + "_prepared", real, names, call_body, finite_output, qualifier, stored="pre")
     return call, prepare, len(stored)

@@ -12,6 +12,7 @@ tests/test_tau_fast_path.py's; the adaptive steppers' copies are tests/test_c_ad
 import ctypes
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -98,7 +99,7 @@ def test_the_printed_kernels_are_call_free():
     fm_atan2_cf: libm's atan2 unless -DAUVPOLAR_INLINE_ATAN2): a libm sin, cos or hypot in them would
     spill again."""
     text = (generated_dir() / "c" / SPEC["c"]["inline_header"]).read_text()
-    bodies = text.split("static inline unsigned ")[1:]
+    bodies = re.split(r"(?:static inline|TAU_INLINE) unsigned ", text)[1:]
     assert len(bodies) == 3 * len(LAWS)   # tau, closed loop, the prepared call's tau
     for body in bodies:
         assert "sin(" not in body.replace("fm_sin_nc(", "") and "cos(" not in body.replace("fm_cos_nc(", "")

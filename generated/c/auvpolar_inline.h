@@ -13,8 +13,16 @@
 #include "auvpolar_private.h"
 #include "auvpolar_fastmath.h"   /* the kernels file's maths, always inlined (FM_INLINE) */
 
+/* The tau calls' copies (public and prepared), forced into their call: at -O2 gcc keeps the
+ * public one out of line, and either call measured 2-5 % slower without the force */
+#if defined(__GNUC__)
+#define AUVPOLAR_TAU_INLINE static inline __attribute__((always_inline))
+#else
+#define AUVPOLAR_TAU_INLINE static inline
+#endif
+
 /* inline_tau_paper, inline and call-free: 75 instructions */
-static inline unsigned inline_tau_paper(const auvpolar_real *xi, const auvpolar_real *p, const auvpolar_real *k, const auvpolar_real *in,
+AUVPOLAR_TAU_INLINE unsigned inline_tau_paper(const auvpolar_real *xi, const auvpolar_real *p, const auvpolar_real *k, const auvpolar_real *in,
     auvpolar_real *tau) {
   auvpolar_real w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, y0, y1, y2;
   unsigned bad = 0;
@@ -103,7 +111,7 @@ static inline unsigned inline_tau_paper(const auvpolar_real *xi, const auvpolar_
 }
 
 /* inline_tau_corrected, inline and call-free: 80 instructions */
-static inline unsigned inline_tau_corrected(const auvpolar_real *xi, const auvpolar_real *p, const auvpolar_real *k, const auvpolar_real *in,
+AUVPOLAR_TAU_INLINE unsigned inline_tau_corrected(const auvpolar_real *xi, const auvpolar_real *p, const auvpolar_real *k, const auvpolar_real *in,
     auvpolar_real *tau) {
   auvpolar_real w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, y0, y1, y2;
   unsigned bad = 0;
@@ -197,7 +205,7 @@ static inline unsigned inline_tau_corrected(const auvpolar_real *xi, const auvpo
 }
 
 /* inline_tau_cartesian, inline and call-free: 88 instructions */
-static inline unsigned inline_tau_cartesian(const auvpolar_real *s, const auvpolar_real *p, const auvpolar_real *k, const auvpolar_real *in,
+AUVPOLAR_TAU_INLINE unsigned inline_tau_cartesian(const auvpolar_real *s, const auvpolar_real *p, const auvpolar_real *k, const auvpolar_real *in,
     auvpolar_real *tau) {
   auvpolar_real w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, y0, y1, y2;
   unsigned bad = 0;
@@ -664,7 +672,7 @@ static inline void inline_tau_paper_pre(const auvpolar_real *p, const auvpolar_r
 }
 
 /* inline_tau_paper, its parameter nodes read from pre[]: 61 instructions */
-static inline unsigned inline_tau_paper_prepared(const auvpolar_real *xi, const auvpolar_real *p, const auvpolar_real *k, const auvpolar_real *pre, const auvpolar_real *in,
+AUVPOLAR_TAU_INLINE unsigned inline_tau_paper_prepared(const auvpolar_real *xi, const auvpolar_real *p, const auvpolar_real *k, const auvpolar_real *pre, const auvpolar_real *in,
     auvpolar_real *tau) {
   auvpolar_real w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w14, y0, y1, y2;
   unsigned bad = 0;
@@ -781,7 +789,7 @@ static inline void inline_tau_corrected_pre(const auvpolar_real *p, const auvpol
 }
 
 /* inline_tau_corrected, its parameter nodes read from pre[]: 66 instructions */
-static inline unsigned inline_tau_corrected_prepared(const auvpolar_real *xi, const auvpolar_real *p, const auvpolar_real *k, const auvpolar_real *pre, const auvpolar_real *in,
+AUVPOLAR_TAU_INLINE unsigned inline_tau_corrected_prepared(const auvpolar_real *xi, const auvpolar_real *p, const auvpolar_real *k, const auvpolar_real *pre, const auvpolar_real *in,
     auvpolar_real *tau) {
   auvpolar_real w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, y0, y1, y2;
   unsigned bad = 0;
@@ -904,7 +912,7 @@ static inline void inline_tau_cartesian_pre(const auvpolar_real *p, const auvpol
 }
 
 /* inline_tau_cartesian, its parameter nodes read from pre[]: 71 instructions */
-static inline unsigned inline_tau_cartesian_prepared(const auvpolar_real *s, const auvpolar_real *p, const auvpolar_real *k, const auvpolar_real *pre, const auvpolar_real *in,
+AUVPOLAR_TAU_INLINE unsigned inline_tau_cartesian_prepared(const auvpolar_real *s, const auvpolar_real *p, const auvpolar_real *k, const auvpolar_real *pre, const auvpolar_real *in,
     auvpolar_real *tau) {
   auvpolar_real w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, y0, y1, y2;
   unsigned bad = 0;

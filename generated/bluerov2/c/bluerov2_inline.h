@@ -13,8 +13,16 @@
 #include "bluerov2_private.h"
 #include "bluerov2_fastmath.h"   /* the kernels file's maths, always inlined (FM_INLINE) */
 
+/* The tau calls' copies (public and prepared), forced into their call: at -O2 gcc keeps the
+ * public one out of line, and either call measured 2-5 % slower without the force */
+#if defined(__GNUC__)
+#define BLUEROV2_TAU_INLINE static inline __attribute__((always_inline))
+#else
+#define BLUEROV2_TAU_INLINE static inline
+#endif
+
 /* inline_tau_paper, inline and call-free: 103 instructions */
-static inline unsigned inline_tau_paper(const bluerov2_real *xi, const bluerov2_real *p, const bluerov2_real *k, const bluerov2_real *in,
+BLUEROV2_TAU_INLINE unsigned inline_tau_paper(const bluerov2_real *xi, const bluerov2_real *p, const bluerov2_real *k, const bluerov2_real *in,
     bluerov2_real *tau) {
   bluerov2_real w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, y0, y1, y2;
   unsigned bad = 0;
@@ -131,7 +139,7 @@ static inline unsigned inline_tau_paper(const bluerov2_real *xi, const bluerov2_
 }
 
 /* inline_tau_corrected, inline and call-free: 108 instructions */
-static inline unsigned inline_tau_corrected(const bluerov2_real *xi, const bluerov2_real *p, const bluerov2_real *k, const bluerov2_real *in,
+BLUEROV2_TAU_INLINE unsigned inline_tau_corrected(const bluerov2_real *xi, const bluerov2_real *p, const bluerov2_real *k, const bluerov2_real *in,
     bluerov2_real *tau) {
   bluerov2_real w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17, w18, y0, y1, y2;
   unsigned bad = 0;
@@ -253,7 +261,7 @@ static inline unsigned inline_tau_corrected(const bluerov2_real *xi, const bluer
 }
 
 /* inline_tau_cartesian, inline and call-free: 114 instructions */
-static inline unsigned inline_tau_cartesian(const bluerov2_real *s, const bluerov2_real *p, const bluerov2_real *k, const bluerov2_real *in,
+BLUEROV2_TAU_INLINE unsigned inline_tau_cartesian(const bluerov2_real *s, const bluerov2_real *p, const bluerov2_real *k, const bluerov2_real *in,
     bluerov2_real *tau) {
   bluerov2_real w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17, w18, w19, w20, y0, y1, y2;
   unsigned bad = 0;
@@ -928,7 +936,7 @@ static inline void inline_tau_paper_pre(const bluerov2_real *p, const bluerov2_r
 }
 
 /* inline_tau_paper, its parameter nodes read from pre[]: 76 instructions */
-static inline unsigned inline_tau_paper_prepared(const bluerov2_real *xi, const bluerov2_real *p, const bluerov2_real *k, const bluerov2_real *pre, const bluerov2_real *in,
+BLUEROV2_TAU_INLINE unsigned inline_tau_paper_prepared(const bluerov2_real *xi, const bluerov2_real *p, const bluerov2_real *k, const bluerov2_real *pre, const bluerov2_real *in,
     bluerov2_real *tau) {
   bluerov2_real w0, w1, w2, w3, w4, w5, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, y0, y1, y2;
   unsigned bad = 0;
@@ -1075,7 +1083,7 @@ static inline void inline_tau_corrected_pre(const bluerov2_real *p, const bluero
 }
 
 /* inline_tau_corrected, its parameter nodes read from pre[]: 81 instructions */
-static inline unsigned inline_tau_corrected_prepared(const bluerov2_real *xi, const bluerov2_real *p, const bluerov2_real *k, const bluerov2_real *pre, const bluerov2_real *in,
+BLUEROV2_TAU_INLINE unsigned inline_tau_corrected_prepared(const bluerov2_real *xi, const bluerov2_real *p, const bluerov2_real *k, const bluerov2_real *pre, const bluerov2_real *in,
     bluerov2_real *tau) {
   bluerov2_real w0, w1, w2, w3, w4, w5, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17, w18, y0, y1, y2;
   unsigned bad = 0;
@@ -1226,7 +1234,7 @@ static inline void inline_tau_cartesian_pre(const bluerov2_real *p, const bluero
 }
 
 /* inline_tau_cartesian, its parameter nodes read from pre[]: 86 instructions */
-static inline unsigned inline_tau_cartesian_prepared(const bluerov2_real *s, const bluerov2_real *p, const bluerov2_real *k, const bluerov2_real *pre, const bluerov2_real *in,
+BLUEROV2_TAU_INLINE unsigned inline_tau_cartesian_prepared(const bluerov2_real *s, const bluerov2_real *p, const bluerov2_real *k, const bluerov2_real *pre, const bluerov2_real *in,
     bluerov2_real *tau) {
   bluerov2_real w0, w1, w2, w3, w4, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17, w18, w19, w20, y0, y1, y2;
   unsigned bad = 0;
