@@ -117,7 +117,7 @@ def _c_literal(text, single=False):
 
 def _bound_check(decl):
     """The C comparison that enforces a declared sign constraint, or None."""
-    return {"> 0": ">", ">= 0": ">="}.get(decl.constraint)
+    return c_fast_path.CONSTRAINT_OPS.get(decl.constraint)
 
 
 def registry(spec):

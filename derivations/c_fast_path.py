@@ -8,8 +8,10 @@ overlaps the one before it (the sum counts that value twice, which only matters 
 overflows, and then the detailed checks decide), and a count of 1 stays a single value.
 """
 
-# the constraints the fast path knows how to test (c_api._bound_check's operators)
-BOUND_OPS = (">", ">=")
+# a declared sign constraint -> the C comparison that enforces it: the public call's detailed checks
+# (c_api._bound_check) and its fast path read this one table
+CONSTRAINT_OPS = {"> 0": ">", ">= 0": ">="}
+BOUND_OPS = tuple(CONSTRAINT_OPS.values())
 
 
 def cover(start, stop):
