@@ -14,12 +14,8 @@ import argparse
 
 from auvpolar import clib
 
-from . import baselines, checks, trajectory
+from . import baselines, checks, clibs, report, trajectory
 from .measure import interleave, med, timed
-
-
-def _lib(spec):
-    return clib.load(flags=[*clib.STRICT, *spec.split(",")]) if spec.startswith("-D") else clib.CLib(spec)
 
 
 def main(argv=None):
@@ -30,7 +26,7 @@ def main(argv=None):
     s0, p, k = baselines.scenario()
     t_star = trajectory.capture_time(s0, p, k)
     ref = baselines.reference(t_star)
-    libs = {"HEAD": clib.load(), **{n: _lib(spec) for n, spec in (x.split("=", 1) for x in a.libs)}}
+    libs = {"HEAD": clib.load(), **{n: clibs.library(spec) for n, spec in (x.split("=", 1) for x in a.libs)}}
     cases = [("rk4", None), ("dopri5", 1e-10)] + [("dop853", r) for r in checks.RTOL_LADDER]
     fns, meta = {}, {}
 
@@ -48,11 +44,9 @@ def main(argv=None):
     except ImportError:
         pass
     res = interleave(fns, a.reps)
-    print("| run | RHS evaluations | ns per evaluation (cpu) | ms wall | ms cpu | error |\n|---|---|---|---|---|---|")
-    for name, smp in res.items():
-        n, err = meta[name]
-        w, c = med(smp["wall"]), med(smp["cpu"])
-        print(f"| {name} | {n:,} | {c / n * 1e9:.1f} | {w * 1e3:.3f} | {c * 1e3:.3f} | {err:.2g} |")
+    cells = lambda name, n, err, w, c: [name, f"{n:,}", f"{c / n * 1e9:.1f}", f"{w * 1e3:.3f}", f"{c * 1e3:.3f}", f"{err:.2g}"]
+    print(report.table(["run", "RHS evaluations", "ns per evaluation (cpu)", "ms wall", "ms cpu", "error"],
+                       [cells(n, *meta[n], med(smp["wall"]), med(smp["cpu"])) for n, smp in res.items()]))
 
 
 if __name__ == "__main__":

@@ -28,3 +28,9 @@ def harness(libm=False):
         fn = getattr(d, name)
         fn.restype, fn.argtypes = restype, argtypes
     return d
+
+
+def library(spec):
+    """Another build of the library, as bench.adaptive and bench.batch name one: a saved .so's PATH,
+    or -DFLAG[,-DFLAG...] (this commit's C with the flags added to the strict ones)."""
+    return clib.load(flags=[*clib.STRICT, *spec.split(",")]) if spec.startswith("-D") else clib.CLib(spec)

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from . import checks, clibs
+from . import checks, clibs, report
 from .measure import interleave, row
 
 
@@ -76,10 +76,9 @@ def main(argv=None):
     a = ap.parse_args(argv)
     _, p, k = baselines.scenario()
     out = measure({"n_eval": a.n, "reps_c": a.reps}, p, k)
-    print("| loop | ns wall | ns cpu | via |\n|---|---|---|---|")
-    for name, r in out["rows"].items():
-        print(f"| {name} | {r['wall']:.1f} | {r['cpu']:.1f} | {r['via']} |")
     rows = out["rows"]
+    print(report.table(["loop", "ns wall", "ns cpu", "via"], [[n, f"{r['wall']:.1f}", f"{r['cpu']:.1f}", r["via"]]
+                                                            for n, r in rows.items()]))
     print(f"\n{API} / {BARE} (cpu): {rows[API]['cpu'] / rows[BARE]['cpu']:.3f}; checks ok: {out['check']['ok']}")
     return 0 if out["check"]["ok"] else 1
 

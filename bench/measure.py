@@ -56,15 +56,6 @@ def peer(name, say):
         say(f"{'jax/diffrax' if name == 'jax' else name} not installed (the bench extra)")
 
 
-def cpuinfo_mhz():
-    """The mean "cpu MHz" of /proc/cpuinfo over the cores now (nan where there is none)."""
-    try:
-        mhz = [float(l.split(":", 1)[1]) for l in open("/proc/cpuinfo") if l.startswith("cpu MHz")]
-    except OSError:
-        mhz = []
-    return sum(mhz) / len(mhz) if mhz else float("nan")
-
-
 def clock_ghz(h, n=10**8):
     """The core clock: 8 n cycles of dependent adds (bench_clock) over the thread's CPU time, the
     fastest of 5 (time-sharing only slows it)."""

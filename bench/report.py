@@ -18,19 +18,20 @@ def _met(m):
     return "n/a" if m is None else ("**yes**" if m else "no")
 
 
-def _table(head, rows):
+def table(head, rows):
+    """A markdown table (the direct calls print theirs with it too)."""
     return "\n".join(["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
                      + ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]) + "\n"
 
 
 def markdown(r):
     m, t, b, c = r["machine"], r["trajectory"], r["batch"], r["controller"]
-    clk, mhz = r["clock_ghz"], r["cpuinfo_mhz"]
+    clk = r["clock_ghz"]
     out = ["# Benchmarks (`make bench`)\n",
            f"One {r['mode']} run of `bench/run.py` ({r['wall_s']:.0f} s) on {m['date_utc']} at commit "
            f"`{m['commit'][:12]}`{' (tree dirty)' if m['dirty'] else ''}: {m['cpu']}, {m['cores']} cores, clock "
-           f"{' / '.join(_f(x) for x in clk)} GHz (calibrated loop of dependent adds, at the start / end), /proc/cpuinfo "
-           f"{' / '.join(_f(x, 4) for x in mhz)} MHz (at the start and after each part), load average "
+           f"{' / '.join(_f(x) for x in clk)} GHz (a calibrated loop of dependent adds, at the start and after each part), "
+           f"load average "
            f"{', '.join(_f(x, 2) for x in m['load_average_at_start'])} at the start, "
            f"{', '.join(_f(x, 2) for x in m['load_average_at_end'])} at the end; {m['compiler']}; "
            + ", ".join(f"{k} {v}" for k, v in m["versions"].items()) + ".\n",
@@ -42,7 +43,7 @@ def markdown(r):
            f"whose error is <= {checks.ACCURACY:g} (the RK4 baseline as it is, dt 1e-3).\n",
            "Measured on the wall clock and on the process's CPU clock (the batch on the wall clock only: it runs "
            "threads); on a loaded machine the CPU clock is the steadier.\n",
-           _table(["goal", "target", "measured wall / cpu", "met? wall / cpu", "by"],
+           table(["goal", "target", "measured wall / cpu", "met? wall / cpu", "by"],
                   [[g["what"], g["goal"], f"{_f(g['measured'])} / {_f(g['measured_cpu'])}",
                     f"{_met(g['met'])} / {_met(g['met_cpu'])}",
                     g["by"] + ("" if g["by_cpu"] == g["by"] else f" (cpu: {g['by_cpu']})")] for g in r["goals"]])]
@@ -53,11 +54,11 @@ def markdown(r):
             f"state at t* against scipy DOP853 at rtol {ref['rtol']:g}, atol {ref['atol']:g}, weighed as the "
             f"step-doubling check weighs it (positions against e, velocities against |nu| + e). atol {t['atol']:g} for "
             f"every adaptive method; CVODES at rtol {t['rows']['CVODES']['rtol']:g}, atol {t['rows']['CVODES']['atol']:g}.\n",
-            _table(["method", "wall", "cpu", "vs library RK4", "RHS evaluations", "error"],
+            table(["method", "wall", "cpu", "vs library RK4", "RHS evaluations", "error"],
                    [[n, f"{_f(x['wall'])} ms", f"{_f(x['cpu'])} ms", _f(x["wall"] / rk4), _f(x["n_rhs"]), _f(x["error"], 2)]
                     for n, x in sorted(t["rows"].items(), key=lambda kv: kv[1]["wall"])]),
             "\nThe rtol ladder (error / RHS evaluations, each once):\n",
-            _table(["method"] + [f"rtol {x:g}" for x in r["config"]["rtols"]],
+            table(["method"] + [f"rtol {x:g}" for x in r["config"]["rtols"]],
                    [[n] + [f"{_f(v[f'{x:g}']['error'], 2)} / {_f(v[f'{x:g}']['n_rhs'])}" for x in r["config"]["rtols"]]
                     for n, v in t["ladder"].items()])]
     cor = t["corrected"]
@@ -65,18 +66,18 @@ def markdown(r):
         out += [f"\n## The corrected law to e < {cor['e_stop']:g} m\n",
                 f"rtol {cor['rtol']:g}, atol {cor['atol']:g} (the runtime's CVODES rule, 1e-9 e_stop), "
                 f"{r['config']['reps_corrected']} round(s).\n",
-                _table(["method", "wall", "RHS evaluations", "status", "t end", "e end"],
+                table(["method", "wall", "RHS evaluations", "status", "t end", "e end"],
                        [[n, f"{_f(x['wall'])} ms", _f(x["n_rhs"]), x["status"], _f(x["t_end"], 6), _f(x.get("e_end"))]
                         for n, x in cor["rows"].items()])]
     out += [f"\n## Batch: {b['n']:,} random starts x {b['t_final']:g} s, {b['threads']} threads\n",
             f"Each trajectory stops where e < {b['e_stop']:g} m. The rows measured on fewer trajectories are scaled "
             f"to {b['n']:,} by count.\n",
-            _table(["method", "wall (scaled)", "measured on", "arrived", "vs library RK4 batch"],
+            table(["method", "wall (scaled)", "measured on", "arrived", "vs library RK4 batch"],
                    [[n, f"{_f(x['wall'])} s", _f(x["measured_on"]), _f(x["arrived"]),
                      _f(b["rows"]["library rk4 batch"]["wall"] / x["wall"])] for n, x in b["rows"].items()])]
     out += [f"{''.join(f'- {x}' + chr(10) for x in b['notes'])}" if b["notes"] else "",
             f"\n## One controller evaluation\n\n{c['n_states']:,} varied states, one C loop each, per evaluation; the "
             f"forces of every loop agree with CasADi's to {_f(c['check']['loop_sums_vs_casadi'], 2)} (sums).\n",
-            _table(["loop", "wall", "cpu", "via"], [[n, f"{_f(x['wall'])} ns", f"{_f(x['cpu'])} ns", x["via"]]
+            table(["loop", "wall", "cpu", "via"], [[n, f"{_f(x['wall'])} ns", f"{_f(x['cpu'])} ns", x["via"]]
                                                     for n, x in c["rows"].items()])]
     return "\n".join(out)

@@ -93,14 +93,13 @@ def main(argv=None):
     h = clibs.harness()
     s0, p, k = baselines.scenario()
     res = {"mode": "quick" if a.quick else "full", "config": cfg, "machine": measure.machine(),
-           "clock_ghz": [measure.clock_ghz(h)], "cpuinfo_mhz": [measure.cpuinfo_mhz()]}
+           "clock_ghz": [measure.clock_ghz(h)]}
     for name, fn in (("controller", lambda: controller.measure(cfg, p, k)),
                      ("trajectory", lambda: trajectory.measure(cfg, s0, p, k)),
                      ("batch", lambda: batch.measure(cfg, p, k, res["trajectory"]["chosen_rtol"]))):
         log(name)
         res[name] = fn()
-        res["cpuinfo_mhz"].append(measure.cpuinfo_mhz())
-    res["clock_ghz"].append(measure.clock_ghz(h))
+        res["clock_ghz"].append(measure.clock_ghz(h))
     res["goals"] = goals(res)
     res["checks_ok"] = bool(res["controller"]["check"]["ok"] and res["batch"]["check"]["ok"])
     res["machine"]["load_average_at_end"] = os.getloadavg()
