@@ -9,8 +9,8 @@ from auvpolar import clib
 D, L = ctypes.c_double, ctypes.c_long
 PD, PL = ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_long)
 # {name: (restype, *argtypes)} of harness.c
-SIGNATURES = dict(bench_last_cpu=(D,), bench_tau_api=(D, L, PD, PD, PD, PD, PL), bench_tau_kernel=(D, L, PD, PD, PD, PD),
-                  bench_tau_inline=(D, L, PD, PD, PD, PD, PL), bench_tau_prepared=(D, L, PD, PD, PD, PD, PL),
+SIGNATURES = dict(bench_last_cpu=(D,), bench_tau_api=(D, L, L, PD, PD, PD, PD, PL), bench_tau_kernel=(D, L, L, PD, PD, PD, PD),
+                  bench_tau_inline=(D, L, L, PD, PD, PD, PD, PL), bench_tau_prepared=(D, L, L, PD, PD, PD, PD, PL),
                   bench_clock=(D, L, PL))
 
 

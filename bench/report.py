@@ -76,7 +76,9 @@ def markdown(r):
                    [[n, f"{_f(x['wall'])} s", _f(x["measured_on"]), _f(x["arrived"]),
                      _f(b["rows"]["library rk4 batch"]["wall"] / x["wall"])] for n, x in b["rows"].items()])]
     out += [f"{''.join(f'- {x}' + chr(10) for x in b['notes'])}" if b["notes"] else "",
-            f"\n## One controller evaluation\n\n{c['n_states']:,} varied states, one C loop each, per evaluation; the "
+            f"\n## One controller evaluation\n\n{c['n_states']:,} varied states (in cache, as a controller's state is), "
+            f"{c['passes']} passes in one C loop per row, per evaluation (the streamed row: one pass over "
+            f"{c['n_eval']:,} distinct states); the "
             f"forces of every loop agree with CasADi's to {_f(c['check']['loop_sums_vs_casadi'], 2)} (sums).\n",
             table(["loop", "wall", "cpu", "via"], [[n, f"{_f(x['wall'])} ns", f"{_f(x['cpu'])} ns", x["via"]]
                                                     for n, x in c["rows"].items()])]

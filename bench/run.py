@@ -10,9 +10,9 @@ from pathlib import Path
 from . import baselines, batch, checks, clibs, controller, measure, report, trajectory
 from .measure import log
 
-FULL = dict(n_eval=10**6, reps_c=11, rtols=checks.RTOL_LADDER, reps=21, reps_corrected=1,
+FULL = dict(n_eval=10**6, n_states=10**4, reps_c=11, rtols=checks.RTOL_LADDER, reps=21, reps_corrected=1,
             n_batch=10**4, n_peer=1000, reps_batch=3, diffrax_batch=True)
-QUICK = dict(n_eval=10**4, reps_c=3, rtols=(1e-10, 1e-12), reps=1, reps_corrected=0,
+QUICK = dict(n_eval=10**4, n_states=10**3, reps_c=3, rtols=(1e-10, 1e-12), reps=1, reps_corrected=0,
              n_batch=64, n_peer=16, reps_batch=1, diffrax_batch=False)
 
 

@@ -40,19 +40,19 @@ def test_timing_loops_compute_the_forces(scenario):
     tau = np.array(g.tau_paper.map(n)(xi.T, p, k))
     scale = np.abs(tau).sum(axis=1).max()
     h = clibs.harness()
-    acc, nerr = np.zeros(3), ctypes.c_long()
-    args = (n, clibs.ptr(xi), clibs.ptr(p), clibs.ptr(k), clibs.ptr(acc))
+    acc, nerr, passes = np.zeros(3), ctypes.c_long(), 3
+    args = (n, passes, clibs.ptr(xi), clibs.ptr(p), clibs.ptr(k), clibs.ptr(acc))
     for loop in (h.bench_tau_api, h.bench_tau_inline, h.bench_tau_prepared):   # the public calls, the printed kernel
         acc[:] = 0
         loop(*args, ctypes.byref(nerr))
-        assert nerr.value == 0 and np.abs(acc - tau.sum(axis=1)).max() <= checks.TAU_TOL * scale
+        assert nerr.value == 0 and np.abs(acc - passes * tau.sum(axis=1)).max() <= checks.TAU_TOL * passes * scale
     acc[:] = 0
     h.bench_tau_kernel(*args)
-    assert np.abs(acc - tau.sum(axis=1)).max() <= checks.TAU_TOL * scale
+    assert np.abs(acc - passes * tau.sum(axis=1)).max() <= checks.TAU_TOL * passes * scale
     # a refused state is counted, not summed
     xi[3, 0] = 0.0
     h.bench_tau_api(*args, ctypes.byref(nerr))
-    assert nerr.value == 1
+    assert nerr.value == passes      # once per pass
 
 
 def test_the_ladder_picks_the_loosest_rtol_that_meets_the_accuracy():

@@ -20,19 +20,20 @@ double bench_last_cpu(void) { return last_cpu_s; }
 #define BENCH_START(t) (t[0] = now(CLOCK_MONOTONIC), t[1] = now(CLOCK_THREAD_CPUTIME_ID))
 #define BENCH_STOP(t) (last_cpu_s = now(CLOCK_THREAD_CPUTIME_ID) - t[1], now(CLOCK_MONOTONIC) - t[0])
 
-/* n evaluations (states xi: n rows of 5), the forces summed into acc so that no work is dropped;
+/* passes over n states (xi: n rows of 5), the forces summed into acc so that no work is dropped;
  * TAU_LOOP counts the non-zero codes */
 #define TAU_LOOP_BODY(CALL, BAD)                                                             \
   double tau[3], a0 = 0, a1 = 0, a2 = 0, t0[2], wall;                                        \
   const double *arg[3] = {0, p, k};                                                          \
   double *res[1] = {tau};                                                                    \
-  long i, bad = 0;                                                                           \
+  long i, pass, bad = 0;                                                                     \
   BENCH_START(t0);                                                                           \
-  for (i = 0; i < n; ++i) {                                                                  \
-    arg[0] = xi + 5 * i;                                                                     \
-    if (CALL) { ++bad; continue; }                                                           \
-    a0 += tau[0]; a1 += tau[1]; a2 += tau[2];                                                \
-  }                                                                                          \
+  for (pass = 0; pass < passes; ++pass)                                                      \
+    for (i = 0; i < n; ++i) {                                                                \
+      arg[0] = xi + 5 * i;                                                                   \
+      if (CALL) { ++bad; continue; }                                                         \
+      a0 += tau[0]; a1 += tau[1]; a2 += tau[2];                                              \
+    }                                                                                        \
   wall = BENCH_STOP(t0);                                                                     \
   acc[0] = a0; acc[1] = a1; acc[2] = a2;                                                     \
   BAD;                                                                                       \
@@ -40,12 +41,12 @@ double bench_last_cpu(void) { return last_cpu_s; }
 #define TAU_LOOP(fn) TAU_LOOP_BODY(fn(arg[0], p, k, tau), (void)res; *nerr = bad)
 
 /* n evaluations through auvpolar_tau_paper, the public API with its input checks */
-double bench_tau_api(long n, const double *xi, const double *p, const double *k, double acc[3], long *nerr) {
+double bench_tau_api(long n, long passes, const double *xi, const double *p, const double *k, double acc[3], long *nerr) {
   TAU_LOOP(auvpolar_tau_paper);
 }
 
 /* the same through the CasADi kernel auvpolar_k_tau_paper alone (no checks) */
-double bench_tau_kernel(long n, const double *xi, const double *p, const double *k, double acc[3]) {
+double bench_tau_kernel(long n, long passes, const double *xi, const double *p, const double *k, double acc[3]) {
   TAU_LOOP_BODY((auvpolar_k_tau_paper(arg, res, 0, 0, 0), 0), (void)bad);
 }
 /* the public call's own printed kernel alone (auvpolar_inline.h: call-free sin and cos, no checks),
@@ -55,7 +56,7 @@ __attribute__((noinline)) static int inline_tau_paper_call(const double *x, cons
   return (int)inline_tau_paper(x, p, k, 0, tau);
 }
 
-double bench_tau_inline(long n, const double *xi, const double *p, const double *k, double acc[3], long *nerr) {
+double bench_tau_inline(long n, long passes, const double *xi, const double *p, const double *k, double acc[3], long *nerr) {
   TAU_LOOP(inline_tau_paper_call);
 }
 
@@ -66,7 +67,7 @@ static int prepared_call(const double *x, const double *p, const double *k, doub
   return auvpolar_tau_paper_prepared(&bench_ctl, x, tau);
 }
 
-double bench_tau_prepared(long n, const double *xi, const double *p, const double *k, double acc[3], long *nerr) {
+double bench_tau_prepared(long n, long passes, const double *xi, const double *p, const double *k, double acc[3], long *nerr) {
   if (auvpolar_prepare(&bench_ctl, AUVPOLAR_LAW_PAPER, p, k)) { *nerr = n; return 0; }
   {
     TAU_LOOP(prepared_call);
