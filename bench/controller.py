@@ -1,14 +1,10 @@
-"""One controller evaluation (the paper law, Eq. 9): the public call against the bare kernel.
-
-Each C row is one C loop, passes over varied states, summing the forces so nothing is hoisted; the
-time per evaluation is the loop's thread CPU time over the calls. A controller's state is in cache
-when it is called (the estimator has just written it), so the rows run over n_states states (10^4:
-400 KB, in L2); the streamed row runs the public call once over n_eval distinct states (10^6: 40 MB
-from memory, what a loop over a logged trajectory pays: about 4 ns more per call, docs/inline-maths.md).
-The bare kernel (BARE, the goal's reference) is CasADi's own generated code (auvpolar_k_tau_paper with
-libm's sin and cos, the build -DAUVPOLAR_LIBM_MATHS). The public call (API) runs the input checks, then
-the law's forces printed again as an inline, call-free kernel (auvpolar_inline.h, derivations/inline_c.py),
-which is timed alone too (PRINTED), and CasADi's kernel only when an angle leaves the inline maths' domain.
+"""One controller evaluation (the paper law, Eq. 9): the public call (API: the input checks, then the
+law's forces printed as a call-free kernel, auvpolar_inline.h, timed alone as PRINTED) against the
+bare kernel (BARE: CasADi's own generated code, auvpolar_k_tau_paper with libm's sin and cos). Each
+row is one C loop, passes over varied states, the forces summed so nothing is hoisted; the time per
+call is the loop's thread CPU time over the calls. A controller's state is in cache when it is called,
+so the rows pass over n_states (10^4: 400 KB, in L2); the streamed row passes once over n_eval
+distinct states (10^6: 40 MB from memory; docs/inline-maths.md).
 """
 import ctypes
 import math
