@@ -92,7 +92,10 @@ CONSTANTS = (
                           "define it 2 on a microcontroller."),
 )
 
-STRICT = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic")
+# -ffp-contract=off: one rounding per operation, as the proofs and the bit-for-bit tests count them.
+# clang fuses a * b + c into an FMA by default where the target has one (every aarch64, x86-64 with
+# -mfma): in the integrators' stage sums, the schedule, the batch (docs/packaging.md, "aarch64").
+STRICT = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic", "-ffp-contract=off")
 # The batch kernels vectorize across trajectories with OpenMP's simd pragma (no threads, no
 # runtime): no errno from sqrt, and sin/cos not fused into sincos, which has no vector variant.
 SIMD = ("-fopenmp-simd", "-D{MP}OMP_SIMD", "-fno-math-errno", "-fno-builtin-sin", "-fno-builtin-cos")

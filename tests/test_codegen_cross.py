@@ -55,8 +55,8 @@ def test_float_build_against_double(float_vs_double, function):
 
 # ------------------------------------------------------------------ Cortex-M4F
 ARM_CC = shutil.which("arm-none-eabi-gcc")
-ARM_FLAGS = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic", "-mcpu=cortex-m4", "-mthumb",
-             "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16", "-fstack-usage", "-c"]
+# the library's strict flags (spec.json's, -ffp-contract=off included: the M4F's FPU has FMA too)
+ARM_FLAGS = [*clib.STRICT, "-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16", "-fstack-usage", "-c"]
 SINGLE = ["-DAUVPOLAR_SINGLE", "-fsingle-precision-constant"]
 needs_arm = pytest.mark.skipif(ARM_CC is None, reason="arm-none-eabi-gcc not found: install Debian's "
                                "gcc-arm-none-eabi (.ci/run does) to run the Cortex-M4F cross-compile checks")

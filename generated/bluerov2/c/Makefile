@@ -2,7 +2,7 @@
 # libbluerov2.a and its example. `make SINGLE=1` builds everything in float.
 # The flags are spec.json's "c"."flags" (derivations/c_api.py), the one source the runtime reads too.
 CC ?= cc
-CFLAGS ?= -std=c99 -O2 -Wall -Wextra -Werror -pedantic
+CFLAGS ?= -std=c99 -O2 -Wall -Wextra -Werror -pedantic -ffp-contract=off
 # clang has no -fsingle-precision-constant: its float build keeps CasADi's double literals
 # (the products are promoted to double and rounded to float when stored)
 IS_CLANG := $(findstring clang,$(shell $(CC) --version 2>/dev/null))
