@@ -17,9 +17,11 @@
  * only earns a -Wpass-failed warning, an error under -Werror. */
 #if defined(BLUEROV2_OMP_SIMD) && !defined(__clang__)
 #define SIMD_LOOP _Pragma("omp simd")
-#if defined(__GLIBC__)
+#if defined(__GLIBC__) && defined(__x86_64__)
 /* glibc's libmvec has vector sin, cos, atan2 and hypot but <math.h> declares them only under
- * -ffast-math, which would change the arithmetic; declare them here instead. */
+ * -ffast-math, which would change the arithmetic; declare them here instead. x86-64 only: aarch64's
+ * libmvec has none before glibc 2.38 and no atan2 or hypot before 2.40 (Debian 12's 2.36: the
+ * batch did not link), so there the lanes call the scalar functions. */
 #ifdef BLUEROV2_SINGLE
 #pragma omp declare simd notinbranch
 float sinf(float);
