@@ -97,20 +97,26 @@ class Build:
     def table(self, args, rows):
         """The driver's output for rows of inputs (words: doubles as bits, ints as they are): a
         (len(rows), n) array of its words as strings."""
-        text = "\n".join(" ".join(w if isinstance(w, str) else f"{np.float64(w).view(np.uint64):016x}" for w in r)
-                         for r in rows) + "\n"
+        text = "\n".join(" ".join(w if isinstance(w, str) else _hex(w) for w in r) for r in rows) + "\n"
         lines = self._qemu(args, text).splitlines()
         assert len(lines) == len(rows)
         return np.array([line.split() for line in lines])
 
     def fm(self, fn, *args):
         """(values, flags) of auvpolar_fm_<fn>_nc over arrays (one for sin/cos, two for atan2, hypot)"""
-        out = self.table(["fm", fn], list(zip(*[np.asarray(a, dtype=np.float64) for a in args])))
-        return bits(out[:, 0]), out[:, 1] == "1"
+        cols = [[f"{b:016x}" for b in np.asarray(a, dtype=np.float64).view(np.uint64).tolist()] for a in args]
+        text = "\n".join(map(" ".join, zip(*cols))) + "\n"
+        words = self._qemu(["fm", fn], text).split()
+        assert len(words) == 2 * len(cols[0])
+        return bits(words[0::2]), np.array(words[1::2]) == "1"
+
+
+def _hex(x):
+    return f"{np.float64(x).view(np.uint64):016x}"
 
 
 def bits(column):
-    return np.array([int(w, 16) for w in column], dtype=np.uint64).view(np.float64)
+    return np.fromiter((int(w, 16) for w in column), dtype=np.uint64, count=len(column)).view(np.float64)
 
 
 @functools.cache
@@ -180,22 +186,28 @@ def _mp_subset(x):
     return idx[np.abs(x[idx]) <= fastmath.X_MAX]
 
 
+def _hi_lo(values):
+    """mpf values as the pairs of doubles hi + lo (hi the nearest double, lo the rest rounded)"""
+    hi = np.array([float(v) for v in values])
+    return hi, np.array([float(v - mp.mpf(h)) for v, h in zip(values, hi)])
+
+
 @functools.cache
 def _mp_reference(fn):
-    """(argument indices, true values at 40 digits as mpf) for fn over its point set"""
+    """(argument indices, (hi, lo) of the true values at 40 digits) for fn over its point set"""
     mp.mp.dps = 40
     if fn in ("sin", "cos"):
         x = _sin_cos_points()
         idx = _mp_subset(x)
         f = mp.sin if fn == "sin" else mp.cos
-        return idx, [f(mp.mpf(float(v))) for v in x[idx]]
+        return idx, _hi_lo([f(mp.mpf(float(v))) for v in x[idx]])
     a, b = _pairs()
     # mpmath has no signed zero: the pairs with a zero are the axes' exact values, checked apart
     with np.errstate(invalid="ignore"):
         idx = np.flatnonzero(_inside(fn, a, b) & (a != 0) & (b != 0))[::4]
     if fn == "atan2":
-        return idx, [mp.atan2(mp.mpf(float(u)), mp.mpf(float(v))) for u, v in zip(a[idx], b[idx])]
-    return idx, [mp.sqrt(mp.mpf(float(u)) ** 2 + mp.mpf(float(v)) ** 2) for u, v in zip(a[idx], b[idx])]
+        return idx, _hi_lo([mp.atan2(mp.mpf(float(u)), mp.mpf(float(v))) for u, v in zip(a[idx], b[idx])])
+    return idx, _hi_lo([mp.sqrt(mp.mpf(float(u)) ** 2 + mp.mpf(float(v)) ** 2) for u, v in zip(a[idx], b[idx])])
 
 
 def _inputs(fn):
@@ -225,13 +237,11 @@ def test_inline_maths_within_the_proven_bound_of_mpmath_and_flagged_outside(lib,
     got, bad = lib.fm(fn, *args)
     assert np.array_equal(bad, ~inside), (lib.cc, fn, np.flatnonzero(bad != ~inside)[:5])
     assert (~inside).sum() >= 5 and inside.sum() > 10000
-    idx, true = _mp_reference(fn)
-    bound = _bound(fn)
-    worst = 0.0
-    for g, t in zip(got[idx], true):
-        err = abs(mp.mpf(float(g)) - t) / mp.mpf(float(ulp_of(np.array([float(t)]))[0]))
-        worst = max(worst, float(err))
-    assert worst <= bound, (lib.cc, fn, worst, bound)
+    idx, (hi, lo) = _mp_reference(fn)
+    # g - hi is exact (a few ulp apart: Sterbenz), so the error is off by one rounding of ~2^-53 of it
+    err = np.abs((got[idx] - hi) - lo) / ulp_of(hi)
+    worst = float(err.max())
+    assert worst <= _bound(fn), (lib.cc, fn, worst, _bound(fn), got[idx][err.argmax()], hi[err.argmax()])
     assert len(idx) > 1000
     if fn != "sin" and fn != "cos":
         # a zero argument: C99 Annex F's exact values (+-0, +-pi/2, +-pi rounded; hypot |y|), signs
@@ -244,11 +254,12 @@ def test_inline_maths_within_the_proven_bound_of_mpmath_and_flagged_outside(lib,
 @pytest.mark.parametrize("cc", sorted(COMPILERS))
 def test_vector_and_scalar_forms_give_the_same_bits(cc, tmp_path_factory):
     """-DAUVPOLAR_FM_SCALAR against the default two-lane form, the maths alone, on the dense set:
-    the same flags, and the same bits wherever the value is used (inside the domain)."""
+    the same flags, and the same bits wherever the value is used (inside the domain). sin and cos
+    only: atan2 and hypot have no two-lane form (AUVPOLAR_FM_SCALAR leaves them as they are)."""
     vec = build(cc, tmp_path_factory, fm_only=True)
     sca = build(cc, tmp_path_factory, ("-DAUVPOLAR_FM_SCALAR",), fm_only=True)
     assert vec.info["vector"] == "1" and sca.info["vector"] == "0"
-    for fn in ("sin", "cos", "atan2", "hypot"):
+    for fn in ("sin", "cos"):
         args = _inputs(fn)
         (v, vb), (s, sb) = vec.fm(fn, *args), sca.fm(fn, *args)
         assert np.array_equal(vb, sb), (cc, fn)
