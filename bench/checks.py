@@ -25,3 +25,8 @@ def scaled_error(a, b):
     scale = np.column_stack([e, e, np.ones_like(e), vel + e, vel + e, vel + e])
     return (np.abs(a - b) / (scale + np.finfo(float).tiny)).max(axis=1)
 
+
+def tau_error(a, b):
+    """max |a - b| / max|b| over rows of (N, 3) forces."""
+    a, b = np.atleast_2d(a), np.atleast_2d(b)
+    return float((np.abs(a - b).max(axis=1) / np.abs(b).max(axis=1)).max())
