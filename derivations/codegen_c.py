@@ -132,7 +132,14 @@ def _fastmath(prefix):
     return {"c": fastmath.c_literals() | fastmath_atan2.c_literals(), "ulp": up(b["ulp_bound"]),
             "ulp_atan2": up(b2["ulp_atan2"]), "ulp_hypot": up(b2["ulp_hypot"]), "atan2": fastmath_atan2.template_values(),
             "x_max": fastmath.X_MAX, "part_bits": fastmath.PART_BITS, "k_bits": fastmath.K_BITS,
-            "poly": fastmath.c_polys(prefix)}
+            "poly": fastmath.c_polys(prefix), "fma": _fastmath_fma(prefix)}
+
+
+def _fastmath_fma(prefix):
+    """The FMA form's constants, polynomials and bound (fastmath.prove(fma=True) raises if it fails)."""
+    b = fastmath.prove(fma=True)
+    return {"c": fastmath.c_literals(fma=True), "poly": fastmath.c_polys(prefix, fma=True),
+            "ulp": f"{math.ceil(float(b['ulp_bound']) * 100) / 100:.2f}"}
 
 
 def c_files(spec, ctx, fn_specs, reg):

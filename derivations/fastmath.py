@@ -31,6 +31,13 @@ P(z) = (c1 + z c2) + z2 (c3 + z c4) + z4 (c5 + z c6) (Estrin: the pairs and the 
 dependent operations after z where Horner has 10), then sin's T = (y z) P_s and cos's z r = z2 P_c,
 and the tails added before the leading term: sin = y + (T + (yl - z/2 yl)),
 cos = w + (z r + (((1 - w) - z/2) - y yl)) with w = 1 - z/2.
+
+The FMA form (fma=True below; the header takes it where the target fuses multiply-add in hardware,
+__FMA__ or aarch64, unless -DAUVPOLAR_FM_NO_FMA): kb = fma(x, c, big), t = fma(-k, P1, x) with P1
+pi/2 to 53 bits (exact, the lemma in reduction_facts: x - k P1 is a multiple of 2^-53 below 1), P2 and
+P3 as above after it; the same tree POLY with each a + zn b one fma (rounding_counts(fma=True) counts
+one rounding for the pair), T + V = fma(y z, P, V), z r + tail = fma(z2, P, tail), and the tails'
+products fused too: yl - hz yl = fma(-hz, yl, yl), (1 - w) - hz - y yl = fma(-y, yl, (1 - w) - hz).
 """
 from fractions import Fraction
 from functools import lru_cache
@@ -62,55 +69,74 @@ COS_COEFFS = ("4.16666666666666019037e-02", "-1.38888888888741095749e-03", "2.48
 POLY = ("+", ("+", ("+", 1, ("*", "z", 2)), ("*", "z2", ("+", 3, ("*", "z", 4)))),
         ("*", "z4", ("+", 5, ("*", "z", 6))))
 POWERS = {"z": (1, 1), "z2": (2, 3), "z4": (4, 7)}
+FORMS = {False: "plain", True: "fma"}   # the two evaluations of one tree: every operation rounds / a + zn b fused
 
 
-def rounding_counts(node=None):
+def _fused(node, fma):
+    """A sum a + zn b that the FMA form evaluates as one fma(zn, b, a)."""
+    return fma and node[0] == "+" and isinstance(node[2], tuple) and node[2][0] == "*"
+
+
+def rounding_counts(node=None, fma=False):
     """{i: (exponent of z, roundings)} of each coefficient's monomial in the evaluated tree: every
-    operation on its path from the leaf to the root rounds it once, and a power of z brings its own."""
+    operation on its path from the leaf to the root rounds it once, and a power of z brings its own.
+    fma: a sum a + zn b is one fma, so its product does not round (the sum's one rounding counts)."""
     node = POLY if node is None else node
     if isinstance(node, int):
         return {node: (0, 0)}
     op, a, b = node
     if op == "+":
-        out = {**rounding_counts(a), **rounding_counts(b)}
-        assert len(out) == len(rounding_counts(a)) + len(rounding_counts(b)), "a coefficient used twice"
+        right = rounding_counts(b, fma)
+        if _fused(node, fma):       # fma(zn, b', a): the exact product zn b', its power's roundings kept
+            e, n = POWERS[b[1]]
+            right = {i: (ei + e, ni + n) for i, (ei, ni) in rounding_counts(b[2], fma).items()}
+        left = rounding_counts(a, fma)
+        out = {**left, **right}
+        assert len(out) == len(left) + len(right), "a coefficient used twice"
         return {i: (e, n + 1) for i, (e, n) in out.items()}
     e, n = POWERS[a]
-    return {i: (ei + e, ni + n + 1) for i, (ei, ni) in rounding_counts(b).items()}
+    return {i: (ei + e, ni + n + 1) for i, (ei, ni) in rounding_counts(b, fma).items()}
 
 
-def poly_counts():
+def poly_counts(fma=False):
     """[roundings of c_1 z^0, ..., c_6 z^5] in P, checked to be the polynomial (each c_i once, at z^(i-1))."""
-    counts = rounding_counts()
+    counts = rounding_counts(fma=fma)
     assert sorted(counts) == list(range(1, 7)) and all(e == i - 1 for i, (e, _) in counts.items()), counts
     return [counts[i][1] for i in range(1, 7)]
 
 
-def poly_products(node=None):
-    """The products in P (each may underflow once)."""
+def poly_products(node=None, fma=False):
+    """The rounded products in P (each may underflow once; a fused one is exact)."""
     node = POLY if node is None else node
     if not isinstance(node, tuple):
         return 0
-    return (node[0] == "*") + poly_products(node[1]) + poly_products(node[2])
+    if _fused(node, fma):
+        return poly_products(node[1], fma) + poly_products(node[2][2], fma)
+    return (node[0] == "*") + poly_products(node[1], fma) + poly_products(node[2], fma)
 
 
-def c_poly(coeff, power, node=None):
-    """P printed in C: coeff(i) the i-th coefficient's literal, power(name) the power's variable."""
+def c_poly(coeff, power, node=None, fma=None):
+    """P printed in C: coeff(i) the i-th coefficient's literal, power(name) the power's variable; fma
+    the name of the fused multiply-add f(a, b, c) = a b + c to print for each fused sum (None: plain)."""
     node = POLY if node is None else node
     if isinstance(node, int):
         return coeff(node)
     op, a, b = node
+    if _fused(node, fma is not None):
+        return f"{fma}({power(b[1])}, {c_poly(coeff, power, b[2], fma)}, {c_poly(coeff, power, a, fma)})"
     if op == "+":
-        return f"({c_poly(coeff, power, a)} + {c_poly(coeff, power, b)})"
-    return f"{power(a)} * {c_poly(coeff, power, b)}"
+        return f"({c_poly(coeff, power, a, fma)} + {c_poly(coeff, power, b, fma)})"
+    return f"{power(a)} * {c_poly(coeff, power, b, fma)}"
 
 
-def c_polys(prefix):
-    """The template's polynomials: the two-lane one ({sin's, cos's} pairs) and the scalar sin's, cos's."""
-    lits = c_literals()
+def c_polys(prefix, fma=False):
+    """The template's polynomials: the two-lane one ({sin's, cos's} pairs) and the scalar sin's, cos's;
+    fma: the FMA form's (the header's fm_fma2 on the two lanes, C99's fma on one)."""
+    lits = c_literals(fma)
     lanes = lambda i: f"(({prefix}fm_v2){{ {lits[f'S{i}']}, {lits[f'C{i}']} }})"
-    return {"v2": c_poly(lanes, lambda name: "z" + name),       # zz, zz2, zz4: the powers on both lanes
-            "sin": c_poly(lambda i: lits[f"S{i}"], str), "cos": c_poly(lambda i: lits[f"C{i}"], str)}
+    v2, one = (f"{prefix}fm_fma2", "fma") if fma else (None, None)
+    return {"v2": c_poly(lanes, lambda name: "z" + name, fma=v2),       # zz, zz2, zz4: the powers on both lanes
+            "sin": c_poly(lambda i: lits[f"S{i}"], str, fma=one), "cos": c_poly(lambda i: lits[f"C{i}"], str, fma=one)}
 
 
 def _pi_bounds():
@@ -141,14 +167,20 @@ def _truncate(q, bits):
     return Fraction((q * scale).numerator // (q * scale).denominator) / scale
 
 
-def constants():
-    """The C's constants as exact values: {name: Fraction}, each a double."""
+def p1_bits(fma=False):
+    """P1's significant bits: PART_BITS where k P1 must be an exact product, 53 where one fma gives
+    x - k P1 (exact without it)."""
+    return 53 if fma else PART_BITS
+
+
+def constants(fma=False):
+    """The C's constants as exact values: {name: Fraction}, each a double (fma: the FMA form's)."""
     half_pi = PI_LO / 2     # within 2^-690 of pi/2: the parts are the same for both bounds
-    p1 = _truncate(half_pi, PART_BITS)
+    p1 = _truncate(half_pi, p1_bits(fma))
     p2 = _truncate(half_pi - p1, PART_BITS)
     p3, _ = _double(half_pi - p1 - p2)
     c, _ = _double(2 / PI_LO)
-    assert (p1, p2, p3) == (_truncate(PI_HI / 2, PART_BITS), _truncate(PI_HI / 2 - p1, PART_BITS),
+    assert (p1, p2, p3) == (_truncate(PI_HI / 2, p1_bits(fma)), _truncate(PI_HI / 2 - p1, PART_BITS),
                             _double(PI_HI / 2 - p1 - p2)[0]), "pi's bounds too wide for the parts"
     out = {"INVPIO2": c, "PIO2_1": p1, "PIO2_2": p2, "PIO2_3": p3}
     out.update({f"S{i + 1}": Fraction(float(v)) for i, v in enumerate(SIN_COEFFS)})
@@ -156,9 +188,9 @@ def constants():
     return out
 
 
-def c_literals():
+def c_literals(fma=False):
     """{name: C literal} for the template: repr of each double, which reads back exactly."""
-    lits = {n: repr(float(v)) for n, v in constants().items()}
+    lits = {n: repr(float(v)) for n, v in constants(fma).items()}
     lits.update(X_MAX=repr(float(X_MAX)), TINY=repr(float(TINY)), BIG=repr(float(3 * 2 ** 51)))
     return lits
 
@@ -175,25 +207,33 @@ def gamma(n):
 
 
 # -- 1, 2: the reduction -------------------------------------------------------------------
-def k_bound():
-    """(delta, K_MAX): |x 2/pi - fl(x c)| <= delta on |x| <= X_MAX, and the largest |k|."""
+def k_bound(fma=False):
+    """(delta, K_MAX): |x 2/pi - fl(x c)| <= delta on |x| <= X_MAX, and the largest |k|. fma: k is the
+    integer nearest the exact x c (fma(x, c, big) rounds once), so fl(x c)'s u |x c| goes."""
     c = constants()["INVPIO2"]
-    delta = X_MAX * abs(c - 2 / PI_LO) + X_MAX * abs(c - 2 / PI_HI) + U * X_MAX * c
+    delta = X_MAX * abs(c - 2 / PI_LO) + X_MAX * abs(c - 2 / PI_HI) + (0 if fma else U * X_MAX * c)
     k_max = int(X_MAX * 2 / PI_LO + Fraction(1, 2) + delta)
     return delta, k_max
 
 
-def reduction_facts():
-    """The facts of step 2, each checked exactly; returns what the bounds below use."""
-    c = constants()
-    delta, k_max = k_bound()
+def reduction_facts(fma=False):
+    """The facts of step 2, each checked exactly; returns what the bounds below use. fma: k P1 is not
+    exact (53-bit P1) and need not be: the lemma below makes t = fma(-k, P1, x) exact."""
+    c = constants(fma)
+    delta, k_max = k_bound(fma)
     assert k_max < 2 ** K_BITS
+    # big = 1.5 2^52 rounds x c to an integer: |x c| < 2^51, so x c + big lies where the doubles are the integers
+    assert X_MAX * c["INVPIO2"] * (1 + U) < 2 ** 51
     bits = {n: significant_bits(c[n]) for n in ("PIO2_1", "PIO2_2")}
-    assert all(b + K_BITS <= 53 for b in bits.values()), bits
+    assert bits["PIO2_1"] <= p1_bits(fma), bits
+    exact_products = ("PIO2_2",) if fma else ("PIO2_1", "PIO2_2")
+    assert all(bits[n] + K_BITS <= 53 for n in exact_products), bits
     # the reduced argument: |r| <= (1/2 + delta) pi/2 < Y_MAX
     r_max = (Fraction(1, 2) + delta) * PI_HI / 2
     assert r_max < Y_MAX
-    # t = x - k P1 exact for |x| >= 1/2: k P1 is a multiple of P1's last bit >= 2^-53 and |t| < 1
+    # t = x - k P1 exact for |x| >= 1/2: k P1 is a multiple of P1's last bit >= 2^-53 and |t| < 1 (the
+    # lemma of both forms: the exact t is a multiple of 2^-53 below 1 in magnitude, so a double, and
+    # fl(x - fl(k P1)) (k P1 exact) and fma(-k, P1, x) (one rounding of the exact value) both return it)
     assert Fraction(1, c["PIO2_1"].denominator) >= Fraction(1, 2 ** 53)   # P1's last bit
     assert r_max + k_max * (PI_HI / 2 - c["PIO2_1"]) < 1                  # |t| < 1
     # |x| < 1/2 gives k = 0: fl(x c) < 1/2 there
@@ -217,9 +257,15 @@ def _cf_common(lo, hi, nmax=400):
     return terms
 
 
-def least_reduced(b):
-    """A lower bound of |x - k pi/2| over the doubles 2^b <= |x| < 2^(b+1) and every integer k
-    (k = 0 included, which only makes it smaller)."""
+def worst_reduced(b):
+    """(x, k) with x = q 2^(b-52), k = p for the last convergent p/q of 2^(b-51)/pi with q < 2^53: the
+    double of binade b's bound (or below it) that is closest to a multiple of pi/2 (the tests' worst cases)."""
+    p, q, _ = _convergent(b)
+    return Fraction(q) * Fraction(2) ** (b - 52), p
+
+
+def _convergent(b):
+    """(p, q, s): s = 2^(b-51) and p/q the last convergent of s/pi with q < 2^53."""
     s = Fraction(2) ** (b - 51)
     terms = _cf_common(s / PI_HI, s / PI_LO)
     p0, q0, p1, q1 = 1, 0, terms[0], 1
@@ -230,6 +276,13 @@ def least_reduced(b):
         p0, q0, p1, q1 = p1, q1, p2, q2
     else:
         raise AssertionError(f"binade {b}: the continued fraction of 2^(b-51)/pi ran out of common terms")
+    return p1, q1, s
+
+
+def least_reduced(b):
+    """A lower bound of |x - k pi/2| over the doubles 2^b <= |x| < 2^(b+1) and every integer k
+    (k = 0 included, which only makes it smaller)."""
+    p1, q1, s = _convergent(b)
     return PI_LO / 2 * min(abs(q1 * s / PI_HI - p1), abs(q1 * s / PI_LO - p1))
 
 
@@ -276,12 +329,13 @@ def _worst(monomials, lo, hi):
     return sum(max(c * lo ** p, c * hi ** p) for c, p in monomials)
 
 
-@lru_cache(maxsize=1)
-def prove():
+@lru_cache(maxsize=2)
+def prove(fma=False):
     """The bounds, in ulp of the true result (a relative error of n u is at most n ulp), each an
-    exact rational; raises if one exceeds the budget. The tail: |yl| <= a |y| + B."""
-    red = reduction_facts()
-    c = constants()
+    exact rational; raises if one exceeds the budget. The tail: |yl| <= a |y| + B. fma: the FMA form's
+    evaluation (the counts of its roundings where they differ from the plain form's are named below)."""
+    red = reduction_facts(fma)
+    c = constants(fma)
     z, k, rmin, Y = Y_MAX ** 2, red["k_max"], r_min(), Y_MAX
     kp3, kt3 = k * red["p3"], k * red["t3"]
     a, B = (1 + U) * U, (1 + U) ** 2 * kp3              # yl = fl(e - fl(k P3)), |e| <= u |y|
@@ -291,18 +345,23 @@ def prove():
     pe_sin, pe_cos = poly_error()
     S = [abs(c[f"S{i}"]) for i in range(1, 7)]
     C = [abs(c[f"C{i}"]) for i in range(1, 7)]
-    n = poly_counts()                                   # roundings of c_i z^(i-1) in P
+    n = poly_counts(fma)                                # roundings of c_i z^(i-1) in P
+    # the roundings outside P: sin's T = fl(fl(y z) P) rounds z, y z, T (fma: T exact in fma(y z, P, V));
+    # cos's z r = fl(z2 P) rounds z2 (3) and the product (fma: exact in fma(z2, P, tail)); V = yl - hz yl
+    # rounds z, hz yl, the difference (fma: fma(-hz, yl, yl), z and the fma); y yl rounds (fma: exact)
+    t_out, zr_out, v_n, yyl_n = (2, 3, 2, 0) if fma else (3, 4, 3, 1)
     # sin(y + yl) ~ y + (T + (yl - hz yl)), T = fl(fl(y z) P): each monomial of P 3 roundings more; terms relative to |y|, y_min <= |y| <= Y (k = 0: |y| >= TINY
     # and B = 0, which the same bound covers: every term in B only grows it)
     lo = min(y_min, TINY)
+    gv = gamma(v_n)
     sin_terms = (
-        [(gamma(n[i] + 3) * S[i], 2 * i + 2) for i in range(6)]                      # T's roundings
-        + [(U * a, 0), (U * B, -1), (gamma(3) * a / 2, 2), (gamma(3) * B / 2, 1)]     # yl - hz yl
+        [(gamma(n[i] + t_out) * S[i], 2 * i + 2) for i in range(6)]                  # T's roundings
+        + [(U * a, 0), (U * B, -1), (gv * a / 2, 2), (gv * B / 2, 1)]                 # yl - hz yl
         + [(a / 24, 4), (B / 24, 3)]                                                  # yl (cos y - 1 + z/2)
         + [(a * a / 2, 1), (a * B, 0), (B * B / 2, -1)]                               # yl^2 / 2
-        + [(U * (1 + gamma(n[i] + 3)) * S[i], 2 * i + 2) for i in range(6)]          # fl(T + V)
-        + [(U * (1 + gamma(3)) * a, 0), (U * (1 + gamma(3)) * B, -1),
-           (U * (1 + gamma(3)) * a / 2, 2), (U * (1 + gamma(3)) * B / 2, 1)])
+        + [(U * (1 + gamma(n[i] + t_out)) * S[i], 2 * i + 2) for i in range(6)]      # fl(T + V)
+        + [(U * (1 + gv) * a, 0), (U * (1 + gv) * B, -1),
+           (U * (1 + gv) * a / 2, 2), (U * (1 + gv) * B / 2, 1)])
     lead = 1 / ((1 - a - B / lo) * (1 - z / 6))          # |y| / |sin(y + yl)|
     sin_kernel = lead * (_worst(sin_terms, lo, Y) + pe_sin)
     # |sin rho - sin r| / |sin r| for k != 0: e_abs(y) / |r| with |y| <= (|r| + |k| (|P3| + |T3|)) / (1 - u)
@@ -312,11 +371,11 @@ def prove():
     # more (z2's 3, the product). 1 - w is exact (Sterbenz), and so is (1 - w) - hz: the rounding error
     # of w = fl(1 - hz), at most U. Absolute terms, largest at |y| = Y
     yl_max = a * Y + B
-    zr = sum(gamma(n[i] + 4) * C[i] * z ** (i + 2) for i in range(6))
-    zr_abs = sum((1 + gamma(n[i] + 4)) * C[i] * z ** (i + 2) for i in range(6))
-    y_yl = Y * yl_max * (1 + U)                           # |fl(y yl)|
+    zr = sum(gamma(n[i] + zr_out) * C[i] * z ** (i + 2) for i in range(6))
+    zr_abs = sum((1 + gamma(n[i] + zr_out)) * C[i] * z ** (i + 2) for i in range(6))
+    y_yl = Y * yl_max * (1 + U) ** yyl_n                  # |fl(y yl)| (fma: the exact product)
     tail_abs = (U + y_yl) * (1 + U)                       # |fl(((1 - w) - hz) - fl(y yl))|
-    cos_abs = (U * z / 2 + zr + U * y_yl + yl_max * Y ** 3 / 6 + yl_max ** 2 / 2
+    cos_abs = (U * z / 2 + zr + yyl_n * U * y_yl + yl_max * Y ** 3 / 6 + yl_max ** 2 / 2
                + U * (U + y_yl) + U * (zr_abs + tail_abs))
     cos_floor = 1 - z / 2                                 # cos(y + yl) >= cos(Y)
     cos_kernel = cos_abs / cos_floor + pe_cos * (1 + yl_max / cos_floor)
@@ -329,13 +388,13 @@ def prove():
     # underflow of its products (z, hz, z2, z4, P's, z2 P, y yl: each at most 2^-1075 absolute, never
     # magnified (every later factor is below 1), against cos >= 1 - 2^-53)
     sin_tiny = TINY ** 2 / 6 / (1 - TINY ** 2 / 6)
-    cos_muls = 6 + poly_products()
+    cos_muls = (4 if fma else 6) + poly_products(fma=fma)   # z, hz, z2, z4 (+ z2 P, y yl unfused)
     cos_tiny = cos_total + cos_muls * UNDERFLOW / (1 - TINY ** 2 / 2)
     cos_minus_one = TINY ** 2 / 2 / U                    # |cos x - 1| in ulps of cos x (< 1: its spacing is u)
     worst = max(sin_total, cos_total, sin_tiny, cos_tiny) / U
     if worst > ULP_BUDGET:
-        raise AssertionError(f"inline sin/cos: proved only {float(worst):.3f} ulp, budget {ULP_BUDGET}")
-    return {"ulp_sin_kernel": sin_total / U, "ulp_cos_kernel": cos_total / U, "ulp_bound": worst,
+        raise AssertionError(f"inline sin/cos ({FORMS[fma]} form): proved only {float(worst):.3f} ulp, budget {ULP_BUDGET}")
+    return {"form": FORMS[fma], "roundings": n, "ulp_sin_kernel": sin_total / U, "ulp_cos_kernel": cos_total / U, "ulp_bound": worst,
             "k_max": k, "r_min": rmin, "reduction_relative": sin_red, "poly_sin": pe_sin, "poly_cos": pe_cos,
             "part_bits": red["bits"], "y_max": Y_MAX, "x_max": X_MAX, "tiny": TINY,
             "ulp_sin_tiny": sin_tiny / U, "ulp_cos_tiny": cos_tiny / U, "ulp_cos_minus_one": cos_minus_one}

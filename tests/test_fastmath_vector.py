@@ -83,8 +83,9 @@ def _perturbed_header(tmp, lane, name):
     9th digit (one ulp would change no result: the terms are far below the result's ulp), the scalar
     kernels left as they are."""
     text = (generated_dir() / "c" / HEADER).read_text()
-    start = text.index("auvpolar_fm_sincos_kernel(double y, double yl) {")
-    end = text.index("\n}\n", start)
+    # the plain form's two-lane kernel (its #else branch; the FMA form's is tests/test_fastmath_fma.py's)
+    start = text.index("#else", text.index("auvpolar_fm_sincos_kernel(double y, double yl) {"))
+    end = text.index("#endif", start)
     body = text[start:end]
     lit = fastmath.c_literals()[name]
     moved = repr(float(lit) * (1 + 1e-9))
@@ -128,13 +129,14 @@ def test_no_fused_multiply_add_where_the_compiler_could_fuse(tmp_path, form):
     """The proofs count one rounding per operation. clang contracts a * b + c into an FMA by default
     wherever the target has one (-mfma here, every aarch64): the header turns that off in its
     functions, so a build with FMA gives the bits of the default build (gcc does not contract at
-    -std=c99)."""
+    -std=c99). -DAUVPOLAR_FM_NO_FMA: the plain form, which -mfma would otherwise replace by the FMA form
+    (tests/test_fastmath_fma.py)."""
     x = _angles()
     x = x[np.abs(x) <= fastmath.X_MAX]
     for cc in ("clang", "gcc"):
         folders = [tmp_path / f"{cc}_plain", tmp_path / f"{cc}_fma"]
         for f in folders:
             f.mkdir()
-        plain, fma = build(cc, folders[0], form), build(cc, folders[1], (*form, "-mfma"))
+        plain, fma = build(cc, folders[0], form), build(cc, folders[1], (*form, "-mfma", "-DAUVPOLAR_FM_NO_FMA"))
         for fn in ("sin", "cos"):
             assert same_bits(fma.nc(fn, x)[0], plain.nc(fn, x)[0]), (cc, form, fn)

@@ -5,7 +5,12 @@
  * |x| <= 1024 (sin, cos), 2.26 ulp for finite arguments (atan2), 2.01 ulp for
  * max(|x|, |y|) in [2^-500, 2^500] or both 0 (hypot), so within 4 ulp of glibc; libm's calls outside
  * those ranges, for NaN and Inf. The float build, a compiler that evaluates in extended precision or
- * with -ffast-math, and -DBLUEROV2_LIBM_MATHS keep libm's calls. */
+ * with -ffast-math, and -DBLUEROV2_LIBM_MATHS keep libm's calls.
+ * Two forms of sin and cos, one proof each: where the target fuses multiply-add in hardware (x86 with
+ * __FMA__, e.g. -march=x86-64-v3 or -march=native since Haswell; aarch64 and ARM with double-precision
+ * FMA, __ARM_FEATURE_FMA) the FMA form (BLUEROV2_FM_FMA: one fma per a + b c of the reduction and the
+ * polynomials, within 1.78 ulp); elsewhere (baseline x86-64 SSE2, Cortex-M4F) and with
+ * -DBLUEROV2_FM_NO_FMA the plain form, one rounding per operation (within 1.90 ulp). */
 #ifndef BLUEROV2_FASTMATH_H
 #define BLUEROV2_FASTMATH_H
 #include <float.h>
@@ -18,12 +23,25 @@
 #ifdef __SSE2__
 #include <emmintrin.h>
 #endif
+/* The FMA form where the hardware has it (a libm fma() in software would be a slow call: Cortex-M4F's
+ * FPU fuses single precision only, so __ARM_FP's double bit is required) */
+#if !defined(BLUEROV2_FM_NO_FMA) && (defined(__FMA__) || (defined(__ARM_FEATURE_FMA) && defined(__ARM_FP) && (__ARM_FP & 8)))
+#define BLUEROV2_FM_FMA 1
+#endif
 /* sin and cos on two lanes (GCC/Clang vector extensions) where the target has 2-wide double vectors:
  * fewer FP instructions, the same bits (fm_sincos_kernel); -DBLUEROV2_FM_SCALAR keeps the scalar forms */
 #if defined(__GNUC__) && !defined(BLUEROV2_FM_SCALAR) && (defined(__SSE2__) || defined(__aarch64__))
 #define BLUEROV2_FM_VECTOR 1
 typedef double bluerov2_fm_v2 __attribute__((vector_size(16)));
 typedef uint64_t bluerov2_fm_v2u __attribute__((vector_size(16)));
+/* a b + c on both lanes, one rounding per lane: each lane the bits of C99's fma(a, b, c) */
+#if defined(BLUEROV2_FM_FMA) && defined(__FMA__)
+#include <immintrin.h>
+#define bluerov2_fm_fma2(a, b, c) ((bluerov2_fm_v2)_mm_fmadd_pd((__m128d)(a), (__m128d)(b), (__m128d)(c)))
+#elif defined(BLUEROV2_FM_FMA)
+#include <arm_neon.h>
+#define bluerov2_fm_fma2(a, b, c) ((bluerov2_fm_v2)vfmaq_f64((float64x2_t)(c), (float64x2_t)(a), (float64x2_t)(b)))
+#endif
 #endif
 /* One rounding per operation, as the proofs count them: no fused multiply-add in these functions
  * (clang contracts a * b + c by default, on aarch64 or with FMA enabled; gcc does not at -std=c99) */
@@ -46,11 +64,21 @@ typedef uint64_t bluerov2_fm_v2u __attribute__((vector_size(16)));
 BLUEROV2_FM_INLINE double bluerov2_fm_reduce(double x, double *yl, double *k_out, double *kb) {
   BLUEROV2_FM_EXACT_OPS
   const double big = 6755399441055744.0;
+#ifdef BLUEROV2_FM_FMA
+  /* the FMA form: k nearest the exact x c, t = x - k P1 exact with a 53-bit P1 (the lemma: a multiple of
+   * 2^-53 below 1), P2 and P3 the rest of pi/2: y 8 cycles sooner */
+  double k = (*kb = fma(x, 0.6366197723675814, big)) - big;
+  double t = fma(-k, 1.5707963267948966, x);
+  double b = -(k * 6.123233995736757e-17);
+  double y = t + b, bb = y - t;
+  *yl = ((t - (y - bb)) + (b - bb)) - k * 8.4784276603689e-32;
+#else
   double k = (*kb = x * 0.6366197723675814 + big) - big;
   double t = x - k * 1.5707963267948344;
   double b = -(k * 6.223372171896261e-14);
   double y = t + b, bb = y - t;
   *yl = ((t - (y - bb)) + (b - bb)) - k * 3.5215598651832e-27;
+#endif
   *k_out = k;
   return y;
 }
@@ -62,16 +90,24 @@ BLUEROV2_FM_INLINE double bluerov2_fm_reduce(double x, double *yl, double *k_out
 BLUEROV2_FM_INLINE double bluerov2_fm_sin_kernel(double y, double yl) {
   BLUEROV2_FM_EXACT_OPS
   double z = y * y, hz = 0.5 * z, z2 = z * z, z4 = z2 * z2;
+#ifdef BLUEROV2_FM_FMA
+  return y + fma(y * z, fma(z4, fma(z, 1.58969099521155e-10, -2.5050760253406863e-08), fma(z2, fma(z, 2.7557313707070068e-06, -0.0001984126982985795), fma(z, 0.00833333333332249, -0.16666666666666632))), fma(-hz, yl, yl));
+#else
   double t = (y * z) * (((-0.16666666666666632 + z * 0.00833333333332249) + z2 * (-0.0001984126982985795 + z * 2.7557313707070068e-06)) + z4 * (-2.5050760253406863e-08 + z * 1.58969099521155e-10));
   return y + (t + (yl - hz * yl));
+#endif
 }
 
 /* cos(y + yl) on |y| <= pi/4: fdlibm's __kernel_cos, 1 - z/2 split so its rounding error is kept */
 BLUEROV2_FM_INLINE double bluerov2_fm_cos_kernel(double y, double yl) {
   BLUEROV2_FM_EXACT_OPS
   double z = y * y, hz = 0.5 * z, w = 1.0 - hz, z2 = z * z, z4 = z2 * z2;
+#ifdef BLUEROV2_FM_FMA
+  return w + fma(z2, fma(z4, fma(z, -1.1359647557788195e-11, 2.087572321298175e-09), fma(z2, fma(z, -2.7557314351390663e-07, 2.480158728947673e-05), fma(z, -0.001388888888887411, 0.0416666666666666))), fma(-y, yl, (1.0 - w) - hz));
+#else
   double zr = z2 * (((0.0416666666666666 + z * -0.001388888888887411) + z2 * (2.480158728947673e-05 + z * -2.7557314351390663e-07)) + z4 * (2.087572321298175e-09 + z * -1.1359647557788195e-11));
   return w + (zr + (((1.0 - w) - hz) - y * yl));
+#endif
 }
 
 /* Bit-mask selects: m all ones picks a, 0 picks b. They compile to and/or (or blends), never to a
@@ -97,9 +133,15 @@ BLUEROV2_FM_INLINE bluerov2_fm_v2 bluerov2_fm_sincos_kernel(double y, double yl)
   BLUEROV2_FM_EXACT_OPS
   double z = y * y, hz = 0.5 * z, w = 1.0 - hz, z2 = z * z, z4 = z2 * z2;
   bluerov2_fm_v2 zz = {z, z}, zz2 = {z2, z2}, zz4 = {z4, z4};
+#ifdef BLUEROV2_FM_FMA
+  bluerov2_fm_v2 p = bluerov2_fm_fma2(zz4, bluerov2_fm_fma2(zz, ((bluerov2_fm_v2){ 1.58969099521155e-10, -1.1359647557788195e-11 }), ((bluerov2_fm_v2){ -2.5050760253406863e-08, 2.087572321298175e-09 })), bluerov2_fm_fma2(zz2, bluerov2_fm_fma2(zz, ((bluerov2_fm_v2){ 2.7557313707070068e-06, -2.7557314351390663e-07 }), ((bluerov2_fm_v2){ -0.0001984126982985795, 2.480158728947673e-05 })), bluerov2_fm_fma2(zz, ((bluerov2_fm_v2){ 0.00833333333332249, -0.001388888888887411 }), ((bluerov2_fm_v2){ -0.16666666666666632, 0.0416666666666666 }))));
+  bluerov2_fm_v2 tails = {fma(-hz, yl, yl), fma(-y, yl, (1.0 - w) - hz)};
+  return (bluerov2_fm_v2){y, w} + bluerov2_fm_fma2(p, ((bluerov2_fm_v2){y * z, z2}), tails);   /* sin's t + V, cos's z r + tail */
+#else
   bluerov2_fm_v2 p = (((((bluerov2_fm_v2){ -0.16666666666666632, 0.0416666666666666 }) + zz * ((bluerov2_fm_v2){ 0.00833333333332249, -0.001388888888887411 })) + zz2 * (((bluerov2_fm_v2){ -0.0001984126982985795, 2.480158728947673e-05 }) + zz * ((bluerov2_fm_v2){ 2.7557313707070068e-06, -2.7557314351390663e-07 }))) + zz4 * (((bluerov2_fm_v2){ -2.5050760253406863e-08, 2.087572321298175e-09 }) + zz * ((bluerov2_fm_v2){ 1.58969099521155e-10, -1.1359647557788195e-11 })));
   bluerov2_fm_v2 tails = {yl - hz * yl, ((1.0 - w) - hz) - y * yl};
   return (bluerov2_fm_v2){y, w} + (p * (bluerov2_fm_v2){y * z, z2} + tails);   /* sin's t, cos's z r */
+#endif
 }
 
 /* (sin x, cos x) on two lanes. k is read from kb's last bits in the vector registers (no conversion
