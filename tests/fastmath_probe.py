@@ -38,6 +38,14 @@ int fm_vector(void) {
   return 0;
 #endif
 }
+/* 1 when the header takes the FMA form of sin and cos (AUVPOLAR_FM_FMA), 0 for the plain form */
+int fm_fma(void) {
+#ifdef AUVPOLAR_FM_FMA
+  return 1;
+#else
+  return 0;
+#endif
+}
 /* the forms with libm's fallback: sin, cos, hypot through the macros the kernels see, atan2 by name
  * (its macro is opt-in, -DAUVPOLAR_INLINE_ATAN2) */
 void fb(int which, long n, const double *a, const double *b, double *out) {
@@ -71,6 +79,11 @@ class Probe:
     def vector(self):
         """The header's two-lane sin and cos are in this build."""
         return bool(self.d.fm_vector())
+
+    @property
+    def fma(self):
+        """The header's FMA form of sin and cos is in this build."""
+        return bool(self.d.fm_fma())
 
     def nc(self, fn, *args):
         """(values, bad flags) of fm_<fn>_nc: one argument for sin/cos, (y, x) or (x, y) for the others."""
