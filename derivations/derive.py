@@ -37,7 +37,7 @@ def artifacts(spec_path):
     files = {}
     files.update(codegen_c.casadi_files(fn_specs))
     files.update(codegen_c.c_files(spec, ctx, fn_specs, c_reg))
-    files["proofs.json"] = report.proofs_json(obligations)
+    files["proofs.json"] = report.proofs_json(obligations, inline_maths=fastmath.proof_record())
     # issue 10: the inline maths' proof (fastmath.prove raises, stopping the derivation, if it fails)
     files["PROOFS.md"] = (report.proofs_markdown(obligations, spec.description) + fastmath.proof_markdown(fastmath.prove())
                           + fastmath_atan2.proof_markdown(fastmath_atan2.prove()))

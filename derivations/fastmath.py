@@ -418,4 +418,26 @@ def proof_markdown(b):
         "- the kernels' rounding errors: Higham's gamma_n per monomial;",
         f"- below 2^-26 sin returns x: |sin x - x| <= |x|^3/6, {f(b['ulp_sin_tiny']):.2e} ulp (-0 and subnormals "
         f"exact); cos is its kernel at k = 0, {f(b['ulp_cos_tiny']):.3f} ulp with the underflow of its products "
-        f"(|cos x - 1| < {f(b['ulp_cos_minus_one']):.2f} ulp there).", ""])
+        f"(|cos x - 1| < {f(b['ulp_cos_minus_one']):.2f} ulp there).", ""] + _fma_markdown(prove(fma=True)))
+
+
+def _fma_markdown(b):
+    """PROOFS.md's lines on the FMA form (the header's AUVPOLAR_FM_FMA)."""
+    f = float
+    return [
+        f"The FMA form (the header's choice where the target fuses multiply-add: x86 `__FMA__`, e.g. "
+        f"-march=x86-64-v3; aarch64): within **{f(b['ulp_bound']):.3f} ulp** (sin kernel {f(b['ulp_sin_kernel']):.3f}, "
+        f"cos kernel {f(b['ulp_cos_kernel']):.3f}), so within {f(b['ulp_bound']) + GLIBC_ULP:.3f} ulp of glibc:", "",
+        f"- kb = fma(x, 2/pi, big): k the integer nearest the exact x c; t = fma(-k, P1, x) with P1 of "
+        f"{b['part_bits']['PIO2_1']} significant bits is exact (lemma: x - k P1 is a multiple of 2^-53 below 1), P2 has "
+        f"{b['part_bits']['PIO2_2']} bits (k P2 exact); the reduction's relative error {f(b['reduction_relative']):.3e};",
+        f"- the same Estrin tree with each a + zn b one fma: roundings per monomial c_i z^(i-1) {b['roundings']} "
+        f"(the plain form's {poly_counts()}); T + V, z r + tail and the tails' products fused;",
+        f"- below 2^-26 as the plain form: cos {f(b['ulp_cos_tiny']):.3f} ulp with the underflow of its products.", ""]
+
+
+def proof_record():
+    """proofs.json's entry for the inline sin and cos: both forms' bounds (floats, ulp of the true value)."""
+    keys = ("ulp_bound", "ulp_sin_kernel", "ulp_cos_kernel", "reduction_relative", "ulp_cos_tiny")
+    return {FORMS[m]: {"roundings": (b := prove(fma=m))["roundings"], **{k: float(b[k]) for k in keys}}
+            for m in (False, True)} | {"budget_ulp": ULP_BUDGET, "x_max": X_MAX}

@@ -15,9 +15,12 @@ def versions():
     return {"sympy": sp.__version__, "mpmath": mpmath.__version__, "casadi": casadi.__version__}
 
 
-def proofs_json(obligations):
+def proofs_json(obligations, inline_maths=None):
+    """inline_maths: the inline sin/cos proof's bounds (derivations/fastmath.py's proof_record)."""
     doc = {"_banner": BANNER, "generator": GENERATOR, "versions": versions(),
            "obligations": [ob.as_record() for ob in obligations]}
+    if inline_maths is not None:
+        doc["inline_sin_cos"] = inline_maths
     return json.dumps(doc, indent=2, sort_keys=False, ensure_ascii=True) + "\n"
 
 

@@ -368,3 +368,15 @@ def test_v3_public_call_keeps_the_baseline_builds_statuses(v3_lib, law):
             assert np.allclose(tau, tau0, rtol=1e-12, atol=1e-12 * np.abs(tau0).max()), (x, tau, tau0)
         statuses.add(rc)
     assert len(statuses) >= 2
+
+
+def test_proofs_md_and_json_show_both_forms():
+    """The derivation's reports carry both forms' bounds, as prove() computes them now."""
+    import json
+    doc = json.loads((generated_dir() / "proofs.json").read_text())["inline_sin_cos"]
+    md = (generated_dir() / "PROOFS.md").read_text()
+    for form, fma in (("plain", False), ("fma", True)):
+        b = fastmath.prove(fma=fma)
+        assert doc[form]["ulp_bound"] == float(b["ulp_bound"]) and doc[form]["roundings"] == b["roundings"]
+        assert f"**{float(b['ulp_bound']):.3f} ulp**" in md, form
+    assert doc["fma"]["ulp_bound"] < doc["plain"]["ulp_bound"] <= doc["budget_ulp"]
