@@ -12,6 +12,7 @@ import ctypes
 import math
 import platform
 import re
+import shutil
 import subprocess
 
 import mpmath as mp
@@ -380,3 +381,46 @@ def test_proofs_md_and_json_show_both_forms():
         assert doc[form]["ulp_bound"] == float(b["ulp_bound"]) and doc[form]["roundings"] == b["roundings"]
         assert f"**{float(b['ulp_bound']):.3f} ulp**" in md, form
     assert doc["fma"]["ulp_bound"] < doc["plain"]["ulp_bound"] <= doc["budget_ulp"]
+
+
+AARCH64_CC, QEMU = shutil.which("aarch64-linux-gnu-gcc"), shutil.which("qemu-aarch64")
+AARCH64_RUN = r"""
+#include <stdio.h>
+#include "auvpolar_fastmath.h"
+#if !defined(AUVPOLAR_FM_FMA) || (defined(WANT_VECTOR) != defined(AUVPOLAR_FM_VECTOR))
+#error "not the form asked for"
+#endif
+/* sin and cos of the doubles of argv[1], into argv[2] */
+int main(int argc, char **argv) {
+  FILE *in = argc == 3 ? fopen(argv[1], "rb") : NULL, *out = argc == 3 ? fopen(argv[2], "wb") : NULL;
+  double x, v[2];
+  if (!in || !out) return 2;
+  while (fread(&x, sizeof x, 1, in) == 1) {
+    unsigned b = 0;
+    v[0] = auvpolar_fm_sin_nc(x, &b);
+    v[1] = auvpolar_fm_cos_nc(x, &b);
+    if (fwrite(v, sizeof v, 1, out) != 1) return 3;
+  }
+  return fclose(out) != 0 || fclose(in) != 0;
+}
+"""
+
+
+@pytest.mark.skipif(AARCH64_CC is None or QEMU is None, reason="needs aarch64-linux-gnu-gcc and qemu-aarch64 "
+                    "(Debian's gcc-aarch64-linux-gnu and qemu-user; .ci/run installs them)")
+def test_aarch64_fma_form_is_the_x86_fma_forms_bits(pair, tmp_path):
+    """On aarch64 (FMA in the base ISA, the header's vfmaq_f64 on two lanes and C99 fma on one), cross-
+    compiled by gcc and run under qemu: both forms give the x86-64-v3 FMA form's bits (each operation
+    one IEEE rounding, the same ones), on the dense set."""
+    cc, vec, _ = pair
+    x = _inside(vector_tests._angles())
+    x.tofile(tmp_path / "x.bin")
+    (tmp_path / "run.c").write_text(AARCH64_RUN)
+    for form, flags in (("vector", ["-DWANT_VECTOR"]), ("scalar", ["-DAUVPOLAR_FM_SCALAR"])):
+        exe = tmp_path / f"run_{form}"
+        subprocess.run([AARCH64_CC, *clib.STRICT, *flags, "-static", "-I", str(generated_dir() / "c"),
+                        str(tmp_path / "run.c"), "-lm", "-o", str(exe)], check=True, capture_output=True)
+        subprocess.run([QEMU, str(exe), str(tmp_path / "x.bin"), str(tmp_path / f"{form}.out")], check=True)
+        got = np.fromfile(tmp_path / f"{form}.out").reshape(-1, 2)
+        assert len(got) == len(x)
+        assert same_bits(got[:, 0], vec.nc("sin", x)[0]) and same_bits(got[:, 1], vec.nc("cos", x)[0]), (cc, form)
