@@ -1,11 +1,11 @@
 """The library's methods on Section 4, per evaluation: RHS evaluations, time per evaluation, time and
 error of RK4 at dt 1e-3, DOPRI5 at rtol 1e-10 and DOP853 at each rtol of checks.RTOL_LADDER,
 round-robin against other builds of the library and numba's DOPRI5. Another build is NAME=PATH (a
-saved .so, e.g. one built at an older commit) or NAME=-DFLAG[,-DFLAG...] (this commit's C with the
+saved .so, e.g. one built at an older commit) or NAME=-FLAG[,-FLAG...] (this commit's C with the
 flags added to the strict ones: libm=-DAUVPOLAR_LIBM_MATHS times the proven inline maths against libm's,
 docs/inline-maths.md).
 
-    PYTHONPATH=. .venv/bin/python -m bench.adaptive [--reps N] [NAME=PATH | NAME=-DFLAG ...]
+    PYTHONPATH=. .venv/bin/python -m bench.adaptive [--reps N] [NAME=PATH | NAME=-FLAG ...]
 
 The time per evaluation is the median process CPU time over the evaluations (the ctypes call's
 ~30 us included, as in `make bench`). docs/integrators.md quotes its table.
@@ -20,7 +20,7 @@ from .measure import interleave, med, timed
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("libs", nargs="*", help="NAME=PATH of another build of the library, or NAME=-DFLAG[,...]")
+    ap.add_argument("libs", nargs="*", help="NAME=PATH of another build of the library, or NAME=-FLAG[,...]")
     ap.add_argument("--reps", type=int, default=15)
     a = ap.parse_args(argv)
     s0, p, k = baselines.scenario()

@@ -1,7 +1,7 @@
 """The batch part of `make bench` (bench/README.md). Called directly, the library's rows, round-robin
-against other builds of it (NAME=PATH of a saved .so or NAME=-DFLAG[,...], as bench.adaptive takes
+against other builds of it (NAME=PATH of a saved .so or NAME=-FLAG[,...], as bench.adaptive takes
 them) and, with --peers N, numba's and diffrax's rows on N starts:
-    .venv/bin/python -m bench.batch [--n 2000] [--reps 3] [--peers N] [NAME=PATH | NAME=-DFLAG ...]
+    .venv/bin/python -m bench.batch [--n 2000] [--reps 3] [--peers N] [NAME=PATH | NAME=-FLAG ...]
 """
 import argparse
 import json
@@ -84,7 +84,7 @@ def measure(cfg, p, k, chosen_rtol, libs=None):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("libs", nargs="*", help="NAME=PATH of another build of the library, or NAME=-DFLAG[,...]")
+    ap.add_argument("libs", nargs="*", help="NAME=PATH of another build of the library, or NAME=-FLAG[,...]")
     ap.add_argument("--n", type=int, default=2000)
     ap.add_argument("--reps", type=int, default=3)
     ap.add_argument("--peers", type=int, default=0, metavar="N", help="also numba's and diffrax's rows on N starts")

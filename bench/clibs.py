@@ -4,7 +4,7 @@ import ctypes
 from functools import lru_cache
 from pathlib import Path
 
-from auvpolar import clib
+from auvpolar import clib, paths
 
 D, L = ctypes.c_double, ctypes.c_long
 PD, PL = ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_long)
@@ -19,11 +19,17 @@ def ptr(a, t=PD):
 
 
 @lru_cache(maxsize=None)
-def harness(libm=False):
+def harness(libm=False, build=""):
     """libm: the library built with -D<PREFIX>LIBM_MATHS, its kernels calling libm's sin and cos as
-    CasADi writes them (the default build inlines the proven ones, derivations/fastmath.py)."""
-    flags = (*clib.STRICT, *(("-DAUVPOLAR_LIBM_MATHS",) if libm else ()))
-    d = ctypes.CDLL(str(clib.build(flags=flags, extra_sources=[Path(__file__).resolve().parent / "c" / "harness.c"])))
+    CasADi writes them (the default build inlines the proven ones, derivations/fastmath.py). build:
+    "" (this commit's), -FLAG[,-FLAG...] (the flags added to the strict ones) or another generated/
+    folder (e.g. `git archive <commit> generated`'s)."""
+    flags = (*clib.STRICT, *(build.split(",") if build.startswith("-") else ()), *(("-DAUVPOLAR_LIBM_MATHS",) if libm else ()))
+    paths.use(build if build and not build.startswith("-") else None)
+    try:
+        d = ctypes.CDLL(str(clib.build(flags=flags, extra_sources=[Path(__file__).resolve().parent / "c" / "harness.c"])))
+    finally:
+        paths.use(None)
     for name, (restype, *argtypes) in SIGNATURES.items():
         fn = getattr(d, name)
         fn.restype, fn.argtypes = restype, argtypes
@@ -32,5 +38,5 @@ def harness(libm=False):
 
 def library(spec):
     """Another build of the library, as bench.adaptive and bench.batch name one: a saved .so's PATH,
-    or -DFLAG[,-DFLAG...] (this commit's C with the flags added to the strict ones)."""
-    return clib.load(flags=[*clib.STRICT, *spec.split(",")]) if spec.startswith("-D") else clib.CLib(spec)
+    or -FLAG[,-FLAG...] (this commit's C with the flags added to the strict ones)."""
+    return clib.load(flags=[*clib.STRICT, *spec.split(",")]) if spec.startswith("-") else clib.CLib(spec)

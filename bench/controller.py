@@ -34,7 +34,8 @@ def states(n, seed=7):
     return np.column_stack([rng.uniform(0.1, 100, n), rng.uniform(-math.pi, math.pi, n), rng.uniform(-3, 3, (n, 3))])
 
 
-def measure(cfg, p, k):
+def measure(cfg, p, k, builds=()):
+    """builds: (NAME, BUILD) pairs (clibs.harness's build), each adding its API, PRINTED and BARE rows."""
     import auvpolar.generated as g
 
     h, hl = clibs.harness(), clibs.harness(libm=True)
@@ -52,6 +53,9 @@ def measure(cfg, p, k):
         "c_api_libm": (hl, "api", True, False, "the public call built with -DAUVPOLAR_LIBM_MATHS (libm's sin/cos)"),
         "c_api_streamed": (h, "api", True, True, f"the public call over {len(streamed):,} distinct states, streamed from memory"),
     }
+    for name, build in builds:
+        hb, hbl = clibs.harness(build=build), clibs.harness(libm=True, build=build)
+        rows.update({f"{name}:{r}": (hbl if r == BARE else hb, *rows[r][1:4], f"{rows[r][4]}; built {build}") for r in (API, PRINTED, BARE)})
     res = interleave({name: _loop(getattr(lib, f"bench_tau_{loop}"), lib.bench_last_cpu, *((streamed, 1) if st else
                                   (cached, passes)), p, k, api) for name, (lib, loop, api, st, _) in rows.items()},
                      cfg["reps_c"])
@@ -69,16 +73,18 @@ def measure(cfg, p, k):
 
 
 def main(argv=None):
-    """`PYTHONPATH=. .venv/bin/python -m bench.controller [--reps N] [--n N] [--states N]`: the rows alone."""
+    """`PYTHONPATH=. .venv/bin/python -m bench.controller [--reps N] [--n N] [--states N] [NAME=BUILD ...]`: the
+    rows, round-robin against other builds (NAME=-FLAG[,-FLAG...] or NAME=a generated/ folder)."""
     import argparse
     from . import baselines
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--reps", type=int, default=11)
     ap.add_argument("--n", type=int, default=10**6, help="calls per row")
     ap.add_argument("--states", type=int, default=10**4, help="the states the cached rows pass over")
+    ap.add_argument("builds", nargs="*", help="NAME=-FLAG[,-FLAG...] (this commit's C) or NAME=DIR (a generated/ folder)")
     a = ap.parse_args(argv)
     _, p, k = baselines.scenario()
-    out = measure({"n_eval": a.n, "n_states": a.states, "reps_c": a.reps}, p, k)
+    out = measure({"n_eval": a.n, "n_states": a.states, "reps_c": a.reps}, p, k, [b.split("=", 1) for b in a.builds])
     rows = out["rows"]
     print(report.table(["loop", "ns wall", "ns cpu", "via"], [[n, f"{r['wall']:.1f}", f"{r['cpu']:.1f}", r["via"]]
                                                             for n, r in rows.items()]))
