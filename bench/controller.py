@@ -1,8 +1,9 @@
 """One controller evaluation (the paper law, Eq. 9): the public call (API: the input checks, then the
 law's forces printed as a call-free kernel, auvpolar_inline.h, timed alone as PRINTED) against the
-bare kernel (BARE: CasADi's own generated code, auvpolar_k_tau_paper with libm's sin and cos). Each
-row is one C loop, passes over varied states, the forces summed so nothing is hoisted; the time per
-call is the loop's thread CPU time over the calls. A controller's state is in cache when it is called,
+bare kernel (BARE: CasADi's own generated code, auvpolar_k_tau_paper with libm's sin and cos) and
+SymForce's generated C++ (SYMFORCE: bench/peer_symforce.py, with the bench extra). Each row is one C
+loop, passes over varied states, the forces summed so nothing is hoisted; the time per call is the
+loop's thread CPU time over the calls. A controller's state is in cache when it is called,
 so the rows pass over n_states (10^4: 400 KB, in L2); the streamed row passes once over n_eval
 distinct states (10^6: 40 MB from memory; docs/inline-maths.md).
 """
@@ -12,11 +13,11 @@ import math
 import numpy as np
 
 from . import checks, clibs, report
-from .measure import interleave, row
+from .measure import interleave, log, peer, row
 
 
 # the rows the goals read (bench/run.py): one name each
-API, BARE, PRINTED = "c_api", "c_kernel", "c_api_inline_kernel"
+API, BARE, PRINTED, SYMFORCE = "c_api", "c_kernel", "c_api_inline_kernel", "c_symforce"
 
 
 def _loop(fn, getter, xi, passes, p, k, api):
@@ -53,6 +54,10 @@ def measure(cfg, p, k, builds=()):
         "c_api_libm": (hl, "api", True, False, "the public call built with -DAUVPOLAR_LIBM_MATHS (libm's sin/cos)"),
         "c_api_streamed": (h, "api", True, True, f"the public call over {len(streamed):,} distinct states, streamed from memory"),
     }
+    sym = peer("symforce", log)
+    if sym:
+        rows[SYMFORCE] = (sym.library(), "symforce", False, False, "SymForce 0.12's generated C++ of the same forces, "
+                                                                   "-O2, alone (no checks)")
     for name, build in builds:
         hb, hbl = clibs.harness(build=build), clibs.harness(libm=True, build=build)
         rows.update({f"{name}:{r}": (hbl if r == BARE else hb, *rows[r][1:4], f"{rows[r][4]}; built {build}") for r in (API, PRINTED, BARE)})
@@ -88,7 +93,8 @@ def main(argv=None):
     rows = out["rows"]
     print(report.table(["loop", "ns wall", "ns cpu", "via"], [[n, f"{r['wall']:.1f}", f"{r['cpu']:.1f}", r["via"]]
                                                             for n, r in rows.items()]))
-    print(f"\n{API} / {BARE} (cpu): {rows[API]['cpu'] / rows[BARE]['cpu']:.3f}; checks ok: {out['check']['ok']}")
+    print(f"\n{API} / {BARE} (cpu): {rows[API]['cpu'] / rows[BARE]['cpu']:.3f}; " + (f"{API} / {SYMFORCE} (cpu): "
+          f"{rows[API]['cpu'] / rows[SYMFORCE]['cpu']:.3f}; " if SYMFORCE in rows else "") + f"checks ok: {out['check']['ok']}")
     return 0 if out["check"]["ok"] else 1
 
 

@@ -49,7 +49,7 @@ def row(samples, scale=1.0, **extra):
 
 
 def peer(name, say):
-    """bench.peer_<name> (numba, jax), or None, said through say, where the bench extra is not installed."""
+    """bench.peer_<name> (numba, jax, symforce), or None, said through say, where the bench extra is not installed."""
     try:
         return importlib.import_module(f"bench.peer_{name}")
     except ImportError:
@@ -82,6 +82,6 @@ def machine():
     cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "")
     cc = subprocess.run(["gcc", "--version"], capture_output=True, text=True).stdout.splitlines()[0]
     versions = {"python": platform.python_version(),
-                **{n: _version(n) for n in ("numpy", "scipy", "casadi", "jax", "diffrax", "numba")}}
+                **{n: _version(n) for n in ("numpy", "scipy", "casadi", "jax", "diffrax", "numba", "symforce")}}
     return {"cpu": cpu, "cores": os.cpu_count(), "compiler": cc, "versions": versions, **git_state(),
             "date_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "load_average_at_start": os.getloadavg()}

@@ -66,6 +66,9 @@ def goals_at(res, clk):
     api, bare = controller.API, controller.BARE
     out.append(_goal("controller call, public API / bare kernel", 1, ctl[api][clk] / ctl[bare][clk],
                      f"{api} / {bare}", "<="))
+    sym = ctl.get(controller.SYMFORCE)     # absent without the bench extra
+    out.append(_goal("controller call, public API / SymForce's generated C++", 1, sym and ctl[api][clk] / sym[clk],
+                     f"{api} / {controller.SYMFORCE}", "<="))
     out.append(_goal("controller call, public API, ns", 20, ctl[api][clk], f"{api} (proven inline sin/cos)", "<="))
     return out
 

@@ -76,7 +76,7 @@ def test_goals_are_the_ratios_they_name():
           "diffrax Tsit5 rtol 1e-12": _row(12.0), "numba dopri5 rtol 1e-10": _row(2.5, 1e-10),
           "scipy DOP853 rtol 1e-12": _row(400.0)}
     bat = {"library rk4 batch": _row(6.0), "library dop853 per trajectory": _row(1.0), "diffrax X": _row(30.0)}
-    ctl = {controller.API: _row(30.0), controller.BARE: _row(25.0)}
+    ctl = {controller.API: _row(30.0), controller.BARE: _row(25.0), controller.SYMFORCE: _row(40.0)}
     res = {"trajectory": {"rows": s4, "corrected": {"skipped": "quick"}},
            "batch": {"rows": bat, "n": 10**4, "t_final": 30.0, "threads": 2}, "controller": {"rows": ctl}}
     got = {x["what"]: (x["measured"], x["met"]) for x in run.goals(res)}
@@ -89,3 +89,6 @@ def test_goals_are_the_ratios_they_name():
     assert got["batch: library's RK4 batch / library's best"] == (6.0, True)
     assert got["batch: diffrax's best / library's best"] == (30.0, True)
     assert got["controller call, public API / bare kernel"] == (1.2, False)
+    assert got["controller call, public API / SymForce's generated C++"] == (0.75, True)
+    del ctl[controller.SYMFORCE]        # the peer not installed: not measured, neither met nor missed
+    assert {x["what"]: x["met"] for x in run.goals(res)}["controller call, public API / SymForce's generated C++"] is None

@@ -98,3 +98,22 @@ def test_batches_against_the_reference(scenario):
     assert checks.scaled_error(s_jx, refs).max() <= 1e-9 and (n_jx > 0).all()
     # the batch is the single-trajectory loop, lane for lane
     assert np.array_equal(s_nb[1], peer_numba.solve(s0[1], p, k, 2.0, 1e-10, checks.ATOL)[0])
+
+
+def test_symforce_forces(scenario):
+    """SymForce's generated C++ of the paper law's forces against CasADi's tau_paper, state by state
+    (one pass over one state sums its forces alone) and over its timing loop's passes."""
+    pytest.importorskip("symforce", reason="the bench extra is not installed: pip install -e '.[bench]'")
+    import auvpolar.generated as g
+    from bench import clibs, controller, peer_symforce
+
+    _, p, k = scenario
+    d, n, passes, acc = peer_symforce.library(), 200, 3, np.zeros(3)
+    xi = controller.states(n, seed=11)
+    want = np.array(g.tau_paper.map(n)(xi.T, p, k)).T
+    for x, w in zip(xi, want):
+        d.bench_tau_symforce(1, 1, clibs.ptr(x.copy()), clibs.ptr(p), clibs.ptr(k), clibs.ptr(acc))
+        assert checks.tau_error(acc, w) <= checks.TAU_TOL
+    d.bench_tau_symforce(n, passes, clibs.ptr(xi), clibs.ptr(p), clibs.ptr(k), clibs.ptr(acc))
+    assert np.abs(acc - passes * want.sum(axis=0)).max() <= checks.TAU_TOL * passes * np.abs(want).sum(axis=0).max()
+    assert d.bench_last_cpu() > 0
