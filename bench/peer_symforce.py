@@ -1,6 +1,6 @@
 """The SymForce peer: its C++ of the paper law's forces (Eq. 9) from the library's own SymPy
-expressions, as SymForce prints it (default CppConfig: its CSE, Eigen types), built with g++ at the
-library's strict flags (-O2), timed by a loop shaped as bench/c/harness.c's (bench/README.md)."""
+expressions, as SymForce prints it by default (its backend and CSE; CppConfig: Eigen types), built
+with g++ at the library's strict flags (-O2), timed by a loop shaped as harness.c's (bench/README.md)."""
 import ctypes
 import hashlib
 import os
@@ -11,20 +11,20 @@ from pathlib import Path
 
 import symforce
 
-# the expressions are SymPy already: SymForce's SymPy backend takes them as they are, with no
-# translation into its SymEngine fork; they hold no SymForce epsilon, so a number is only its default
-symforce.set_symbolic_api("sympy")
+# SymForce's default backend (its SymEngine fork; sf.sympify converts the SymPy forces term for term):
+# its CSE prints 57 operations where its SymPy backend prints 61, ~3 % faster. The forces hold no
+# epsilon, so setting it (before symforce.symbolic is imported) only silences a warning.
 symforce.set_epsilon_to_number()
 
-import symforce.symbolic as sf  # noqa: E402
-from symforce import codegen  # noqa: E402
-from symforce.values import Values  # noqa: E402
+import symforce.symbolic as sf
+from symforce import codegen
+from symforce.values import Values
 
-from auvpolar import clib  # noqa: E402
-from derivations.pipeline import derived_laws  # noqa: E402
-from specs import yang as sy  # noqa: E402
+from auvpolar import clib
+from derivations.pipeline import derived_laws
+from specs import yang as sy
 
-from . import clibs, measure  # noqa: E402
+from . import clibs, measure
 
 EIGEN = Path("/usr/include/eigen3")     # Debian's libeigen3-dev: SymForce's C++ takes Eigen matrices
 if not (EIGEN / "Eigen" / "Core").is_file():
@@ -57,9 +57,10 @@ extern "C" double bench_tau_symforce(long n, long passes, const double *xi, cons
 @lru_cache(maxsize=None)
 def library():
     """SymForce's tau_paper.h (sym::TauPaper(xi, p, k) -> tau) and LOOP built into out/symforce/<hash>/, loaded."""
-    tau = derived_laws(sy.SPEC)["paper"].tau
-    cg = codegen.Codegen(inputs=Values(xi=sf.V5(*sy.XI), p=sf.V6(*sy.P), k=sf.V5(*sy.K)), outputs=Values(tau=sf.V3(*tau)),
-                         config=codegen.CppConfig(), name="tau_paper", return_key="tau")
+    def v(xs):
+        return sf.Matrix([sf.sympify(x) for x in xs])
+    inputs, tau = Values(xi=v(sy.XI), p=v(sy.P), k=v(sy.K)), derived_laws(sy.SPEC)["paper"].tau
+    cg = codegen.Codegen(inputs=inputs, outputs=Values(tau=v(tau)), config=codegen.CppConfig(), name="tau_paper", return_key="tau")
     with tempfile.TemporaryDirectory() as tmp:
         header = cg.generate_function(output_dir=tmp, skip_directory_nesting=True).generated_files[0].read_text()
     out = measure.ROOT / "out" / "symforce" / hashlib.sha256("\0".join((*FLAGS, header, LOOP)).encode()).hexdigest()[:16]
