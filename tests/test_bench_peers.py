@@ -2,8 +2,9 @@
 reference at rtol 1e-13 (bench/baselines.py), weighed as bench/checks.py weighs it. No timing.
 
 The bounds are what each method's tolerance promises, with room: measured errors are in
-bench/RESULTS.md's ladder (e.g. 2e-11 for numba's Dormand-Prince at rtol 1e-10). The numba and
-JAX peers need the `bench` extra (pip install -e '.[bench]'); without it their tests skip.
+bench/RESULTS.md's ladder (e.g. 2e-11 for numba's Dormand-Prince at rtol 1e-10). The numba, JAX and
+SymForce (the controller call's forces) peers need the `bench` extra (pip install -e '.[bench]', and
+apt libeigen3-dev for SymForce's C++); without it their tests skip.
 """
 import numpy as np
 import pytest
