@@ -8,7 +8,8 @@
  *                   then CasADi's kernel k_rhs_<law>: rc and s_dot
  *   simulate        law method s0[NS] p k in -> rc n_steps t_end s_end[NS] (t_final and the
  *                   tolerances fixed below)
- *   info            (no input) whether the header's two-lane form and the target's FMA are on
+ *   info            (no input) whether the header's two-lane form, the target's FMA and the
+ *                   header's FMA form of sin/cos (the one whose proof bounds it) are on
  * The law is its enum value, the method too (decimal words). The law table (driver_laws.h: the
  * calls of each law, written from spec.json by the test) is included only without DRIVER_FM_ONLY,
  * the build of the maths alone (for -DAUVPOLAR_FM_SCALAR against the vector form). */
@@ -148,9 +149,14 @@ int main(int argc, char **argv) {
     printf("vector 0");
 #endif
 #ifdef __ARM_FEATURE_FMA
-    printf(" fma 1\n");
+    printf(" fma 1");
 #else
-    printf(" fma 0\n");
+    printf(" fma 0");
+#endif
+#ifdef AUVPOLAR_FM_FMA
+    printf(" fm_fma 1\n");
+#else
+    printf(" fm_fma 0\n");
 #endif
     return 0;
   }

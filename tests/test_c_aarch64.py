@@ -154,10 +154,11 @@ def lib(request, tmp_path_factory):
 
 def test_the_library_builds_and_takes_the_two_lane_maths(lib):
     """Every source at the strict flags (-Werror, no diagnostic: Build asserts an empty stderr) and
-    the maths' two-lane form (AUVPOLAR_FM_VECTOR); the target has FMA, which the header's proven
-    forms may use (__ARM_FEATURE_FMA) but nothing else may fuse."""
+    the maths' two-lane form (AUVPOLAR_FM_VECTOR); the target has FMA (__ARM_FEATURE_FMA), so the
+    header takes the FMA form of sin/cos (AUVPOLAR_FM_FMA, whose proof bounds it below), and nothing
+    else may fuse."""
     assert "-ffp-contract=off" in clib.STRICT
-    assert lib.info == {"vector": "1", "fma": "1"}, lib.info
+    assert lib.info == {"vector": "1", "fma": "1", "fm_fma": "1"}, lib.info
 
 
 # ------------------------------------------------------------------ the inline maths
@@ -225,8 +226,11 @@ def _inside(fn, *args):
     return ((m >= float(fa.HYPOT_MIN)) & (m <= float(fa.HYPOT_MAX))) | ((a == 0) & (b == 0))
 
 
-def _bound(fn):
-    return float(fastmath.prove()["ulp_bound"] if fn in ("sin", "cos") else fa.prove()[f"ulp_{fn}"])
+def _bound(fn, build):
+    """The proven bound of the form this build takes (sin/cos: the FMA form's where AUVPOLAR_FM_FMA)"""
+    if fn in ("sin", "cos"):
+        return float(fastmath.prove(fma=build.info["fm_fma"] == "1")["ulp_bound"])
+    return float(fa.prove()[f"ulp_{fn}"])
 
 
 @pytest.mark.parametrize("fn", ["sin", "cos", "atan2", "hypot"])
@@ -241,7 +245,7 @@ def test_inline_maths_within_the_proven_bound_of_mpmath_and_flagged_outside(lib,
     # g - hi is exact (a few ulp apart: Sterbenz), so the error is off by one rounding of ~2^-53 of it
     err = np.abs((got[idx] - hi) - lo) / ulp_of(hi)
     worst = float(err.max())
-    assert worst <= _bound(fn), (lib.cc, fn, worst, _bound(fn), got[idx][err.argmax()], hi[err.argmax()])
+    assert worst <= _bound(fn, lib), (lib.cc, fn, worst, _bound(fn, lib), got[idx][err.argmax()], hi[err.argmax()])
     assert len(idx) > 1000
     if fn != "sin" and fn != "cos":
         # a zero argument: C99 Annex F's exact values (+-0, +-pi/2, +-pi rounded; hypot |y|), signs
