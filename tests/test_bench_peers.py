@@ -105,8 +105,10 @@ def test_symforce_forces(scenario):
     """SymForce's generated C++ of the paper law's forces against CasADi's tau_paper, state by state
     (one pass over one state sums its forces alone) and over its timing loop's passes."""
     pytest.importorskip("symforce", reason="the bench extra is not installed: pip install -e '.[bench]'")
+    # its ImportError without Eigen's headers (apt libeigen3-dev) skips too, with its message
+    peer_symforce = pytest.importorskip("bench.peer_symforce", exc_type=ImportError)
     import auvpolar.generated as g
-    from bench import clibs, controller, peer_symforce
+    from bench import clibs, controller
 
     _, p, k = scenario
     d, n, passes, acc = peer_symforce.library(), 200, 3, np.zeros(3)
