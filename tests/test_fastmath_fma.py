@@ -272,6 +272,31 @@ def _fma_branch(text, function):
     return text[start:text.index("#else", start)]
 
 
+def test_the_lemmas_premises_hold_for_the_constants_the_header_prints():
+    """The FMA branch of auvpolar_fm_reduce read from the header: its literals are the proof's
+    constants(fma=True), and the lemma's premises hold for them, checked here from the printed values
+    with mpmath's pi: P1's last bit >= 2^-53 (so x - k P1 is a multiple of 2^-53 for |x| >= 1/2),
+    |x - k P1| < 1 on |x| <= X_MAX, and k P2 exact (P2's bits + |k|'s bits <= 53)."""
+    text = _fma_branch((generated_dir() / "c" / "auvpolar_fastmath.h").read_text(), "auvpolar_fm_reduce(")
+    num = r"([0-9.e+-]+)"
+    printed = {"INVPIO2": re.search(rf"fma\(x, {num}, big\)", text), "PIO2_1": re.search(rf"fma\(-k, {num}, x\)", text),
+               "PIO2_2": re.search(rf"k \* {num}\)", text), "PIO2_3": re.search(rf"- k \* {num};", text)}
+    assert all(printed.values()), printed
+    printed = {n: Fraction(float(m.group(1))) for n, m in printed.items()}
+    assert printed == {n: v for n, v in fastmath.constants(fma=True).items() if n in printed}
+    mp.mp.dps = 60
+    half_pi = mp.pi / 2
+    k_max = int(mp.floor(fastmath.X_MAX / half_pi + mp.mpf("0.5")))
+    assert k_max == 652
+    p1, p2 = printed["PIO2_1"], printed["PIO2_2"]
+    assert p1.denominator <= 2 ** 53                                             # P1's last bit >= 2^-53
+    assert (half_pi / 2) * (1 + mp.mpf(2) ** -40) + k_max * abs(half_pi - mp.mpf(p1.numerator) / p1.denominator) < 1
+    bits = lambda q: (q.numerator // math.gcd(q.numerator, q.numerator & -q.numerator)).bit_length() if q else 0
+    assert bits(p2) + k_max.bit_length() <= 53, bits(p2)                          # k P2 exact
+    # and the reduction's k is the nearest integer: fma(x, c, big) rounds x c + 1.5 2^52, |x c| < 2^51
+    assert fastmath.X_MAX * printed["INVPIO2"] < 2 ** 51
+
+
 def test_the_proof_counts_each_fma_rounding_of_the_printed_c():
     """Independent of rounding_counts: the header's FMA polynomials parsed, each coefficient's roundings
     counted from the text, against what prove(fma=True) uses; the hand count is
