@@ -88,6 +88,8 @@ def main(argv=None):
     ap.add_argument("--states", type=int, default=10**4, help="the states the cached rows pass over")
     ap.add_argument("builds", nargs="*", help="NAME=-FLAG[,-FLAG...] (this commit's C) or NAME=DIR (a generated/ folder)")
     a = ap.parse_args(argv)
+    if not 1 <= a.states <= a.n:
+        ap.error(f"--states must be in [1, --n = {a.n}], got {a.states}")
     _, p, k = baselines.scenario()
     out = measure({"n_eval": a.n, "n_states": a.states, "reps_c": a.reps}, p, k, [b.split("=", 1) for b in a.builds])
     rows = out["rows"]

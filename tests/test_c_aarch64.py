@@ -27,7 +27,7 @@ from bench import checks
 from derivations import fastmath, fastmath_atan2 as fa
 from fastmath_probe import same_bits, ulp_of
 from test_c_inline_kernels import EDGE, K, LAWS, OUTSIDE, P, SPEC, states
-from test_fastmath_vector import _angles
+from test_fastmath_vector import N_STRUCTURED, _angles
 
 GCC = shutil.which("aarch64-linux-gnu-gcc")
 QEMU = shutil.which("qemu-aarch64")
@@ -181,9 +181,9 @@ def _sin_cos_points():
 
 
 def _mp_subset(x):
-    """The points mpmath checks: the structured ones (the set's first 2 x 1305 x 17) and every 20th
+    """The points mpmath checks: the structured ones (the set's first N_STRUCTURED) and every 20th
     of the rest, inside the domain"""
-    idx = np.concatenate([np.arange(2 * 1305 * 17), np.arange(2 * 1305 * 17, len(x), 20)])
+    idx = np.concatenate([np.arange(N_STRUCTURED), np.arange(N_STRUCTURED, len(x), 20)])
     return idx[np.abs(x[idx]) <= fastmath.X_MAX]
 
 

@@ -16,11 +16,15 @@ from fastmath_probe import build, same_bits
 HEADER = "auvpolar_fastmath.h"
 
 
+K, STEPS = np.arange(-652, 653), np.arange(-8, 9)   # the quadrants of the domain, the ulp steps around their ends
+N_STRUCTURED = 2 * K.size * STEPS.size               # _angles' first points: near k pi/2 and near the quadrant ends
+
+
 def _angles():
     """Doubles where a lane or a select could go wrong, and random ones (all finite)."""
     rng = np.random.default_rng(20)
-    k = np.arange(-652, 653)
-    steps = np.arange(-8, 9)[None, :]
+    k = K
+    steps = STEPS[None, :]
     kb = k * (np.pi / 2)
     near_k = kb[:, None] + steps * np.spacing(np.maximum(np.abs(kb), 1.0))[:, None]
     ends = (k + 0.5) * (np.pi / 2)                     # where nearest(x 2/pi) changes: |y| ~ pi/4

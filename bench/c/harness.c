@@ -68,7 +68,7 @@ static int prepared_call(const double *x, const double *p, const double *k, doub
 }
 
 double bench_tau_prepared(long n, long passes, const double *xi, const double *p, const double *k, double acc[3], long *nerr) {
-  if (auvpolar_prepare(&bench_ctl, AUVPOLAR_LAW_PAPER, p, k)) { *nerr = n; return 0; }
+  if (auvpolar_prepare(&bench_ctl, AUVPOLAR_LAW_PAPER, p, k)) { *nerr = n * passes; return 0; }
   {
     TAU_LOOP(prepared_call);
   }
