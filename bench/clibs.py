@@ -8,6 +8,7 @@ from auvpolar import clib, paths
 
 D, L = ctypes.c_double, ctypes.c_long
 PD, PL = ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_long)
+C = Path(__file__).resolve().parent / "c"      # the bench's C: harness.c and loop.h
 # {name: (restype, *argtypes)} of harness.c
 SIGNATURES = dict(bench_last_cpu=(D,), bench_tau_api=(D, L, L, PD, PD, PD, PD, PL), bench_tau_kernel=(D, L, L, PD, PD, PD, PD),
                   bench_tau_inline=(D, L, L, PD, PD, PD, PD, PL), bench_tau_prepared=(D, L, L, PD, PD, PD, PD, PL),
@@ -27,7 +28,7 @@ def harness(libm=False, build=""):
     flags = (*clib.STRICT, *(build.split(",") if build.startswith("-") else ()), *(("-DAUVPOLAR_LIBM_MATHS",) if libm else ()))
     paths.use(build if build and not build.startswith("-") else None)
     try:
-        d = ctypes.CDLL(str(clib.build(flags=flags, extra_sources=[Path(__file__).resolve().parent / "c" / "harness.c"])))
+        d = ctypes.CDLL(str(clib.build(flags=flags, extra_sources=[C / "harness.c"], extra_headers=[C / "loop.h"])))
     finally:
         paths.use(None)
     for name, (restype, *argtypes) in SIGNATURES.items():

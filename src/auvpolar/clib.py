@@ -116,15 +116,16 @@ def single_flags(cc):
     return list(flags["single"]) + ([] if "clang" in Path(cc).name else list(flags.get("single_gcc", ())))
 
 
-def build(cc="gcc", flags=None, single=False, extra_sources=(), out_dir=None, simd=None):
+def build(cc="gcc", flags=None, single=False, extra_sources=(), out_dir=None, simd=None, extra_headers=()):
     """Compile the generated C (plus any extra sources) with `cc` (gcc or clang) into a shared
     library; return its path. `flags` (default: the manifest's strict flags) go to every file, `simd`
-    (default: its simd + native flags) to the batch source only."""
+    (default: its simd + native flags) to the batch source only; `extra_headers`, what the extra
+    sources include, are part of the cache key."""
     c = _c()
     src = generated_dir() / "c"
     flags = list(c["flags"]["strict"] if flags is None else flags) + (single_flags(cc) if single else [])
     simd = list(c["flags"]["simd"]) + list(c["flags"]["native"]) if simd is None else list(simd)
-    files = [src / n for n in (*c["sources"], *c["headers"])] + [Path(p) for p in extra_sources]
+    files = [src / n for n in (*c["sources"], *c["headers"])] + [Path(p) for p in (*extra_sources, *extra_headers)]
     h = hashlib.sha256(" ".join([cc, *flags, "|", *simd, "|", _cpu()]).encode())
     for f in files:
         h.update(f.name.encode() + f.read_bytes())
