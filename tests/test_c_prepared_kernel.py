@@ -15,13 +15,12 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from auvpolar import clib
 from derivations import casadi_functions
 from derivations.codegen_c import _dense
 from derivations.inline_c import parameter_nodes, prepared_kernel
 from derivations.pipeline import derived_laws
 from specs.yang import SPEC as YANG
-from test_c_inline_kernels import LAWS, P, K, prepared, states
+from test_c_inline_kernels import LAWS, P, K, lib, prepared, states  # noqa: F401 (lib: the library built three ways)
 
 _UNARY = {ca.OP_NEG: lambda a: -a, ca.OP_SQ: lambda a: a * a, ca.OP_TWICE: lambda a: a + a,
           ca.OP_INV: lambda a: 1 / a, ca.OP_SIN: ca.sin, ca.OP_COS: ca.cos, ca.OP_SQRT: ca.sqrt,
@@ -88,13 +87,6 @@ def test_the_node_check_fails_when_one_is_dropped(functions):
     read_p = next(k for k in range(fn.n_instructions()) if fn.instruction_id(k) == ca.OP_INPUT
                   and fn.instruction_input(k)[0] == 1)
     assert stored | {read_p} != want
-
-
-@pytest.fixture(scope="module", params=[("gcc", False), ("clang", False), ("gcc", True)],
-                ids=["gcc-double", "clang-double", "gcc-float"])
-def lib(request):
-    cc, single = request.param
-    return clib.load(single=single, cc=cc)
 
 
 @pytest.mark.parametrize("law", sorted(LAWS))
