@@ -19,14 +19,20 @@ def ptr(a, t=PD):
     return a.ctypes.data_as(t)
 
 
+def flags_of(spec):
+    """A build spec's flags: -FLAG[,-FLAG...] added to the strict ones; any other spec names a file or
+    folder and adds none."""
+    return spec.split(",") if spec.startswith("-") else []
+
+
 @lru_cache(maxsize=None)
 def harness(libm=False, build=""):
     """libm: the library built with -D<PREFIX>LIBM_MATHS, its kernels calling libm's sin and cos as
     CasADi writes them (the default build inlines the proven ones, derivations/fastmath.py). build:
     "" (this commit's), -FLAG[,-FLAG...] (the flags added to the strict ones) or another generated/
     folder (e.g. `git archive <commit> generated`'s)."""
-    flags = (*clib.STRICT, *(build.split(",") if build.startswith("-") else ()), *(("-DAUVPOLAR_LIBM_MATHS",) if libm else ()))
-    paths.use(build if build and not build.startswith("-") else None)
+    flags = (*clib.STRICT, *flags_of(build), *(("-DAUVPOLAR_LIBM_MATHS",) if libm else ()))
+    paths.use(build if build and not flags_of(build) else None)
     try:
         d = ctypes.CDLL(str(clib.build(flags=flags, extra_sources=[C / "harness.c"], extra_headers=[C / "loop.h"])))
     finally:
@@ -40,4 +46,4 @@ def harness(libm=False, build=""):
 def library(spec):
     """Another build of the library, as bench.adaptive and bench.batch name one: a saved .so's PATH,
     or -FLAG[,-FLAG...] (this commit's C with the flags added to the strict ones)."""
-    return clib.load(flags=[*clib.STRICT, *spec.split(",")]) if spec.startswith("-") else clib.CLib(spec)
+    return clib.load(flags=[*clib.STRICT, *flags_of(spec)]) if flags_of(spec) else clib.CLib(spec)
