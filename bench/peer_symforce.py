@@ -1,6 +1,6 @@
 """The SymForce peer: its C++ of the paper law's forces (Eq. 9) from the library's own SymPy
 expressions, as SymForce prints it by default (its backend and CSE; CppConfig: Eigen types), built
-with g++ at the library's strict flags (-O2), timed by a loop shaped as harness.c's (bench/README.md)."""
+with g++ at the library's strict flags (-O2), timed by harness.c's own loop (bench/c/loop.h; bench/README.md)."""
 import ctypes
 import hashlib
 import os
