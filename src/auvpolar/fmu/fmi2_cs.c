@@ -5,20 +5,20 @@
 
 #define NAME_MAX_LEN 255  /* the instance name kept for messages */
 
+static fmi2Status status(int rc) { return rc == FMU_OK ? fmi2OK : rc == FMU_DISCARD ? fmi2Discard : fmi2Error; }
+
 typedef struct {
   fmu_core core;
   fmi2CallbackFunctions cb;
   char name[NAME_MAX_LEN + 1];
 } Instance;
 
-static void log_to_master(void *env, int error, const char *msg) {
+static void log_to_master(void *env, int level, const char *msg) {
   Instance *m = (Instance *)env;
   if (m->cb.logger)
-    m->cb.logger(m->cb.componentEnvironment, m->name, error ? fmi2Error : fmi2OK,
-                 error ? "logStatusError" : "logAll", "%s", msg);
+    m->cb.logger(m->cb.componentEnvironment, m->name, status(level),
+                 level == FMU_DISCARD ? "logStatusDiscard" : level ? "logStatusError" : "logAll", "%s", msg);
 }
-
-static fmi2Status status(int rc) { return rc ? fmi2Error : fmi2OK; }
 
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 const char *fmi2GetVersion(void) { return fmi2Version; }

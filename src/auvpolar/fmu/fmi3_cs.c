@@ -20,12 +20,13 @@ typedef struct {
   char name[NAME_MAX_LEN + 1];
 } Instance;
 
-static void log_to_master(void *env, int error, const char *msg) {
-  Instance *m = (Instance *)env;
-  if (m->log) m->log(m->env, error ? fmi3Error : fmi3OK, error ? "logStatusError" : "logAll", msg);
-}
+static fmi3Status status(int rc) { return rc == FMU_OK ? fmi3OK : rc == FMU_DISCARD ? fmi3Discard : fmi3Error; }
 
-static fmi3Status status(int rc) { return rc ? fmi3Error : fmi3OK; }
+static void log_to_master(void *env, int level, const char *msg) {
+  Instance *m = (Instance *)env;
+  if (m->log)
+    m->log(m->env, status(level), level == FMU_DISCARD ? "logStatusDiscard" : level ? "logStatusError" : "logAll", msg);
+}
 
 const char *fmi3GetVersion(void) { return fmi3Version; }
 

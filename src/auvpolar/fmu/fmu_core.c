@@ -7,21 +7,21 @@
 
 enum { SET_NEVER = 0, SET_ALWAYS = 1, SET_BEFORE_INIT = 2 };  /* FMU_SETTABLE: output, input/tunable, fixed */
 
-void fmu_core_say(fmu_core *m, int error, const char *fmt, ...) {
+void fmu_core_say(fmu_core *m, int level, const char *fmt, ...) {
   char msg[512];
   va_list ap;
-  if (!m->log || (!error && !m->logging)) return;
+  if (!m->log || (level == FMU_OK && !m->logging)) return;
   va_start(ap, fmt);
   vsnprintf(msg, sizeof msg, fmt, ap);
   va_end(ap);
-  m->log(m->env, error, msg);
+  m->log(m->env, level, msg);
 }
 
 /* An error puts the instance in the error state: only reset, free and getters follow. */
 static int fail(fmu_core *m, const char *fmt, const char *what, const char *why) {
-  fmu_core_say(m, 1, fmt, what, why);
+  fmu_core_say(m, FMU_FAIL, fmt, what, why);
   m->state = FMU_ST_ERROR;
-  return 1;
+  return FMU_FAIL;
 }
 
 void fmu_core_start(fmu_core *m, fmu_log_fn log, void *env, int logging) {
@@ -109,7 +109,7 @@ static int bad_vrs(fmu_core *m, const unsigned *vr, size_t n, const void *values
   if (!vr || !values) return fail(m, "%s: %s", "value references", "a null pointer");
   for (i = 0; i < n; ++i)
     if (vr[i] >= limit) {
-      fmu_core_say(m, 1, "value reference %u: not a variable of this type (%u of them)", vr[i], limit);
+      fmu_core_say(m, FMU_FAIL, "value reference %u: not a variable of this type (%u of them)", vr[i], limit);
       m->state = FMU_ST_ERROR;
       return 1;
     }
@@ -196,7 +196,7 @@ static int doubling_check(fmu_core *m, double t, double h) {
   else
     err = fmu_doubling_norm(full, two, m->r[FMU_VR_CHECK_RTOL]);
   if (err <= 1.0) return 0;
-  fmu_core_say(m, 1, "dt = %g s is too large for the dynamics at t = %.9g s, e = %g m: step-doubling error %g x "
+  fmu_core_say(m, FMU_FAIL, "dt = %g s is too large for the dynamics at t = %.9g s, e = %g m: step-doubling error %g x "
                "check_rtol; use a smaller dt", m->r[FMU_VR_DT], t, fmu_distance(m->r + FMU_VR_S), err);
   m->state = FMU_ST_ERROR;
   return 1;
@@ -206,8 +206,15 @@ static int integrate(fmu_core *m, double t0, double h) {
   double *s = m->r + FMU_VR_S, dt = m->r[FMU_VR_DT];
   long n, i;
   int rc;
-  if (!(h / dt <= FMU_MAX_STEPS)) return fail(m, "%s: %s", "communication step", "/ dt exceeds MAX_STEPS of the library");
-  n = whole_steps(h, dt);
+  /* the work of one doStep is bounded: more steps than FMU_MAX_STEPS_PER_DO_STEP are refused before
+   * the first (fmi Discard, the state untouched), so a tiny dt under a long step cannot hang the master */
+  n = h / dt <= (double)FMU_MAX_STEPS_PER_DO_STEP + 1.0 ? whole_steps(h, dt) : FMU_MAX_STEPS_PER_DO_STEP + 1;
+  if (n + (h - (double)n * dt > 0 ? 1 : 0) > FMU_MAX_STEPS_PER_DO_STEP) {   /* the whole steps and the short one */
+    fmu_core_say(m, FMU_DISCARD, "communicationStepSize = %g s is %.3g steps of dt = %g s, more than the %ld one "
+                 "doStep may take: use a communication step of at most %g s", h, h / dt, dt,
+                 (long)FMU_MAX_STEPS_PER_DO_STEP, (double)FMU_MAX_STEPS_PER_DO_STEP * dt);
+    return FMU_DISCARD;
+  }
   /* the bound is the integer n + 1, fixed before the first step */
   for (i = 0; i <= n; ++i) {
     double step = i < n ? dt : h - (double)n * dt;
@@ -232,8 +239,11 @@ int fmu_core_do_step(fmu_core *m, double t, double h) {
   if (!(h >= 0) || !isfinite(h) || !isfinite(t))
     return fail(m, "%s: %s", "communicationStepSize", "must be finite and >= 0");
 #if FMU_CLOSED_LOOP
-  if (h > 0 && integrate(m, t, h)) return 1;
+  if (h > 0) {
+    int rc = integrate(m, t, h);
+    if (rc != FMU_OK) return rc;
+  }
 #endif
   m->t = t + h;
-  return 0;
+  return FMU_OK;
 }

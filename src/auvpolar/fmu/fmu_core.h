@@ -8,15 +8,18 @@
  *   closed loop  the plant under the law integrated by the library's RK4 with the fixed step dt:
  *                a communication step h is floor(h / dt) steps of dt plus one short step.
  * Every real lives in r[] at its value reference, integers in i[], booleans in b[]. Each function
- * returns 0, or 1 after logging why (the instance is then in the error state). */
+ * returns FMU_OK, or FMU_FAIL after logging why (the instance is then in the error state); a doStep
+ * that would take more than FMU_MAX_STEPS_PER_DO_STEP RK4 steps returns FMU_DISCARD after logging
+ * why, with nothing changed (the master may retry with a shorter communication step). */
 #ifndef FMU_CORE_H
 #define FMU_CORE_H
 #include <stddef.h>
 #include "fmu_sizes.h"
 
+enum { FMU_OK = 0, FMU_FAIL = 1, FMU_DISCARD = 2 };   /* return codes, and the log's levels (FMU_OK: info) */
 enum { FMU_ST_INSTANTIATED, FMU_ST_INITIALIZATION, FMU_ST_STEPPING, FMU_ST_TERMINATED, FMU_ST_ERROR };
 
-typedef void (*fmu_log_fn)(void *env, int error, const char *msg);
+typedef void (*fmu_log_fn)(void *env, int level, const char *msg);   /* level: FMU_OK, FMU_FAIL, FMU_DISCARD */
 
 typedef struct {
   double r[FMU_NR];
@@ -32,7 +35,7 @@ typedef struct {
 } fmu_core;
 
 void fmu_core_start(fmu_core *m, fmu_log_fn log, void *env, int logging);   /* start values, instantiated */
-void fmu_core_say(fmu_core *m, int error, const char *fmt, ...);
+void fmu_core_say(fmu_core *m, int level, const char *fmt, ...);
 int fmu_core_setup(fmu_core *m, double start_time);
 int fmu_core_enter_init(fmu_core *m);
 int fmu_core_exit_init(fmu_core *m);

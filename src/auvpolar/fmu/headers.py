@@ -5,6 +5,10 @@ from .. import __version__
 from .variables import chart_of, of_type, offsets, reals
 
 SIZES, MODEL = "fmu_sizes.h", "fmu_model.h"
+# The most RK4 steps one doStep of the closed loop takes: a longer communication step (a tiny dt
+# under a large step) returns fmi2Discard / fmi3Discard with a logged message and the state untouched,
+# so that one call cannot keep a master busy for minutes (docs/fmu.md states it).
+MAX_STEPS_PER_DO_STEP = 1_000_000
 
 
 class XiError(ValueError):
@@ -46,7 +50,7 @@ def model_headers(reg, law, kind, variables, guid, model_id):
              f"#define FMU_CLOSED_LOOP {int(kind == 'closed-loop')}", f"#define FMU_NR {len(rv)}",
              f"#define FMU_NB {len(of_type(variables, 'Boolean'))}", f"#define FMU_NI {len(ints)}", f"#define FMU_NS {len(reg.states)}",
              f"#define FMU_NTAU {len(reg.forces)}", f"#define FMU_SINGULAR {int(law.singular)}",
-             f"#define FMU_E_MIN {macro}E_MIN", f"#define FMU_MAX_STEPS {macro}MAX_STEPS"]
+             f"#define FMU_E_MIN {macro}E_MIN", f"#define FMU_MAX_STEPS_PER_DO_STEP {MAX_STEPS_PER_DO_STEP}L"]
     for group in ("s", "in", "tau", "p", "k", "s0", "dt", "e_stop", "check_rtol", "chart"):
         if group in off:
             lines.append(f"#define FMU_VR_{group.upper()} {off[group][0]}")

@@ -49,7 +49,7 @@ def _head(version, model_id, guid, law, kind):
 
 def _tail(variables, scn, extra_units=()):
     return [*_units(variables, extra_units), "  <LogCategories>", '    <Category name="logStatusError"/>',
-            '    <Category name="logAll"/>', "  </LogCategories>",
+            '    <Category name="logStatusDiscard"/>', '    <Category name="logAll"/>', "  </LogCategories>",
             f'  <DefaultExperiment startTime="0" stopTime="{scn.t_final!r}" stepSize="{scn.sample_dt!r}"/>']
 
 
