@@ -20,6 +20,10 @@ names it, so the same three calls serve every law of any spec, a user's own incl
 
 Parameters (python-control `params`): the model's parameters and the law's gains by name (m_u,
 ..., k1, ...), their defaults the scenario's. Units: `units(law)` (signal or parameter -> unit).
+Every value is checked by the scenario's own rules (scenario.validate), when a system is built and
+each time python-control hands it parameters (input_output_response(..., params=), linearize,
+interconnect's params, an edited `sys.params`): a bad one raises ScenarioError, a ValueError naming
+the parameter and its allowed range (`m_u: must be a finite parameter > 0 (kg), got 0.0`).
 Singular laws divide by e: never evaluate them at the target (e = 0). Below the manifest's E_MIN
 (1e-12 m for specs/yang.py) the controller switches to zero forces and never calls the kernel
 (python-control evaluates every block at zero inputs while it resolves an interconnection); a
@@ -38,6 +42,43 @@ __all__ = ["controller", "plant", "closed_loop", "units", "initial_state", "scen
 
 def _ct():
     return extras.need("control", "control")
+
+
+def _plain(value):
+    """A numpy scalar as the Python number the scenario's parser reads; anything else as it is."""
+    return value.item() if isinstance(value, np.generic) else value
+
+
+def _checker(scn, names):
+    """check(params): the values of `names` in `params` validated with the rest of `scn` by
+    scenario.validate (the same ranges and cross-key rules as a scenario file), in the folder of
+    the registry the system was built from; raises ScenarioError naming the first bad one."""
+    folder = registry.load().folder
+    base = scn.values()
+    last = []                                   # the values last found good: python-control asks often
+
+    def check(params):
+        given = {n: _plain(params[n]) for n in names if n in params}
+        if given == (last[0] if last else None):
+            return
+        with paths.using(folder):
+            _scenario.validate({**base, **given}, source=scn.source)
+        last[:] = [given]
+
+    return check
+
+
+def _system(ct, check, updfcn, outfcn, params, **kwargs):
+    """A NonlinearIOSystem whose parameters pass `check` when built and whenever python-control
+    updates them before evaluating it (its _update_params, the one door every simulation,
+    linearization and interconnection goes through)."""
+    class Checked(ct.NonlinearIOSystem):
+        def _update_params(self, new_params):
+            super()._update_params(new_params)
+            check(self._current_params)
+
+    check(params)
+    return Checked(updfcn, outfcn, params=params, **kwargs)
 
 
 def _scn(scenario, law=None):
@@ -127,7 +168,7 @@ def _vector(params, names):
     return [float(params[n]) for n in names]
 
 
-def controller(law, scenario=None, generated=None, name=None):
+def controller(law, scenario=None, generated=None, name=None, params=None):
     """The law as a static python-control NonlinearIOSystem: state (and the law's inputs) in, forces out.
 
     Parameters
@@ -140,6 +181,8 @@ def controller(law, scenario=None, generated=None, name=None):
         The derived folder (``auvpolar derive --out DIR``).
     name : str, optional
         The system's name (default ``"controller"``).
+    params : dict, optional
+        Parameter and gain values replacing the scenario's (checked as the scenario's are).
 
     Returns
     -------
@@ -158,10 +201,13 @@ def controller(law, scenario=None, generated=None, name=None):
     """
     ct = _ct()
     with paths.using(generated):
-        defaults = scenario_params(law, scenario)   # validates law and scenario: ScenarioError as at the CLI
+        scn = _scn(scenario, law)                   # validates law and scenario: ScenarioError as at the CLI
+        defaults = scenario_params(law, scn)
         reg = registry.load()
         spec = reg.law(law)
         fn = _tau_of_state(reg, spec)
+        check = _checker(scn, list(defaults))
+        defaults.update(params or {})
     n_s, n_tau = len(reg.states), len(reg.forces)
     pnames, knames = reg.param_names, spec.gain_names
     e_min = _e_min(reg) if spec.singular else None
@@ -177,11 +223,11 @@ def controller(law, scenario=None, generated=None, name=None):
         extra = [[v] for v in u[n_s:]]
         return np.array(fn(s, _vector(params, pnames), _vector(params, knames), *extra)).ravel()
 
-    return ct.nlsys(None, output, inputs=[*reg.state_names, *spec.input_names],
-                    outputs=[d.name for d in reg.forces], params=defaults, name=name or "controller")
+    return _system(ct, check, None, output, defaults, inputs=[*reg.state_names, *spec.input_names],
+                   outputs=[d.name for d in reg.forces], name=name or "controller")
 
 
-def plant(scenario=None, generated=None, name=None):
+def plant(scenario=None, generated=None, name=None, params=None):
     """The model, Eq. (1) and Eq. (2), as a python-control NonlinearIOSystem: forces in, state out.
 
     Parameters
@@ -192,6 +238,8 @@ def plant(scenario=None, generated=None, name=None):
         The derived folder.
     name : str, optional
         The system's name (default ``"plant"``).
+    params : dict, optional
+        Parameter values replacing the scenario's (checked as the scenario's are).
 
     Returns
     -------
@@ -208,7 +256,10 @@ def plant(scenario=None, generated=None, name=None):
     with paths.using(generated):
         reg = registry.load()
         fn = _gen.load("plant")
-        defaults = scenario_params(None, scenario)
+        scn = _scn(scenario)
+        defaults = scenario_params(None, scn)
+        check = _checker(scn, list(defaults))
+        defaults.update(params or {})
     pnames = reg.param_names
 
     def update(t, x, u, params):
@@ -218,11 +269,11 @@ def plant(scenario=None, generated=None, name=None):
         return np.asarray(x, dtype=float)
 
     names = list(reg.state_names)
-    return ct.nlsys(update, output, inputs=[d.name for d in reg.forces], outputs=names, states=names,
-                    params=defaults, name=name or "plant")
+    return _system(ct, check, update, output, defaults, inputs=[d.name for d in reg.forces], outputs=names,
+                   states=names, name=name or "plant")
 
 
-def closed_loop(law, scenario=None, generated=None, name=None):
+def closed_loop(law, scenario=None, generated=None, name=None, params=None):
     """`plant` and `controller(law)` joined by ``control.interconnect`` on their signal names.
 
     Parameters
@@ -235,6 +286,8 @@ def closed_loop(law, scenario=None, generated=None, name=None):
         The derived folder.
     name : str, optional
         The system's name (default ``"closed_loop_<law>"``).
+    params : dict, optional
+        Parameter and gain values replacing the scenario's (checked as the scenario's are).
 
     Returns
     -------
@@ -251,8 +304,10 @@ def closed_loop(law, scenario=None, generated=None, name=None):
     """
     ct = _ct()
     with paths.using(generated):
-        parts = [plant(scenario, name="plant"), controller(law, scenario, name="controller")]
         reg = registry.load()
+        params = params or {}
+        parts = [plant(scenario, name="plant", params={n: v for n, v in params.items() if n in reg.param_names}),
+                 controller(law, scenario, name="controller", params=params)]
         spec = reg.law(law)
     return ct.interconnect(parts, inplist=list(spec.input_names), outlist=list(reg.state_names),
                            inputs=list(spec.input_names), outputs=list(reg.state_names),
