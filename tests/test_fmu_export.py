@@ -44,7 +44,7 @@ def all_fmus(root, tmp_path_factory):
     folder = tmp_path_factory.mktemp("fmus")
     out = {}
     for law in registry.load(root / "generated").law_ids:     # in-process (the CLI is tested below)
-        scn = scenario.section4(law=law, backend="c")
+        scn = scenario.section4(law=law, backend="c", method="rk4")     # the closed loop's RK4, asked for
         for kind in KINDS:
             for fmi in VERSIONS:
                 path = folder / f"{law}-{kind}-fmi{fmi}.fmu"

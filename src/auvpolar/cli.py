@@ -378,7 +378,12 @@ def cmd_export_fmu(args):
             raise fmu.FmuError(f"generated: {exc}") from None
         if args.law not in reg.law_ids:
             raise fmu.FmuError(f"law: unknown {args.law!r} (known: {', '.join(reg.law_ids)})")
-        scn = scenario.load(args.scenario, overrides=args.overrides, law=args.law, backend="c")
+        # the FMU is the generated C, the closed loop its RK4: those are the defaults here, and a
+        # scenario that asks for another backend or method is refused by name (fmu.build)
+        given = scenario.apply_overrides(scenario.read_toml(args.scenario) if args.scenario else {}, args.overrides)
+        settings = {"law": args.law, "backend": None if "backend" in given else "c",
+                    "method": None if "method" in given or args.kind != "closed-loop" else "rk4"}
+        scn = scenario.load(args.scenario, overrides=args.overrides, **settings)
         model_id = fmu.build(args.law, args.kind, args.out, scn, fmi=args.fmi)
     except (fmu.FmuError, scenario.ScenarioError) as exc:
         return _usage_error("export-fmu", exc)
@@ -395,8 +400,10 @@ def add_export_fmu(sub):
     p = sub.add_parser("export-fmu", help="an FMI co-simulation FMU (2.0 or 3.0) of one law, from the generated C",
                        description="Build an FMI co-simulation FMU of one law (docs/fmu.md): kind controller "
                                    "(state and law inputs in, tau out) or closed-loop (the plant under the law, "
-                                   "RK4 with the fixed step dt inside). Parameters, gains, start values and the "
-                                   "default experiment come from the scenario (default: Section 4). Needs a C "
+                                   "RK4 with the fixed step dt inside). Parameters, gains, start values, the "
+                                   "default experiment and the thrust limits (tau_u_max, ...) come from the scenario "
+                                   "(default: Section 4); a setting the FMU cannot build in (a current, noise, "
+                                   "sampled control, tolerances, ...) is refused by name. Needs a C "
                                    "compiler (gcc, or $CC). Exit 2 for bad input (nothing written), 1 when the "
                                    "compiler fails.")
     _generated_option(p)

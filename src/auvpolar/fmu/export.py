@@ -22,11 +22,11 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from .. import __version__, atomic, registry
+from .. import __version__, atomic, registry, scenario
 from ..clib import cache_dir
 from ..paths import generated_dir
 from . import headers, model_description
-from .variables import layout
+from .variables import KINDS, SATURATION_FIELD, layout, saturation_settings
 
 HERE = Path(__file__).resolve().parent
 CORE = ("fmu_core.c", "fmu_core.h")
@@ -57,6 +57,85 @@ class FmuError(ValueError):
 
 class BuildError(RuntimeError):
     """The compiler refused the FMU's C (not the user's input)."""
+
+
+class Unhonoured(FmuError):
+    """Scenario settings the FMU cannot build in: `refused` holds (key, value, why) of each."""
+
+    def __init__(self, refused):
+        self.refused = refused
+        super().__init__("scenario: the FMU cannot honour " + ("this setting" if len(refused) == 1 else
+                         f"these {len(refused)} settings") + "; nothing written:\n" +
+                         "\n".join(f"  {key} = {value!r}: {why}" for key, value, why in refused))
+
+
+# Why the FMU refuses a scenario key set away from its default: one reason per kind of key, for each
+# FMU kind. The keys it honours are those of honoured() below; every other key lands here.
+_INTEGRATES_NOTHING = "the controller FMU integrates nothing (its master does); --kind closed-loop integrates"
+_PLANT_OF_MASTER = "the controller FMU holds the law alone; the plant, and so this, is its master's"
+WHY = {
+    "tolerance": ("tolerance of the adaptive integrators; the closed loop is RK4 at the fixed step dt (the "
+                  "step-doubling check's tolerance is check_rtol)", _INTEGRATES_NOTHING),
+    "integration": (None, _INTEGRATES_NOTHING),
+    "limits": ("judges the end of a `simulate` run (summary.json); an FMU reports no verdict",) * 2,
+    "certify": ("the z3 budget of `make certify`; an FMU has none",) * 2,
+    "tau_rate_max": ("a rate limit acts on sampled control (f_c > 0), which the FMU does not run", _PLANT_OF_MASTER),
+    "p_truth": ("a truth plant apart from the law's parameters: the closed-loop FMU's plant is the model at the "
+                "parameters the law uses (set those instead)", _PLANT_OF_MASTER),
+    "current": ("the closed-loop FMU's plant has no water current", _PLANT_OF_MASTER),
+    "noise_sigma": ("the FMU's law reads the true state: no measurement noise is built in",
+                    "the controller FMU's law reads the state its master gives it; add the noise there"),
+    "sampled": ("the FMU's law acts in every RK4 stage (continuous control): sampled control and its delay are "
+                "not built in", "the master samples the controller FMU at its own communication step"),
+}
+_TRUTH_KIND = {"tau_rate_max": "tau_rate_max", "p_truth": "p_truth", "vc_x": "current", "vc_y": "current",
+               "gm_tau": "current", "gm_sigma": "current", "noise_sigma": "noise_sigma", "f_c": "sampled",
+               "delay": "sampled"}
+
+
+def honoured(reg, kind):
+    """The scenario keys an FMU of `kind` builds in: start values (parameters, gains, law inputs, the
+    initial state), the default experiment (t_final, sample_dt), the saturation limits, the seed
+    (which draws nothing without noise or a current) and, for the closed loop, its RK4 (dt, e_stop,
+    check_every, check_rtol). backend must be c and (closed loop) method rk4: see refusals()."""
+    ks = scenario.keys(reg)
+    keys = {*ks.param_keys, *ks.gain_keys, *ks.input_keys, *ks.tables["initial"], "law", "t_final", "sample_dt",
+            *(st["key"] for st in saturation_settings(reg)), *scenario.TRUTH_NEUTRAL_KEYS}
+    if kind == "closed-loop":
+        keys |= {"dt", "e_stop", "check_every", "check_rtol"}
+    return keys
+
+
+def refusals(reg, kind, scn):
+    """(key, value, why) of every setting of `scn` the FMU of `kind` cannot honour: a key it does not
+    build in, set away from its default; backend other than c; a closed loop's method other than rk4."""
+    ks = scenario.keys(reg)
+    closed = kind == "closed-loop"
+    column = 0 if closed else 1
+    out = []
+    if scn.backend != "c":
+        out.append(("backend", scn.backend, "the FMU is the generated C: set backend = \"c\""))
+    if closed and scn.method != "rk4":
+        out.append(("method", scn.method, "the closed-loop FMU integrates with the library's RK4 at the fixed step "
+                                          "dt: set method = \"rk4\""))
+    elif not closed and scn.method not in ("rk4", ks.defaults["method"]):
+        out.append(("method", scn.method, _INTEGRATES_NOTHING))
+    truth_kind = {st["key"]: _TRUTH_KIND.get(st["field"])
+                  for st in (reg.c.get("truth") or {}).get("settings", ()) if st["field"] != SATURATION_FIELD}
+    why_of = {**{k: "tolerance" for k in ("rtol", "atol")},
+              **{k: "integration" for k in ("dt", "e_stop", "check_every", "check_rtol")},
+              **{k: "limits" for k in ks.tables["limits"]}, **{k: "certify" for k in ks.tables["certify"]},
+              **{k: v for k, v in truth_kind.items() if v}}
+    values = scn.values()
+    keep = honoured(reg, kind) | {"backend", "method"}
+    for key in ks.table_of:
+        if key in keep or key not in values or values[key] == ks.defaults.get(key):
+            continue
+        if key not in why_of:          # a key this table does not know yet: refused rather than dropped
+            out.append((key, values[key], "export-fmu does not know how to build this key into an FMU"))
+        else:
+            out.append((key, values[key], WHY[why_of[key]][column]))
+    return out
 
 
 def _c_block(reg, law):
@@ -159,8 +238,9 @@ def _run(cmd, cwd):
 
 def build(law_id, kind, out, scn, cc=None, fmi="2"):
     """Write the FMI `fmi` ("2" or "3") FMU of `law_id` of `kind` to `out` (atomically); returns its
-    modelIdentifier. `scn` (a validated scenario.Scenario) gives the start values and the default
-    experiment."""
+    modelIdentifier. `scn` (a scenario.Scenario, checked here) gives the start values, the default
+    experiment and the saturation limits; a setting the FMU cannot honour (refusals()) raises
+    Unhonoured, an FmuError naming each one, before anything is built or written."""
     reg = registry.load()
     if law_id not in reg.law_ids:
         raise FmuError(f"law: unknown {law_id!r} (known: {', '.join(reg.law_ids)})")
@@ -169,6 +249,12 @@ def build(law_id, kind, out, scn, cc=None, fmi="2"):
     api = APIS[fmi]
     law = reg.law(law_id)
     c = _c_block(reg, law)
+    if kind not in KINDS:
+        raise FmuError(f"kind: must be one of {', '.join(KINDS)}, got {kind!r}")
+    scn = scenario.check(scn)        # the rules of the command line, however scn was built
+    refused = refusals(reg, kind, scn)
+    if refused:
+        raise Unhonoured(refused)
     out = check_out(out)
     if platform.system() != "Linux" or platform.machine() not in ("x86_64", "AMD64"):
         raise FmuError(f"platform: export-fmu builds binaries/{api.platform} only, on x86_64 Linux "

@@ -51,13 +51,34 @@ int fmu_core_enter_init(fmu_core *m) {
   return 0;
 }
 
-/* tau of the law at the current state and inputs (into r[] only when the law accepts them). */
+/* The saturation limits (tunable): each > 0, or INF for none, as the truth plant's check wants them. */
+static int bad_limits(fmu_core *m) {
+  int i;
+  for (i = 0; i < FMU_NSAT; ++i)
+    if (!(m->r[FMU_VR_TAU_MAX + i] > 0))
+      return fail(m, "%s: %s", FMU_NAMES[FMU_VR_TAU_MAX + i], "must be > 0, or INF (no limit)");
+  return 0;
+}
+
+/* The applied force: the law's clipped to [-tau_max, tau_max], as the truth plant's saturation clips it. */
+static void saturate(const fmu_core *m, double tau[FMU_NTAU]) {
+  int i;
+  for (i = 0; i < FMU_NSAT; ++i) {
+    double limit = m->r[FMU_VR_TAU_MAX + i];
+    if (tau[i] > limit) tau[i] = limit;
+    else if (tau[i] < -limit) tau[i] = -limit;
+  }
+}
+
+/* tau of the law at the current state and inputs, saturated (into r[] only when the law accepts them). */
 static int update_tau(fmu_core *m) {
   double tau[FMU_NTAU];
   int rc, i;
   if (!m->tau_stale) return 0;
+  if (bad_limits(m)) return 1;
   rc = fmu_tau(m->r + FMU_VR_S, m->r + FMU_VR_P, m->r + FMU_VR_K, m->r + FMU_VR_IN, tau);
   if (rc != 0) return fail(m, "tau: %s (%s)", fmu_strerror(rc), "the law refused the state, inputs, parameters or gains");
+  saturate(m, tau);
   for (i = 0; i < FMU_NTAU; ++i) m->r[FMU_VR_TAU + i] = tau[i];
   m->tau_stale = 0;
   return 0;
@@ -76,6 +97,7 @@ static int update_outputs(fmu_core *m) {
 
 int fmu_core_exit_init(fmu_core *m) {
   if (m->state != FMU_ST_INITIALIZATION) return fail(m, "%s: %s", "initialization", "was not entered");
+  if (bad_limits(m)) return 1;
 #if FMU_CLOSED_LOOP
   {
     double dt = m->r[FMU_VR_DT], e_stop = m->r[FMU_VR_E_STOP], rtol = m->r[FMU_VR_CHECK_RTOL];
@@ -184,14 +206,44 @@ static long whole_steps(double h, double dt) {
   return n;
 }
 
+/* One RK4 step of the law in every stage with the applied force saturated: the truth plant's
+ * continuous control (f_c = 0) with nothing but saturation, its arithmetic term for term. */
+static int saturated_rk4(const fmu_core *m, double *s, double h) {
+  static const double C[4] = {0.0, 0.5, 0.5, 1.0};
+  double kk[4][FMU_NS], xs[FMU_NS], tau[FMU_NTAU];
+  const double *p = m->r + FMU_VR_P, *k = m->r + FMU_VR_K, *in = m->r + FMU_VR_IN;
+  int st, i, rc;
+  for (st = 0; st < 4; ++st) {
+    for (i = 0; i < FMU_NS; ++i) xs[i] = st == 0 ? s[i] : s[i] + (C[st] * h) * kk[st - 1][i];
+    rc = fmu_tau(xs, p, k, in, tau);
+    if (rc != 0) return rc;
+    saturate(m, tau);
+    rc = fmu_plant(xs, tau, p, kk[st]);
+    if (rc != 0) return rc;
+  }
+  for (i = 0; i < FMU_NS; ++i) xs[i] = s[i] + h / 6 * (kk[0][i] + 2 * kk[1][i] + 2 * kk[2][i] + kk[3][i]);
+  for (i = 0; i < FMU_NS; ++i)
+    if (!isfinite(xs[i])) return FMU_ERR_NONFINITE;
+  for (i = 0; i < FMU_NS; ++i) s[i] = xs[i];
+  return 0;
+}
+
+/* One step: the library's RK4 of the closed loop (auvpolar_rk4_step, the c backend's ideal plant),
+ * or the saturated one when a limit is set (the c backend's truth plant). */
+static int step(const fmu_core *m, double *s, double h) {
+  int i;
+  for (i = 0; i < FMU_NSAT; ++i)
+    if (isfinite(m->r[FMU_VR_TAU_MAX + i])) return saturated_rk4(m, s, h);
+  return fmu_step(s, m->r + FMU_VR_P, m->r + FMU_VR_K, m->r + FMU_VR_IN, h);
+}
+
 /* The c backend's accuracy check (auvpolar_run_advance): one step against two half steps every
  * check_every steps; above check_rtol the step is refused and the state stays the last accepted. */
 static int doubling_check(fmu_core *m, double t, double h) {
   double full[FMU_NS], two[FMU_NS], err;
-  const double *p = m->r + FMU_VR_P, *k = m->r + FMU_VR_K, *in = m->r + FMU_VR_IN;
   int i;
   for (i = 0; i < FMU_NS; ++i) full[i] = two[i] = m->r[FMU_VR_S + i];
-  if (fmu_step(full, p, k, in, h) || fmu_step(two, p, k, in, h / 2) || fmu_step(two, p, k, in, h / 2))
+  if (step(m, full, h) || step(m, two, h / 2) || step(m, two, h / 2))
     err = INFINITY;
   else
     err = fmu_doubling_norm(full, two, m->r[FMU_VR_CHECK_RTOL]);
@@ -206,6 +258,7 @@ static int integrate(fmu_core *m, double t0, double h) {
   double *s = m->r + FMU_VR_S, dt = m->r[FMU_VR_DT];
   long n, i;
   int rc;
+  if (bad_limits(m)) return 1;
   /* the work of one doStep is bounded: more steps than FMU_MAX_STEPS_PER_DO_STEP are refused before
    * the first (fmi Discard, the state untouched), so a tiny dt under a long step cannot hang the master */
   n = h / dt <= (double)FMU_MAX_STEPS_PER_DO_STEP + 1.0 ? whole_steps(h, dt) : FMU_MAX_STEPS_PER_DO_STEP + 1;
@@ -217,16 +270,16 @@ static int integrate(fmu_core *m, double t0, double h) {
   }
   /* the bound is the integer n + 1, fixed before the first step */
   for (i = 0; i <= n; ++i) {
-    double step = i < n ? dt : h - (double)n * dt;
-    if (m->b[FMU_VB_ARRIVED] || !(step > 0)) break;
+    double h_i = i < n ? dt : h - (double)n * dt;
+    if (m->b[FMU_VB_ARRIVED] || !(h_i > 0)) break;
     if (fmu_distance(s) < m->r[FMU_VR_E_STOP]) {   /* the c backend's stop: e < e_stop ends the run */
       m->b[FMU_VB_ARRIVED] = 1;
       break;
     }
     if (m->i[FMU_VI_CHECK_EVERY] > 0 && m->n_steps % m->i[FMU_VI_CHECK_EVERY] == 0 &&
-        doubling_check(m, t0 + (double)i * dt, step))
+        doubling_check(m, t0 + (double)i * dt, h_i))
       return 1;
-    rc = fmu_step(s, m->r + FMU_VR_P, m->r + FMU_VR_K, m->r + FMU_VR_IN, step);
+    rc = step(m, s, h_i);
     if (rc != 0) return fail(m, "RK4 step: %s (%s)", fmu_strerror(rc), "state, inputs, parameters, gains or dt");
     ++m->n_steps;
   }

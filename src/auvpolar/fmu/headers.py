@@ -2,6 +2,8 @@
 sizes, value references and ids every source reads) and fmu_model.h (start values, settability,
 names and the law's calls into the generated library; read by fmu_core.c alone)."""
 from .. import __version__
+import math
+
 from .variables import chart_of, of_type, offsets, reals
 
 SIZES, MODEL = "fmu_sizes.h", "fmu_model.h"
@@ -51,9 +53,12 @@ def model_headers(reg, law, kind, variables, guid, model_id):
              f"#define FMU_NB {len(of_type(variables, 'Boolean'))}", f"#define FMU_NI {len(ints)}", f"#define FMU_NS {len(reg.states)}",
              f"#define FMU_NTAU {len(reg.forces)}", f"#define FMU_SINGULAR {int(law.singular)}",
              f"#define FMU_E_MIN {macro}E_MIN", f"#define FMU_MAX_STEPS_PER_DO_STEP {MAX_STEPS_PER_DO_STEP}L"]
-    for group in ("s", "in", "tau", "p", "k", "s0", "dt", "e_stop", "check_rtol", "chart"):
+    for group in ("s", "in", "tau", "p", "k", "tau_max", "s0", "dt", "e_stop", "check_rtol", "chart"):
         if group in off:
             lines.append(f"#define FMU_VR_{group.upper()} {off[group][0]}")
+    lines.append(f"#define FMU_NSAT {off.get('tau_max', (0, 0))[1]}  /* saturation limits: one per force, or none */")
+    if "tau_max" not in off:
+        lines.append("#define FMU_VR_TAU_MAX FMU_VR_TAU  /* no truth plant in the spec: never read */")
     if "in" not in off:
         lines.append("#define FMU_VR_IN FMU_VR_TAU  /* the law has no inputs: a valid pointer, never read */")
     if kind == "closed-loop" and "chart" not in off:
@@ -63,7 +68,7 @@ def model_headers(reg, law, kind, variables, guid, model_id):
     sizes = "\n".join(lines + ["#endif", ""])
     lines = [banner, "#ifndef FMU_MODEL_H", "#define FMU_MODEL_H", '#include "fmu_sizes.h"', f'#include "{c["header"]}"',
              "", "static const double FMU_START[FMU_NR] = {"]
-    lines += [f"  {v.start!r},  /* {v.name} */" for v in rv]
+    lines += [f"  {'INFINITY' if v.start == math.inf else repr(v.start)},  /* {v.name} */" for v in rv]
     how = {"output": 0, "input": 1, "tunable": 1, "fixed": 2}
     lines += ["};", "static const signed char FMU_SETTABLE[FMU_NR] = {",
               "  " + ", ".join(str(how[v.causality] if v.causality != "parameter" else how[v.variability]) for v in rv),
@@ -94,6 +99,10 @@ def model_headers(reg, law, kind, variables, guid, model_id):
              f"  return {law.c_functions['rk4_step']}({entry['enum']}, s, p, k, {'in' if n_in else 'NULL'}, h);",
              "}", "",
              "static double fmu_distance(const double *s) { return hypot(s[0], s[1]); }  /* the library's e */", "",
+             "/* the model's right-hand side at an applied tau (the saturated RK4 of the closed loop) */",
+             "static int fmu_plant(const double *s, const double *tau, const double *p, double *s_dot) {",
+             f"  return {prefix}plant(s, tau, p, s_dot);", "}",
+             f"#define FMU_ERR_NONFINITE {macro}ERR_NONFINITE_RESULT", "",
              "static double fmu_doubling_norm(const double *full, const double *two, double rtol) {",
              f"  return {prefix}doubling_norm(full, two, rtol);", "}", "",
              "static int fmu_chart(const double *s, double *out) {"]

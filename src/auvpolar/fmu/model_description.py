@@ -1,5 +1,6 @@
 """modelDescription.xml of an FMU, FMI 2.0 or 3.0, and FMI 3.0's sources/buildDescription.xml, from
 the variables of variables.layout: one table, every version its own spelling of it."""
+import math
 from xml.sax.saxutils import quoteattr
 
 from .. import __version__
@@ -35,6 +36,8 @@ def _start(v):
         return f' start="{int(v.start)}"'
     if v.type == "Boolean":
         return f' start="{"true" if v.start else "false"}"'
+    if math.isinf(v.start):            # xs:double spells the infinities INF and -INF
+        return f' start="{"" if v.start > 0 else "-"}INF"'
     return f' start="{v.start!r}"'
 
 

@@ -8,6 +8,8 @@ Real value references are consecutive in this order (fmu_core.c reads the groups
     tau     the forces           output
     p       the model's params   tunable parameter
     k       the law's gains      tunable parameter
+    tau_max the saturation limits of the applied forces (tau_u_max, ...: the truth plant's keys of
+            the scenario, INF: none)   tunable parameter, when the spec has a truth plant
     s0      initial state        closed loop only: fixed parameter, named <state>0 as the scenario keys
     dt      RK4 step (s)         closed loop only: fixed parameter
     e_stop  capture radius (m)   closed loop only: fixed parameter
@@ -17,9 +19,11 @@ The closed loop has one Boolean output, `arrived` (e < e_stop: integration has s
 Integer fixed parameter, `check_every` (a step-doubling check every so many steps, 0: never): the
 c backend's accuracy check, which refuses a step too large for the dynamics.
 """
+import math
 from dataclasses import dataclass
 
 KINDS = ("controller", "closed-loop")
+SATURATION_FIELD = "tau_max"   # spec.json's c.truth.settings field of the saturation limits (tau_u_max, ...)
 
 
 @dataclass(frozen=True)
@@ -56,6 +60,10 @@ def layout(reg, law, kind, scn):
             for d in reg.params]
     out += [Var(d.name, "k", "parameter", "tunable", d.unit, d.description or "gain", scn.gains[d.name])
             for d in law.gains]
+    out += [Var(st["key"], "tau_max", "parameter", "tunable", st["unit"],
+                f"{st['doc']}: |{reg.forces[st['index']].name}| <= {st['key']} (INF: no limit)",
+                scn.truth.get(st["key"], math.inf))
+            for st in saturation_settings(reg)]
     if closed:
         out += [Var(f"{d.name}0", "s0", "parameter", "fixed", d.unit, f"initial {d.name}", s0[i])
                 for i, d in enumerate(reg.states)]
@@ -78,6 +86,16 @@ def layout(reg, law, kind, scn):
                              f"rename one in the spec")
         seen[v.name] = v.group
     return out
+
+
+def saturation_settings(reg):
+    """The truth plant's saturation limits (spec.json c.truth.settings), one per force in force order;
+    empty for a spec without a truth plant."""
+    found = sorted((st for st in (reg.c.get("truth") or {}).get("settings", ()) if st["field"] == SATURATION_FIELD),
+                   key=lambda st: st["index"])
+    if found and [st["index"] for st in found] != list(range(len(reg.forces))):
+        raise ValueError(f"spec.json: the truth plant's {SATURATION_FIELD} settings are not one per force")
+    return found
 
 
 def chart_of(reg):
