@@ -217,3 +217,23 @@ def test_a_set_thrust_limit_is_what_the_fmu_applies(tmp_path, capsys):
     scn = scenario.section4(law=LAW, backend="c", method="rk4")
     rc, tau = clib.load().tau(LAW, scn.s0, scn.p, scn.k, scn.input_values)
     assert rc == 0 and abs(tau[0]) > 50.0
+
+
+@pytest.mark.parametrize("kind", ["closed-loop", "controller"])
+def test_a_bad_thrust_limit_is_refused_by_the_export_and_by_the_fmu(tmp_path, capsys, kind):
+    rc, err, out = export(tmp_path, capsys, kind, {"tau_v_max": 0.0})
+    assert rc == 2 and "tau_v_max: must be" in err and not out.exists()
+    rc, err, out = export(tmp_path, capsys, kind, {})
+    assert rc == 0, err
+    md = fmpy.read_model_description(str(out))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    f = FMU2Slave(guid=md.guid, unzipDirectory=fmpy.extract(str(out), str(tmp_path / "x")),
+                  modelIdentifier=md.coSimulation.modelIdentifier, instanceName="limits")
+    f.instantiate()
+    f.setupExperiment(startTime=0.0)
+    f.enterInitializationMode()
+    f.setReal([vr["tau_v_max"]], [-1.0])           # tunable, but never <= 0 (INF: no limit)
+    with pytest.raises(FMICallException):
+        f.exitInitializationMode()
+    assert "tau_v_max: must be > 0, or INF (no limit)" in capsys.readouterr().out
+    f.freeInstance()
