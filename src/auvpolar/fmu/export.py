@@ -69,8 +69,9 @@ class Unhonoured(FmuError):
                          "\n".join(f"  {key} = {value!r}: {why}" for key, value, why in refused))
 
 
-# Why the FMU refuses a scenario key set away from its default: one reason per kind of key, for each
-# FMU kind. The keys it honours are those of honoured() below; every other key lands here.
+# Why the FMU refuses a scenario key set away from its default: one reason per kind of key, as
+# (closed loop, controller). The keys it honours are those of honoured() below (a None is never
+# shown: the closed loop honours its integration keys); every other key lands here.
 _INTEGRATES_NOTHING = "the controller FMU integrates nothing (its master does); --kind closed-loop integrates"
 _PLANT_OF_MASTER = "the controller FMU holds the law alone; the plant, and so this, is its master's"
 WHY = {
