@@ -1,4 +1,5 @@
-"""SymPy derivations of Yang, "Point Stabilization of Full-actuated AUV in Polar Coordinates".
+"""SymPy derivations of any spec (a vehicle model and its control laws, derivations.spec): the
+paper's own, specs/yang.py (Yang, "Point Stabilization of Full-actuated AUV in Polar Coordinates"), is one of them.
 
 The single source of truth: everything in generated/ is written from here by `make derive`.
 This package knows SymPy and nothing of the runtime in src/auvpolar/.

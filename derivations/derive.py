@@ -32,7 +32,7 @@ def artifacts(spec_path):
     spec = load_spec(spec_path)
     ctx = pipeline.context(spec)          # validates: a SpecError stops here
     obligations = pipeline.build(spec)
-    fn_specs = casadi_functions.build(spec, ctx.laws) + truth.functions(spec)
+    fn_specs = casadi_functions.build(spec, ctx.laws) + truth.functions(spec, ctx.laws)
     c_reg = c_api.registry(spec)
     files = {}
     files.update(codegen_c.casadi_files(fn_specs))

@@ -88,10 +88,12 @@ def obligations(ctx):
     return [ob]
 
 
-def functions(spec):
+def functions(spec, laws):
     """CasADi functions of the truth C: truth_plant(s, tau, p, vc, vc_dot) and, per law,
     truth_tau_<law>(s, p, k, inputs): the law's tau at a (measured) Cartesian state, through the
-    same chart conversion as its closed loop (the caller keeps e >= E_MIN for a singular law)."""
+    same chart conversion as its closed loop (the caller keeps e >= E_MIN for a singular law).
+    `laws` are the derived laws by name (pipeline.context(spec).laws): passed in, so this module
+    does not import the pipeline that imports it."""
     model = spec.model
     if applies(model) is not None:
         return []
@@ -106,8 +108,6 @@ def functions(spec):
     out = [FunctionSpec("truth_plant", (("s", s), ("tau", tau), ("p", p), ("vc", vc), ("vc_dot", vc_dot)),
                         (("s_dot", ca.cse(to_sx(plant(model), env))),),
                         f"{model.source} at nu_r = nu - R(psi)^T V_c (Fossen 2011 Sec. 8.3): the truth plant")]
-    from .pipeline import derived_laws
-    laws = derived_laws(spec)
     env_polar = _polar_env(model, s, env_s)[0] if any(law.chart.polar for law in spec.laws) else None
     for spec_law in spec.laws:
         k = ca.SX.sym("k", len(spec_law.k))
