@@ -20,10 +20,11 @@ derive: $(STAMP)
 	$(PY) -m derivations.derive --spec specs/yang.py --out generated; status=$$?; \
 	wait $$other || status=1; exit $$status
 
+# each generated folder against the spec it must come from (not the one its spec.json records)
 verify: $(STAMP)
-	$(PY) -m derivations.freshness generated
+	$(PY) -m derivations.freshness generated --spec specs/yang.py
 	$(PY) -m auvpolar verify
-	$(PY) -m derivations.freshness generated/bluerov2
+	$(PY) -m derivations.freshness generated/bluerov2 --spec specs/bluerov2.py
 	$(PY) -m auvpolar verify --generated generated/bluerov2
 
 test: $(STAMP)

@@ -5,10 +5,12 @@
 Writes proofs.json, PROOFS.md, spec.json (the manifest), casadi/ and c/ (the C library rendered
 from derivations/templates/). A spec that cannot be used exits 2 with a message naming the law
 or field, and nothing is written: the files go to a temporary folder renamed into place at the end.
+--out must be new, empty or a folder derive wrote (check_out); anything else is refused, untouched.
 The hash seed is pinned (the process re-executes itself with PYTHONHASHSEED=0) so SymPy's set
 iteration, and with it the printed and generated order, is the same on every run.
 """
 import argparse
+import json
 import os
 from pathlib import Path
 import shutil
@@ -45,36 +47,86 @@ def artifacts(spec_path):
     return files
 
 
+class OutError(Exception):
+    """An --out that derive will not replace; the message names it and says why."""
+
+
+def _derives_own(folder):
+    """Whether `folder` holds a manifest derive wrote: spec.json with derive's generator marker."""
+    from .report import GENERATOR
+    try:
+        return json.loads((folder / "spec.json").read_text()).get("generator") == GENERATOR
+    except (OSError, ValueError, AttributeError):
+        return False
+
+
+def check_out(out_dir):
+    """Refuse an --out that derive would not be replacing its own work in: an existing file, a
+    link, the current folder or one of its parents, or a folder that is neither empty nor one
+    derive wrote (its spec.json carries derive's marker). Nothing is touched."""
+    out = Path(out_dir)
+    where = f"--out {out_dir}"
+    if out.is_symlink():
+        raise OutError(f"{where}: is a symbolic link; name the folder itself")
+    if not out.exists():
+        return
+    if not out.is_dir():
+        raise OutError(f"{where}: is a file, not a folder; derive writes a folder (name a new one)")
+    here = Path.cwd().resolve()
+    if out.resolve() == here or out.resolve() in here.parents:
+        raise OutError(f"{where}: is the current folder (or holds it), which derive cannot replace; "
+                       "name a sub-folder, e.g. --out generated")
+    if any(out.iterdir()) and not _derives_own(out):
+        raise OutError(f"{where}: exists and is not a folder derive wrote (no spec.json with derive's marker), "
+                       "so derive will not replace it; name a new or empty folder")
+
+
+def _umask():
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def write(spec_path, out_dir):
-    """Write into a fresh temporary folder beside out_dir, then swap it into place. A sub-folder of
-    out_dir with its own spec.json (another spec's derivation, generated/bluerov2/) is kept."""
+    """Write into a fresh temporary folder beside out_dir, then swap it into place (check_out says
+    which out_dir it replaces). A sub-folder of out_dir with its own spec.json (another spec's
+    derivation, generated/bluerov2/) is kept."""
     from .freshness import nested_derivations
 
+    check_out(out_dir)
     files = artifacts(spec_path)
     out = Path(out_dir)
+    check_out(out_dir)          # again: the derivation took a while
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.new-", dir=out.parent))
+    os.chmod(tmp, 0o777 & ~_umask())     # mkdtemp's 0700 would stay on the folder renamed into place
+    old = None
     try:
         for rel, text in sorted(files.items()):
             path = tmp / rel
             path.parent.mkdir(parents=True, exist_ok=True)
             path.write_text(text) if isinstance(text, str) else path.write_bytes(text)
-        old = None
         if out.exists():
             old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.parent))
             os.replace(out, old / out.name)
-        os.replace(tmp, out)
-        if old is not None:       # another spec's derivation inside the old folder: move it over
+            try:
+                os.replace(tmp, out)
+            except OSError:
+                os.replace(old / out.name, out)      # put the old folder back
+                raise
+            # another spec's derivation inside the old folder: move it over
             for nested in nested_derivations(old / out.name):
                 keep = out / nested.relative_to(old / out.name)
                 if not keep.exists():
                     keep.parent.mkdir(parents=True, exist_ok=True)
                     os.replace(nested, keep)
-        if old is not None:
-            shutil.rmtree(old)
+        else:
+            os.replace(tmp, out)
     finally:
         if tmp.exists():
             shutil.rmtree(tmp)
+        if old is not None and old.exists():
+            shutil.rmtree(old)
     return sorted(files)
 
 
@@ -82,7 +134,7 @@ def main(argv=None):
     _pin_hash_seed()
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--spec", required=True, help="the spec file (a Python file that defines SPEC)")
-    ap.add_argument("--out", required=True, help="folder to write (replaced as a whole)")
+    ap.add_argument("--out", required=True, help="folder to write: a new or empty one, or one derive wrote before (replaced as a whole)")
     args = ap.parse_args(argv)
     try:
         import mpmath  # noqa: F401
@@ -93,6 +145,9 @@ def main(argv=None):
     from .spec import SpecError
     try:
         written = write(args.spec, args.out)
+    except OutError as exc:
+        print(f"derive: error: {exc}", file=sys.stderr)
+        return 2
     except SpecError as exc:
         print(f"derive: error: {exc}", file=sys.stderr)
         print(f"derive: nothing written to {args.out}", file=sys.stderr)

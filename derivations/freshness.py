@@ -1,10 +1,12 @@
 """`make verify`: re-derive into a temporary folder and compare bytes with generated/.
 
-    python -m derivations.freshness [generated]
+    python -m derivations.freshness [generated] [--spec specs/yang.py]
 
 Exits 1 naming each stale file, the likely cause and the fix (make derive). The spec is the one
-the committed manifest (spec.json) names.
+given with --spec (the Makefile names the spec each generated folder must come from, so a folder
+derived from another spec is stale); without --spec, the one the committed manifest names.
 """
+import argparse
 import json
 import os
 import subprocess
@@ -62,9 +64,12 @@ def spec_of(committed):
 
 
 def main(argv=None):
-    argv = sys.argv[1:] if argv is None else argv
-    committed = argv[0] if argv else "generated"
-    spec = spec_of(committed)
+    ap = argparse.ArgumentParser(prog="python -m derivations.freshness", description=__doc__.splitlines()[0])
+    ap.add_argument("committed", nargs="?", default="generated", help="the generated folder to check")
+    ap.add_argument("--spec", help="the spec file the folder must be derived from (default: the one its "
+                                   "spec.json names)")
+    args = ap.parse_args(sys.argv[1:] if argv is None else argv)
+    committed, spec = args.committed, args.spec or spec_of(args.committed)
     if spec is None:
         print(f"stale: {committed}/spec.json is missing or names no spec file", file=sys.stderr)
         print("fix: run `make derive` and commit generated/", file=sys.stderr)
@@ -78,12 +83,15 @@ def main(argv=None):
         cause = version_cause(committed, fresh) if stale else ""
     if stale:
         for name, why in stale:
-            print(f"stale: {committed}/{name} ({why})", file=sys.stderr)
+            print(f"stale: {committed}/{name} ({why}, against a fresh derivation of {spec})", file=sys.stderr)
+        recorded = spec_of(committed)
+        if recorded is not None and recorded != spec:
+            print(f"cause: {committed}/spec.json records the spec {recorded}, not {spec}", file=sys.stderr)
         if cause:
             print(cause, file=sys.stderr)
         print("fix: run `make derive` and commit generated/", file=sys.stderr)
         return 1
-    print(f"{committed}/ is fresh")
+    print(f"{committed}/ is fresh (derived from {spec})")
     return 0
 
 

@@ -1,7 +1,13 @@
 """A spec derived into a sub-folder of another's (generated/bluerov2 inside generated/): deriving the
 outer spec keeps it, and the outer freshness check leaves it to its own check."""
+import json
+
 from derivations import derive
 from derivations.freshness import nested_derivations, stale_files
+from derivations.report import GENERATOR
+
+# a manifest that is derive's own (derive replaces only a folder whose spec.json carries its marker)
+MANIFEST = json.dumps({"generator": GENERATOR})
 
 
 def _tree(folder):
@@ -27,14 +33,14 @@ def test_freshness_leaves_a_nested_derivation_to_its_own_check(tmp_path):
 
 def test_derive_keeps_a_nested_derivation(tmp_path, monkeypatch):
     out = tmp_path / "generated"
-    monkeypatch.setattr(derive, "artifacts", lambda spec: {"spec.json": "{}", "c/a.c": "int a;"})
+    monkeypatch.setattr(derive, "artifacts", lambda spec: {"spec.json": MANIFEST, "c/a.c": "int a;"})
     derive.write("outer.py", out)
     (out / "inner" / "c").mkdir(parents=True)
     (out / "inner" / "spec.json").write_text('{"inner": 1}')
     (out / "inner" / "c" / "b.c").write_text("int b;")
     (out / "old-only.txt").write_text("gone")
-    monkeypatch.setattr(derive, "artifacts", lambda spec: {"spec.json": "{}", "c/a.c": "int a2;"})
+    monkeypatch.setattr(derive, "artifacts", lambda spec: {"spec.json": MANIFEST, "c/a.c": "int a2;"})
     derive.write("outer.py", out)
-    assert _tree(out) == {"spec.json": "{}", "c/a.c": "int a2;", "inner/spec.json": '{"inner": 1}',
+    assert _tree(out) == {"spec.json": MANIFEST, "c/a.c": "int a2;", "inner/spec.json": '{"inner": 1}',
                           "inner/c/b.c": "int b;"}
     assert sorted(p.name for p in tmp_path.iterdir()) == ["generated"]     # no temporary folder left
