@@ -10,6 +10,7 @@ The hash seed is pinned (the process re-executes itself with PYTHONHASHSEED=0) s
 iteration, and with it the printed and generated order, is the same on every run.
 """
 import argparse
+import importlib
 import json
 import os
 from pathlib import Path
@@ -17,7 +18,9 @@ import shutil
 import sys
 import tempfile
 
-INSTALL_HINT = "derive needs SymPy and mpmath: pip install 'auvpolar[derive]'"
+INSTALL_HINT = "pip install 'auvpolar[derive]'"
+# what derive imports beyond the runtime's own needs (pyproject's derive extra): module -> package
+NEEDS = {"sympy": "sympy", "mpmath": "mpmath", "jinja2": "jinja2", "z3": "z3-solver"}
 
 
 def _pin_hash_seed():
@@ -28,11 +31,13 @@ def _pin_hash_seed():
 
 def artifacts(spec_path):
     """{relative path: text or bytes} of everything derive writes for the spec."""
-    from . import c_api, casadi_functions, codegen_c, fastmath, fastmath_atan2, manifest, pipeline, report, truth
+    from . import (c_api, casadi_functions, codegen_c, fastmath, fastmath_atan2, manifest, pipeline, report, truth,
+                   validate)
     from .spec import load_spec
 
     spec = load_spec(spec_path)
     ctx = pipeline.context(spec)          # validates: a SpecError stops here
+    validate.check_defaults(spec, ctx.defaults_params, ctx.defaults_gains)
     obligations = pipeline.build(spec)
     fn_specs = casadi_functions.build(spec, ctx.laws) + truth.functions(spec, ctx.laws)
     c_reg = c_api.registry(spec)
@@ -136,11 +141,14 @@ def main(argv=None):
     ap.add_argument("--spec", required=True, help="the spec file (a Python file that defines SPEC)")
     ap.add_argument("--out", required=True, help="folder to write: a new or empty one, or one derive wrote before (replaced as a whole)")
     args = ap.parse_args(argv)
-    try:
-        import mpmath  # noqa: F401
-        import sympy  # noqa: F401
-    except ModuleNotFoundError:
-        print(f"derive: {INSTALL_HINT}", file=sys.stderr)
+    missing = []
+    for module, package in NEEDS.items():
+        try:
+            importlib.import_module(module)
+        except ImportError:       # absent, or present but broken: either way derive cannot run
+            missing.append(f"{module} ({package})")
+    if missing:
+        print(f"derive: error: derive needs {', '.join(missing)}: {INSTALL_HINT}", file=sys.stderr)
         return 2
     from .spec import SpecError
     try:

@@ -2,6 +2,7 @@
 then the generic ones every law gets (derivations.generic)."""
 from dataclasses import dataclass
 from pathlib import Path
+import tomllib
 
 from . import generic, truth
 from .backstepping import derive
@@ -24,12 +25,24 @@ def sampler_for(spec):
     return Sampler(angles, distances - angles, positions - distances)
 
 
+def _read_defaults(spec):
+    """read_defaults of the spec's defaults TOML; a missing or malformed file is a SpecError."""
+    path = Path(spec.defaults)
+    if not path.is_file():
+        raise SpecError(f"spec.defaults: {spec.defaults}: no such file (a scenario TOML whose [params] and [gains] "
+                        "hold the defaults)")
+    try:
+        return read_defaults(path)
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise SpecError(f"spec.defaults: {spec.defaults}: not a TOML file: {exc}") from exc
+
+
 def defaults_of(spec):
     """{name: decimal string} of the parameters and gains: the spec's defaults TOML, else the
     value declared with the symbol."""
     params, gains = {}, {}
     if spec.defaults:
-        params, gains, _ = read_defaults(Path(spec.defaults))
+        params, gains, _ = _read_defaults(spec)
     for d in spec.model.parameters:
         if d.name not in params and d.default is not None:
             params[d.name] = d.default
@@ -48,7 +61,7 @@ def certify_timeout(spec):
     else certify_smt.TIMEOUT."""
     if not spec.defaults:
         return TIMEOUT
-    value = read_defaults(Path(spec.defaults))[2].get("certify", {}).get("timeout", TIMEOUT)
+    value = _read_defaults(spec)[2].get("certify", {}).get("timeout", TIMEOUT)
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value <= TIMEOUT_MAX:
         raise SpecError(f"{spec.defaults}: [certify] timeout must be a number of seconds in (0, {TIMEOUT_MAX:g}], "
                         f"got {value!r}")

@@ -260,12 +260,18 @@ def load_spec(path):
     path = Path(path)
     if not path.is_file():
         raise SpecError(f"--spec {path}: no such file (a spec is a Python file that defines SPEC)")
+    if path.suffix != ".py":
+        raise SpecError(f"--spec {path}: not a .py file (a spec is a Python file that defines SPEC)")
     mod_name = f"_auvpolar_spec_{path.stem}"
     loader = importlib.util.spec_from_file_location(mod_name, path)
     module = importlib.util.module_from_spec(loader)
     sys.modules[mod_name] = module
     try:
         loader.loader.exec_module(module)
+    except SystemExit as exc:  # would end derive with the spec's status and no word
+        del sys.modules[mod_name]
+        raise SpecError(f"--spec {path}: called sys.exit({exc.code!r}) while being imported; a spec defines "
+                        "SPEC and returns") from None
     except Exception as exc:   # any error in the user's file: report it, do not trace into derive
         del sys.modules[mod_name]
         raise SpecError(f"--spec {path}: cannot be imported: {type(exc).__name__}: {exc}") from exc

@@ -85,7 +85,11 @@ def validate(spec, defaults):
         raise SpecError(f"spec.c_prefix: {spec.c_prefix!r} is not a C identifier prefix: a letter, then letters, "
                         "digits or '_', ending in '_' (e.g. 'auvpolar_'); every C symbol starts with it")
     n = len(model.velocities)
-    if len(model.pose) < 1 or len(model.forces) != n:
+    if len(model.pose) < 1:
+        raise SpecError("model.pose: at least one State (a position), got none")
+    if n < 1:
+        raise SpecError("model.velocities: at least one State (a body velocity), got none")
+    if len(model.forces) != n:
         raise SpecError(f"model.forces: one force per velocity ({n}), got {len(model.forces)}")
     table = {}
     for field_name in ("pose", "velocities", "forces", "parameters"):
@@ -152,3 +156,18 @@ def _validate_law(law, model, model_table, n):
         raise SpecError(f"{w}: singular must name coordinates of the law")
     if not law.singular and not law.target_point:
         raise SpecError(f"{w}: a law without a singularity states its target_point ({{coordinate: value}})")
+
+
+def check_defaults(spec, params, gains):
+    """Every parameter and gain has a default (declared, or in the defaults TOML): the runtime
+    starts every run from them, and a --set cannot stand in for one that is missing."""
+    where = f" in {spec.defaults}" if spec.defaults else ""
+    for d in spec.model.parameters:
+        if d.name not in params:
+            raise SpecError(f"model.parameters: {d.name} has no default; give one (Param(..., default=\"...\")) "
+                            f"or in [params]{where} of the spec's defaults TOML")
+    for law in spec.laws:
+        for g in law.gains:
+            if g.name not in gains:
+                raise SpecError(f"law {law.name}: gains: {g.name} has no default; give one (Gain(..., default=\"...\")) "
+                                f"or in [gains]{where} of the spec's defaults TOML")

@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[1]
 BASE = '''
 import sympy as sp
 from derivations.spec import Gain, Law, Spec, polar_chart
-from specs.yang import make_model
+from specs.yang import DEFAULTS, make_model
 MODEL = make_model()
 POLAR = polar_chart()
 e, theta, phi = POLAR.symbols
@@ -30,7 +30,7 @@ ALPHA = sp.Matrix([k1 * e * sp.cos(phi), -k1 * e * sp.sin(phi), -k2 * phi])
 ED = sp.Matrix([-k3 * z_u, -k4 * z_v, -phi - k5 * z_r])
 TARGET = -k2 * phi**2 - k3 * z_u**2 - k4 * z_v**2 - k5 * z_r**2
 EDIT
-SPEC = Spec(name="bad", model=MODEL, c_prefix="bad_", laws=(Law(
+SPEC = Spec(name="bad", model=MODEL, c_prefix="bad_", defaults=str(DEFAULTS), laws=(Law(  # derive needs every default
     name="mylaw", source="test", chart=POLAR, coordinates=(e, phi), alpha=ALPHA, lyapunov_kinematic=phi**2 / 2,
     error_dynamics=ED, target=TARGET, gains=GAINS, solve_correction=True, singular=(e,)),))
 '''
