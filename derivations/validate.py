@@ -4,6 +4,7 @@ import re
 
 import sympy as sp
 
+from . import reserved
 from .algebra import canonical, negative_sum_of_squares
 from .spec import SpecError, Wrap
 
@@ -95,8 +96,8 @@ def validate(spec, defaults):
     for field_name in ("pose", "velocities", "forces", "parameters"):
         for d in getattr(model, field_name):
             _declare(table, d, f"model.{field_name}")
-    reserved = {z.name for z in model.z} | {f"delta_{v.name}" for v in model.nu} | {a.name for a in model.nu_dot}
-    for name in sorted(reserved & set(table)):
+    derivation_names = {z.name for z in model.z} | {f"delta_{v.name}" for v in model.nu} | {a.name for a in model.nu_dot}
+    for name in sorted(derivation_names & set(table)):
         raise SpecError(f"model: the name {name} is reserved for the derivation (z_<velocity>, delta_<velocity>, "
                         "<velocity>_dot)")
     s, p, nu = set(model.s), set(model.p), set(model.nu)
@@ -114,6 +115,7 @@ def validate(spec, defaults):
         raise SpecError(f"spec.laws: at least one law, each name once (got {names})")
     for law in spec.laws:
         _validate_law(law, model, table, n)
+    reserved.check(spec)      # names that clash with the runtime's keys or the generated code's
     return constraints
 
 

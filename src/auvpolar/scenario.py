@@ -10,7 +10,7 @@ them; in a TOML file they sit in the tables [params], [gains], [initial], [run] 
 Where the keys come from: the model's parameters ([params]), every law's gains ([gains]) and every
 law's inputs (in [run], e.g. psi_d) are read from the registry (registry.py: spec.json), with their
 units, sign constraints and defaults; the run and limit keys are the runtime's own (RUN_DEFAULTS,
-LIMIT_DEFAULTS below); the initial keys are the model's pose and velocities with a 0 (x0, u0, ...)
+LIMIT_DEFAULTS of scenario_keys.py); the initial keys are the model's pose and velocities with a 0 (x0, u0, ...)
 or the polar start e0, phi0, theta0, and their defaults are Section 4's start, read from
 scenarios/paper.toml. Polar convention (the spec API's polar chart): x = -e cos(theta),
 y = -e sin(theta), psi = theta + phi. Angles may be written as numbers or as multiples of pi:
@@ -22,12 +22,13 @@ import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from . import registry
+from . import registry, scenario_keys
 from .paths import scenarios_dir
+# the runtime's own keys, in a data module derivations/reserved.py reads too (re-exported here)
+from .scenario_keys import (CERTIFY_DEFAULTS, CERTIFY_TIMEOUT_MAX, LIMIT_DEFAULTS, LIMIT_KEYS,  # noqa: F401
+                            LIMIT_UNITS, POLAR_KEYS, RUN_DEFAULTS, initial_key)
 
 BACKENDS = ("casadi", "c")
-POLAR_KEYS = ("e0", "phi0", "theta0")
-LIMIT_KEYS = ("limit_e", "limit_phi", "limit_u", "limit_v", "limit_r", "limit_tau")
 MAX_SAMPLES = 2_000_000   # output rows per run
 # |angle| bound (rad) of every angle given (phi0, theta0, psi0, a law input in rad): beyond it cos and
 # sin carry no digits of the angle.
@@ -37,24 +38,6 @@ POSITION_MAX = 1e9        # m, |x0|, |y0| and e0: keeps e = hypot(x, y) and its 
 OPTION_KEYS = ("law", "backend", "t_final", "dt", "e_stop", "sample_dt", "rtol", "atol")
 SECTION4_FILE = "paper.toml"   # scenarios/paper.toml: Section 4 as printed, the default start
 
-# Run settings and their defaults; None means "derived" (law: the spec's first law; atol: see
-# Scenario.atol_value).
-RUN_DEFAULTS = {
-    "law": None, "backend": "casadi", "t_final": 30.0, "dt": 1e-3, "e_stop": 1e-3,
-    "sample_dt": 0.01, "rtol": 1e-10, "atol": None, "check_every": 10, "check_rtol": 1e-6,
-    # the c backend's integrator (spec.json's "c"."methods"); auto measured fastest at equal accuracy
-    # (docs/integrators.md); the casadi backend always runs CVODES
-    "method": "auto",
-}
-# [certify]: what derivations/pipeline.certify_timeout reads from a spec's defaults TOML (the same
-# default and bound; derivations stay free of the runtime, so tests/test_certify.py pins the pair).
-CERTIFY_DEFAULTS = {"timeout": 30.0}
-CERTIFY_TIMEOUT_MAX = 3600.0
-# The thresholds "-> 0 at the end" is judged by (SI units: m, rad, m/s, rad/s, N and N m).
-LIMIT_DEFAULTS = {"limit_e": 1e-2, "limit_phi": 1e-2, "limit_u": 1e-2, "limit_v": 1e-2, "limit_r": 1e-2,
-                  "limit_tau": 1e-2}
-LIMIT_UNITS = {"limit_e": "m", "limit_phi": "rad", "limit_u": "m/s", "limit_v": "m/s", "limit_r": "rad/s",
-               "limit_tau": "N, N m"}
 
 
 @dataclass(frozen=True)
@@ -177,8 +160,8 @@ def _build_keys(reg):
     if "E_MIN" not in c or "MAX_STEPS" not in c:
         raise ValueError(f"{reg.folder / 'spec.json'}: c.constants has no E_MIN or MAX_STEPS: run `make derive`")
     e_min, max_steps = float(c["E_MIN"]), float(c["MAX_STEPS"])
-    cartesian = tuple(f"{n}0" for n in reg.pose)
-    velocity = tuple(f"{n}0" for n in reg.velocities)
+    cartesian = tuple(initial_key(n) for n in reg.pose)
+    velocity = tuple(initial_key(n) for n in reg.velocities)
     inputs = tuple(d.name for d in reg.inputs)
     tables = {"params": reg.param_names, "gains": tuple(g.name for g in reg.gains),
               "initial": POLAR_KEYS + cartesian + velocity, "run": tuple(RUN_DEFAULTS) + inputs, "limits": LIMIT_KEYS,
