@@ -12,11 +12,14 @@ iteration, and with it the printed and generated order, is the same on every run
 import argparse
 import importlib
 import json
+import math
 import os
 from pathlib import Path
 import shutil
 import sys
 import tempfile
+import threading
+import time
 
 INSTALL_HINT = "pip install 'auvpolar[derive]'"
 # what derive imports beyond the runtime's own needs (pyproject's derive extra): module -> package
@@ -29,25 +32,75 @@ def _pin_hash_seed():
         os.execve(sys.executable, [sys.executable, "-m", "derivations.derive", *sys.argv[1:]], env)
 
 
-def artifacts(spec_path):
-    """{relative path: text or bytes} of everything derive writes for the spec."""
+class Progress:
+    """Which step derive is in: each step is reported on stderr (unless quiet) with the seconds
+    since the start, and a --timeout ends derive with exit 2 naming the step. The budget covers
+    the derivation; once writing starts (finish()) it no longer applies, so the swap into place
+    is never cut in half."""
+
+    def __init__(self, label, out, quiet=False, timeout=None):
+        self.label, self.out, self.quiet, self.timeout = label, out, quiet, timeout
+        self.start, self.current = time.monotonic(), "starting"
+        self._lock, self._finished = threading.Lock(), False
+        self._timer = None
+        if timeout is not None:
+            # a thread, not a signal: z3 and CasADi hold the interpreter inside C for long stretches
+            self._timer = threading.Timer(timeout, self._expire)
+            self._timer.daemon = True
+            self._timer.start()
+
+    def __call__(self, text):
+        if text == self.current:
+            return
+        self.current = text
+        if not self.quiet:
+            print(f"derive {self.label}: {time.monotonic() - self.start:6.1f} s  {text}", file=sys.stderr, flush=True)
+
+    def _expire(self):
+        with self._lock:
+            if self._finished:
+                return
+            print(f"derive: error: --timeout {self.timeout:g} s reached while {self.current} (after "
+                  f"{time.monotonic() - self.start:.1f} s); nothing written to {self.out}", file=sys.stderr, flush=True)
+            os._exit(2)      # nothing is on disk yet: the files are written only after finish()
+
+    def finish(self):
+        with self._lock:
+            self._finished = True
+            if self._timer is not None:
+                self._timer.cancel()
+
+
+def _quiet(text):
+    pass
+
+
+def artifacts(spec_path, progress=_quiet):
+    """{relative path: text or bytes} of everything derive writes for the spec; progress(step)
+    is told each stage and obligation as it starts."""
     from . import (c_api, casadi_functions, codegen_c, fastmath, fastmath_atan2, manifest, pipeline, report, truth,
                    validate)
     from .spec import load_spec
 
+    progress("loading the spec")
     spec = load_spec(spec_path)
-    ctx = pipeline.context(spec)          # validates: a SpecError stops here
+    progress("validating the spec")
+    ctx = pipeline.context(spec, progress)          # validates: a SpecError stops here
     validate.check_defaults(spec, ctx.defaults_params, ctx.defaults_gains)
     obligations = pipeline.build(spec)
+    progress("CasADi functions")
     fn_specs = casadi_functions.build(spec, ctx.laws) + truth.functions(spec, ctx.laws)
+    progress("C library")
     c_reg = c_api.registry(spec)
     files = {}
     files.update(codegen_c.casadi_files(fn_specs))
     files.update(codegen_c.c_files(spec, ctx, fn_specs, c_reg))
+    progress("proofs.json and PROOFS.md (with the inline maths' proofs)")
     files["proofs.json"] = report.proofs_json(obligations, inline_maths=fastmath.proof_record())
     # issue 10: the inline maths' proof (fastmath.prove raises, stopping the derivation, if it fails)
     files["PROOFS.md"] = (report.proofs_markdown(obligations, spec.description) + fastmath.proof_markdown(fastmath.prove())
                           + fastmath_atan2.proof_markdown(fastmath_atan2.prove()))
+    progress("spec.json")
     files["spec.json"] = manifest.manifest(spec, ctx, fn_specs, c_reg, obligations)
     return files
 
@@ -92,16 +145,19 @@ def _umask():
     return mask
 
 
-def write(spec_path, out_dir):
+def write(spec_path, out_dir, progress=None):
     """Write into a fresh temporary folder beside out_dir, then swap it into place (check_out says
     which out_dir it replaces). A sub-folder of out_dir with its own spec.json (another spec's
-    derivation, generated/bluerov2/) is kept."""
+    derivation, generated/bluerov2/) is kept. progress: a Progress (steps, budget), or None."""
     from .freshness import nested_derivations
 
     check_out(out_dir)
-    files = artifacts(spec_path)
+    files = artifacts(spec_path, progress or _quiet)
     out = Path(out_dir)
     check_out(out_dir)          # again: the derivation took a while
+    if progress is not None:
+        progress.finish()       # the budget ends here: a swap is not cut in half
+        progress(f"writing {out_dir}")
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.new-", dir=out.parent))
     os.chmod(tmp, 0o777 & ~_umask())     # mkdtemp's 0700 would stay on the folder renamed into place
@@ -139,8 +195,24 @@ def main(argv=None):
     _pin_hash_seed()
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--spec", required=True, help="the spec file (a Python file that defines SPEC)")
-    ap.add_argument("--out", required=True, help="folder to write: a new or empty one, or one derive wrote before (replaced as a whole)")
+    ap.add_argument("--out", required=True,
+                    help="folder to write: a new or empty one, or one derive wrote before (replaced as a whole)")
+    ap.add_argument("--timeout", metavar="SECONDS",
+                    help="end derive (exit 2, nothing written) if it has not finished deriving after SECONDS")
+    ap.add_argument("--no-progress", action="store_true", help="do not report each stage and obligation on stderr")
     args = ap.parse_args(argv)
+    timeout = None
+    if args.timeout is not None:
+        try:
+            timeout = float(args.timeout)
+        except ValueError:
+            timeout = math.nan
+        if not (math.isfinite(timeout) and timeout > 0):
+            print(f"derive: error: --timeout: must be a finite number of seconds > 0, got {args.timeout!r}",
+                  file=sys.stderr)
+            return 2
+    progress = Progress(args.spec, args.out, quiet=args.no_progress, timeout=timeout)
+    progress("checking what derive needs")
     missing = []
     for module, package in NEEDS.items():
         try:
@@ -152,7 +224,7 @@ def main(argv=None):
         return 2
     from .spec import SpecError
     try:
-        written = write(args.spec, args.out)
+        written = write(args.spec, args.out, progress)
     except OutError as exc:
         print(f"derive: error: {exc}", file=sys.stderr)
         return 2

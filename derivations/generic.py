@@ -10,8 +10,14 @@ from .obligations import Obligation
 
 
 def obligations(ctx, derived):
-    return [_vdot(ctx, derived), _target_negative(ctx, derived), _tau_bounded(ctx, derived),
-            _error_dynamics(ctx, derived), certify_vdot.obligation(ctx, derived, ctx.certify_timeout)]
+    name = derived.spec.name
+    out = []
+    for stem, make in _GENERIC:
+        ctx.report(f"obligation {stem}-{name}")
+        out.append(make(ctx, derived))
+    ctx.report(f"obligation v2dot-nonpositive-{name} (z3, up to {ctx.certify_timeout:g} s per decision)")
+    out.append(certify_vdot.obligation(ctx, derived, ctx.certify_timeout))
+    return out
 
 
 def _vdot(ctx, d):
@@ -72,3 +78,8 @@ def _error_dynamics(ctx, d):
         f"error-dynamics-{law.name}", law.source, law.name,
         "The plant driven by the derived tau realises the chosen error dynamics (with any derived correction)",
         r"M\dot z = \text{chosen } M\dot z", d.closed_loop_z_dot, d.error_dynamics))
+
+
+# (id stem, obligation) in their order: the stem names the step derive reports while building it
+_GENERIC = (("vdot-target", _vdot), ("target-negative", _target_negative), ("tau-bounded", _tau_bounded),
+            ("error-dynamics", _error_dynamics))

@@ -79,12 +79,18 @@ class Context:
     defaults_gains: dict
     model_constraints: list
     certify_timeout: float = TIMEOUT
+    progress: object = None   # callable(step): told each law and obligation as it starts (derive's Progress)
 
     @property
     def model(self):
         return self.spec.model
 
+    def report(self, step):
+        if self.progress is not None:
+            self.progress(step)
+
     def decide(self, ob, fixed=None):
+        self.report(f"obligation {ob.id}")
         return decide(ob, self.sampler, fixed)
 
     def scan(self, expr, id_, pinned=None):
@@ -94,14 +100,19 @@ class Context:
 _contexts = {}
 
 
-def context(spec):
-    """Validate the spec and derive its laws, once per spec object."""
+def context(spec, progress=None):
+    """Validate the spec and derive its laws, once per spec object; progress(step), if given, is
+    told each law and obligation as it starts."""
     if id(spec) not in _contexts:
         params, gains = defaults_of(spec)
         constraints = validate(spec, params)
-        laws = {law.name: derive(law, spec.model) for law in spec.laws}
+        laws = {}
+        for law in spec.laws:
+            if progress is not None:
+                progress(f"deriving law {law.name}")
+            laws[law.name] = derive(law, spec.model)
         _contexts[id(spec)] = (spec, Context(spec, laws, sampler_for(spec), params, gains, constraints,
-                                             certify_timeout(spec)))
+                                             certify_timeout(spec), progress))
     return _contexts[id(spec)][1]
 
 

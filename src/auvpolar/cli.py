@@ -50,7 +50,10 @@ def cmd_derive(args):
         return EXIT_USAGE
     env = dict(os.environ, PYTHONHASHSEED="0",
                PYTHONPATH=os.pathsep.join([str(paths.ROOT), *filter(None, [os.environ.get("PYTHONPATH")])]))
-    proc = subprocess.run([sys.executable, "-m", "derivations.derive", "--spec", args.spec, "--out", args.out], env=env)
+    forward = (["--timeout", args.timeout] if args.timeout is not None else []) + (["--no-progress"] if args.no_progress
+                                                                                  else [])
+    proc = subprocess.run([sys.executable, "-m", "derivations.derive", "--spec", args.spec, "--out", args.out, *forward],
+                          env=env)
     return proc.returncode
 
 
@@ -58,10 +61,17 @@ def add_derive(sub):
     p = sub.add_parser("derive", help="derive a spec: proofs, CasADi functions, C and spec.json into --out",
                        description="Derive every law of a spec file (SPEC = derivations.spec.Spec(...)), check every "
                                    "obligation and write proofs.json, PROOFS.md, spec.json, casadi/ and c/ into DIR "
-                                   f"(replaced as a whole). Needs the derive extra: {DERIVE_HINT}. "
+                                   "(replaced as a whole; an existing DIR derive did not write is refused). The spec "
+                                   "file is executed as Python: derive only specs you trust. "
+                                   f"Needs the derive extra: {DERIVE_HINT}. "
                                    "Exit 2 for a spec that cannot be used, nothing written.")
     p.add_argument("--spec", required=True, metavar="FILE", help="the spec file, e.g. examples/aicardi.py")
-    p.add_argument("--out", required=True, metavar="DIR", help="the folder to write, e.g. build/aicardi")
+    p.add_argument("--out", required=True, metavar="DIR",
+                   help="the folder to write, e.g. build/aicardi: a new or empty one, or one derive wrote before")
+    # checked by derivations.derive itself (a finite number > 0), the one place that reads it
+    p.add_argument("--timeout", metavar="SECONDS",
+                   help="end derive (exit 2, nothing written, the step it was in named) after SECONDS")
+    p.add_argument("--no-progress", action="store_true", help="do not report each stage and obligation on stderr")
     p.set_defaults(func=cmd_derive)
 
 
