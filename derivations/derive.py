@@ -38,8 +38,8 @@ class Progress:
     the derivation; once writing starts (finish()) it no longer applies, so the swap into place
     is never cut in half."""
 
-    def __init__(self, label, out, quiet=False, timeout=None):
-        self.label, self.out, self.quiet, self.timeout = label, out, quiet, timeout
+    def __init__(self, label, out, quiet=False, timeout=None, prog="derive"):
+        self.label, self.out, self.quiet, self.timeout, self.prog = label, out, quiet, timeout, prog
         self.start, self.current = time.monotonic(), "starting"
         self._lock, self._finished = threading.Lock(), False
         self._timer = None
@@ -60,7 +60,7 @@ class Progress:
         with self._lock:
             if self._finished:
                 return
-            print(f"derive: error: --timeout {self.timeout:g} s reached while {self.current} (after "
+            print(f"{self.prog}: error: --timeout {self.timeout:g} s reached while {self.current} (after "
                   f"{time.monotonic() - self.start:.1f} s); nothing written to {self.out}", file=sys.stderr, flush=True)
             os._exit(2)      # nothing is on disk yet: the files are written only after finish()
 
@@ -200,7 +200,10 @@ def main(argv=None):
     ap.add_argument("--timeout", metavar="SECONDS",
                     help="end derive (exit 2, nothing written) if it has not finished deriving after SECONDS")
     ap.add_argument("--no-progress", action="store_true", help="do not report each stage and obligation on stderr")
+    # the name errors go under: `auvpolar derive` runs this in a child and passes its own
+    ap.add_argument("--prog", default="derive", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
+    prog = args.prog
     timeout = None
     if args.timeout is not None:
         try:
@@ -208,10 +211,10 @@ def main(argv=None):
         except ValueError:
             timeout = math.nan
         if not (math.isfinite(timeout) and timeout > 0):
-            print(f"derive: error: --timeout: must be a finite number of seconds > 0, got {args.timeout!r}",
+            print(f"{prog}: error: --timeout: must be a finite number of seconds > 0, got {args.timeout!r}",
                   file=sys.stderr)
             return 2
-    progress = Progress(args.spec, args.out, quiet=args.no_progress, timeout=timeout)
+    progress = Progress(args.spec, args.out, quiet=args.no_progress, timeout=timeout, prog=prog)
     progress("checking what derive needs")
     missing = []
     for module, package in NEEDS.items():
@@ -220,17 +223,17 @@ def main(argv=None):
         except ImportError:       # absent, or present but broken: either way derive cannot run
             missing.append(f"{module} ({package})")
     if missing:
-        print(f"derive: error: derive needs {', '.join(missing)}: {INSTALL_HINT}", file=sys.stderr)
+        print(f"{prog}: error: derive needs {', '.join(missing)}: {INSTALL_HINT}", file=sys.stderr)
         return 2
     from .spec import SpecError
     try:
         written = write(args.spec, args.out, progress)
     except OutError as exc:
-        print(f"derive: error: {exc}", file=sys.stderr)
+        print(f"{prog}: error: {exc}", file=sys.stderr)
         return 2
     except SpecError as exc:
-        print(f"derive: error: {exc}", file=sys.stderr)
-        print(f"derive: nothing written to {args.out}", file=sys.stderr)
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        print(f"{prog}: nothing written to {args.out}", file=sys.stderr)
         return 2
     for rel in written:
         print(f"wrote {Path(args.out) / rel}")

@@ -60,5 +60,10 @@ def test_a_timeout_that_is_not_a_positive_number(tmp_path, bad):
 def test_auvpolar_derive_forwards_the_timeout(tmp_path):
     out = tmp_path / "out"
     proc = run("derive", "--spec", WEIGHTED, "--out", out, "--timeout", "0.5", module="auvpolar")
-    assert proc.returncode == 2 and "--timeout 0.5 s reached while" in proc.stderr, proc.stderr
+    assert proc.returncode == 2 and "auvpolar derive: error: --timeout 0.5 s reached while" in proc.stderr, proc.stderr
     assert list(tmp_path.iterdir()) == []
+    # the command line's one error format for derive's own refusals too
+    notes = tmp_path / "notes.txt"
+    notes.write_text("n")
+    proc = run("derive", "--spec", WEIGHTED, "--out", notes, module="auvpolar")
+    assert proc.returncode == 2 and f"auvpolar derive: error: --out {notes}: is a file" in proc.stderr, proc.stderr

@@ -52,8 +52,8 @@ def cmd_derive(args):
                PYTHONPATH=os.pathsep.join([str(paths.ROOT), *filter(None, [os.environ.get("PYTHONPATH")])]))
     forward = (["--timeout", args.timeout] if args.timeout is not None else []) + (["--no-progress"] if args.no_progress
                                                                                   else [])
-    proc = subprocess.run([sys.executable, "-m", "derivations.derive", "--spec", args.spec, "--out", args.out, *forward],
-                          env=env)
+    proc = subprocess.run([sys.executable, "-m", "derivations.derive", "--spec", args.spec, "--out", args.out, *forward,
+                           "--prog", "auvpolar derive"], env=env)
     return proc.returncode
 
 
