@@ -6,6 +6,8 @@ Writes proofs.json, PROOFS.md, spec.json (the manifest), casadi/ and c/ (the C l
 from derivations/templates/). A spec that cannot be used exits 2 with a message naming the law
 or field, and nothing is written: the files go to a temporary folder renamed into place at the end.
 --out must be new, empty or a folder derive wrote (check_out); anything else is refused, untouched.
+Each stage, law and obligation is reported on stderr as it starts (--no-progress: none), and
+--timeout SECONDS ends derive with exit 2 naming the step it was in, before anything is written.
 The hash seed is pinned (the process re-executes itself with PYTHONHASHSEED=0) so SymPy's set
 iteration, and with it the printed and generated order, is the same on every run.
 """
