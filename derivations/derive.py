@@ -237,6 +237,8 @@ def main(argv=None):
         print(f"{prog}: error: {exc}", file=sys.stderr)
         print(f"{prog}: nothing written to {args.out}", file=sys.stderr)
         return 2
+    finally:
+        progress.finish()     # a refusal is the answer: the budget no longer runs
     for rel in written:
         print(f"wrote {Path(args.out) / rel}")
     return 0
