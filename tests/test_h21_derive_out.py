@@ -31,7 +31,7 @@ def _tree(folder):
 def _fake(monkeypatch, text="int a;"):
     """derive.write with a small artifact set: a manifest that is derive's own, one C file."""
     manifest = json.dumps({"generator": GENERATOR})
-    monkeypatch.setattr(derive, "artifacts", lambda spec: {"spec.json": manifest, "c/a.c": text})
+    monkeypatch.setattr(derive, "artifacts", lambda spec, progress=None: {"spec.json": manifest, "c/a.c": text})
 
 
 def test_a_folder_derive_did_not_write_is_refused_and_kept(tmp_path):

@@ -33,13 +33,15 @@ def test_freshness_leaves_a_nested_derivation_to_its_own_check(tmp_path):
 
 def test_derive_keeps_a_nested_derivation(tmp_path, monkeypatch):
     out = tmp_path / "generated"
-    monkeypatch.setattr(derive, "artifacts", lambda spec: {"spec.json": MANIFEST, "c/a.c": "int a;"})
+    monkeypatch.setattr(derive, "artifacts", lambda spec, progress=None: {"spec.json": MANIFEST,
+                                                                          "c/a.c": "int a;"})
     derive.write("outer.py", out)
     (out / "inner" / "c").mkdir(parents=True)
     (out / "inner" / "spec.json").write_text('{"inner": 1}')
     (out / "inner" / "c" / "b.c").write_text("int b;")
     (out / "old-only.txt").write_text("gone")
-    monkeypatch.setattr(derive, "artifacts", lambda spec: {"spec.json": MANIFEST, "c/a.c": "int a2;"})
+    monkeypatch.setattr(derive, "artifacts", lambda spec, progress=None: {"spec.json": MANIFEST,
+                                                                          "c/a.c": "int a2;"})
     derive.write("outer.py", out)
     assert _tree(out) == {"spec.json": MANIFEST, "c/a.c": "int a2;", "inner/spec.json": '{"inner": 1}',
                           "inner/c/b.c": "int b;"}
