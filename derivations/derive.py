@@ -5,17 +5,27 @@
 Writes proofs.json, PROOFS.md, spec.json (the manifest), casadi/ and c/ (the C library rendered
 from derivations/templates/). A spec that cannot be used exits 2 with a message naming the law
 or field, and nothing is written: the files go to a temporary folder renamed into place at the end.
+--out must be new, empty or a folder derive wrote (check_out); anything else is refused, untouched.
+Each stage, law and obligation is reported on stderr as it starts (--no-progress: none), and
+--timeout SECONDS ends derive with exit 2 naming the step it was in, before anything is written.
 The hash seed is pinned (the process re-executes itself with PYTHONHASHSEED=0) so SymPy's set
 iteration, and with it the printed and generated order, is the same on every run.
 """
 import argparse
+import importlib
+import json
+import math
 import os
 from pathlib import Path
 import shutil
 import sys
 import tempfile
+import threading
+import time
 
-INSTALL_HINT = "derive needs SymPy and mpmath: pip install 'auvpolar[derive]'"
+INSTALL_HINT = "pip install 'auvpolar[derive]'"
+# what derive imports beyond the runtime's own needs (pyproject's derive extra): module -> package
+NEEDS = {"sympy": "sympy", "mpmath": "mpmath", "jinja2": "jinja2", "z3": "z3-solver"}
 
 
 def _pin_hash_seed():
@@ -24,57 +34,162 @@ def _pin_hash_seed():
         os.execve(sys.executable, [sys.executable, "-m", "derivations.derive", *sys.argv[1:]], env)
 
 
-def artifacts(spec_path):
-    """{relative path: text or bytes} of everything derive writes for the spec."""
-    from . import c_api, casadi_functions, codegen_c, fastmath, fastmath_atan2, manifest, pipeline, report, truth
+class Progress:
+    """Which step derive is in: each step is reported on stderr (unless quiet) with the seconds
+    since the start, and a --timeout ends derive with exit 2 naming the step. The budget covers
+    the derivation; once writing starts (finish()) it no longer applies, so the swap into place
+    is never cut in half."""
+
+    def __init__(self, label, out, quiet=False, timeout=None, prog="derive"):
+        self.label, self.out, self.quiet, self.timeout, self.prog = label, out, quiet, timeout, prog
+        self.start, self.current = time.monotonic(), "starting"
+        self._lock, self._finished = threading.Lock(), False
+        self._timer = None
+        if timeout is not None:
+            # a thread, not a signal: z3 and CasADi hold the interpreter inside C for long stretches
+            self._timer = threading.Timer(timeout, self._expire)
+            self._timer.daemon = True
+            self._timer.start()
+
+    def __call__(self, text):
+        if text == self.current:
+            return
+        self.current = text
+        if not self.quiet:
+            print(f"derive {self.label}: {time.monotonic() - self.start:6.1f} s  {text}", file=sys.stderr, flush=True)
+
+    def _expire(self):
+        with self._lock:
+            if self._finished:
+                return
+            print(f"{self.prog}: error: --timeout {self.timeout:g} s reached while {self.current} (after "
+                  f"{time.monotonic() - self.start:.1f} s); nothing written to {self.out}", file=sys.stderr, flush=True)
+            os._exit(2)      # nothing is on disk yet: the files are written only after finish()
+
+    def finish(self):
+        with self._lock:
+            self._finished = True
+            if self._timer is not None:
+                self._timer.cancel()
+
+
+def _quiet(text):
+    pass
+
+
+def artifacts(spec_path, progress=_quiet):
+    """{relative path: text or bytes} of everything derive writes for the spec; progress(step)
+    is told each stage and obligation as it starts."""
+    from . import (c_api, casadi_functions, codegen_c, fastmath, fastmath_atan2, manifest, pipeline, report, truth,
+                   validate)
     from .spec import load_spec
 
+    progress("loading the spec")
     spec = load_spec(spec_path)
-    ctx = pipeline.context(spec)          # validates: a SpecError stops here
+    progress("validating the spec")
+    ctx = pipeline.context(spec, progress)          # validates: a SpecError stops here
+    validate.check_defaults(spec, ctx.defaults_params, ctx.defaults_gains)
     obligations = pipeline.build(spec)
-    fn_specs = casadi_functions.build(spec, ctx.laws) + truth.functions(spec)
+    progress("CasADi functions")
+    fn_specs = casadi_functions.build(spec, ctx.laws) + truth.functions(spec, ctx.laws)
+    progress("C library")
     c_reg = c_api.registry(spec)
     files = {}
     files.update(codegen_c.casadi_files(fn_specs))
     files.update(codegen_c.c_files(spec, ctx, fn_specs, c_reg))
+    progress("proofs.json and PROOFS.md (with the inline maths' proofs)")
     files["proofs.json"] = report.proofs_json(obligations, inline_maths=fastmath.proof_record())
     # issue 10: the inline maths' proof (fastmath.prove raises, stopping the derivation, if it fails)
     files["PROOFS.md"] = (report.proofs_markdown(obligations, spec.description) + fastmath.proof_markdown(fastmath.prove())
                           + fastmath_atan2.proof_markdown(fastmath_atan2.prove()))
+    progress("spec.json")
     files["spec.json"] = manifest.manifest(spec, ctx, fn_specs, c_reg, obligations)
     return files
 
 
-def write(spec_path, out_dir):
-    """Write into a fresh temporary folder beside out_dir, then swap it into place. A sub-folder of
-    out_dir with its own spec.json (another spec's derivation, generated/bluerov2/) is kept."""
+class OutError(Exception):
+    """An --out that derive will not replace; the message names it and says why."""
+
+
+def _derives_own(folder):
+    """Whether `folder` holds a manifest derive wrote: spec.json with derive's generator marker."""
+    from .report import GENERATOR
+    try:
+        return json.loads((folder / "spec.json").read_text()).get("generator") == GENERATOR
+    except (OSError, ValueError, AttributeError):
+        return False
+
+
+def check_out(out_dir):
+    """Refuse an --out that derive would not be replacing its own work in: an existing file, a
+    link, the current folder or one of its parents, or a folder that is neither empty nor one
+    derive wrote (its spec.json carries derive's marker). Nothing is touched."""
+    out = Path(out_dir)
+    where = f"--out {out_dir}"
+    if out.is_symlink():
+        raise OutError(f"{where}: is a symbolic link; name the folder itself")
+    if not out.exists():
+        return
+    if not out.is_dir():
+        raise OutError(f"{where}: is a file, not a folder; derive writes a folder (name a new one)")
+    here = Path.cwd().resolve()
+    if out.resolve() == here or out.resolve() in here.parents:
+        raise OutError(f"{where}: is the current folder (or holds it), which derive cannot replace; "
+                       "name a sub-folder, e.g. --out generated")
+    if any(out.iterdir()) and not _derives_own(out):
+        raise OutError(f"{where}: exists and is not a folder derive wrote (no spec.json with derive's marker), "
+                       "so derive will not replace it; name a new or empty folder")
+
+
+def _umask():
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def write(spec_path, out_dir, progress=None):
+    """Write into a fresh temporary folder beside out_dir, then swap it into place (check_out says
+    which out_dir it replaces). A sub-folder of out_dir with its own spec.json (another spec's
+    derivation, generated/bluerov2/) is kept. progress: a Progress (steps, budget), or None."""
     from .freshness import nested_derivations
 
-    files = artifacts(spec_path)
+    check_out(out_dir)
+    files = artifacts(spec_path, progress or _quiet)
     out = Path(out_dir)
+    check_out(out_dir)          # again: the derivation took a while
+    if progress is not None:
+        progress.finish()       # the budget ends here: a swap is not cut in half
+        progress(f"writing {out_dir}")
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.new-", dir=out.parent))
+    os.chmod(tmp, 0o777 & ~_umask())     # mkdtemp's 0700 would stay on the folder renamed into place
+    old = None
     try:
         for rel, text in sorted(files.items()):
             path = tmp / rel
             path.parent.mkdir(parents=True, exist_ok=True)
             path.write_text(text) if isinstance(text, str) else path.write_bytes(text)
-        old = None
         if out.exists():
             old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.parent))
             os.replace(out, old / out.name)
-        os.replace(tmp, out)
-        if old is not None:       # another spec's derivation inside the old folder: move it over
+            try:
+                os.replace(tmp, out)
+            except OSError:
+                os.replace(old / out.name, out)      # put the old folder back
+                raise
+            # another spec's derivation inside the old folder: move it over
             for nested in nested_derivations(old / out.name):
                 keep = out / nested.relative_to(old / out.name)
                 if not keep.exists():
                     keep.parent.mkdir(parents=True, exist_ok=True)
                     os.replace(nested, keep)
-        if old is not None:
-            shutil.rmtree(old)
+        else:
+            os.replace(tmp, out)
     finally:
         if tmp.exists():
             shutil.rmtree(tmp)
+        if old is not None and old.exists():
+            shutil.rmtree(old)
     return sorted(files)
 
 
@@ -82,21 +197,48 @@ def main(argv=None):
     _pin_hash_seed()
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--spec", required=True, help="the spec file (a Python file that defines SPEC)")
-    ap.add_argument("--out", required=True, help="folder to write (replaced as a whole)")
+    ap.add_argument("--out", required=True,
+                    help="folder to write: a new or empty one, or one derive wrote before (replaced as a whole)")
+    ap.add_argument("--timeout", metavar="SECONDS",
+                    help="end derive (exit 2, nothing written) if it has not finished deriving after SECONDS")
+    ap.add_argument("--no-progress", action="store_true", help="do not report each stage and obligation on stderr")
+    # the name errors go under: `auvpolar derive` runs this in a child and passes its own
+    ap.add_argument("--prog", default="derive", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
-    try:
-        import mpmath  # noqa: F401
-        import sympy  # noqa: F401
-    except ModuleNotFoundError:
-        print(f"derive: {INSTALL_HINT}", file=sys.stderr)
+    prog = args.prog
+    timeout = None
+    if args.timeout is not None:
+        try:
+            timeout = float(args.timeout)
+        except ValueError:
+            timeout = math.nan
+        if not (math.isfinite(timeout) and timeout > 0):
+            print(f"{prog}: error: --timeout: must be a finite number of seconds > 0, got {args.timeout!r}",
+                  file=sys.stderr)
+            return 2
+    progress = Progress(args.spec, args.out, quiet=args.no_progress, timeout=timeout, prog=prog)
+    progress("checking what derive needs")
+    missing = []
+    for module, package in NEEDS.items():
+        try:
+            importlib.import_module(module)
+        except ImportError:       # absent, or present but broken: either way derive cannot run
+            missing.append(f"{module} ({package})")
+    if missing:
+        print(f"{prog}: error: derive needs {', '.join(missing)}: {INSTALL_HINT}", file=sys.stderr)
         return 2
     from .spec import SpecError
     try:
-        written = write(args.spec, args.out)
-    except SpecError as exc:
-        print(f"derive: error: {exc}", file=sys.stderr)
-        print(f"derive: nothing written to {args.out}", file=sys.stderr)
+        written = write(args.spec, args.out, progress)
+    except OutError as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
         return 2
+    except SpecError as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        print(f"{prog}: nothing written to {args.out}", file=sys.stderr)
+        return 2
+    finally:
+        progress.finish()     # a refusal is the answer: the budget no longer runs
     for rel in written:
         print(f"wrote {Path(args.out) / rel}")
     return 0

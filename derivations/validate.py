@@ -4,6 +4,7 @@ import re
 
 import sympy as sp
 
+from . import reserved
 from .algebra import canonical, negative_sum_of_squares
 from .spec import SpecError, Wrap
 
@@ -85,14 +86,18 @@ def validate(spec, defaults):
         raise SpecError(f"spec.c_prefix: {spec.c_prefix!r} is not a C identifier prefix: a letter, then letters, "
                         "digits or '_', ending in '_' (e.g. 'auvpolar_'); every C symbol starts with it")
     n = len(model.velocities)
-    if len(model.pose) < 1 or len(model.forces) != n:
+    if len(model.pose) < 1:
+        raise SpecError("model.pose: at least one State (a position), got none")
+    if n < 1:
+        raise SpecError("model.velocities: at least one State (a body velocity), got none")
+    if len(model.forces) != n:
         raise SpecError(f"model.forces: one force per velocity ({n}), got {len(model.forces)}")
     table = {}
     for field_name in ("pose", "velocities", "forces", "parameters"):
         for d in getattr(model, field_name):
             _declare(table, d, f"model.{field_name}")
-    reserved = {z.name for z in model.z} | {f"delta_{v.name}" for v in model.nu} | {a.name for a in model.nu_dot}
-    for name in sorted(reserved & set(table)):
+    derivation_names = {z.name for z in model.z} | {f"delta_{v.name}" for v in model.nu} | {a.name for a in model.nu_dot}
+    for name in sorted(derivation_names & set(table)):
         raise SpecError(f"model: the name {name} is reserved for the derivation (z_<velocity>, delta_<velocity>, "
                         "<velocity>_dot)")
     s, p, nu = set(model.s), set(model.p), set(model.nu)
@@ -110,6 +115,7 @@ def validate(spec, defaults):
         raise SpecError(f"spec.laws: at least one law, each name once (got {names})")
     for law in spec.laws:
         _validate_law(law, model, table, n)
+    reserved.check(spec)      # names that clash with the runtime's keys or the generated code's
     return constraints
 
 
@@ -152,3 +158,18 @@ def _validate_law(law, model, model_table, n):
         raise SpecError(f"{w}: singular must name coordinates of the law")
     if not law.singular and not law.target_point:
         raise SpecError(f"{w}: a law without a singularity states its target_point ({{coordinate: value}})")
+
+
+def check_defaults(spec, params, gains):
+    """Every parameter and gain has a default (declared, or in the defaults TOML): the runtime
+    starts every run from them, and a --set cannot stand in for one that is missing."""
+    where = f" in {spec.defaults}" if spec.defaults else ""
+    for d in spec.model.parameters:
+        if d.name not in params:
+            raise SpecError(f"model.parameters: {d.name} has no default; give one (Param(..., default=\"...\")) "
+                            f"or in [params]{where} of the spec's defaults TOML")
+    for law in spec.laws:
+        for g in law.gains:
+            if g.name not in gains:
+                raise SpecError(f"law {law.name}: gains: {g.name} has no default; give one (Gain(..., default=\"...\")) "
+                                f"or in [gains]{where} of the spec's defaults TOML")
