@@ -147,6 +147,42 @@ def _umask():
     return mask
 
 
+# renameat2(2)'s flag: swap two existing paths in one step
+_RENAME_EXCHANGE = 2
+_AT_FDCWD = -100
+
+
+def _exchange(a, b):
+    """Swap the folders a and b in one atomic step (Linux's renameat2 with RENAME_EXCHANGE), so a
+    reader of b sees the old folder or the new one, never none. False where the system has no such
+    call (another OS, an old kernel, a file system without it): the caller falls back to two renames."""
+    if not sys.platform.startswith("linux"):
+        return False
+    import ctypes
+    import errno
+    try:
+        fn = ctypes.CDLL(None, use_errno=True).renameat2
+    except AttributeError:          # a C library without the wrapper (glibc < 2.28)
+        return False
+    fn.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_uint]
+    fn.restype = ctypes.c_int
+    if fn(_AT_FDCWD, os.fsencode(a), _AT_FDCWD, os.fsencode(b), _RENAME_EXCHANGE) == 0:
+        return True
+    err = ctypes.get_errno()
+    if err in (errno.EINVAL, errno.ENOSYS, errno.EOPNOTSUPP):
+        return False
+    raise OSError(err, os.strerror(err), f"{a} <-> {b}")
+
+
+def _keep_nested(old, out, nested_derivations):
+    """Move another spec's derivation inside the replaced folder (generated/bluerov2/) into the new one."""
+    for nested in nested_derivations(old):
+        keep = out / nested.relative_to(old)
+        if not keep.exists():
+            keep.parent.mkdir(parents=True, exist_ok=True)
+            os.replace(nested, keep)
+
+
 def write(spec_path, out_dir, progress=None):
     """Write into a fresh temporary folder beside out_dir, then swap it into place (check_out says
     which out_dir it replaces). A sub-folder of out_dir with its own spec.json (another spec's
@@ -169,20 +205,18 @@ def write(spec_path, out_dir, progress=None):
             path = tmp / rel
             path.parent.mkdir(parents=True, exist_ok=True)
             path.write_text(text) if isinstance(text, str) else path.write_bytes(text)
-        if out.exists():
+        if out.exists() and _exchange(tmp, out):
+            old = tmp                # the exchange left the previous folder under tmp's name
+            _keep_nested(old, out, nested_derivations)
+        elif out.exists():           # no exchange here: two renames, the old folder put back on failure
             old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.parent))
             os.replace(out, old / out.name)
             try:
                 os.replace(tmp, out)
             except OSError:
-                os.replace(old / out.name, out)      # put the old folder back
+                os.replace(old / out.name, out)
                 raise
-            # another spec's derivation inside the old folder: move it over
-            for nested in nested_derivations(old / out.name):
-                keep = out / nested.relative_to(old / out.name)
-                if not keep.exists():
-                    keep.parent.mkdir(parents=True, exist_ok=True)
-                    os.replace(nested, keep)
+            _keep_nested(old / out.name, out, nested_derivations)
         else:
             os.replace(tmp, out)
     finally:

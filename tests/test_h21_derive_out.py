@@ -114,3 +114,51 @@ def test_make_verify_names_the_spec_of_each_generated_folder():
     pairs = sorted((w[w.index("derivations.freshness") + 1], w[w.index("--spec") + 1]) for w in fresh if "--spec" in w)
     assert pairs == [("generated", "specs/yang.py"), ("generated/bluerov2", "specs/bluerov2.py")], proc.stdout
     assert len(fresh) == 2, proc.stdout
+
+
+def test_derives_own_folder_is_never_missing_while_it_is_replaced(tmp_path, monkeypatch):
+    """A reader polling out/spec.json while derive replaces the folder 30 times always finds it:
+    the swap is one exchange, not a window between two renames."""
+    import threading
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    if not derive._exchange(tmp_path / "a", tmp_path / "b"):    # no renameat2 here: the fallback is tested below
+        pytest.skip("this system has no atomic exchange of two folders")
+    (tmp_path / "a").rmdir()
+    (tmp_path / "b").rmdir()
+    out = tmp_path / "out"
+    _fake(monkeypatch)
+    derive.write("outer.py", out)
+    missing, done = [], threading.Event()
+
+    def poll():
+        while not done.is_set():
+            if not (out / "spec.json").exists():
+                missing.append(1)
+    reader = threading.Thread(target=poll)
+    reader.start()
+    try:
+        for i in range(30):
+            _fake(monkeypatch, f"int a{i};")
+            derive.write("outer.py", out)
+    finally:
+        done.set()
+        reader.join()
+    assert not missing, f"out/spec.json was missing {len(missing)} times during the swaps"
+    assert (out / "c" / "a.c").read_text() == "int a29;"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+
+
+def test_without_an_exchange_the_two_renames_keep_a_nested_derivation_and_leave_nothing(tmp_path, monkeypatch):
+    out = tmp_path / "out"
+    _fake(monkeypatch)
+    derive.write("outer.py", out)
+    nested = out / "inner"
+    nested.mkdir()
+    (nested / "spec.json").write_text(json.dumps({"generator": GENERATOR}))
+    monkeypatch.setattr(derive, "_exchange", lambda a, b: False)
+    _fake(monkeypatch, "int b;")
+    derive.write("outer.py", out)
+    assert (out / "c" / "a.c").read_text() == "int b;"
+    assert (out / "inner" / "spec.json").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
