@@ -10,7 +10,7 @@ pytest.importorskip("distributed")
 pytest.importorskip("pyarrow")
 
 from auvpolar import cli, truth  # noqa: E402
-from auvpolar.campaign import chunk, config, engine, report, store  # noqa: E402
+from auvpolar.campaign import chunk, config, engine, figures, report, store  # noqa: E402
 from campaign_util import rows  # noqa: E402
 
 SCENARIO = "scenarios/campaign-section4.toml"
@@ -116,7 +116,7 @@ def test_rows_against_truth_single_runs(root, tmp_path):
 
     # the report: CAMPAIGN.md's rates and medians against the rows, computed here
     written = report.write(out)
-    assert set(written) == {report.NAME, report.SUCCESS_MAP, report.ARRIVALS, report.ENVELOPES}
+    assert set(written) == {report.NAME, figures.SUCCESS_MAP, figures.ARRIVALS, figures.ENVELOPES}
     md = (out / report.NAME).read_text()
     for law in cfg.laws:
         for cond in cfg.conditions:

@@ -358,7 +358,10 @@ def add_sweep(sub):
                                    "130: interrupted, the rows so far written.",
                        epilog=_keys_epilog(), formatter_class=argparse.RawDescriptionHelpFormatter)
     _common(p, multi_law=False)
-    p.add_argument("--vary", required=True, metavar="KEY=START:STOP:COUNT", help="e.g. k2=0.5:3.0:26")
+    from .campaign.config import SWEEP_VARY, VARY_FORM       # both --vary spellings, written once
+    p.add_argument("--vary", required=True, metavar=SWEEP_VARY,
+                   help=f"COUNT evenly spaced values from START to STOP, e.g. k2=0.5:3.0:26 (campaign's --vary, "
+                        f"{VARY_FORM}, draws at random instead)")
     p.set_defaults(func=cmd_sweep)
 
 
@@ -415,7 +418,7 @@ def cmd_campaign(args):
 
 def add_campaign(sub):
     """`auvpolar campaign` (src/auvpolar/campaign/): many trajectories on Dask, Parquet rows per chunk."""
-    from .campaign.config import CONDITIONS, DISTRIBUTIONS
+    from .campaign.config import CONDITIONS, DISTRIBUTIONS, MAX_WAIT, SWEEP_VARY, VARY_FORM, WORKER_TIMEOUT
     p = sub.add_parser("campaign", help="many trajectories x laws x plant conditions on Dask, to Parquet",
                        description="Run SAMPLES trajectories per law and condition, their starts drawn by --vary from "
                                    "(--seed, trajectory index), one Dask task per chunk, each chunk written to "
@@ -427,8 +430,9 @@ def add_campaign(sub):
     _scenario_options(p, "t_final=10")
     p.add_argument("--law", help=f"{_law_list()}, comma-separated (default: the spec's first)")
     p.add_argument("--samples", required=True, metavar="N", help="trajectories per law and condition")
-    p.add_argument("--vary", action="append", default=[], metavar="KEY=DIST:LO:HI",
-                   help="a drawn start key (repeatable); DIST " + ", ".join(DISTRIBUTIONS.values()))
+    p.add_argument("--vary", action="append", default=[], metavar=VARY_FORM,
+                   help="a start key drawn at random per trajectory (repeatable); DIST "
+                        + ", ".join(DISTRIBUTIONS.values()) + f" (sweep's --vary, {SWEEP_VARY}, steps evenly instead)")
     p.add_argument("--mismatch", default="0.2", metavar="M",
                    help="|M| < 1: each parameter's truth = nominal (1 + delta), delta drawn in [-|M|, |M|] (default 0.2)")
     p.add_argument("--seed", help="integer >= 0: the draws, the noise and the current (default: the scenario's "
@@ -440,6 +444,9 @@ def add_campaign(sub):
     p.add_argument("--scheduler", metavar="ADDRESS", help="tcp://HOST:PORT of a running `dask scheduler` "
                                                            "(default: a LocalCluster here)")
     p.add_argument("--workers", metavar="K", help="LocalCluster worker processes (default: the cores)")
+    p.add_argument("--worker-timeout", dest="worker_timeout", metavar="SECONDS",
+                   help=f"with --scheduler: how long to wait for its first worker, in (0, {MAX_WAIT:g}] "
+                        f"(default {WORKER_TIMEOUT:g})")
     p.add_argument("--resume", action="store_true", help="continue the campaign DIR holds (same arguments)")
     p.add_argument("--no-plots", dest="plots", action="store_false", help="skip the PNG figures")
     p.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")

@@ -9,6 +9,7 @@ import math
 import numpy as np
 
 from . import atomic, conditions, registry, scenario, simulation, summary
+from .campaign.config import DISTRIBUTIONS, SWEEP_VARY, VARY_FORM
 
 FIELDS = ("value", "status", "arrived", "arrival_time", "time_to_1pct_e0", "t_end", "e_end", "phi_end", "e_rate",
           "phi_rate", "u_end", "v_end", "r_end", "peak_tau", "tau_sq_integral", "V_dot_max", "all_limits_met")
@@ -24,6 +25,9 @@ def parse_vary(text):
     if key not in numeric:
         raise scenario.ScenarioError("vary", f"{key!r} is not a numeric scenario key (known: {', '.join(numeric)})")
     parts = spec.split(":")
+    if parts[0].strip() in DISTRIBUTIONS:
+        raise scenario.ScenarioError("vary", f"{text!r} is campaign's form ({VARY_FORM}: random draws, `auvpolar "
+                                     f"campaign`); a sweep steps evenly: {SWEEP_VARY}, e.g. {key}=1.0:3.0:21")
     if len(parts) != 3:
         raise scenario.ScenarioError("vary", f"expected {key}=start:stop:count, got {text!r}")
     start = scenario.parse_number(key, parts[0])

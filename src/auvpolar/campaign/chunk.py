@@ -128,11 +128,27 @@ def simulate(cfg, scn, law, condition, index):
                                 sample_dt=scn.sample_dt, check_every=scn.check_every, check_rtol=scn.check_rtol)
 
 
+class DigestMismatch(RuntimeError):
+    """The worker's generated folder is not the derivation the campaign was configured with."""
+
+
+def check_digest(cfg, folder):
+    """Refuse to run a chunk on another derivation than the client's (cfg.generated, spec.json's sha256)."""
+    found = config.spec_digest(folder)
+    if found != cfg.generated:
+        import socket
+        raise DigestMismatch(f"the generated folder {folder} on worker host {socket.gethostname()} has spec.json "
+                             f"digest {found[:16]}, but the campaign was configured with {cfg.generated[:16]}: "
+                             f"every worker must read the client's derivation (same path, same contents)")
+
+
 def run(cfg, generated, law, condition, lo, hi):
-    """The rows of trajectories lo..hi-1 of `law` under `condition`."""
+    """The rows of trajectories lo..hi-1 of `law` under `condition`, once the worker's generated folder
+    is checked to be the campaign's (its spec.json digest)."""
     before = paths._chosen
     paths.use(generated)
     try:
+        check_digest(cfg, paths.generated_dir())
         scn = cfg.scn().with_law(law)
         index = np.arange(lo, hi, dtype=np.uint64)
         drawn, s0 = inputs(cfg, scn, condition, index)

@@ -7,6 +7,7 @@ Exit status: 0 every chunk finished; 1 a task failed (the chunks finished before
 import importlib.util
 import os
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 from .. import paths, registry, scenario
@@ -20,42 +21,106 @@ def _error(msg, code=EXIT_USAGE):
     return code
 
 
+def _absolute(path):
+    """A path as given, made absolute here on the client (workers and --resume from another directory
+    must see the same folder)."""
+    return None if path is None else Path(os.path.abspath(path))
+
+
 def main(args):
     missing = [m for m in ("dask", "distributed", "pyarrow") if importlib.util.find_spec(m) is None]
     if missing:
         return _error(f"campaign needs {', '.join(missing)}: {HINT}")
+    from . import store
+    held = None
+    try:
+        held, code = _checked(args)
+        if held is None:
+            return code
+        return _run(args, held)
+    except KeyboardInterrupt:
+        kept = held is not None and (held.out / store.RECORD).exists()
+        return _error("interrupted; " + ("the finished chunks are kept (run again with --resume to continue)"
+                                          if kept else "nothing written"), EXIT_INTERRUPTED)
+    finally:
+        if held is not None:
+            held.lock.release()
+
+
+@dataclass
+class _Checked:
+    lock: object
+    cfg: object
+    mode: str               # 'new' or 'resume' (store.check)
+    out: Path
+    scheduler: str          # tcp://HOST:PORT, or None: a LocalCluster
+    workers: int
+    worker_timeout: float
+
+
+def _checked(args):
+    """Every check, then the folder's lock: (_Checked, None), or (None, exit code)."""
     from . import config, engine, store
+    from .. import truth
     try:
         try:
             registry.load()
         except (OSError, ValueError) as exc:
             raise config.CampaignError("--generated", str(exc)) from None
-        cfg = config.build(args.scenario, args.overrides, laws=args.law, samples=args.samples, vary=args.vary,
-                           mismatch=args.mismatch, seed=args.seed, conditions=args.conditions, chunk=args.chunk)
-        if args.workers is not None and args.scheduler:
+        try:
+            truth.block()
+        except ValueError as exc:          # the campaign runs the truth plant under every condition, ideal too
+            raise config.CampaignError("--generated", f"{paths.generated_dir()}: {exc}") from None
+        cfg = config.build(_absolute(args.scenario), args.overrides, laws=args.law, samples=args.samples,
+                           vary=args.vary, mismatch=args.mismatch, seed=args.seed, conditions=args.conditions,
+                           chunk=args.chunk)
+        scheduler = engine.parse_scheduler(args.scheduler) if args.scheduler is not None else None
+        if args.workers is not None and scheduler:
             raise config.CampaignError("--workers", "sizes the LocalCluster only; with --scheduler the cluster's own "
                                        "workers run (start more with `dask worker`)")
+        if args.worker_timeout is not None and not scheduler:
+            raise config.CampaignError("--worker-timeout", "is the wait for a --scheduler's first worker; a "
+                                       "LocalCluster starts its own")
         workers = config._integer("--workers", args.workers, 1, 4096) if args.workers is not None else os.cpu_count()
+        worker_timeout = (config.WORKER_TIMEOUT if args.worker_timeout is None
+                          else config.parse_seconds("--worker-timeout", args.worker_timeout))
         if args.plots and importlib.util.find_spec("matplotlib") is None:
             raise config.CampaignError("--no-plots", "the figures need matplotlib (pip install 'auvpolar[plot]'), "
                                        "or pass --no-plots")
         from . import chunk
         chunk.check_conditions(cfg)
-        mode = store.check(args.out, cfg, args.resume)
-    except (config.CampaignError, scenario.ScenarioError, store.FolderError) as exc:
-        return _error(exc)
+        out = _absolute(args.out)
+        lock = store.lock(out)             # before any work: writable, and ours alone until the end
+        try:
+            mode = store.check(out, cfg, args.resume)
+        except BaseException:
+            lock.release()
+            raise
+    except (config.CampaignError, scenario.ScenarioError, store.FolderError, engine.EngineError) as exc:
+        return None, _error(exc)
+    if lock.stale_pid is not None:
+        print(f"auvpolar campaign: {out} held a stale lock of PID {lock.stale_pid}, which no longer runs: "
+              f"taken over", file=sys.stderr)
+    return _Checked(lock, cfg, mode, out, scheduler, workers, worker_timeout), None
+
+
+def _run(args, held):
+    from . import engine, store
     from .. import clib
+    cfg, mode, out, scheduler = held.cfg, held.mode, held.out, held.scheduler
     try:
         clib.load()                          # built before any output exists; workers here reuse the cache
     except (RuntimeError, OSError) as exc:
         return _error(f"the generated C could not be built: {exc}", EXIT_FAILED)
     try:
-        client = engine.connect(args.scheduler, workers)
+        client = engine.connect(scheduler, held.workers, held.worker_timeout)
     except engine.EngineError as exc:
         return _error(exc)
-    out = Path(args.out)
     try:
         store.create(out, cfg)
+        if mode == "resume":
+            for name, why in store.verify(out):
+                print(f"auvpolar campaign: chunk {name}: {why}; running it again", file=sys.stderr)
         before = store.finished(out)
         print(f"campaign {cfg.spec_hash[:12]}: {len(cfg.laws)} laws x {len(cfg.conditions)} conditions x "
               f"{cfg.samples} samples on {engine.threads(client)} workers"
@@ -66,6 +131,9 @@ def main(args):
             return _error(f"interrupted; the finished chunks are in {out / store.CHUNKS} "
                           f"(run again with --resume to continue)", EXIT_INTERRUPTED)
         except Exception as exc:             # a task's error, raised on the client: the chunks so far stay
+            if scheduler and engine.lost_scheduler(client, exc):
+                return _error(f"--scheduler: lost the connection to the scheduler at {scheduler}; the finished "
+                              f"chunks are kept (run again with --resume to continue)")
             return _error(f"a chunk failed: {type(exc).__name__}: {exc}; the finished chunks are kept",
                           EXIT_FAILED)
     finally:

@@ -27,6 +27,9 @@ CONDITIONS = {
     "all": ("saturation", "current", "mismatch", "noise", "sampled"),
 }
 DISTRIBUTIONS = {"uniform": "uniform:LO:HI (LO < HI)", "log": "log:LO:HI (0 < LO < HI, log-uniform)"}
+# --vary's two spellings: a campaign draws at random, a sweep steps evenly; each command refuses the other's
+VARY_FORM = "KEY=DIST:LO:HI"
+SWEEP_VARY = "KEY=START:STOP:COUNT"
 MAX_SAMPLES = 10**9            # trajectories per law and condition
 MAX_CHUNK = 10**6
 SEED_MAX = 2**64 - 1
@@ -70,9 +73,12 @@ class Config:
         return scenario.validate(dict(self.scenario), source=self.source)
 
     def identity(self):
-        """Everything the rows depend on; chunking and workers are not part of it (the rows are the same)."""
+        """Everything the rows depend on. Not the chunking nor the workers (the rows are the same), nor the
+        scenario file's name: its values are here, so the same scenario reached by another path, from
+        another directory, is the same campaign."""
         d = asdict(self)
         d.pop("chunk")
+        d.pop("source")
         d["vary"] = [asdict(v) for v in self.vary]
         return d
 
@@ -83,7 +89,7 @@ class Config:
 
     def record(self):
         """campaign.json: the full configuration, the versions, the seed and the spec hash."""
-        return {"campaign": {**self.identity(), "chunk": self.chunk}, "seed": self.seed,
+        return {"campaign": {**self.identity(), "chunk": self.chunk, "source": self.source}, "seed": self.seed,
                 "spec_hash": self.spec_hash, "versions": versions()}
 
     @property
@@ -118,6 +124,10 @@ def parse_vary(text, scn):
         raise CampaignError("--vary", f"{key!r} is not a start key of this scenario (the {scn.frame} start: "
                             f"{', '.join(allowed_keys)}), in {text!r}")
     parts = [p.strip() for p in spec.split(":")]
+    if len(parts) == 3 and parts[0] not in DISTRIBUTIONS and _is_number(key, parts[0]):
+        raise CampaignError("--vary", f"{text!r} is sweep's form ({SWEEP_VARY}: evenly spaced values, `auvpolar "
+                            f"sweep`); a campaign draws each start at random: {VARY_FORM}, e.g. "
+                            f"{key}=uniform:{parts[0]}:{parts[1]}")
     if len(parts) != 3 or parts[0] not in DISTRIBUTIONS:
         raise CampaignError("--vary", f"expected {form}, got {text!r}")
     dist = parts[0]
@@ -138,6 +148,14 @@ def parse_vary(text, scn):
     return Vary(key, dist, float(lo), float(hi))
 
 
+def _is_number(key, text):
+    try:
+        scenario.parse_number(key, text)
+    except scenario.ScenarioError:
+        return False
+    return True
+
+
 def _integer(flag, value, lo, hi):
     try:
         n = int(str(value).strip())
@@ -146,6 +164,21 @@ def _integer(flag, value, lo, hi):
     if not lo <= n <= hi:
         raise CampaignError(flag, f"must be an integer in [{lo}, {hi}], got {n}")
     return n
+
+
+WORKER_TIMEOUT = 60.0          # s: default wait for a --scheduler's first worker (--worker-timeout)
+MAX_WAIT = 86400.0             # s: the longest --worker-timeout
+
+
+def parse_seconds(flag, value, hi=MAX_WAIT):
+    """A positive finite duration in seconds, at most `hi`."""
+    try:
+        t = float(str(value).strip())
+    except ValueError:
+        t = math.nan
+    if not (math.isfinite(t) and 0 < t <= hi):
+        raise CampaignError(flag, f"must be a number of seconds in (0, {hi:g}], got {value!r}")
+    return t
 
 
 def _seed(value, scn):
@@ -176,8 +209,10 @@ def parse_conditions(text):
     return tuple(items)
 
 
-def spec_digest():
-    return hashlib.sha256((paths.generated_dir() / "spec.json").read_bytes()).hexdigest()
+def spec_digest(folder=None):
+    """sha256 of the generated folder's spec.json (default: this process's, paths.generated_dir())."""
+    folder = paths.generated_dir() if folder is None else folder
+    return hashlib.sha256((folder / "spec.json").read_bytes()).hexdigest()
 
 
 def build(scenario_path, overrides, *, laws, samples, vary, mismatch, seed, conditions, chunk):
@@ -202,8 +237,11 @@ def _plain(value):
 
 
 def from_record(rec):
-    """The Config of a campaign.json (for --resume and the report)."""
-    c = dict(rec["campaign"])
-    c["vary"] = tuple(Vary(**v) for v in c["vary"])
-    c["laws"], c["conditions"] = tuple(c["laws"]), tuple(c["conditions"])
-    return Config(**c)
+    """The Config of a campaign.json (for --resume and the report); ValueError when it is not one."""
+    try:
+        c = dict(rec["campaign"])
+        c["vary"] = tuple(Vary(**v) for v in c["vary"])
+        c["laws"], c["conditions"] = tuple(c["laws"]), tuple(c["conditions"])
+        return Config(**c)
+    except (KeyError, TypeError, ValueError) as exc:
+        raise ValueError(f"its \"campaign\" object is not a campaign configuration ({type(exc).__name__}: {exc})") from None

@@ -14,8 +14,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..figures import _save  # noqa: E402
-from . import chunk, report, store  # noqa: E402
+from . import chunk, store  # noqa: E402
 
+SUCCESS_MAP, ARRIVALS, ENVELOPES = "success_map.png", "arrival_times.png", "envelopes.png"
 BINS = 12
 ENVELOPE_RUNS = 20
 ENVELOPE_POINTS = 300
@@ -36,7 +37,7 @@ def _edges(log, lim, values):
 def success_map(out, path):
     cfg = store.load_config(out)
     (kx, logx, limx), (ky, logy, limy) = _axes(cfg)
-    cols = report._columns(out, [kx, ky, "arrived"])
+    cols = store.columns_by_group(out, [kx, ky, "arrived"])
     fig, axes = plt.subplots(len(cfg.conditions), len(cfg.laws), squeeze=False, constrained_layout=True,
                              figsize=(3.6 * len(cfg.laws), 2.9 * len(cfg.conditions) + 0.5))
     fig.suptitle("success rate over the drawn starts")
@@ -68,7 +69,7 @@ def success_map(out, path):
 
 def arrival_times(out, path):
     cfg = store.load_config(out)
-    cols = report._columns(out, ["arrived", "t_arrival"])
+    cols = store.columns_by_group(out, ["arrived", "t_arrival"])
     t_final = cfg.scn().t_final
     edges = np.linspace(0, t_final, 41)
     fig, axes = plt.subplots(1, len(cfg.laws), squeeze=False, constrained_layout=True,
@@ -132,7 +133,8 @@ def envelopes(out, path, runs=ENVELOPE_RUNS):
 
 
 def write(out):
-    success_map(out, out / report.SUCCESS_MAP)
-    arrival_times(out, out / report.ARRIVALS)
-    envelopes(out, out / report.ENVELOPES)
-    return [report.SUCCESS_MAP, report.ARRIVALS, report.ENVELOPES]
+    """Every figure into the folder `out`; returns their file names."""
+    success_map(out, out / SUCCESS_MAP)
+    arrival_times(out, out / ARRIVALS)
+    envelopes(out, out / ENVELOPES)
+    return [SUCCESS_MAP, ARRIVALS, ENVELOPES]

@@ -2,23 +2,37 @@
 
     DIR/campaign.json            the configuration, versions, seed, spec hash (config.Config.record)
     DIR/chunks/NAME.parquet      one file per finished chunk, written atomically
-    DIR/finished.jsonl           the manifest: one line per finished chunk, appended after its file
+    DIR/finished.jsonl           the manifest: one line per finished chunk (its rows and the file's
+                                 sha256), appended after its file
+    DIR/campaign.lock            the PID of the run that holds the folder (an flock while it runs)
 
 A chunk is finished when its line is in the manifest and its file exists. A client killed between
 the file's rename and the line's append leaves a file without a line: that chunk runs again and its
-file is replaced whole, so no row is ever lost or duplicated. A torn last line is ignored.
+file is replaced whole, so no row is ever lost or duplicated. A torn last line is ignored. On
+--resume, verify() checks each finished chunk's file against its line (size, sha256, rows), so a
+truncated, emptied or swapped file is run again rather than trusted.
+
+One run at a time per folder: lock() takes an exclusive flock on DIR/campaign.lock before any work
+and holds it to the end. The kernel drops an flock when its process dies, so a lock file left by a
+killed run is seen as stale (free, with a PID in it) and taken over.
 """
+import errno
+import fcntl
+import hashlib
 import json
 import os
+from collections import defaultdict
 from pathlib import Path
 
+import numpy as np
+import pyarrow as pa
 import pyarrow.dataset as ds
 import pyarrow.parquet as pq
 
 from .. import atomic
 from . import config
 
-from .layout import CHUNKS, MANIFEST, RECORD  # noqa: F401  (names of the folder's files, re-exported)
+from .layout import CHUNKS, LOCK, MANIFEST, RECORD  # noqa: F401  (names of the folder's files, re-exported)
 
 
 class FolderError(ValueError):
@@ -28,19 +42,111 @@ class FolderError(ValueError):
         super().__init__(f"--out: {message}")
 
 
+class FolderInUse(FolderError):
+    """Another run holds the folder's lock."""
+
+
+class Lock:
+    """The exclusive lock of a campaign folder (lock()): release() ends it and, when this run made the
+    folder and left nothing else in it, removes the folder too."""
+
+    def __init__(self, out, fd, made_folder, stale_pid):
+        self.out, self.fd, self.made_folder, self.stale_pid = out, fd, made_folder, stale_pid
+
+    def release(self):
+        if self.fd is None:
+            return
+        try:
+            os.unlink(self.out / LOCK)           # unlinked while held: a waiter re-checks the inode (lock())
+        except FileNotFoundError:
+            pass
+        os.close(self.fd)
+        self.fd = None
+        if self.made_folder:
+            try:
+                self.out.rmdir()                 # only when empty: nothing else was written
+            except OSError:
+                pass
+
+
+def _read_pid(fd):
+    try:
+        text = os.pread(fd, 64, 0).decode("ascii", "replace").strip()
+    except OSError:
+        return None
+    return int(text) if text.isdigit() else None
+
+
+def lock(out):
+    """Create the folder if need be and take its exclusive lock, before any work; FolderError when the
+    folder cannot be written (a read-only mount, a file in the way), FolderInUse naming the PID of the
+    run that holds it. The returned Lock's stale_pid is the PID of a dead run whose lock was taken over."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise FolderError(f"{out} exists and is not a folder")
+    made_folder = not out.exists()
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        while True:
+            fd = os.open(out / LOCK, os.O_RDWR | os.O_CREAT, 0o666)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                pid = _read_pid(fd)
+                os.close(fd)
+                raise FolderInUse(f"{out} is in use by PID {pid if pid is not None else '(not yet recorded)'}, "
+                                  f"another campaign on this folder: wait for it to end, or choose another folder"
+                                  ) from None
+            try:
+                same = os.fstat(fd).st_ino == os.stat(out / LOCK).st_ino
+            except FileNotFoundError:
+                same = False
+            if same:
+                break
+            os.close(fd)                        # its holder unlinked it on release: lock the new file
+        stale = _read_pid(fd)
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        os.fsync(fd)
+    except FolderError:
+        if made_folder:
+            _remove_if_empty(out)
+        raise
+    except OSError as exc:
+        if made_folder:
+            _remove_if_empty(out)
+        reason = exc.strerror or str(exc)
+        hint = " (a read-only file system)" if exc.errno == errno.EROFS else ""
+        raise FolderError(f"cannot write {out}: {reason}{hint}; choose a writable folder") from None
+    return Lock(out, fd, made_folder, stale if stale != os.getpid() else None)
+
+
+def _remove_if_empty(out):
+    try:
+        out.rmdir()
+    except OSError:
+        pass
+
+
 def read_record(out):
     path = Path(out) / RECORD
     try:
-        return json.loads(path.read_text())
+        rec = json.loads(path.read_text())
     except FileNotFoundError:
         return None
     except (OSError, ValueError) as exc:
         raise FolderError(f"{path} is not a readable campaign record: {exc}") from None
+    if not isinstance(rec, dict) or not isinstance(rec.get("campaign"), dict):
+        got = type(rec).__name__ if not isinstance(rec, dict) else f'"campaign" is {type(rec.get("campaign")).__name__}'
+        raise FolderError(f"{path} is not a campaign record: expected a JSON object whose \"campaign\" is an "
+                          f"object, got {got}")
+    return rec
 
 
 def _differences(old, new):
-    a, b = old.get("campaign", {}), new["campaign"]
-    return sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
+    """The configuration fields that differ; not the scenario file's name (config.Config.identity)."""
+    a, b = old["campaign"], new["campaign"]
+    return sorted(k for k in set(a) | set(b) if k != "source" and a.get(k) != b.get(k))
 
 
 def check(out, cfg, resume):
@@ -48,7 +154,7 @@ def check(out, cfg, resume):
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise FolderError(f"{out} exists and is not a folder")
-    if not out.exists() or not any(out.iterdir()):
+    if not out.exists() or not any(p.name != LOCK for p in out.iterdir()):
         return "new"
     old = read_record(out)
     if old is None:
@@ -75,33 +181,81 @@ def chunk_path(out, name):
     return Path(out) / CHUNKS / f"{name}.parquet"
 
 
-def finished(out):
-    """{chunk name: rows} of the chunks finished before (manifest line and file both present)."""
-    path = Path(out) / MANIFEST
-    done = {}
+def _manifest(out):
+    """{chunk name: its last manifest line} (a chunk run again has a later line)."""
+    entries = {}
     try:
-        lines = path.read_text().splitlines()
+        lines = (Path(out) / MANIFEST).read_text().splitlines()
     except FileNotFoundError:
-        return done
+        return entries
     for line in lines:
         try:
             entry = json.loads(line)
-            name, rows = entry["chunk"], int(entry["rows"])
+            entry["rows"] = int(entry["rows"])
+            entries[str(entry["chunk"])] = entry
         except (ValueError, KeyError, TypeError):
             continue                        # a line torn by a kill mid-append
-        if chunk_path(out, name).is_file():
-            done[name] = rows
-    return done
+    return entries
+
+
+def finished(out):
+    """{chunk name: rows} of the chunks finished before (manifest line and file both present)."""
+    return {name: e["rows"] for name, e in _manifest(out).items() if chunk_path(out, name).is_file()}
+
+
+def _sha256(path):
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def _fault(path, entry):
+    """Why a finished chunk's file does not match its manifest line, or None."""
+    size = path.stat().st_size
+    if size == 0:
+        return "its file is empty (0 bytes)"
+    if "sha256" in entry:
+        if "bytes" in entry and size != entry["bytes"]:
+            return f"its file holds {size} bytes, the manifest says {entry['bytes']} (truncated or replaced)"
+        if _sha256(path) != entry["sha256"]:
+            return "its file's sha256 differs from the manifest's (replaced by another file)"
+    try:
+        rows = pq.read_metadata(path).num_rows
+    except (OSError, pa.ArrowException) as exc:
+        return f"its file is not readable Parquet ({exc})"
+    if rows != entry["rows"]:
+        return f"its file holds {rows} rows, the manifest says {entry['rows']}"
+    return None
+
+
+def verify(out):
+    """Check every finished chunk's file against its manifest line; remove each bad file (its chunk then
+    runs again) and return [(chunk name, why)] of those removed."""
+    bad = []
+    for name, entry in _manifest(out).items():
+        path = chunk_path(out, name)
+        if not path.is_file():
+            continue
+        why = _fault(path, entry)
+        if why is not None:
+            path.unlink()
+            bad.append((name, why))
+    return bad
 
 
 def write_chunk(out, name, table):
-    """The chunk's Parquet file (atomically), then its manifest line."""
-    with atomic.open_for_write(chunk_path(out, name), "wb") as fh:
-        pq.write_table(table, fh)
+    """The chunk's Parquet file (atomically), then its manifest line with its rows, size and sha256."""
+    sink = pa.BufferOutputStream()
+    pq.write_table(table, sink)
+    data = sink.getvalue().to_pybytes()
+    atomic.write_bytes(chunk_path(out, name), data)
+    line = {"chunk": name, "rows": table.num_rows, "bytes": len(data), "sha256": hashlib.sha256(data).hexdigest()}
     fd = os.open(Path(out) / MANIFEST, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o666)
     try:
         # a newline first: a line torn by an earlier kill stays on its own line
-        os.write(fd, ("\n" + json.dumps({"chunk": name, "rows": table.num_rows}) + "\n").encode())
+        os.write(fd, ("\n" + json.dumps(line) + "\n").encode())
         os.fsync(fd)
     finally:
         os.close(fd)
@@ -117,4 +271,18 @@ def load_config(out):
     rec = read_record(out)
     if rec is None:
         raise FolderError(f"{out} holds no campaign ({RECORD})")
-    return config.from_record(rec)
+    try:
+        return config.from_record(rec)
+    except ValueError as exc:
+        raise FolderError(f"{Path(out) / RECORD}: {exc}") from None
+
+
+def columns_by_group(out, names):
+    """Per (law, condition): {column: concatenated numpy array}, read one chunk file at a time."""
+    acc = defaultdict(lambda: defaultdict(list))
+    for frag in dataset(out).get_fragments():
+        t = frag.to_table(columns=["law", "condition", *names])
+        law, cond = t.column("law")[0].as_py(), t.column("condition")[0].as_py()
+        for n in names:
+            acc[(law, cond)][n].append(t.column(n).to_numpy(zero_copy_only=False))
+    return {k: {n: np.concatenate(v) for n, v in cols.items()} for k, cols in acc.items()}
