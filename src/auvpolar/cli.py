@@ -121,7 +121,8 @@ def _common(p, multi_law=True):
     p.add_argument("--e-stop", dest="e_stop", metavar="E", help="capture radius, m (default 1e-3)")
     p.add_argument("--sample-dt", dest="sample_dt", metavar="DT", help="sampling interval of the output, s (default 0.01)")
     p.add_argument("--rtol", help="relative tolerance of CVODES and the c backend's adaptive methods (default 1e-10)")
-    p.add_argument("--atol", help="their absolute tolerance (default 1e-9 e_stop)")
+    p.add_argument("--atol", help="their absolute tolerance, the floor under rtol times each state's scale "
+                                   "(e for a position) (default 1e-9 e_stop)")
     p.add_argument("--out", default="out", metavar="DIR", help="output folder (default out/)")
     p.add_argument("--no-plots", dest="plots", action="store_false", help="skip the PNG figures")
     p.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")

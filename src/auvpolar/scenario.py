@@ -201,7 +201,8 @@ def _build_keys(reg):
         "e_stop": Key("m", "radius", Range(e_min, math.inf, True)),
         "sample_dt": Key("s", "sampling interval", POSITIVE, "> 0, >= dt with the c backend's rk4"),
         "rtol": Key("-", "tolerance", Range(0.0, 1.0), "in (0, 1)"),
-        "atol": Key("m", "tolerance", POSITIVE, "in (0, e_stop / 1000] (default 1e-9 e_stop)"),
+        "atol": Key("m", "tolerance", POSITIVE, "in (0, e_stop / 1000] (default 1e-9 e_stop): the floor of the error weights, "
+                                                 "rtol times each state's scale (e for a position)"),
         "check_every": Key("steps", "count", text=f"an integer >= 0 and <= {int(max_steps)} (0: no stiffness check)"),
         "check_rtol": Key("-", "tolerance", POSITIVE),
         **{d.name: _declared(d, "input") for d in reg.inputs},
@@ -326,7 +327,8 @@ class Scenario:
 
     @property
     def atol_value(self):
-        """CVODES absolute tolerance: given, or 1e-9 e_stop, far below the states near the target."""
+        """The absolute tolerance, the floor of the error weights (rtol times each state's scale above it):
+        given, or 1e-9 e_stop, far below the states near the target."""
         return self.atol if self.atol is not None else 1e-9 * self.e_stop
 
     def with_law(self, law):

@@ -9,8 +9,9 @@ Which functions a law runs on, what its tau kernel takes (the state, or xi = the
 coordinates and the velocities) and which inputs follow its gains all come from the registry.
 
 Backends:
-- `casadi`: CVODES (BDF, Newton with the exact Jacobian) on g.closed_loop_<law>, rtol and atol
-  from the scenario. It steps over the output grid (one sample every sample_dt) and, at the first
+- `casadi`: CVODES (BDF, Newton with the exact Jacobian) on g.closed_loop_<law>, rtol from the
+  scenario and the C library's error weights: rtol times each state's scale (e for a position, so the
+  tolerance follows the distance), atol their floor (_Cvodes). It steps over the output grid (one sample every sample_dt) and, at the first
   sample with e < e_stop, finds the crossing time by an Illinois root search over integrations from
   the sample before, so the run ends at e = e_stop and never comes near the singular point e = 0.
 - `c`: the generated C library's fixed-step RK4 loop (clib), which watches its step with a
@@ -79,32 +80,59 @@ def _args(scn):
 
 
 class _Cvodes:
-    """Time-scaled CVODES integrators of the autonomous closed loop: ds/dsigma = T f(s), sigma in [0, 1]."""
+    """Time-scaled CVODES integrators of the autonomous closed loop: ds/dsigma = T f(s), sigma in [0, 1],
+    on the state divided by a scale per state, w = s / D.
+
+    CVODES takes one scalar absolute tolerance; a fixed one (1e-9 e_stop) is 1e9 times below the states
+    in the middle of a run, and where a state crosses zero its weight falls to it: with e_stop = 1e-12 a
+    smooth law then took 1e5 steps per second. Integrating w with abstol = rtol gives each state the
+    weight rtol |s_i| + rtol D_i, and D is set at the start of every call from the state there (the C
+    library's adaptive weights, docs/integrators.md): rtol times e for a position, the velocities' size
+    plus e for a velocity, 1 rad for an angle, so the tolerance follows the distance down to the
+    arrival; atol (default 1e-9 e_stop) stays their floor, D_i + atol / rtol."""
 
     def __init__(self, law, scn):
         closed_loop = g.load(law.functions["closed_loop"])
-        s = casadi.SX.sym("s", closed_loop.size1_in(0))
+        n_s = closed_loop.size1_in(0)
+        w = casadi.SX.sym("w", n_s)
+        D = casadi.SX.sym("D", n_s)
         values = [list(scn.p), list(scn.k), *([x] for x in scn.input_values)]
         par = casadi.SX.sym("par", sum(len(v) for v in values))
         T = casadi.SX.sym("T")
         ends = np.cumsum([0] + [len(v) for v in values])
-        ode = T * closed_loop(s, *(par[int(a):int(b)] for a, b in zip(ends[:-1], ends[1:])))
-        dae = {"x": s, "p": casadi.vertcat(par, T), "ode": ode}
+        ode = T * closed_loop(w * D, *(par[int(a):int(b)] for a, b in zip(ends[:-1], ends[1:]))) / D
+        dae = {"x": w, "p": casadi.vertcat(par, D, T), "ode": ode}
         # SUNDIALS's own messages give its scaled time sigma: silenced, failed_at() gives the real one
-        opts = {"reltol": scn.rtol, "abstol": scn.atol_value, "max_num_steps": MAX_NUM_STEPS,
+        opts = {"reltol": scn.rtol, "abstol": scn.rtol, "max_num_steps": MAX_NUM_STEPS,
                 "disable_internal_warnings": True}
         self.grid = casadi.integrator("grid", "cvodes", dae, 0.0, list(np.arange(1, CHUNK + 1) / CHUNK), opts)
         self.one = casadi.integrator("one", "cvodes", dae, 0.0, 1.0, opts)
         self.par = [x for v in values for x in v]
+        reg = registry.load()
+        units = {d.name: d.unit for d in reg.states}
+        self.angle = np.array([name in reg.pose and units[name] == "rad" for name in reg.state_names])
+        self.velocity = np.array([name in reg.velocities for name in reg.state_names])
+        self.floor = scn.atol_value / scn.rtol
+
+    def scales(self, s):
+        """D at the state s: e for a position, |nu|_1 + e for a velocity, 1 for an angle; + atol / rtol."""
+        s = np.asarray(s, dtype=float).ravel()
+        e = _distance(s)
+        D = np.where(self.angle, 1.0, np.where(self.velocity, np.abs(s[self.velocity]).sum() + e, e))
+        return D + self.floor
 
     def chunk(self, s, span):
         """States at span/CHUNK, 2 span/CHUNK, ..., span after s: (n_s, CHUNK)."""
         self.last = self.grid
-        return np.array(self.grid(x0=s, p=self.par + [span])["xf"])
+        D = self.scales(s)
+        w = np.asarray(s, dtype=float).ravel() / D
+        return np.array(self.grid(x0=w, p=self.par + list(D) + [span])["xf"]) * D[:, None]
 
     def advance(self, s, h):
         self.last = self.one
-        return np.array(self.one(x0=s, p=self.par + [h])["xf"]).ravel()
+        D = self.scales(s)
+        w = np.asarray(s, dtype=float).ravel() / D
+        return np.array(self.one(x0=w, p=self.par + list(D) + [h])["xf"]).ravel() * D
 
     def steps(self):
         """CVODES steps of the last call."""
@@ -149,8 +177,17 @@ def _arrival(cv, s_prev, h, e_stop):
     return best
 
 
+def _reach(e, e_before, span, t_left, e_stop):
+    """The smallest e the run can still come to: e_stop, or e at t_final if it goes on shrinking at
+    its rate over the last call (from e_before to e in span s), whichever is larger (reached first)."""
+    if not 0 < e < e_before:
+        return max(e, e_stop)
+    return max(e_stop, e * math.exp(-math.log(e_before / e) * t_left / span))
+
+
 def _steps_needed(steps, exponents, e, e_stop):
-    """CVODES's steps per output interval at e = e_stop, extrapolated from its work so far when
+    """CVODES's steps per output interval at e = e_stop (the caller passes _reach's: the earlier of
+    e_stop and t_final), extrapolated from its work so far when
     that work grows like a power of 1/e: steps ~ e^-k with k >= MIN_WORK_EXPONENT in each of the
     last RUNAWAY_CHUNKS chunks or more, over a streak in which e shrank by RUNAWAY_SPAN at least.
     That is the signature of dynamics that speed up as e shrinks, as the corrected law's
@@ -217,15 +254,18 @@ def _run_casadi(law, scn, progress=lambda t: None, interrupted=lambda: False):
             steps, e = cv.steps(), _distance(ss[-1])
             if steps_prev and e_prev > e:
                 exponents.append((math.log(steps / steps_prev) / math.log(e_prev / e), e_prev))
+            e_reach = _reach(e, e_prev or e, span, scn.t_final - ts[-1], scn.e_stop)
             steps_prev, e_prev = steps, e
-            needed = _steps_needed(steps, exponents, e, scn.e_stop)
+            needed = _steps_needed(steps, exponents, e, e_reach)
             if needed is not None and needed > MAX_NUM_STEPS:
                 status = "solver_failed"
+                where = (f"e_stop = {scn.e_stop:g} m" if e_reach == scn.e_stop else
+                         f"e = {e_reach:.3g} m, where e would be at t_final = {scn.t_final:g} s at its present rate")
                 message = (f"CVODES stopped at t = {ts[-1]:g} s, e = {e:.3g} m: its steps grow like "
                            f"e^-{exponents[-1][0]:.2f} as e shrinks ({steps} for the last {span:g} s), so near "
-                           f"e_stop = {scn.e_stop:g} m it would need about {needed:.2g} steps per {h:g} s, above "
-                           f"max_num_steps = {MAX_NUM_STEPS}: e_stop is out of reach. A larger --e-stop ends "
-                           f"the run before the dynamics outrun the solver")
+                           f"{where} it would need about {needed:.2g} steps per {h:g} s, above "
+                           f"max_num_steps = {MAX_NUM_STEPS}: {'e_stop' if e_reach == scn.e_stop else 't_final'} is out of reach. A larger --e-stop "
+                           f"or a shorter --t-final ends the run before the dynamics outrun the solver")
                 break
         else:
             rest = scn.t_final - n_full * h
