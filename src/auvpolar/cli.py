@@ -100,6 +100,14 @@ def _law_list():
         return "the laws of the generated folder's spec.json"
 
 
+def _method_list():
+    """The C library's integrators (spec.json "c"."methods", the list the scenario key method is checked against)."""
+    try:
+        return ", ".join(scenario.keys().methods())
+    except (OSError, ValueError):
+        return "the methods of the generated folder's spec.json"
+
+
 def _scenario_options(p, example):
     """--scenario FILE and --set KEY=VALUE, as every command that reads a scenario takes them."""
     p.add_argument("--scenario", metavar="FILE", help="TOML scenario (default: the paper's Section 4)")
@@ -116,8 +124,11 @@ def _common(p, multi_law=True):
         p.add_argument("--law", required=True, help=f"one of {_law_list()}")
     p.add_argument("--backend", help="casadi (CVODES, default) or c (the generated C; its integrator is the "
                                      "scenario key method, default auto)")
+    p.add_argument("--method", metavar="METHOD", help=f"the c backend's integrator: {_method_list()} (default "
+                                                      f"{scenario.RUN_DEFAULTS['method']}; the casadi backend runs CVODES)")
     p.add_argument("--t-final", dest="t_final", metavar="T", help="horizon, s")
-    p.add_argument("--dt", metavar="DT", help="RK4 step of the c backend, s (default 1e-3)")
+    p.add_argument("--dt", metavar="DT", help="the fixed step of --method rk4 (and of the truth plant), s (default "
+                                              "1e-3); refused where the method chooses its own steps")
     p.add_argument("--e-stop", dest="e_stop", metavar="E", help="capture radius, m (default 1e-3)")
     p.add_argument("--sample-dt", dest="sample_dt", metavar="DT", help="sampling interval of the output, s (default 0.01)")
     p.add_argument("--rtol", help="relative tolerance of CVODES and the c backend's adaptive methods (default 1e-10)")
@@ -197,6 +208,9 @@ def _start(args, cmd, what):
         if cmd == "sweep" and len(scn.laws) != 1:
             raise scenario.ScenarioError("law", f"sweep takes one law, got {','.join(scn.laws)}")
         extra = _sweep_plan(args, scn) if cmd == "sweep" else None
+        for one in (extra[2] if extra else [scn]):     # a dt or method the runs would ignore
+            for law in one.laws:
+                scenario.check_run(one.with_law(law))
         out, created = _checks(args, scn, what)
     except (scenario.ScenarioError, manifest.OutputError, _Refused) as exc:
         return _usage_error(cmd, exc)

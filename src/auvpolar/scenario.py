@@ -34,7 +34,7 @@ MAX_SAMPLES = 2_000_000   # output rows per run
 ANGLE_MAX = 1e6
 POSITION_MAX = 1e9        # m, |x0|, |y0| and e0: keeps e = hypot(x, y) and its square finite
 # the run keys the command line takes as options (--t-final ...); every other key goes by --set
-OPTION_KEYS = ("law", "backend", "t_final", "dt", "e_stop", "sample_dt", "rtol", "atol")
+OPTION_KEYS = ("law", "backend", "method", "t_final", "dt", "e_stop", "sample_dt", "rtol", "atol")
 SECTION4_FILE = "paper.toml"   # scenarios/paper.toml: Section 4 as printed, the default start
 
 # Run settings and their defaults; None means "derived" (law: the spec's first law; atol: see
@@ -595,6 +595,28 @@ def _truth_values(given, v, num, ks, c_backend):
         raise ScenarioError("backend", f"the casadi backend integrates the ideal plant only; the truth plant's "
                             f"settings ({', '.join(off)}) need backend = \"c\" (--backend c)")
     return out
+
+
+def steps_at_dt(scn):
+    """True when a run of `scn` steps at dt: the c backend's rk4, and the truth plant (RK4 at dt
+    whatever the method)."""
+    return scn.backend == "c" and (scn.method == "rk4" or not scn.truth_ideal)
+
+
+def check_run(scn):
+    """Refuse, for one run (simulate, sweep, the API), the settings it would ignore: a dt other than
+    the default where nothing steps at dt, and a method other than the default on the casadi backend.
+    (A campaign always runs the truth plant's RK4 at dt: validate() accepts dt for it.)"""
+    if scn.backend != "c" and scn.method != RUN_DEFAULTS["method"]:
+        raise ScenarioError("method", f"the casadi backend always runs CVODES; method = {scn.method!r} is for "
+                            f"the c backend (--backend c), got backend = {scn.backend!r}")
+    if scn.dt != RUN_DEFAULTS["dt"] and not steps_at_dt(scn):
+        who = (f"the c backend's {scn.method} chooses its own steps" if scn.backend == "c"
+               else "the casadi backend's CVODES chooses its own steps")
+        raise ScenarioError("dt", f"is the fixed step of the c backend's rk4 (and of the truth plant), but "
+                            f"{who} (rtol and atol set its accuracy): give --method rk4 (with --backend c) to step "
+                            f"at dt = {scn.dt!r} s, or leave dt at its default {RUN_DEFAULTS['dt']:g}")
+    return scn
 
 
 def check(scn):

@@ -391,8 +391,8 @@ BACKENDS = {"casadi": _run_casadi, "c": _run_c}
 
 def run(scn, law=None, backend=None, progress=False):
     """Integrate one law of a scenario; returns a Result (it never raises for a stiff stop).
-    The scenario, with `law` and `backend` applied, is validated first by scenario.check, the rules
-    the command line applies: a bad value raises ScenarioError naming the key, before any work.
+    The scenario, with `law` and `backend` applied, is validated first by scenario.check and
+    scenario.check_run, the rules the command line applies (a dt or method the run would ignore is refused): a bad value raises ScenarioError naming the key, before any work.
     progress=True shows a bar on stderr for runs that take more than PROGRESS_DELAY s (the CLI
     passes `not --no-progress`). A Ctrl-C (KeyboardInterrupt) ends the run with status
     "interrupted" and the samples so far."""
@@ -400,7 +400,7 @@ def run(scn, law=None, backend=None, progress=False):
         raise scenario.ScenarioError("scenario", f"must be a scenario.Scenario, got {type(scn).__name__}")
     law = law or (scn.laws[0] if scn.laws else None)
     backend = backend or scn.backend
-    scn = scenario.check(replace(scn, laws=(law,), backend=backend))
+    scn = scenario.check_run(scenario.check(replace(scn, laws=(law,), backend=backend)))
     with _progress(scn, law, backend, progress) as update, _sigint() as interrupted:
         return BACKENDS[backend](law, scn, update, interrupted)
 
