@@ -277,7 +277,7 @@ def test_ctrl_c_in_a_real_process_exits_130_with_the_samples_so_far(tmp_path):
     import sys
     import time
     out = tmp_path / "o"
-    proc = subprocess.Popen([sys.executable, "-m", "auvpolar", "simulate", "--set", "k1=0.0005", "--t-final", "20000",
+    proc = subprocess.Popen([sys.executable, "-m", "auvpolar", "simulate", "--backend", "casadi", "--set", "k1=0.0005", "--t-final", "20000",
                              "--no-plots", "--no-progress", "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 60
@@ -359,7 +359,7 @@ def test_simulate_run_validates_what_the_cli_validates(change, key, monkeypatch)
 
 
 def test_simulate_run_checks_the_backend_it_is_given():
-    scn = S.section4(sample_dt=1e-4, method="rk4")    # fine for CVODES, finer than the c backend's RK4 step
+    scn = S.section4(sample_dt=1e-4, backend="casadi", method="rk4")    # fine for CVODES, finer than the c backend's RK4 step
     with pytest.raises(S.ScenarioError) as info:
         sim.run(scn, "paper", "c")
     assert info.value.key == "sample_dt"

@@ -45,11 +45,11 @@ def test_single_law_files_and_columns(tmp_path, capsys):
     for key in ("law", "backend", "settings", "final_state", "arrival_time", "time_to_1pct_e0", "peak_abs_tau",
                 "tau_sq_integral", "final_heading", "phi_end", "decay_rate", "limits", "stiff_stop"):
         assert key in summ
-    assert summ["law"] == "paper" and summ["backend"] == "casadi" and summ["arrival_time"] is None
+    assert summ["law"] == "paper" and summ["backend"] == "c" and summ["arrival_time"] is None
     assert summ["status"] == "horizon" and summ["final_state"]["x"] == data[-1, 1]
     assert set(summ["limits"]) == {"e", "phi", "u", "v", "r", "tau"}
     assert all("threshold" in v and "met" in v for v in summ["limits"].values())
-    assert "paper (casadi): horizon" in capsys.readouterr().out
+    assert "paper (c): horizon" in capsys.readouterr().out
 
 
 def test_set_overrides_reach_the_run(tmp_path):
@@ -204,7 +204,8 @@ def test_report_states_the_cascade_condition(tmp_path):
 def test_cvodes_giving_up_is_reported(monkeypatch, tmp_path, capsys):
     monkeypatch.setattr(sim, "MAX_NUM_STEPS", 5)
     out = tmp_path / "o"
-    assert run("simulate", "--law", "corrected", "--t-final", "2", "--no-plots", "--out", out) == 1
+    assert run("simulate", "--law", "corrected", "--backend", "casadi", "--t-final", "2", "--no-plots",
+               "--out", out) == 1
     assert "CVODES failed after t = 0 s" in capsys.readouterr().err
     assert json.loads((out / "summary.json").read_text())["status"] == "solver_failed"
 

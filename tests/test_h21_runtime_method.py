@@ -19,7 +19,7 @@ def cli(tmp_path, *args):
     return proc, out
 
 
-@pytest.mark.parametrize("args, method", [((), "CVODES"), (("--backend", "c"), "auto"),
+@pytest.mark.parametrize("args, method", [(("--backend", "casadi"), "CVODES"), ((), "auto"),
                                           (("--backend", "c", "--method", "dop853"), "dop853")])
 def test_dt_the_method_ignores_is_refused(tmp_path, args, method):
     proc, out = cli(tmp_path, "--dt", "0.05", *args)
@@ -45,7 +45,7 @@ def test_method_option_reaches_the_run():
 
 
 def test_method_on_casadi_is_refused(tmp_path):
-    proc, out = cli(tmp_path, "--method", "rk4")
+    proc, out = cli(tmp_path, "--backend", "casadi", "--method", "rk4")
     assert proc.returncode == 2 and "error: method:" in proc.stderr and "CVODES" in proc.stderr
     assert not out.exists()
 

@@ -1,7 +1,7 @@
 """The Python API: one run as an object, validated exactly as the command line validates it.
 
     import auvpolar
-    res = auvpolar.simulate(law="paper")              # Section 4 of the paper, CVODES
+    res = auvpolar.simulate(law="paper")              # Section 4 of the paper, the c backend (CVODES without a compiler)
     res.summary.arrival_time, res.summary.limits["e"].met
     df = res.to_pandas()                              # the 15 CSV columns, t as the index; units in df.attrs
     figs = res.plot()                                 # the paper's Figures 3-7 of this run
@@ -163,8 +163,9 @@ def simulate(scenario_or_path=None, law=None, backend=None, generated=None, prog
         None for Section 4 of the paper, a TOML scenario file, or a Scenario already built.
     law : str, optional
         One law of the registry (default: the scenario's first).
-    backend : {"casadi", "c"}, optional
-        CVODES on the generated CasADi closed loop, or the generated C's RK4 (default: the scenario's).
+    backend : {"c", "casadi"}, optional
+        The generated C library (its integrator the key ``method``, default auto), or CVODES on the
+        generated CasADi closed loop (default: the scenario's; c when a C compiler is found, else casadi).
     generated : str or os.PathLike, optional
         The derived folder to read (``auvpolar derive --out DIR``); default as the CLI's --generated.
     progress : bool

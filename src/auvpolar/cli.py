@@ -122,8 +122,7 @@ def _common(p, multi_law=True):
         p.add_argument("--law", help=f"{_law_list()}, or several comma-separated (default: the spec's first)")
     else:
         p.add_argument("--law", required=True, help=f"one of {_law_list()}")
-    p.add_argument("--backend", help="casadi (CVODES, default) or c (the generated C; its integrator is the "
-                                     "scenario key method, default auto)")
+    p.add_argument("--backend", help=scenario.BACKEND_WHY)
     p.add_argument("--method", metavar="METHOD", help=f"the c backend's integrator: {_method_list()} (default "
                                                       f"{scenario.RUN_DEFAULTS['method']}; the casadi backend runs CVODES)")
     p.add_argument("--t-final", dest="t_final", metavar="T", help="horizon, s")
@@ -179,7 +178,7 @@ def _prepare_backend(scn, cmd):
     from . import clib
     try:
         clib.load()
-    except (RuntimeError, OSError) as exc:
+    except (RuntimeError, OSError, ValueError) as exc:
         print(f"auvpolar {cmd}: error: the c backend could not be built: {exc}", file=sys.stderr)
         return EXIT_STOPPED
     return None

@@ -11,14 +11,18 @@ law's enum value, gain count and inputs; nothing here is typed again. `inputs` i
 inputs in declared order (a sequence, a {name: value} mapping, or one number for a law with one
 input; None for the spec's defaults): the C takes them as the array `in`.
 
-The cache key is a hash of the sources, the compiler and the flags, so a `make derive` or a
-different flag set builds anew; a build never happens in the generated folder itself.
+The compiler is `cc` if given, else $CC split as a shell would (CC="gcc -O0" is gcc with -O0),
+else gcc (compiler()). The cache folder is $AUVPOLAR_CACHE, else $XDG_CACHE_HOME/auvpolar, else
+~/.cache/auvpolar (cache_dir(); docs/packaging.md). The cache key is a hash of the sources, the
+compiler and the flags, so a `make derive` or a different flag set builds anew; a build never
+happens in the generated folder itself.
 """
 import ctypes
 import enum
 import hashlib
 import os
 import platform
+import shlex
 import shutil
 import subprocess
 import tempfile
@@ -96,7 +100,39 @@ class Schedule(ctypes.Structure):
 
 
 def cache_dir():
-    return Path(os.environ.get("AUVPOLAR_CACHE", Path.home() / ".cache" / "auvpolar"))
+    """$AUVPOLAR_CACHE, else $XDG_CACHE_HOME/auvpolar, else ~/.cache/auvpolar (an empty or relative
+    XDG_CACHE_HOME is ignored, as the XDG base directory specification says)."""
+    if os.environ.get("AUVPOLAR_CACHE"):
+        return Path(os.environ["AUVPOLAR_CACHE"])
+    xdg = os.environ.get("XDG_CACHE_HOME", "")
+    base = Path(xdg) if xdg and Path(xdg).is_absolute() else Path.home() / ".cache"
+    return base / "auvpolar"
+
+
+def compiler(cc=None):
+    """The compiler's argv: `cc` (a string split as a shell would, or a sequence), else $CC, else gcc.
+    ValueError naming CC when it is empty or cannot be split."""
+    where = "cc" if cc is not None else "CC"
+    if cc is None:
+        cc = os.environ.get("CC") or "gcc"
+    if isinstance(cc, (list, tuple)):
+        argv = [str(a) for a in cc]
+    else:
+        try:
+            argv = shlex.split(str(cc))
+        except ValueError as exc:
+            raise ValueError(f"{where}: {cc!r} cannot be split into a command ({exc})") from None
+    if not argv:
+        raise ValueError(f"{where}: {cc!r} names no compiler")
+    return argv
+
+
+def compiler_found(cc=None):
+    """True when the compiler's program (compiler()[0]) is on PATH or is an executable path."""
+    try:
+        return shutil.which(compiler(cc)[0]) is not None
+    except ValueError:
+        return False
 
 
 def _cpu():
@@ -110,23 +146,24 @@ def _cpu():
     return platform.machine() + flags
 
 
-def single_flags(cc):
+def single_flags(cc=None):
     """The float build's flags; clang has no -fsingle-precision-constant (the manifest's single_gcc)."""
     flags = _c()["flags"]
-    return list(flags["single"]) + ([] if "clang" in Path(cc).name else list(flags.get("single_gcc", ())))
+    return list(flags["single"]) + ([] if "clang" in Path(compiler(cc)[0]).name else list(flags.get("single_gcc", ())))
 
 
-def build(cc="gcc", flags=None, single=False, extra_sources=(), out_dir=None, simd=None, extra_headers=()):
-    """Compile the generated C (plus any extra sources) with `cc` (gcc or clang) into a shared
-    library; return its path. `flags` (default: the manifest's strict flags) go to every file, `simd`
+def build(cc=None, flags=None, single=False, extra_sources=(), out_dir=None, simd=None, extra_headers=()):
+    """Compile the generated C (plus any extra sources) with `cc` (compiler(): default $CC, else gcc)
+    into a shared library; return its path. `flags` (default: the manifest's strict flags) go to every file, `simd`
     (default: its simd + native flags) to the batch source only; `extra_headers`, what the extra
     sources include, are part of the cache key."""
     c = _c()
     src = generated_dir() / "c"
+    cc = compiler(cc)
     flags = list(c["flags"]["strict"] if flags is None else flags) + (single_flags(cc) if single else [])
     simd = list(c["flags"]["simd"]) + list(c["flags"]["native"]) if simd is None else list(simd)
     files = [src / n for n in (*c["sources"], *c["headers"])] + [Path(p) for p in (*extra_sources, *extra_headers)]
-    h = hashlib.sha256(" ".join([cc, *flags, "|", *simd, "|", _cpu()]).encode())
+    h = hashlib.sha256(" ".join([*cc, *flags, "|", *simd, "|", _cpu()]).encode())
     for f in files:
         h.update(f.name.encode() + f.read_bytes())
     out = Path(out_dir) if out_dir else cache_dir() / h.hexdigest()[:16]
@@ -140,16 +177,21 @@ def build(cc="gcc", flags=None, single=False, extra_sources=(), out_dir=None, si
         for i, c_file in enumerate(sources):
             obj = Path(tmp) / f"{i}_{c_file.stem}.o"
             own = simd if c_file.name == c["batch_source"] else []
-            _run([cc, *flags, *own, "-fPIC", "-I", str(src), "-c", str(c_file), "-o", str(obj)])
+            _run([*cc, *flags, *own, "-fPIC", "-I", str(src), "-c", str(c_file), "-o", str(obj)])
             objects.append(str(obj))
         tmp_lib = Path(tmp) / lib.name
-        _run([cc, *flags, "-shared", *objects, "-lm", "-o", str(tmp_lib)])
+        _run([*cc, *flags, "-shared", *objects, "-lm", "-o", str(tmp_lib)])
         shutil.move(str(tmp_lib), lib)   # atomic: a half-built library is never loaded
     return lib
 
 
 def _run(cmd):
-    proc = subprocess.run(cmd, capture_output=True, text=True)
+    try:
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+    except OSError as exc:       # the program itself: not found, not executable
+        raise RuntimeError(f"the C compiler {cmd[0]!r} cannot be run: {exc.strerror or exc} (CC = "
+                           f"{os.environ.get('CC', '(unset)')!r}; install gcc, or set CC to a C compiler and its "
+                           f"flags, e.g. CC=\"gcc -O0\")") from None
     if proc.returncode != 0:
         raise RuntimeError(f"building the generated C failed:\n{' '.join(cmd)}\n{proc.stderr}")
 
@@ -501,7 +543,7 @@ _loaded = {}
 
 def load(single=False, **build_args):
     """The library of the generated folder (built once per folder, flags and precision)."""
-    key = (str(generated_dir().resolve()), single,
+    key = (str(generated_dir().resolve()), single, tuple(compiler(build_args.get("cc"))),
            tuple(sorted((k, tuple(v) if isinstance(v, (list, tuple)) else v) for k, v in build_args.items())))
     if key not in _loaded:
         _loaded[key] = CLib(build(single=single, **build_args), single=single)

@@ -40,12 +40,37 @@ SECTION4_FILE = "paper.toml"   # scenarios/paper.toml: Section 4 as printed, the
 # Run settings and their defaults; None means "derived" (law: the spec's first law; atol: see
 # Scenario.atol_value).
 RUN_DEFAULTS = {
-    "law": None, "backend": "casadi", "t_final": 30.0, "dt": 1e-3, "e_stop": 1e-3,
+    # backend None: default_backend(), c when a C compiler is found, else casadi
+    "law": None, "backend": None, "t_final": 30.0, "dt": 1e-3, "e_stop": 1e-3,
     "sample_dt": 0.01, "rtol": 1e-10, "atol": None, "check_every": 10, "check_rtol": 1e-6,
     # the c backend's integrator (spec.json's "c"."methods"); auto measured fastest at equal accuracy
     # (docs/integrators.md); the casadi backend always runs CVODES
     "method": "auto",
 }
+# Why c is the default: the generated C library (built once, cached) with its adaptive auto runs the
+# same closed loop to the same tolerances tens of times faster than CVODES through CasADi (the corrected
+# law to e_stop = 1e-6: 1.6 s against 76.5 s), and the two agree (tests/test_runtime_simulate.py).
+BACKEND_WHY = ("c (the generated C library, built once with gcc or $CC and cached: tens of times faster than "
+               "CVODES at the same tolerances, the default when a C compiler is found) or casadi (CVODES through "
+               "CasADi: no compiler needed, the default without one)")
+_warned = set()
+
+
+def default_backend():
+    """The backend when none is given: c when a C compiler is found (clib.compiler_found: $CC, else gcc),
+    else casadi, said once per process on stderr."""
+    from . import clib
+    if clib.compiler_found():
+        return "c"
+    if "backend" not in _warned:
+        _warned.add("backend")
+        import os
+        import sys
+        print(f"auvpolar: warning: no C compiler found ({os.environ.get('CC') or 'gcc'}; set CC or install gcc): "
+              f"running the casadi backend (CVODES), tens of times slower than the c backend", file=sys.stderr)
+    return "casadi"
+
+
 # [certify]: what derivations/pipeline.certify_timeout reads from a spec's defaults TOML (the same
 # default and bound; derivations stay free of the runtime, so tests/test_certify.py pins the pair).
 CERTIFY_DEFAULTS = {"timeout": 30.0}
@@ -242,6 +267,8 @@ def default(key, ks=None):
     d = ks.defaults.get(key)
     if key == "atol":
         return "1e-9 e_stop"
+    if key == "backend":
+        return "c (casadi without a C compiler)"
     if isinstance(d, tuple):
         return ",".join(d)
     return "-" if d is None else f"{d:.6g}" if isinstance(d, float) else str(d)
@@ -458,6 +485,8 @@ def validate(values, source="Section 4 of the paper", overrides=()):
         for k in POLAR_KEYS:
             v.pop(k, None)
     v.update(values)
+    if v.get("backend") is None:
+        v["backend"] = default_backend()
     num = {key: _in_range(key, parse_number(key, v[key]), ks) for key in ks.numeric if key in v}
     frame = "cartesian" if given_cart else "polar"
     if not isinstance(v["method"], str) or v["method"] not in ks.methods():

@@ -22,7 +22,7 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from .. import __version__, atomic, registry
+from .. import __version__, atomic, clib, registry
 from ..clib import cache_dir
 from ..paths import generated_dir
 from . import headers, model_description
@@ -122,7 +122,7 @@ def check_out(out):
 def _objects(folder, lib_files, lib_sources, flags, cc):
     """The library's object files (the same for every law and kind of a folder), compiled once
     into the cache (clib.cache_dir(), keyed by a hash of the sources, headers, compiler and flags)."""
-    h = hashlib.sha256(" ".join([cc, *flags, "-fPIC", "-fvisibility=hidden"]).encode())
+    h = hashlib.sha256(" ".join([*cc, *flags, "-fPIC", "-fvisibility=hidden"]).encode())
     for name in sorted(lib_files):
         h.update(name.encode() + (Path(folder) / name).read_bytes())
     cache = cache_dir() / "fmu-objects" / h.hexdigest()[:16]
@@ -131,7 +131,7 @@ def _objects(folder, lib_files, lib_sources, flags, cc):
         cache.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryDirectory(dir=cache) as tmp:   # same file system: the rename is atomic
             for f, obj in zip(lib_sources, objects):
-                _run([cc, *flags, "-fPIC", "-fvisibility=hidden", "-I.", "-c", f, "-o", str(Path(tmp) / obj.name)],
+                _run([*cc, *flags, "-fPIC", "-fvisibility=hidden", "-I.", "-c", f, "-o", str(Path(tmp) / obj.name)],
                      folder)
                 os.replace(Path(tmp) / obj.name, obj)
     return [str(o) for o in objects]
@@ -142,8 +142,8 @@ def _compile(folder, lib_files, lib_sources, own_sources, lib_name, flags, cc):
     own = []
     for f in own_sources:            # fmu_core.c and the wrapper: they read this FMU's headers
         own.append(f"{Path(f).stem}.o")
-        _run([cc, *flags, "-fPIC", "-fvisibility=hidden", "-I.", "-c", f, "-o", own[-1]], folder)
-    _run([cc, "-shared", "-Wl,-z,defs", *own, *objects, "-lm", "-o", lib_name], folder)
+        _run([*cc, *flags, "-fPIC", "-fvisibility=hidden", "-I.", "-c", f, "-o", own[-1]], folder)
+    _run([*cc, "-shared", "-Wl,-z,defs", *own, *objects, "-lm", "-o", lib_name], folder)
     return (Path(folder) / lib_name).read_bytes()
 
 
@@ -151,8 +151,9 @@ def _run(cmd, cwd):
     try:
         proc = subprocess.run(cmd, capture_output=True, text=True, cwd=cwd)
     except OSError as exc:
-        raise BuildError(f"the C compiler {cmd[0]!r} cannot be run ({exc.strerror or exc}): install gcc "
-                         f"(Debian: apt-get install gcc) or set CC") from None
+        raise BuildError(f"the C compiler {cmd[0]!r} cannot be run ({exc.strerror or exc}; CC = "
+                         f"{os.environ.get('CC', '(unset)')!r}): install gcc (Debian: apt-get install gcc) or set "
+                         f"CC to a C compiler and its flags") from None
     if proc.returncode != 0:
         raise BuildError(f"building the FMU failed:\n{' '.join(cmd)}\n{proc.stderr}")
 
@@ -200,7 +201,10 @@ def build(law_id, kind, out, scn, cc=None, fmi="2"):
     files.update({n: text.encode() for n, text in written.items()})
     if fmi == "3":
         files["buildDescription.xml"] = model_description.build_description3(model_id, c_files).encode()
-    cc = cc or os.environ.get("CC", "gcc")
+    try:
+        cc = clib.compiler(cc)       # $CC split as a shell would: CC="gcc -O0" is gcc with -O0
+    except ValueError as exc:
+        raise BuildError(str(exc)) from None
     with tempfile.TemporaryDirectory() as tmp:
         for name, data in files.items():
             (Path(tmp) / name).write_bytes(data)
