@@ -193,9 +193,9 @@ def simulate(scenario_or_path=None, law=None, backend=None, generated=None, prog
     # as the command line: its options are settings, every other key a `--set key=value`
     settings = {k: overrides.pop(k) for k in scenario.OPTION_KEYS if k in overrides}
     texts = [_override_text(k, v) for k, v in overrides.items()]
-    with paths.using(generated):
-        gen = paths.generated_dir()
-        registry.load()                  # a missing or unreadable spec.json fails here, before any work
+    gen = paths.generated_dir(generated)   # the folder of this call, checked; its choice lives only in this
+    with paths.using(gen):                 # call and this thread (paths: a context variable), never another's
+        registry.load(gen)               # a missing or unreadable spec.json fails here, before any work
         if isinstance(scenario_or_path, scenario.Scenario):
             base = scenario.check(scenario_or_path)
             values = {**scenario.apply_overrides(base.values(), texts),

@@ -6,13 +6,23 @@ own generated/ and scenarios/; in an installed wheel the copies inside the packa
 auvpolar/_generated and auvpolar/_scenarios (pyproject's package-dir maps them to the same two
 folders, so both are one source).
 """
+import contextvars
 import os
 from contextlib import contextmanager
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 PACKAGE = Path(__file__).resolve().parent
-_chosen = None          # set by use(): the command line's --generated
+# The folder chosen by use()/using() (the command line's --generated, a simulate(generated=...) call):
+# a context variable, not a module global, so each thread (and each asyncio task) has its own choice
+# and one thread's `using` is never seen by another (a new thread starts with none).
+_CHOSEN = contextvars.ContextVar("auvpolar_generated", default=None)
+
+
+def __getattr__(name):
+    if name == "_chosen":          # the old module attribute, read by callers that save and restore it
+        return _CHOSEN.get()
+    raise AttributeError(name)
 
 
 def bundled(name):
@@ -22,14 +32,15 @@ def bundled(name):
 
 
 def use(path):
-    """Read the generated artifacts from `path` from now on (None: back to the default)."""
-    global _chosen
-    _chosen = None if path is None else Path(path)
+    """Read the generated artifacts from `path` from now on in this thread (None: back to the default)."""
+    _CHOSEN.set(None if path is None else Path(path))
 
 
-def generated_dir():
+def generated_dir(folder=None):
+    """`folder` when given, else this thread's choice (use/using), else AUVPOLAR_GENERATED, else the
+    bundled generated/; FileNotFoundError when it holds no derivation."""
     env = os.environ.get("AUVPOLAR_GENERATED")
-    path = _chosen or (Path(env) if env else bundled("generated"))
+    path = Path(folder) if folder is not None else _CHOSEN.get() or (Path(env) if env else bundled("generated"))
     if not (path / "proofs.json").is_file() or not (path / "spec.json").is_file():
         raise FileNotFoundError(f"no generated artifacts at {path} (proofs.json, spec.json): run `make derive`, "
                                 f"`auvpolar derive --spec FILE --out DIR` (then --generated DIR), or set AUVPOLAR_GENERATED")
@@ -42,13 +53,13 @@ def scenarios_dir():
 
 @contextmanager
 def using(path):
-    """Read the generated artifacts from `path` inside the block (None: leave the choice as it is)."""
-    global _chosen
+    """Read the generated artifacts from `path` inside the block, in this thread only (None: leave the
+    choice as it is)."""
     if path is None:
         yield
         return
-    before, _chosen = _chosen, Path(path)
+    token = _CHOSEN.set(Path(path))
     try:
         yield
     finally:
-        _chosen = before
+        _CHOSEN.reset(token)
