@@ -162,7 +162,7 @@ def simulate(scenario_or_path=None, law=None, backend=None, generated=None, prog
     scenario_or_path : None, str, os.PathLike or scenario.Scenario
         None for Section 4 of the paper, a TOML scenario file, or a Scenario already built.
     law : str, optional
-        One law of the registry (default: the scenario's first).
+        One law of the registry (default: the scenario's first). A list is refused: one call, one law.
     backend : {"c", "casadi"}, optional
         The generated C library (its integrator the key ``method``, default auto), or CVODES on the
         generated CasADi closed loop (default: the scenario's; c when a C compiler is found, else casadi).
@@ -190,6 +190,9 @@ def simulate(scenario_or_path=None, law=None, backend=None, generated=None, prog
     >>> res.status, round(res.summary.t_end, 6)
     ('horizon', 2.0)
     """
+    if law is not None and not isinstance(law, str):     # one run, one law: a list would be a second API
+        raise ScenarioError("law", f"must be one law's name (a str, e.g. {registry.load(generated).law_ids[0]!r}), got "
+                            f"{type(law).__name__} {law!r}: call simulate once per law")
     # as the command line: its options are settings, every other key a `--set key=value`
     settings = {k: overrides.pop(k) for k in scenario.OPTION_KEYS if k in overrides}
     texts = [_override_text(k, v) for k, v in overrides.items()]
