@@ -210,11 +210,17 @@ def test_cvodes_giving_up_is_reported(monkeypatch, tmp_path, capsys):
     assert json.loads((out / "summary.json").read_text())["status"] == "solver_failed"
 
 
-def test_plots_without_matplotlib_exit_2_before_writing(monkeypatch, tmp_path, capsys):
+def test_plots_without_matplotlib_run_without_figures_and_one_warning(monkeypatch, tmp_path, capsys):
+    """A plain `pip install .` has no matplotlib: simulate and sweep run, write no figures, warn once."""
     import importlib.util
     real = importlib.util.find_spec
     monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "matplotlib" else real(name, *a))
     out = tmp_path / "o"
-    assert run("simulate", "--t-final", "1", "--out", out) == 2
-    assert "error: plots:" in capsys.readouterr().err and not out.exists()
+    assert run("simulate", "--t-final", "1", "--law", "paper,corrected", "--out", out) == 0
+    err = capsys.readouterr().err
+    assert err.count("warning: no matplotlib") == 1 and "auvpolar[plot]" in err, err
+    assert (out / "summary.json").is_file() and not list(out.glob("*.png"))
+    assert run("sweep", "--law", "paper", "--vary", "k4=1:2:2", "--t-final", "1", "--no-progress", "--out", out) == 0
+    assert capsys.readouterr().err.count("warning: no matplotlib") == 1 and not list(out.glob("*.png"))
     assert run("simulate", "--t-final", "1", "--no-plots", "--out", out) == 0
+    assert "warning" not in capsys.readouterr().err

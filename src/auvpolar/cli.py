@@ -16,7 +16,8 @@ stopped (a stiff stop of the C backend, a non-finite state, CVODES giving up), w
 and a message on stderr; 2 for a bad argument, scenario value, output folder or a missing generated
 folder, with nothing written; 130 when Ctrl-C stopped a run, with the samples so far written.
 
-Every check comes before any work: the scenario, matplotlib, the generated folder, the output folder
+Every check comes before any work: the scenario, matplotlib (without it: no figures, one warning),
+the generated folder, the output folder
 (created and probe-written), then the C build. Files are written atomically and recorded in the
 folder's manifest (manifest.py), which is all REPORT.md is built from.
 """
@@ -159,8 +160,10 @@ class _Refused(ValueError):
 def _checks(args, scn, what):
     """Everything that can be refused before work: matplotlib, generated/, the output folder.
     Returns (out, created): whether this call created the folder."""
-    if args.plots and not _have("matplotlib"):
-        raise _Refused(f"plots: the {what} need matplotlib (pip install 'auvpolar[plot]'), or pass --no-plots")
+    if args.plots and not _have("matplotlib"):      # a plain `pip install .` has no plot extra: run without
+        print(f"auvpolar {args.command}: warning: no matplotlib, so no {what} (pip install 'auvpolar[plot]'; "
+              f"--no-plots silences this)", file=sys.stderr)
+        args.plots = False
     try:
         gen = paths.generated_dir()
     except FileNotFoundError as exc:
