@@ -243,6 +243,30 @@ def _summaries(out_dir, entry):
     return [json.loads((Path(out_dir) / name).read_text(encoding="utf-8")) for name in entry["summaries"]]
 
 
+def integrator_line(summaries):
+    """How the runs were integrated: backend, method (and what auto picked), rtol/atol or the step dt,
+    from each summary's solver block (simulation.Result.stats)."""
+    def one(s):
+        st, cfg = s.get("solver", {}), s["settings"]
+        method = st.get("method") or st.get("integrator")    # none: the truth plant (RK4 at dt, any method)
+        if s["backend"] == "casadi":
+            return (f"CVODES (BDF, Newton on the exact Jacobian), rtol = {_g(st.get('rtol', cfg['rtol']))}, "
+                    f"atol = {_g(st.get('atol', cfg['atol']))} (the floor under rtol times each state's scale)")
+        if "rtol" not in st:       # a fixed step: rk4, or the truth plant's RK4
+            return (f"{method or 'truth plant, RK4'} at the fixed step dt = {_g(st.get('dt', cfg['dt']))} s (step-doubling check "
+                    f"every {st.get('check_every', cfg['check_every'])} steps, check_rtol = "
+                    f"{_g(st.get('check_rtol', cfg['check_rtol']))})")
+        used = st.get("method_used")
+        picked = f" (it ran {used}" + (f", switched at t = {_g(st['t_switch'])} s" if st.get("t_switch") else "") + ")" \
+            if used and used != method else ""
+        return f"{method}{picked}, rtol = {_g(st['rtol'])}, atol = {_g(st['atol'])}"
+    parts = [one(s) for s in summaries]
+    backend = summaries[0]["backend"]
+    if len(set(parts)) == 1:
+        return f"Integrator: the {backend} backend's {parts[0]}."
+    return f"Integrator: the {backend} backend's " + "; ".join(f"{s['law']}: {p}" for s, p in zip(summaries, parts)) + "."
+
+
 def render(out_dir, entries):
     """REPORT.md's text from the manifest's entries: the simulate entry's summaries and figures, and the
     sweep entry's CSV. A file in the folder that no entry lists is not read."""
@@ -253,6 +277,7 @@ def render(out_dir, entries):
              f"Scenario: {s0['source']}" + (f", overrides {', '.join(s0['overrides'])}" if s0["overrides"] else "")
              + f". Laws: {', '.join(s['law'] for s in summaries)}; backend {summaries[0]['backend']}; horizon "
              f"{s0['t_final']:g} s; the run stops at e < e_stop = {s0['e_stop']:g} m.", "",
+             integrator_line(summaries), "",
              f"Command: `{' '.join(entries['simulate']['argv'])}`", ""]
     lines += proof_section(proofs.load()) + [""] + claims_section(summaries) + [""] + run_section(summaries) + [""]
     lines += condition_section(summaries)
