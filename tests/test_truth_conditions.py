@@ -173,7 +173,7 @@ def test_bad_truth_settings_exit_2_naming_the_key_and_write_nothing(tmp_path, ca
 
 def test_the_casadi_backend_refuses_the_truth_plant(tmp_path, capsys):
     out = tmp_path / "out"
-    rc = cli.main(["simulate", "--set", "current_x=0.2", "--out", str(out), "--no-progress"])
+    rc = cli.main(["simulate", "--backend", "casadi", "--set", "current_x=0.2", "--out", str(out), "--no-progress"])
     assert rc == 2 and not out.exists()
     err = capsys.readouterr().err
     assert "backend:" in err and "current_x" in err and "--backend c" in err

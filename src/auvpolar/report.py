@@ -245,7 +245,7 @@ def _summaries(out_dir, entry):
 
 def integrator_line(summaries):
     """How the runs were integrated: backend, method (and what auto picked), rtol/atol or the step dt,
-    from each summary's solver block (simulation.Result.stats)."""
+    from each summary's solver block (RunResult.stats)."""
     def one(s):
         st, cfg = s.get("solver", {}), s["settings"]
         method = st.get("method") or st.get("integrator")    # none: the truth plant (RK4 at dt, any method)

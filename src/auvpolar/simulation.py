@@ -1,7 +1,7 @@
 """The closed loop integrated with the generated functions only.
 
     res = simulation.run(scn, "paper")          # scn: a validated scenario.Scenario; any law of the registry
-    res.t, res.s                              # samples: times (n,) and states (n, n_s)
+    res.t, res.s                              # a RunResult: samples: times (n,) and states (n, n_s)
     cols = simulation.derived(res, scn)         # e, theta, phi, tau, V, V_dot at every sample
     auvpolar.simulate(law="paper")            # the Python API over it (api.py): validated, a Result
 
@@ -24,15 +24,16 @@ is evaluated below it.
 from contextlib import contextmanager
 import math
 import sys
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 
 import casadi
 import numpy as np
 
-from . import atomic, registry, scenario
+from . import atomic, registry, scenario, truth
 from . import generated as g
+from .run_result import RunResult
 
-__all__ = ["Result", "run", "derived", "columns", "write_csv", "BACKENDS"]
+__all__ = ["RunResult", "run", "derived", "columns", "write_csv", "BACKENDS"]
 
 POLAR = ("e", "theta", "phi")   # what the distance chart's conversion returns (spec API: polar_chart)
 CHUNK = 100                  # samples per CVODES call
@@ -42,30 +43,6 @@ PROGRESS_DELAY = 2.0         # s: runs shorter than this show no progress bar
 MIN_WORK_EXPONENT = 0.5      # CVODES steps growing like e^-k with k above this ...
 RUNAWAY_CHUNKS = 3           # ... over this many chunks in a row ...
 RUNAWAY_SPAN = 10.0          # ... while e shrank by this factor is a runaway (a burst of three chunks can be transient)
-
-
-@dataclass
-class Result:
-    law: str
-    backend: str
-    t: np.ndarray             # (n,)
-    s: np.ndarray             # (n, n_s): the model's states (x, y, psi, u, v, r)
-    status: str               # "arrived", "horizon", "stiff", "nonfinite", "solver_failed", "interrupted",
-                              # "underflow", "max_steps" (the c backend's adaptive methods)
-    message: str
-    t_arrival: float | None   # s, when e < e_stop was reached
-    stiff: dict | None = None # with status "stiff": t, e, dt, dt_needed, error_estimate
-    stats: dict = field(default_factory=dict)
-    tau_applied: np.ndarray | None = None   # (n, n_tau): a truth run's applied tau at the samples
-
-    @property
-    def arrived(self):
-        return self.status == "arrived"
-
-    @property
-    def ok(self):
-        """True when the run ended as asked: at the target or at the horizon."""
-        return self.status in ("arrived", "horizon")
 
 
 def columns(reg=None):
@@ -284,13 +261,12 @@ def _run_casadi(law, scn, progress=lambda t: None, interrupted=lambda: False):
         status = "solver_failed"
         message = (f"CVODES failed after t = {ts[-1]:g} s (the last sample, e = {_distance(ss[-1]):.3g} m): "
                    f"it gave up at t = {cv.failed_at(ts[-1], span):.6g} s: {str(exc).splitlines()[-1]}")
-    return Result(law, "casadi", np.array(ts), np.array(ss), status, message, t_arrival,
+    return RunResult(law, "casadi", np.array(ts), np.array(ss), status, message, t_arrival,
                   stats={"rtol": scn.rtol, "atol": scn.atol_value, "integrator": "cvodes"})
 
 
 def _run_c(law, scn, progress, interrupted):
-    if not scn.truth_ideal:     # issue 11: any non-ideal setting runs the truth plant and the sampled controller
-        from . import truth
+    if not scn.truth_ideal:     # any non-ideal setting runs the truth plant and the sampled controller
         return truth.result(scn, law)
     from . import clib
     lib = clib.load()
@@ -334,7 +310,7 @@ def _run_c(law, scn, progress, interrupted):
         stats = {"method": scn.method, "method_used": out.method, "rtol": scn.rtol, "atol": scn.atol_value,
                  "n_steps": out.n_steps, "n_rejected": out.n_rejected, "n_rhs": out.n_rhs, "n_jac": out.n_jac,
                  "t_switch": out.t_switch if out.t_switch >= 0 else None, "arrival_resolution": 1e-12}
-    return Result(law, "c", t, s, status, message, out.t_end if out.arrived else None, stiff=stiff, stats=stats)
+    return RunResult(law, "c", t, s, status, message, out.t_end if out.arrived else None, stiff=stiff, stats=stats)
 
 
 ADVICE_TRIES = 8                 # candidate steps tried before advising one
@@ -390,7 +366,7 @@ BACKENDS = {"casadi": _run_casadi, "c": _run_c}
 
 
 def run(scn, law=None, backend=None, progress=False):
-    """Integrate one law of a scenario; returns a Result (it never raises for a stiff stop).
+    """Integrate one law of a scenario; returns a RunResult (it never raises for a stiff stop).
     The scenario, with `law` and `backend` applied, is validated first by scenario.check and
     scenario.check_run, the rules the command line applies (a dt or method the run would ignore is refused): a bad value raises ScenarioError naming the key, before any work.
     progress=True shows a bar on stderr for runs that take more than PROGRESS_DELAY s (the CLI

@@ -1,6 +1,6 @@
 """The figures of one run, as summary.json holds them.
 
-    summ = summary.summarize(res, cols, scn)    # res: simulation.Result, cols: simulation.derived(res, scn)
+    summ = summary.summarize(res, cols, scn)    # res: simulation.RunResult, cols: simulation.derived(res, scn)
     summ.t_end, summ.final_polar["e"], summ.limits["e"].met   # a frozen Summary; its units: Summary.units()
     summary.jsonable(summ)                      # summary.json: summ.to_dict() made strict JSON
 

@@ -20,6 +20,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from . import clib, registry
+from .run_result import RunResult
 
 _CTYPES = {"int": ctypes.c_int, "long": ctypes.c_long, "double": ctypes.c_double}
 _R = ctypes.POINTER(ctypes.c_double)
@@ -330,9 +331,8 @@ def run(scn, law=None):
 
 
 def result(scn, law):
-    """simulation.Result of a truth run (what `simulate --backend c` gives with any non-ideal setting):
+    """The RunResult of a truth run (what `simulate --backend c` gives with any non-ideal setting):
     the true state at the samples, the applied tau beside it, the metrics in stats["truth"]."""
-    from .simulation import Result
     samples, controls, res, metrics = trace(scn, law)
     codes = lib().lib.codes
     t, s = samples[:, 0].copy(), samples[:, 1:].copy()
@@ -357,5 +357,5 @@ def result(scn, law):
                        "units": {c: METRIC_UNITS[c] for c in clean}}}
     stiff = ({"t": res.t_end, "e": res.e_end, "dt": scn.dt, "dt_needed": res.dt_needed,
               "error_estimate": res.error_estimate, "dt_advised": None} if status == "stiff" else None)
-    return Result(law, "c", t, s, status, message, metrics["t_arrival"] if res.arrived else None, stiff=stiff,
+    return RunResult(law, "c", t, s, status, message, metrics["t_arrival"] if res.arrived else None, stiff=stiff,
                   stats=stats, tau_applied=controls[:, 1:1 + n_tau].copy())
