@@ -45,11 +45,11 @@ def test_single_law_files_and_columns(tmp_path, capsys):
     for key in ("law", "backend", "settings", "final_state", "arrival_time", "time_to_1pct_e0", "peak_abs_tau",
                 "tau_sq_integral", "final_heading", "phi_end", "decay_rate", "limits", "stiff_stop"):
         assert key in summ
-    assert summ["law"] == "paper" and summ["backend"] == "casadi" and summ["arrival_time"] is None
+    assert summ["law"] == "paper" and summ["backend"] == "c" and summ["arrival_time"] is None
     assert summ["status"] == "horizon" and summ["final_state"]["x"] == data[-1, 1]
     assert set(summ["limits"]) == {"e", "phi", "u", "v", "r", "tau"}
     assert all("threshold" in v and "met" in v for v in summ["limits"].values())
-    assert "paper (casadi): horizon" in capsys.readouterr().out
+    assert "paper (c): horizon" in capsys.readouterr().out
 
 
 def test_set_overrides_reach_the_run(tmp_path):
@@ -204,16 +204,23 @@ def test_report_states_the_cascade_condition(tmp_path):
 def test_cvodes_giving_up_is_reported(monkeypatch, tmp_path, capsys):
     monkeypatch.setattr(sim, "MAX_NUM_STEPS", 5)
     out = tmp_path / "o"
-    assert run("simulate", "--law", "corrected", "--t-final", "2", "--no-plots", "--out", out) == 1
+    assert run("simulate", "--law", "corrected", "--backend", "casadi", "--t-final", "2", "--no-plots",
+               "--out", out) == 1
     assert "CVODES failed after t = 0 s" in capsys.readouterr().err
     assert json.loads((out / "summary.json").read_text())["status"] == "solver_failed"
 
 
-def test_plots_without_matplotlib_exit_2_before_writing(monkeypatch, tmp_path, capsys):
+def test_plots_without_matplotlib_run_without_figures_and_one_warning(monkeypatch, tmp_path, capsys):
+    """A plain `pip install .` has no matplotlib: simulate and sweep run, write no figures, warn once."""
     import importlib.util
     real = importlib.util.find_spec
     monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "matplotlib" else real(name, *a))
     out = tmp_path / "o"
-    assert run("simulate", "--t-final", "1", "--out", out) == 2
-    assert "error: plots:" in capsys.readouterr().err and not out.exists()
+    assert run("simulate", "--t-final", "1", "--law", "paper,corrected", "--out", out) == 0
+    err = capsys.readouterr().err
+    assert err.count("warning: no matplotlib") == 1 and "auvpolar[plot]" in err, err
+    assert (out / "summary.json").is_file() and not list(out.glob("*.png"))
+    assert run("sweep", "--law", "paper", "--vary", "k4=1:2:2", "--t-final", "1", "--no-progress", "--out", out) == 0
+    assert capsys.readouterr().err.count("warning: no matplotlib") == 1 and not list(out.glob("*.png"))
     assert run("simulate", "--t-final", "1", "--no-plots", "--out", out) == 0
+    assert "warning" not in capsys.readouterr().err

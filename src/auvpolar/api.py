@@ -1,7 +1,7 @@
 """The Python API: one run as an object, validated exactly as the command line validates it.
 
     import auvpolar
-    res = auvpolar.simulate(law="paper")              # Section 4 of the paper, CVODES
+    res = auvpolar.simulate(law="paper")              # Section 4 of the paper, the c backend (CVODES without a compiler)
     res.summary.arrival_time, res.summary.limits["e"].met
     df = res.to_pandas()                              # the 15 CSV columns, t as the index; units in df.attrs
     figs = res.plot()                                 # the paper's Figures 3-7 of this run
@@ -52,7 +52,7 @@ class Result:
         The validated scenario of the run (its law is `law`).
     law, backend : str
         The law (an id of the registry) and the backend ("casadi" or "c").
-    run : simulation.Result
+    run : run_result.RunResult
         The integrator's output: ``run.t`` (n,) in s, ``run.s`` (n, n_s) the states, ``run.status``.
     columns : dict
         The 15 CSV columns at every sample (name -> ndarray), as ``trajectory.csv`` holds them.
@@ -66,7 +66,7 @@ class Result:
     scenario: scenario.Scenario
     law: str
     backend: str
-    run: _sim.Result = field(repr=False)
+    run: _sim.RunResult = field(repr=False)
     columns: dict = field(repr=False)
     units: dict = field(repr=False)
     summary: _summary.Summary = field(repr=False)
@@ -162,9 +162,10 @@ def simulate(scenario_or_path=None, law=None, backend=None, generated=None, prog
     scenario_or_path : None, str, os.PathLike or scenario.Scenario
         None for Section 4 of the paper, a TOML scenario file, or a Scenario already built.
     law : str, optional
-        One law of the registry (default: the scenario's first).
-    backend : {"casadi", "c"}, optional
-        CVODES on the generated CasADi closed loop, or the generated C's RK4 (default: the scenario's).
+        One law of the registry (default: the scenario's first). A list is refused: one call, one law.
+    backend : {"c", "casadi"}, optional
+        The generated C library (its integrator the key ``method``, default auto), or CVODES on the
+        generated CasADi closed loop (default: the scenario's; c when a C compiler is found, else casadi).
     generated : str or os.PathLike, optional
         The derived folder to read (``auvpolar derive --out DIR``); default as the CLI's --generated.
     progress : bool
@@ -189,12 +190,15 @@ def simulate(scenario_or_path=None, law=None, backend=None, generated=None, prog
     >>> res.status, round(res.summary.t_end, 6)
     ('horizon', 2.0)
     """
+    if law is not None and not isinstance(law, str):     # one run, one law: a list would be a second API
+        raise ScenarioError("law", f"must be one law's name (a str, e.g. {registry.load(generated).law_ids[0]!r}), got "
+                            f"{type(law).__name__} {law!r}: call simulate once per law")
     # as the command line: its options are settings, every other key a `--set key=value`
     settings = {k: overrides.pop(k) for k in scenario.OPTION_KEYS if k in overrides}
     texts = [_override_text(k, v) for k, v in overrides.items()]
-    with paths.using(generated):
-        gen = paths.generated_dir()
-        registry.load()                  # a missing or unreadable spec.json fails here, before any work
+    gen = paths.generated_dir(generated)   # the folder of this call, checked; its choice lives only in this
+    with paths.using(gen):                 # call and this thread (paths: a context variable), never another's
+        registry.load(gen)               # a missing or unreadable spec.json fails here, before any work
         if isinstance(scenario_or_path, scenario.Scenario):
             base = scenario.check(scenario_or_path)
             values = {**scenario.apply_overrides(base.values(), texts),

@@ -16,7 +16,8 @@ stopped (a stiff stop of the C backend, a non-finite state, CVODES giving up), w
 and a message on stderr; 2 for a bad argument, scenario value, output folder or a missing generated
 folder, with nothing written; 130 when Ctrl-C stopped a run, with the samples so far written.
 
-Every check comes before any work: the scenario, matplotlib, the generated folder, the output folder
+Every check comes before any work: the scenario, matplotlib (without it: no figures, one warning),
+the generated folder, the output folder
 (created and probe-written), then the C build. Files are written atomically and recorded in the
 folder's manifest (manifest.py), which is all REPORT.md is built from.
 """
@@ -110,6 +111,14 @@ def _law_list():
         return "the laws of the generated folder's spec.json"
 
 
+def _method_list():
+    """The C library's integrators (spec.json "c"."methods", the list the scenario key method is checked against)."""
+    try:
+        return ", ".join(scenario.keys().methods())
+    except (OSError, ValueError):
+        return "the methods of the generated folder's spec.json"
+
+
 def _scenario_options(p, example):
     """--scenario FILE and --set KEY=VALUE, as every command that reads a scenario takes them."""
     p.add_argument("--scenario", metavar="FILE", help="TOML scenario (default: the paper's Section 4)")
@@ -124,14 +133,17 @@ def _common(p, multi_law=True):
         p.add_argument("--law", help=f"{_law_list()}, or several comma-separated (default: the spec's first)")
     else:
         p.add_argument("--law", required=True, help=f"one of {_law_list()}")
-    p.add_argument("--backend", help="casadi (CVODES, default) or c (the generated C; its integrator is the "
-                                     "scenario key method, default auto)")
+    p.add_argument("--backend", help=scenario.BACKEND_WHY)
+    p.add_argument("--method", metavar="METHOD", help=f"the c backend's integrator: {_method_list()} (default "
+                                                      f"{scenario.RUN_DEFAULTS['method']}; the casadi backend runs CVODES)")
     p.add_argument("--t-final", dest="t_final", metavar="T", help="horizon, s")
-    p.add_argument("--dt", metavar="DT", help="RK4 step of the c backend, s (default 1e-3)")
+    p.add_argument("--dt", metavar="DT", help="the fixed step of --method rk4 (and of the truth plant), s (default "
+                                              "1e-3); refused where the method chooses its own steps")
     p.add_argument("--e-stop", dest="e_stop", metavar="E", help="capture radius, m (default 1e-3)")
     p.add_argument("--sample-dt", dest="sample_dt", metavar="DT", help="sampling interval of the output, s (default 0.01)")
     p.add_argument("--rtol", help="relative tolerance of CVODES and the c backend's adaptive methods (default 1e-10)")
-    p.add_argument("--atol", help="their absolute tolerance (default 1e-9 e_stop)")
+    p.add_argument("--atol", help="their absolute tolerance, the floor under rtol times each state's scale "
+                                   "(e for a position) (default 1e-9 e_stop)")
     p.add_argument("--out", default="out", metavar="DIR", help="output folder (default out/)")
     p.add_argument("--no-plots", dest="plots", action="store_false", help="skip the PNG figures")
     p.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
@@ -158,8 +170,10 @@ class _Refused(ValueError):
 def _checks(args, scn, what):
     """Everything that can be refused before work: matplotlib, generated/, the output folder.
     Returns (out, created): whether this call created the folder."""
-    if args.plots and not _have("matplotlib"):
-        raise _Refused(f"plots: the {what} need matplotlib (pip install 'auvpolar[plot]'), or pass --no-plots")
+    if args.plots and not _have("matplotlib"):      # a plain `pip install .` has no plot extra: run without
+        print(f"auvpolar {args.command}: warning: no matplotlib, so no {what} (pip install 'auvpolar[plot]'; "
+              f"--no-plots silences this)", file=sys.stderr)
+        args.plots = False
     try:
         gen = paths.generated_dir()
     except FileNotFoundError as exc:
@@ -177,7 +191,7 @@ def _prepare_backend(scn, cmd):
     from . import clib
     try:
         clib.load()
-    except (RuntimeError, OSError) as exc:
+    except (RuntimeError, OSError, ValueError) as exc:
         print(f"auvpolar {cmd}: error: the c backend could not be built: {exc}", file=sys.stderr)
         return EXIT_STOPPED
     return None
@@ -206,6 +220,9 @@ def _start(args, cmd, what):
         if cmd == "sweep" and len(scn.laws) != 1:
             raise scenario.ScenarioError("law", f"sweep takes one law, got {','.join(scn.laws)}")
         extra = _sweep_plan(args, scn) if cmd == "sweep" else None
+        for one in (extra[2] if extra else [scn]):     # a dt or method the runs would ignore
+            for law in one.laws:
+                scenario.check_run(one.with_law(law))
         out, created = _checks(args, scn, what)
     except (scenario.ScenarioError, manifest.OutputError, _Refused) as exc:
         return _usage_error(cmd, exc)

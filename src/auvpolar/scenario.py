@@ -35,9 +35,31 @@ MAX_SAMPLES = 2_000_000   # output rows per run
 ANGLE_MAX = 1e6
 POSITION_MAX = 1e9        # m, |x0|, |y0| and e0: keeps e = hypot(x, y) and its square finite
 # the run keys the command line takes as options (--t-final ...); every other key goes by --set
-OPTION_KEYS = ("law", "backend", "t_final", "dt", "e_stop", "sample_dt", "rtol", "atol")
+OPTION_KEYS = ("law", "backend", "method", "t_final", "dt", "e_stop", "sample_dt", "rtol", "atol")
 SECTION4_FILE = "paper.toml"   # scenarios/paper.toml: Section 4 as printed, the default start
 
+# Why c is the default: the generated C library (built once, cached) with its adaptive auto runs the
+# same closed loop to the same tolerances tens of times faster than CVODES through CasADi (the corrected
+# law to e_stop = 1e-6: 1.6 s against 76.5 s), and the two agree (tests/test_runtime_simulate.py).
+BACKEND_WHY = ("c (the generated C library, built once with gcc or $CC and cached: tens of times faster than "
+               "CVODES at the same tolerances, the default when a C compiler is found) or casadi (CVODES through "
+               "CasADi: no compiler needed, the default without one)")
+_warned = set()
+
+
+def default_backend():
+    """The backend when none is given: c when a C compiler is found (clib.compiler_found: $CC, else gcc),
+    else casadi, said once per process on stderr."""
+    from . import clib
+    if clib.compiler_found():
+        return "c"
+    if "backend" not in _warned:
+        _warned.add("backend")
+        import os
+        import sys
+        print(f"auvpolar: warning: no C compiler found ({os.environ.get('CC') or 'gcc'}; set CC or install gcc): "
+              f"running the casadi backend (CVODES), tens of times slower than the c backend", file=sys.stderr)
+    return "casadi"
 
 
 @dataclass(frozen=True)
@@ -184,7 +206,8 @@ def _build_keys(reg):
         "e_stop": Key("m", "radius", Range(e_min, math.inf, True)),
         "sample_dt": Key("s", "sampling interval", POSITIVE, "> 0, >= dt with the c backend's rk4"),
         "rtol": Key("-", "tolerance", Range(0.0, 1.0), "in (0, 1)"),
-        "atol": Key("m", "tolerance", POSITIVE, "in (0, e_stop / 1000] (default 1e-9 e_stop)"),
+        "atol": Key("m", "tolerance", POSITIVE, "in (0, e_stop / 1000] (default 1e-9 e_stop): the floor of the error weights, "
+                                                 "rtol times each state's scale (e for a position)"),
         "check_every": Key("steps", "count", text=f"an integer >= 0 and <= {int(max_steps)} (0: no stiffness check)"),
         "check_rtol": Key("-", "tolerance", POSITIVE),
         **{d.name: _declared(d, "input") for d in reg.inputs},
@@ -224,6 +247,8 @@ def default(key, ks=None):
     d = ks.defaults.get(key)
     if key == "atol":
         return "1e-9 e_stop"
+    if key == "backend":
+        return "c (casadi without a C compiler)"
     if isinstance(d, tuple):
         return ",".join(d)
     return "-" if d is None else f"{d:.6g}" if isinstance(d, float) else str(d)
@@ -309,7 +334,8 @@ class Scenario:
 
     @property
     def atol_value(self):
-        """CVODES absolute tolerance: given, or 1e-9 e_stop, far below the states near the target."""
+        """The absolute tolerance, the floor of the error weights (rtol times each state's scale above it):
+        given, or 1e-9 e_stop, far below the states near the target."""
         return self.atol if self.atol is not None else 1e-9 * self.e_stop
 
     def with_law(self, law):
@@ -439,6 +465,8 @@ def validate(values, source="Section 4 of the paper", overrides=()):
         for k in POLAR_KEYS:
             v.pop(k, None)
     v.update(values)
+    if v.get("backend") is None:
+        v["backend"] = default_backend()
     num = {key: _in_range(key, parse_number(key, v[key]), ks) for key in ks.numeric if key in v}
     frame = "cartesian" if given_cart else "polar"
     if not isinstance(v["method"], str) or v["method"] not in ks.methods():
@@ -576,6 +604,28 @@ def _truth_values(given, v, num, ks, c_backend):
         raise ScenarioError("backend", f"the casadi backend integrates the ideal plant only; the truth plant's "
                             f"settings ({', '.join(off)}) need backend = \"c\" (--backend c)")
     return out
+
+
+def steps_at_dt(scn):
+    """True when a run of `scn` steps at dt: the c backend's rk4, and the truth plant (RK4 at dt
+    whatever the method)."""
+    return scn.backend == "c" and (scn.method == "rk4" or not scn.truth_ideal)
+
+
+def check_run(scn):
+    """Refuse, for one run (simulate, sweep, the API), the settings it would ignore: a dt other than
+    the default where nothing steps at dt, and a method other than the default on the casadi backend.
+    (A campaign always runs the truth plant's RK4 at dt: validate() accepts dt for it.)"""
+    if scn.backend != "c" and scn.method != RUN_DEFAULTS["method"]:
+        raise ScenarioError("method", f"the casadi backend always runs CVODES; method = {scn.method!r} is for "
+                            f"the c backend (--backend c), got backend = {scn.backend!r}")
+    if scn.dt != RUN_DEFAULTS["dt"] and not steps_at_dt(scn):
+        who = (f"the c backend's {scn.method} chooses its own steps" if scn.backend == "c"
+               else "the casadi backend's CVODES chooses its own steps")
+        raise ScenarioError("dt", f"is the fixed step of the c backend's rk4 (and of the truth plant), but "
+                            f"{who} (rtol and atol set its accuracy): give --method rk4 (with --backend c) to step "
+                            f"at dt = {scn.dt!r} s, or leave dt at its default {RUN_DEFAULTS['dt']:g}")
+    return scn
 
 
 def check(scn):

@@ -6,7 +6,8 @@ auvpolar.scenario builds its keys from it, and derivations/reserved.py loads thi
 # Run settings and their defaults; None means "derived" (law: the spec's first law; atol: see
 # Scenario.atol_value).
 RUN_DEFAULTS = {
-    "law": None, "backend": "casadi", "t_final": 30.0, "dt": 1e-3, "e_stop": 1e-3,
+    # backend None: scenario.default_backend(), c when a C compiler is found, else casadi
+    "law": None, "backend": None, "t_final": 30.0, "dt": 1e-3, "e_stop": 1e-3,
     "sample_dt": 0.01, "rtol": 1e-10, "atol": None, "check_every": 10, "check_rtol": 1e-6,
     # the c backend's integrator (spec.json's "c"."methods"); auto measured fastest at equal accuracy
     # (docs/integrators.md); the casadi backend always runs CVODES
