@@ -4,8 +4,11 @@ One source each: the templates of derivations/templates/ render the header, the 
 Makefile from `registry(spec)`, and spec.json carries the same dict under "c", so the runtime reads
 the flags, the constants and the status list from there and never types them again.
 """
+import sympy as sp
+
 from . import c_fast_path
 from .spec import SpecError
+from .validate import undecided_minors
 
 # The codes every spec's library has, at the same values in every library.
 GENERIC_STATUS = (
@@ -164,6 +167,8 @@ def registry(spec):
             param_checks.append({"index": i, "op": op, "name": d.name,
                                  "status": code(f"ERR_{d.name.upper()}", f"{d.name}: must be {d.constraint}", d.name)})
 
+    mass_checks = mass_block(model, mp, code)
+
     laws = []
     n_in_max = n_k_max = 0
     for index, law in enumerate(spec.laws):
@@ -249,6 +254,7 @@ def registry(spec):
         "n_s": len(model.states), "n_p": len(model.parameters), "n_tau": len(model.forces), "n_pose": n_pose,
         "row": 1 + len(model.states), "n_k_max": n_k_max, "n_in_max": n_in_max,
         "states": states, "parameters": [d.name for d in model.parameters], "param_checks": param_checks,
+        "mass_checks": mass_checks,
         "polar": polar, "laws": laws, "functions": sorted(exported),
         "headers": [f"{stem}.h", f"{stem}_private.h", f"{stem}_kernels.h"] + (truth["headers"] if truth else [])
         + [f"{stem}_fastmath.h", f"{stem}_inline.h"],
@@ -259,6 +265,25 @@ def registry(spec):
         "truth": truth,
         "methods": methods, "sim_options": fields(SIM_OPTIONS), "sim_result": fields(SIM_RESULT),
     }
+
+
+def mass_block(model, mp, code):
+    """M positive definite at run time, by Sylvester's criterion: one check per leading principal
+    minor the derivation could not prove positive by signs (the constraints spec.json's
+    "model"."constraints" records, validate.undecided_minors), each a C expression in double of p
+    with its own status naming the parameters it reads."""
+    index = {d.symbol: i for i, d in enumerate(model.parameters)}
+    checks = []
+    for order, minor in undecided_minors(model.mass):
+        params = sorted(minor.free_symbols, key=lambda s: index[s])
+        names = ", ".join(s.name for s in params)
+        text = f"{sp.sstr(minor)} > 0"
+        c_expr = sp.ccode(minor.xreplace({s: sp.Symbol(f"((double)p[{index[s]}])") for s in params}))
+        status = code(f"ERR_MASS_MINOR_{order}", f"{names}: the mass matrix M must be positive definite: its leading "
+                      f"principal minor {order} must satisfy {text}", names)
+        checks.append({"order": order, "constraint": text, "c": c_expr, "params": [s.name for s in params],
+                       "status": status})
+    return checks
 
 
 def manifest_view(reg):
@@ -307,7 +332,8 @@ TRUTH_SETTINGS = dict(
 # The metrics of one trajectory, accumulated in C (<prefix>truth_metrics): (C field, C type, per
 # what, column pattern, unit pattern, what). A column pattern's {} is the spec's symbol name.
 TRUTH_METRICS = (
-    ("status", "int", None, "status", "-", "the run's status: OK, ERR_STIFF or ERR_NONFINITE_RESULT"),
+    ("status", "int", None, "status", "-", "the run's status: OK, ERR_STIFF, ERR_NONFINITE_RESULT or "
+                                          "ERR_MAX_STEPS_RUN"),
     ("arrived", "int", None, "arrived", "-", "1 when the TRUE e fell below e_stop"),
     ("t_arrival", "double", None, "t_arrival", "s", "first time the true e < e_stop, linear in the step (NaN: never)"),
     ("t_end", "double", None, "t_end", "s", "time reached"),
@@ -337,6 +363,8 @@ TRUTH_STATUS = (
     ("F_C", "f_c: must be 0 (continuous) or > 0 with 1/(f_c dt) a whole number >= 1 of RK4 steps",
      "f_c"),
     ("DELAY", "delay: must be 0 or 1, and 1 only with f_c > 0", "delay"),
+    ("TRUTH_METHOD", "method: the truth plant steps with rk4 only (the adaptive methods run the ideal plant)",
+     "method"),
 )
 
 

@@ -16,7 +16,7 @@ from .report import BANNER, GENERATOR
 from .section4 import read_defaults
 from .soa_c import soa_kernel
 from .inline_c import inline_kernel, prepared_kernel
-from . import fastmath, fastmath_atan2, tableaus
+from . import fastmath, fastmath_atan2, tableaus, to_casadi
 
 TEMPLATES = Path(__file__).parent / "templates"
 
@@ -176,6 +176,8 @@ def c_files(spec, ctx, fn_specs, reg):
               "inline_tau_prepared": "\n".join(f"{pre}\n{call}" for call, pre, _ in prepared),
               "n_pre_max": max(n for _, _, n in prepared),
               "example": _example(spec, ctx, reg), "fm": _fastmath(reg["prefix"]),
+              # the kernels' half-open atan2 (to_casadi.atan2_half_open), for a C that has no to_polar
+              "half_open_tiny": repr(to_casadi._TINY),
               "t": {name.lower(): _tableau_literals(getattr(tableaus, name))
                     for name in ("DOPRI5", "DOP853", "RODAS4", "CONTROLLER", "ERROR_NORM")}}
 

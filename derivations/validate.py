@@ -57,6 +57,14 @@ def _shape(where, m, rows, cols=1):
         raise SpecError(f"{where}: must be a {rows}x{cols} Matrix (got {got})")
 
 
+def undecided_minors(mass):
+    """(i, minor) for each leading principal minor of M (1-based order i) not provably positive by
+    its signs: the constraints beyond signs that the C and the scenario check at run time."""
+    mass = sp.Matrix(mass)
+    minors = ((i, canonical(mass[:i, :i].det())) for i in range(1, mass.shape[0] + 1))
+    return [(i, minor) for i, minor in minors if not minor.is_positive]
+
+
 def _mass_constraints(model, defaults):
     """M symmetric and positive definite by Sylvester's criterion: each leading principal minor
     provably positive, else positive at the default parameters and recorded as a constraint."""
@@ -65,10 +73,7 @@ def _mass_constraints(model, defaults):
         raise SpecError("model.mass: must be symmetric")
     values = {s: sp.Rational(defaults[s.name]) for s in model.p if s.name in defaults}
     constraints = []
-    for i in range(1, mass.shape[0] + 1):
-        minor = canonical(mass[:i, :i].det())
-        if minor.is_positive:
-            continue
+    for i, minor in undecided_minors(mass):
         at = minor.xreplace(values)
         if minor.is_nonpositive or (at.is_number and not at > 0):
             raise SpecError(f"model.mass: not positive definite: the leading principal minor {i}, "

@@ -22,7 +22,7 @@ import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from . import registry
+from . import constraints, registry
 from .paths import scenarios_dir
 
 BACKENDS = ("casadi", "c")
@@ -430,6 +430,18 @@ def _blame(values, key, other):
     return key if key in values and other not in values else other
 
 
+def _model_constraints(params, given, ks):
+    """The model's constraints beyond signs (spec.json "model"."constraints", e.g. M positive
+    definite) at the parameters; the error names the parameters, a given one first."""
+    bad = constraints.first_violated(ks.reg.data.get("model", {}).get("constraints", ()), params)
+    if bad:
+        text, names, value = bad
+        key = next((n for n in names if n in given), names[0] if names else "params")
+        raise ScenarioError(key, f"with {', '.join(f'{n} = {params[n]!r}' for n in names)} the model's constraint "
+                            f"{text} does not hold (the left side is {value:.6g}): the mass matrix M must stay "
+                            f"positive definite")
+
+
 def _derived_param(key):
     if key == "m_uv":           # Section 4 prints m_uv; it is m_u - m_v of the model
         raise ScenarioError("m_uv", "is derived (m_u - m_v), not an input: remove it")
@@ -492,6 +504,7 @@ def validate(values, source="Section 4 of the paper", overrides=()):
             if name not in num:
                 raise ScenarioError(name, f"the {law} law needs {name} ({allowed(name, ks)}, {ks.keys[name].unit}); "
                                     f"the spec gives it no default: set it in [run]")
+    _model_constraints({k: num[k] for k in ks.param_keys}, values, ks)
     truth = _truth_values(values, v, num, ks, c_backend)
     initial = {k: num[k] for k in (POLAR_KEYS if frame == "polar" else ks.cartesian) + ks.velocity}
     scn = Scenario(params={k: num[k] for k in ks.param_keys}, gains={k: num[k] for k in ks.gain_keys},
