@@ -19,7 +19,7 @@ PYTHON ?= python3
 # vectorize the omp simd loops and says so (-Wpass-failed): that is expected here, not a defect.
 SINGLE := -DAUVPOLAR_SINGLE
 SIMD := -fopenmp-simd -DAUVPOLAR_OMP_SIMD -fno-math-errno -fno-builtin-sin -fno-builtin-cos -Wno-pass-failed
-LIB := auvpolar auvpolar_kernels auvpolar_adaptive
+LIB := auvpolar auvpolar_kernels auvpolar_adaptive auvpolar_truth auvpolar_truth_kernels
 DEPS := $(wildcard $(GEN)/*.h) $(HERE)/fuzz_auvpolar.c $(BUILD)/fuzz_spec.h
 
 .PHONY: all run clean

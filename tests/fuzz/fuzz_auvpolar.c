@@ -1,4 +1,5 @@
-/* libFuzzer target over every function of generated/c/auvpolar.h (issue 8, "Fuzzing that stays").
+/* libFuzzer target over every function of generated/c/auvpolar.h (issue 8, "Fuzzing that stays"; the
+ * adaptive methods, the RK4 batch's max_steps and the truth plant since issue 21).
  *
  * Input layout (tests/fuzz/seeds.py writes the same layout; keep the two in step):
  *   byte 0   which function (FN_* below, modulo FN_COUNT)
@@ -43,17 +44,21 @@
 #define GUARD_ROWS 4      /* canary rows after every sample buffer */
 #define BATCH_MAX 3       /* trajectories of an ordinary batch input; BLOCK + 1 on request */
 #define CANARY 0xA5
+#define ATTEMPT_CAP 2048L /* adaptive step attempts at most (max_steps 0 or above it is lowered to it) */
+#define VC_CAP 4096L      /* truth_vc's step count at most (it loops over the steps) */
 #define PI 3.14159265358979323846
 
 /* One slot per function of the header; the per-law tau functions take NLAWS slots from FN_TAU0,
  * in the laws' enum order (FUZZ_LAWS of fuzz_spec.h). */
 enum { FN_STRERROR, FN_TO_POLAR, FN_TAU0, FN_PLANT = FN_TAU0 + AUVPOLAR_NLAWS, FN_RK4_STEP,
        FN_MAX_SAMPLES, FN_SIMULATE, FN_CHECK_RUN, FN_DOUBLING_NORM, FN_SIMULATE_BATCH, FN_SCHEDULE_OF, FN_RUN,
-       FN_RUN_SIZE, FN_COUNT };
+       FN_RUN_SIZE, FN_SIMULATE_ADAPTIVE, FN_SIMULATE_BATCH_LIMITED, FN_TRUTH, FN_TRUTH_NOISE, FN_TRUTH_VC, FN_COUNT };
 static const char *const FN_NAME[FN_COUNT - FN_PLANT] = {
   "auvpolar_plant", "auvpolar_rk4_step", "auvpolar_max_samples",
   "auvpolar_simulate", "auvpolar_check_run", "auvpolar_doubling_norm", "auvpolar_simulate_batch",
-  "auvpolar_schedule_of", "auvpolar_run_start/auvpolar_run_advance", "auvpolar_run_size"};
+  "auvpolar_schedule_of", "auvpolar_run_start/auvpolar_run_advance", "auvpolar_run_size",
+  "auvpolar_simulate (adaptive options)", "auvpolar_simulate_batch (max_steps)", "auvpolar_truth_simulate",
+  "auvpolar_truth_noise", "auvpolar_truth_vc"};
 
 static const char *fn_name(int fn) {
   if (fn == FN_STRERROR) return "auvpolar_strerror";
@@ -192,6 +197,15 @@ static int law_args(reader *r, auvpolar_real *s, const char *s_name, auvpolar_re
   return law;
 }
 
+static void reals_d(reader *r, double *out, int n, const char *name) {
+  char label[32];
+  int i;
+  for (i = 0; i < n; ++i) {
+    snprintf(label, sizeof label, "%s[%d]", name, i);
+    out[i] = real_d(r, label);
+  }
+}
+
 static void options(reader *r, auvpolar_sim_options *o) {
   memset(o, 0, sizeof *o);
   o->t_final = real_d(r, "t_final");
@@ -237,7 +251,8 @@ static int known_status(int rc) {
 
 /* The statuses a run ends with (the result and the samples are written); anything else is an error. */
 static int run_status(int rc) {
-  return rc == AUVPOLAR_OK || rc == AUVPOLAR_ERR_STIFF || rc == AUVPOLAR_ERR_NONFINITE_RESULT;
+  return rc == AUVPOLAR_OK || rc == AUVPOLAR_ERR_STIFF || rc == AUVPOLAR_ERR_NONFINITE_RESULT ||
+         rc == AUVPOLAR_ERR_UNDERFLOW || rc == AUVPOLAR_ERR_MAX_STEPS_RUN;
 }
 
 /* An output call: canary-filled out, then on error untouched, on OK finite. */
@@ -457,6 +472,9 @@ static run_outcome simulate_checked(int law, const auvpolar_real *s0, const auvp
   }
   if (out.rc == AUVPOLAR_ERR_STIFF)
     REQUIRE(isfinite(res.dt_needed) && res.dt_needed >= 0 && res.dt_needed < o->dt, "stiff with dt_needed %g", res.dt_needed);
+  if (o->max_steps > 0) REQUIRE(res.n_steps <= o->max_steps, "%ld steps, max_steps %ld", res.n_steps, o->max_steps);
+  if (out.rc == AUVPOLAR_ERR_MAX_STEPS_RUN) REQUIRE(res.n_steps == o->max_steps, "stopped at %ld steps, max_steps %ld",
+                                                    res.n_steps, o->max_steps);
   free(buf);
   return out;
 }
@@ -484,7 +502,7 @@ static void fuzz_simulate(reader *r) {
   }
 }
 
-static void fuzz_simulate_batch(reader *r) {
+static void fuzz_simulate_batch(reader *r, int limited) {
   auvpolar_real s0[(AUVPOLAR_BLOCK + 1) * 6], s_end[(AUVPOLAR_BLOCK + 1) * 6], before[(AUVPOLAR_BLOCK + 1) * 6];
   auvpolar_real p[AUVPOLAR_NP], k[AUVPOLAR_NK_MAX], in[AUVPOLAR_NIN_MAX + 1];
   double t_end[AUVPOLAR_BLOCK + 1];
@@ -509,6 +527,7 @@ static void fuzz_simulate_batch(reader *r) {
   reals(r, k, AUVPOLAR_NK_MAX, "k");
   reals(r, in, AUVPOLAR_NIN_MAX, "in");
   options(r, &o);
+  if (limited) o.max_steps = int_arg(r, "max_steps");   /* its refusal (< 0) is tested as it comes */
   cap_work(&o, n > BATCH_MAX ? STEP_CAP / 64 : STEP_CAP / (BATCH_MAX + 1));
   if (auvpolar_max_samples(&o) > ROW_CAP) return;
   memcpy(before, s0, sizeof s0);
@@ -660,6 +679,220 @@ done:
   free(ref);
 }
 
+/* ---- issue 21: the adaptive methods and the truth plant ---- */
+
+/* The options with the adaptive fields after them: method (a byte), rtol, atol, h0, max_steps. */
+static void adaptive_options(reader *r, auvpolar_sim_options *o) {
+  options(r, o);
+  o->method = u8(r) % AUVPOLAR_NMETHODS;
+  note("method=%d ", o->method);
+  o->rtol = real_d(r, "rtol");
+  o->atol = real_d(r, "atol");
+  o->h0 = real_d(r, "h0");
+  o->max_steps = int_arg(r, "max_steps");
+}
+
+/* Bound an adaptive run's work: its attempts (max_steps 0 means MAX_STEPS) and its rows. */
+static void cap_attempts(auvpolar_sim_options *o) {
+  if (o->method != AUVPOLAR_METHOD_RK4 && (o->max_steps == 0 || o->max_steps > ATTEMPT_CAP)) {
+    o->max_steps = ATTEMPT_CAP;
+    note("[max_steps capped to %ld] ", o->max_steps);
+  }
+}
+
+/* Rows of `cols` doubles: all finite, times strictly increasing from 0. */
+static void require_rows(const double *rows, long n, int cols, const char *what) {
+  long i;
+  int c;
+  for (i = 0; i < n; ++i) {
+    for (c = 0; c < cols; ++c)
+      REQUIRE(isfinite(rows[cols * i + c]), "%s row %ld of %ld, column %d is %g", what, i, n, c, rows[cols * i + c]);
+    if (i > 0) REQUIRE(rows[cols * i] > rows[cols * (i - 1)], "%s times not increasing at row %ld", what, i);
+  }
+}
+
+/* auvpolar_simulate with every method: rows finite, the method and the switch that ran reported. */
+static void fuzz_simulate_adaptive(reader *r) {
+  auvpolar_real s0[AUVPOLAR_NS], p[AUVPOLAR_NP], k[AUVPOLAR_NK_MAX], in[AUVPOLAR_NIN_MAX + 1];
+  auvpolar_sim_options o;
+  auvpolar_sim_result res;
+  double *buf;
+  long n, alloc;
+  int law, rc, checked;
+  law = law_args(r, s0, "s0", p, k, in);
+  adaptive_options(r, &o);
+  (void)u8(r);   /* the policy byte of FN_SIMULATE's layout */
+  cap_attempts(&o);
+  if (o.method == AUVPOLAR_METHOD_RK4) cap_work(&o, STEP_CAP);
+  else if (auvpolar_max_samples(&o) > ROW_CAP) {
+    o.sample_dt = o.t_final / (double)(ROW_CAP - 8);
+    note("[sample_dt capped to %.17g] ", o.sample_dt);
+  }
+  n = auvpolar_max_samples(&o);
+  if (n > ROW_CAP) return;
+  alloc = (n > 0 ? n : 0) + GUARD_ROWS;
+  buf = malloc((size_t)alloc * AUVPOLAR_ROW * sizeof(double));
+  if (!buf) abort();
+  memset(buf, CANARY, (size_t)alloc * AUVPOLAR_ROW * sizeof(double));
+  memset(&res, CANARY, sizeof res);
+  checked = auvpolar_check_run(law, s0, p, k, in, &o);
+  rc = auvpolar_simulate(law, s0, p, k, in, &o, buf, n, &res);
+  REQUIRE(known_status(rc), "returned an unnamed status %d", rc);
+  REQUIRE(is_canary(buf + AUVPOLAR_ROW * (n > 0 ? n : 0), GUARD_ROWS * AUVPOLAR_ROW * sizeof(double)),
+          "wrote past the %ld rows (status %d)", n, rc);
+  if (checked) REQUIRE(!run_status(rc), "ran (status %d) although check_run says %d", rc, checked);
+  if (!run_status(rc)) {
+    REQUIRE(is_canary(buf, (size_t)alloc * AUVPOLAR_ROW * sizeof(double)) && is_canary(&res, sizeof res),
+            "error %d but an output was written", rc);
+    free(buf);
+    return;
+  }
+  REQUIRE(res.status == rc && res.finished && res.n_samples >= 1 && res.n_samples <= n,
+          "status %d/%d, finished %d, n_samples %ld of %ld", res.status, rc, res.finished, res.n_samples, n);
+  require_rows(buf, res.n_samples, AUVPOLAR_ROW, "sample");   /* never OK beside an inf or NaN row */
+  REQUIRE(buf[0] == 0 && res.t_end == buf[AUVPOLAR_ROW * (res.n_samples - 1)] && res.t_end <= o.t_final,
+          "t_end %.17g, last row at %.17g", res.t_end, buf[AUVPOLAR_ROW * (res.n_samples - 1)]);
+  if (rc == AUVPOLAR_OK) REQUIRE(res.arrived || res.t_end == o.t_final, "OK, stopped at %.17g", res.t_end);
+  if (o.method != AUVPOLAR_METHOD_RK4) {
+    if (rc == AUVPOLAR_ERR_MAX_STEPS_RUN)
+      REQUIRE(res.n_steps + res.n_rejected == o.max_steps, "%ld + %ld attempts, max_steps %ld", res.n_steps,
+              res.n_rejected, o.max_steps);
+    if (o.method == AUVPOLAR_METHOD_AUTO) {   /* what actually ran */
+      if (res.t_switch >= 0) REQUIRE(res.n_jac > 0 && res.t_switch <= res.t_end, "switched at %.17g (t_end %.17g) with "
+                                     "%ld Jacobians", res.t_switch, res.t_end, res.n_jac);
+      if (res.method_used == AUVPOLAR_METHOD_RODAS4) REQUIRE(res.n_jac > 0 && res.t_switch >= 0,
+                                                             "RODAS4 reported, %ld Jacobians", res.n_jac);
+    } else {
+      REQUIRE(res.method_used == o.method && res.t_switch == -1, "method %d reported %d, t_switch %g", o.method,
+              res.method_used, res.t_switch);
+    }
+  }
+  free(buf);
+}
+
+static void truth_args(reader *r, auvpolar_truth_options *t) {
+  memset(t, 0, sizeof *t);
+  reals_d(r, t->tau_max, AUVPOLAR_NTAU, "tau_max");
+  reals_d(r, t->tau_rate_max, AUVPOLAR_NTAU, "tau_rate_max");
+  reals(r, t->p_truth, AUVPOLAR_NP, "p_truth");
+  t->vc_x = real_d(r, "vc_x");
+  t->vc_y = real_d(r, "vc_y");
+  t->gm_tau = real_d(r, "gm_tau");
+  t->gm_sigma = real_d(r, "gm_sigma");
+  reals_d(r, t->noise_sigma, AUVPOLAR_NS, "noise_sigma");
+  t->f_c = real_d(r, "f_c");
+  t->delay = int_arg(r, "delay");
+  t->seed = (unsigned)int_arg(r, "seed");
+  t->index = u8(r);
+}
+
+/* A truth metric that is not finite: t_arrival is NaN exactly when the run did not arrive. */
+static int metrics_finite(const auvpolar_truth_metrics *m) {
+  int i;
+  if (m->arrived ? !isfinite(m->t_arrival) : !isnan(m->t_arrival)) return 0;
+  if (!isfinite(m->t_end) || !isfinite(m->e_end) || !isfinite(m->e_min) || !isfinite(m->abs_phi_end) ||
+      !isfinite(m->energy) || !isfinite(m->error_estimate))
+    return 0;
+  for (i = 0; i < AUVPOLAR_NS - 3; ++i)
+    if (!isfinite(m->abs_nu_end[i])) return 0;
+  for (i = 0; i < AUVPOLAR_NTAU; ++i)
+    if (!isfinite(m->peak[i]) || !isfinite(m->sat_time[i]) || !isfinite(m->tv[i])) return 0;
+  return 1;
+}
+
+/* auvpolar_truth_simulate: RK4 only, max_steps honoured, rows and control rows finite, OK metrics
+ * finite, abs_phi_end the |phi| of auvpolar_to_polar at the last row. */
+static void fuzz_truth(reader *r) {
+  auvpolar_real s0[AUVPOLAR_NS], p[AUVPOLAR_NP], k[AUVPOLAR_NK_MAX], in[AUVPOLAR_NIN_MAX + 1], last[AUVPOLAR_NS], pol[3];
+  auvpolar_sim_options o;
+  auvpolar_truth_options t;
+  auvpolar_sim_result res;
+  auvpolar_truth_metrics m;
+  double *buf, *ctl;
+  long n, alloc, i;
+  int law, rc, checked, with_controls;
+  law = law_args(r, s0, "s0", p, k, in);
+  adaptive_options(r, &o);
+  truth_args(r, &t);
+  with_controls = u8(r) & 1;
+  cap_work(&o, STEP_CAP);
+  n = auvpolar_max_samples(&o);
+  if (n > ROW_CAP) return;
+  alloc = (n > 0 ? n : 0) + GUARD_ROWS;
+  buf = malloc((size_t)alloc * AUVPOLAR_ROW * sizeof(double));
+  ctl = malloc((size_t)alloc * AUVPOLAR_TRUTH_CROW * sizeof(double));
+  if (!buf || !ctl) abort();
+  memset(buf, CANARY, (size_t)alloc * AUVPOLAR_ROW * sizeof(double));
+  memset(ctl, CANARY, (size_t)alloc * AUVPOLAR_TRUTH_CROW * sizeof(double));
+  memset(&res, CANARY, sizeof res);
+  memset(&m, CANARY, sizeof m);
+  checked = auvpolar_truth_check(law, s0, p, k, in, &t, &o);
+  if (o.method != AUVPOLAR_METHOD_RK4) REQUIRE(checked != AUVPOLAR_OK, "truth_check accepted method %d", o.method);
+  rc = auvpolar_truth_simulate(law, s0, p, k, in, &t, &o, buf, n, with_controls ? ctl : NULL, &res, &m);
+  REQUIRE(known_status(rc), "returned an unnamed status %d", rc);
+  REQUIRE(is_canary(buf + AUVPOLAR_ROW * (n > 0 ? n : 0), GUARD_ROWS * AUVPOLAR_ROW * sizeof(double)) &&
+          is_canary(ctl + AUVPOLAR_TRUTH_CROW * (n > 0 ? n : 0), GUARD_ROWS * AUVPOLAR_TRUTH_CROW * sizeof(double)),
+          "wrote past the %ld rows (status %d)", n, rc);
+  if (checked) REQUIRE(rc == checked, "ran (status %d) although truth_check says %d", rc, checked);
+  if (!run_status(rc)) {
+    REQUIRE(is_canary(buf, (size_t)alloc * AUVPOLAR_ROW * sizeof(double)) &&
+            is_canary(ctl, (size_t)alloc * AUVPOLAR_TRUTH_CROW * sizeof(double)) &&
+            is_canary(&res, sizeof res) && is_canary(&m, sizeof m), "error %d but an output was written", rc);
+    goto done;
+  }
+  REQUIRE(res.status == rc && m.status == rc && res.n_samples >= 1 && res.n_samples <= n,
+          "status %d/%d/%d, n_samples %ld of %ld", res.status, m.status, rc, res.n_samples, n);
+  require_rows(buf, res.n_samples, AUVPOLAR_ROW, "sample");
+  if (with_controls) require_rows(ctl, res.n_samples, AUVPOLAR_TRUTH_CROW, "control");
+  REQUIRE(res.t_end == buf[AUVPOLAR_ROW * (res.n_samples - 1)] && m.t_end == res.t_end && m.n_steps == res.n_steps,
+          "t_end %.17g/%.17g, last row at %.17g", res.t_end, m.t_end, buf[AUVPOLAR_ROW * (res.n_samples - 1)]);
+  if (o.max_steps > 0) REQUIRE(m.n_steps <= o.max_steps, "%ld steps, max_steps %ld", m.n_steps, o.max_steps);
+  if (rc == AUVPOLAR_ERR_MAX_STEPS_RUN) REQUIRE(m.n_steps == o.max_steps, "stopped at %ld of max_steps %ld", m.n_steps,
+                                                o.max_steps);
+  if (rc == AUVPOLAR_OK) REQUIRE(metrics_finite(&m), "OK with a metric not finite (energy %g, abs_phi_end %g)",
+                                 m.energy, m.abs_phi_end);
+  for (i = 0; i < AUVPOLAR_NS; ++i) last[i] = (auvpolar_real)buf[AUVPOLAR_ROW * (res.n_samples - 1) + 1 + i];
+  if (auvpolar_to_polar(last, pol) == AUVPOLAR_OK)
+    REQUIRE(m.abs_phi_end == fabs((double)pol[2]) && m.abs_phi_end <= (double)(auvpolar_real)PI, "abs_phi_end %.17g, |phi| of the last row %.17g",
+            m.abs_phi_end, fabs((double)pol[2]));
+done:
+  free(buf);
+  free(ctl);
+}
+
+static void fuzz_truth_noise(reader *r) {
+  auvpolar_truth_options t;
+  double out[AUVPOLAR_NS];
+  long j;
+  int rc;
+  truth_args(r, &t);
+  j = int_arg(r, "j");
+  memset(out, CANARY, sizeof out);
+  rc = auvpolar_truth_noise(&t, j, out);
+  REQUIRE(known_status(rc), "returned an unnamed status %d", rc);
+  if (rc != AUVPOLAR_OK) REQUIRE(is_canary(out, sizeof out), "error %d but the noise was written", rc);
+  else {
+    int i;
+    for (i = 0; i < AUVPOLAR_NS; ++i) REQUIRE(isfinite(out[i]), "OK with noise[%d] = %g", i, out[i]);
+  }
+}
+
+static void fuzz_truth_vc(reader *r) {
+  auvpolar_truth_options t;
+  double vc[2], h;
+  long n;
+  int rc;
+  truth_args(r, &t);
+  n = int_arg(r, "n");
+  h = real_d(r, "h");
+  if (n > VC_CAP) { n %= VC_CAP; note("[n reduced to %ld] ", n); }
+  memset(vc, CANARY, sizeof vc);
+  rc = auvpolar_truth_vc(&t, n, h, vc);
+  REQUIRE(known_status(rc), "returned an unnamed status %d", rc);
+  if (rc != AUVPOLAR_OK) REQUIRE(is_canary(vc, sizeof vc), "error %d but V_c was written", rc);
+  else REQUIRE(isfinite(vc[0]) && isfinite(vc[1]), "OK with V_c = (%g, %g)", vc[0], vc[1]);
+}
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   reader r;
   int fn;
@@ -685,7 +918,12 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     case FN_SIMULATE: fuzz_simulate(&r); break;
     case FN_CHECK_RUN: fuzz_check_run(&r); break;
     case FN_DOUBLING_NORM: fuzz_doubling_norm(&r); break;
-    case FN_SIMULATE_BATCH: fuzz_simulate_batch(&r); break;
+    case FN_SIMULATE_BATCH: fuzz_simulate_batch(&r, 0); break;
+    case FN_SIMULATE_BATCH_LIMITED: fuzz_simulate_batch(&r, 1); break;
+    case FN_SIMULATE_ADAPTIVE: fuzz_simulate_adaptive(&r); break;
+    case FN_TRUTH: fuzz_truth(&r); break;
+    case FN_TRUTH_NOISE: fuzz_truth_noise(&r); break;
+    case FN_TRUTH_VC: fuzz_truth_vc(&r); break;
     case FN_SCHEDULE_OF: fuzz_schedule_of(&r); break;
     case FN_RUN: fuzz_run(&r); break;
     case FN_RUN_SIZE: REQUIRE(auvpolar_run_size() == sizeof(auvpolar_run), "auvpolar_run_size %lu", auvpolar_run_size()); break;

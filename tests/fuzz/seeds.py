@@ -1,4 +1,6 @@
-"""The seed corpus of tests/fuzz/fuzz_auvpolar.c: issue 8's inputs plus ordinary Section 4 calls.
+"""The seed corpus of tests/fuzz/fuzz_auvpolar.c: issue 8's inputs, issue 21's (the independent
+fuzzer's findings: the adaptive methods, the batch's max_steps, the truth plant) and ordinary
+Section 4 calls.
 
     python tests/fuzz/seeds.py tests/fuzz/seeds     # (re)write the seed files
 
@@ -13,7 +15,11 @@ from pathlib import Path
 
 # the harness's FN_* order
 FUNCTIONS = ["strerror", "to_polar", "tau_paper", "tau_corrected", "tau_cartesian", "plant", "rk4_step",
-             "max_samples", "simulate", "check_run", "doubling_norm", "simulate_batch", "schedule_of", "run", "run_size"]
+             "max_samples", "simulate", "check_run", "doubling_norm", "simulate_batch", "schedule_of", "run", "run_size",
+             "simulate_adaptive", "simulate_batch_limited", "truth", "truth_noise", "truth_vc"]
+# the integrators' enum order (derivations/c_api.py METHODS)
+METHODS = {"rk4": 0, "dopri5": 1, "dop853": 2, "rodas4": 3, "auto": 4}
+DBL_MAX = 1.7976931348623157e308
 LAWS = {"paper": 0, "corrected": 1, "cartesian": 2}
 INT_MAX = 2**31 - 1
 
@@ -63,6 +69,81 @@ def run_in_pieces(law, s0, p, k, psi_d, opts, max_steps):
 def batch(law, rows, p, k, psi_d, opts):
     return call("simulate_batch", bytes([LAWS[law], len(rows), 0]), *(reals(r) for r in rows), reals(p), reals(k),
                 real(psi_d), opts)
+
+
+def adaptive_options(t_final, dt, e_stop, sample_dt, check_every, method="rk4", rtol=1e-6, atol=1e-9, h0=0.0,
+                     max_steps=0):
+    """The options, then the method byte, rtol, atol, h0 and max_steps (the harness's adaptive_options)."""
+    return (options(t_final, dt, e_stop, sample_dt, check_every) + bytes([METHODS[method]]) + reals([rtol, atol, h0])
+            + integer(max_steps))
+
+
+def simulate_adaptive(law, s0, p, k, psi_d, opts):
+    return call("simulate_adaptive", bytes([LAWS[law]]), reals(s0), reals(p), reals(k), real(psi_d), opts, b"\x00")
+
+
+def batch_limited(law, rows, p, k, psi_d, opts, max_steps):
+    return call("simulate_batch_limited", bytes([LAWS[law], len(rows), 0]), *(reals(r) for r in rows), reals(p),
+                reals(k), real(psi_d), opts, integer(max_steps))
+
+
+def conditions(p_truth, tau_max=math.inf, tau_rate_max=math.inf, vc=(0.0, 0.0), gm_tau=0.0, gm_sigma=0.0,
+               noise_sigma=(0.0,) * 6, f_c=0.0, delay=0, seed=0, index=0):
+    """<prefix>truth_options in the harness's truth_args order."""
+    return (reals([tau_max] * 3) + reals([tau_rate_max] * 3) + reals(p_truth) + reals([*vc, gm_tau, gm_sigma])
+            + reals(noise_sigma) + real(f_c) + integer(delay) + integer(seed) + bytes([index]))
+
+
+def truth_run(law, s0, p, k, psi_d, opts, cond, controls=True):
+    return call("truth", bytes([LAWS[law]]), reals(s0), reals(p), reals(k), real(psi_d), opts, cond,
+                bytes([1 if controls else 0]))
+
+
+def issue21(p, k, s0):
+    """The independent fuzzer's findings (tests/test_h21_clib_fuzz_findings.py runs the same inputs)."""
+    ordinary = adaptive_options(1.0, 1e-3, 1e-3, 0.01, 10)
+    ideal = conditions(p)
+    near = [2e-4, 0.0, 0.1, 0.0, 0.0, 0.0]
+    big_r = [*p[:2], 1e155, *p[3:]]
+    stiff = [*k[:2], 1e3, 1e3, 1e3]
+    # a random search's input (atol 1e300 in the fuzzer's): DOP853's dense output overflows at the instants
+    over_s0 = [1.2477563124490642e+191, 3.0342748598467216e+45, 3.774354323072336e+50, -1.4342245272989597e+259,
+               -1.8845096393956798e+304, -0.6830542873306261]
+    over_p = [0.0014775095264000103, 0.5584657397153081, 0.31061406925612706, 0.0006989796930913625,
+              0.2192800041402101, 0.25207249103045143]
+    over_k = [0.00948032609877426, 0.0013318956696970093, 0.0036154499383502046, 62.53833182394425,
+              0.016610392046588804]
+    over_t = 1.24215394202458
+    return {
+        "truth-adaptive-method": truth_run("corrected", s0, p, k, 0.0,
+                                           adaptive_options(1.0, 1e-3, 1e-3, 0.01, 10, "dopri5", rtol=1e-4), ideal),
+        "batch-max-steps": batch_limited("corrected", [s0, [-v for v in s0], near], p, k, 0.0,
+                                         options(1.0, 1e-3, 1e-3, 1.0, 10), 10),
+        "truth-max-steps": truth_run("corrected", s0, p, k, 0.0, adaptive_options(1.0, 1e-3, 1e-3, 0.01, 10, max_steps=10),
+                                     ideal),
+        "adaptive-dense-overflow": simulate_adaptive("cartesian", over_s0, over_p, over_k, 0.0, adaptive_options(
+            over_t, over_t, 1e-3, over_t / 16, 0, "dop853", rtol=0.3859151932864964, atol=8.747994416421733e+265,
+            max_steps=2000)),
+        "adaptive-atol-1e300": simulate_adaptive("corrected", s0, p, k, 0.0, adaptive_options(
+            16.0, 16.0, 1e-3, 1.0, 0, "dop853", rtol=0.5, atol=1e300)),
+        "truth-noise-dbl-max": call("truth_noise", conditions(p, noise_sigma=(DBL_MAX,) * 6), integer(0)),
+        "truth-vc-nan": call("truth_vc", conditions(p, gm_tau=1e-300, gm_sigma=DBL_MAX), integer(1), real(1e-3)),
+        "truth-energy-m-r-1e155": truth_run("corrected", s0, big_r, k, 0.0, ordinary, conditions(big_r)),
+        "truth-abs-phi-psi-1e18": truth_run("cartesian", [s0[0], s0[1], 1e18, *s0[3:]], p, k, 0.0,
+                                            adaptive_options(1e-3, 1e-3, 1e-3, 1e-3, 0), ideal),
+        "truth-float-energy": truth_run("cartesian", s0, p, k, 0.0, adaptive_options(4.0, 2.0, 1e-3, 2.0, 0), ideal),
+        "truth-mixed-control-row": truth_run("corrected", s0, p, k, 0.0, ordinary,
+                                             conditions(p, noise_sigma=(0, 0, DBL_MAX, 0, 0, 0), f_c=1000.0)),
+        # the stiffness test fires on the step that reaches this e_stop (tests/test_h21_clib_fuzz_findings.py)
+        "auto-switch-on-the-arrival-step": simulate_adaptive("paper", s0, p, stiff, 0.0, adaptive_options(
+            60.0, 60.0, 98.55561699740326, 60.0, 0, "auto", rtol=1e-4, atol=1e-9)),
+        "section4-truth-all-on": truth_run("corrected", s0, p, k, 0.0, adaptive_options(3.0, 1e-3, 1e-3, 0.01, 10),
+                                           conditions([v * 1.1 for v in p], tau_max=60.0, tau_rate_max=600.0,
+                                                      vc=(0.2, -0.1), gm_tau=5.0, gm_sigma=0.05,
+                                                      noise_sigma=(0.01,) * 6, f_c=50.0, delay=1, seed=7, index=3)),
+        "section4-dopri5": simulate_adaptive("corrected", s0, p, k, 0.0, adaptive_options(
+            10.0, 10.0, 1e-3, 0.1, 0, "dopri5")),
+    }
 
 
 def seeds():
@@ -118,6 +199,7 @@ def seeds():
         "section4-run-in-pieces": run_in_pieces("corrected", s0, p, k, 0.0, ordinary, 100),
         "run-size": call("run_size"),
         "strerror": call("strerror", integer(8)),
+        **issue21(p, k, s0),
     }
 
 
