@@ -44,7 +44,7 @@ static int known_law(int law) {
   return law >= 0 && law < AUVPOLAR_NLAWS;
 }
 
-/* The model's declared sign constraints, one status each. */
+/* The model's declared constraints, one status each: the signs, then M's minors. */
 static int check_model(const auvpolar_real p[AUVPOLAR_NP]) {
   if (!(p[0] > 0)) return AUVPOLAR_ERR_M_U;
   if (!(p[1] > 0)) return AUVPOLAR_ERR_M_V;
@@ -161,6 +161,7 @@ const char *auvpolar_strerror(int status) {
     case AUVPOLAR_ERR_NOISE_SIGMA: return "noise_sigma: every entry must be finite and >= 0";
     case AUVPOLAR_ERR_F_C: return "f_c: must be 0 (continuous) or > 0 with 1/(f_c dt) a whole number >= 1 of RK4 steps";
     case AUVPOLAR_ERR_DELAY: return "delay: must be 0 or 1, and 1 only with f_c > 0";
+    case AUVPOLAR_ERR_TRUTH_METHOD: return "method: the truth plant steps with rk4 only (the adaptive methods run the ideal plant)";
     default: return "unknown status";
   }
 }

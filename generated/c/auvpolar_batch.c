@@ -1118,6 +1118,11 @@ static void run_block(block_kernel kern, long m, const auvpolar_real *s0, const 
   }
   /* bounded by the schedule's integer step count, as auvpolar_run_advance */
   while (n_live > 0 && n_step < sched->n_steps) {
+    if (opt->max_steps > 0 && n_step >= opt->max_steps) {   /* as auvpolar_run_advance: the steps are spent */
+      for (j = 0; j < AUVPOLAR_BLOCK; ++j)
+        if (live[j]) { st[j] = AUVPOLAR_ERR_MAX_STEPS_RUN; live[j] = 0; }
+      break;
+    }
     h = n_step < sched->n_full ? opt->dt : opt->t_final - (double)sched->n_full * opt->dt;
     kern(s, o, p, k, in, (auvpolar_real)h);
     check = opt->check_every > 0 && n_step % opt->check_every == 0;

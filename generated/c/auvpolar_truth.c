@@ -162,6 +162,8 @@ int auvpolar_truth_check(int law, const auvpolar_real s0[AUVPOLAR_NS], const auv
   int rc = auvpolar_check_run(law, s0, p_nominal, k, in, opt);
   if (rc) return rc;
   if (!truth) return AUVPOLAR_ERR_ARG;
+  /* the truth plant steps with RK4 alone: an adaptive method would take no step and say OK */
+  if (opt->method != AUVPOLAR_METHOD_RK4) return AUVPOLAR_ERR_TRUTH_METHOD;
   return check_truth(s0, truth, opt);
 }
 
@@ -268,8 +270,11 @@ static long instant_of(const rows *rw, double t) {
   return (long)q;
 }
 
-static double wrap_(double a) {   /* to (-pi, pi] */
-  return a - 2 * PI_ * ceil((a - PI_) / (2 * PI_));
+/* |phi| = |wrap(psi - theta)| of s, in [0, pi]: auvpolar_to_polar's phi (the kernels' branch-free
+ * half-open atan2 of psi - theta's sine and cosine: one source for the wrap, exact for any heading); NaN where e overflows. */
+static double abs_phi_of(const auvpolar_real s[AUVPOLAR_NS]) {
+  auvpolar_real pol[3];
+  return auvpolar_to_polar(s, pol) ? NAN : fabs((double)pol[2]);
 }
 
 /* The run, on checked arguments. */
@@ -278,9 +283,10 @@ static void run_truth(int law, const auvpolar_real s0[AUVPOLAR_NS], const auvpol
                       rows *rw, auvpolar_sim_result *res, auvpolar_truth_metrics *m) {
   auvpolar_schedule sched;
   loop lp;
-  auvpolar_real s[AUVPOLAR_NS], next[AUVPOLAR_NS], half[AUVPOLAR_NS], two[AUVPOLAR_NS], meas[AUVPOLAR_NS];
+  auvpolar_real s[AUVPOLAR_NS], next[AUVPOLAR_NS], half[AUVPOLAR_NS], two[AUVPOLAR_NS], meas[AUVPOLAR_NS], meas_prev[AUVPOLAR_NS];
   auvpolar_real applied[AUVPOLAR_NTAU], pending[AUVPOLAR_NTAU], prev[AUVPOLAR_NTAU], stage_tau[4][AUVPOLAR_NTAU];
   int stage_sat[4][AUVPOLAR_NTAU], sat[AUVPOLAR_NTAU], i, st, status = AUVPOLAR_OK, arrived = 0, stiff = 0, first = 1;
+  int pending_step = 0;   /* applied and meas hold a step that is not accepted (yet) */
   double b[2], b1[2], vc0[2], vcd[2], vmid[2], h, t = 0, e, e_prev = 0, e_step, err, worst = 0, dt_needed = 0, limit, d;
   long n = 0, j;
   auvpolar_schedule_of(opt, &sched);
@@ -303,6 +309,7 @@ static void run_truth(int law, const auvpolar_real s0[AUVPOLAR_NS], const auvpol
   if (e < opt->e_stop) { arrived = 1; m->t_arrival = 0; }
   /* bounded by the schedule's integer step count */
   while (!arrived && n < sched.n_steps) {
+    if (opt->max_steps > 0 && n >= opt->max_steps) { status = AUVPOLAR_ERR_MAX_STEPS_RUN; break; }   /* as auvpolar_simulate */
     h = n < sched.n_full ? opt->dt : opt->t_final - (double)sched.n_full * opt->dt;
     current_next(tr, n + 1, h, b, b1);
     vc0[0] = tr->vc_x + b[0];
@@ -310,6 +317,8 @@ static void run_truth(int law, const auvpolar_real s0[AUVPOLAR_NS], const auvpol
     vcd[0] = (b1[0] - b[0]) / h;
     vcd[1] = (b1[1] - b[1]) / h;
     memcpy(prev, applied, sizeof prev);
+    memcpy(meas_prev, meas, sizeof meas_prev);
+    pending_step = 1;
     if (lp.n_c > 0 && n % lp.n_c == 0) {   /* a controller update: measure, command, delay, limit, hold */
       j = n / lp.n_c;
       noise_of(tr, j, lp.noise);
@@ -338,8 +347,11 @@ static void run_truth(int law, const auvpolar_real s0[AUVPOLAR_NS], const auvpol
       for (i = 0; i < AUVPOLAR_NTAU; ++i) {
         applied[i] = stage_tau[0][i];
         sat[i] = stage_sat[0][i];
-        e_step += h / 6 * ((double)stage_tau[0][i] * stage_tau[0][i] + 2.0 * stage_tau[1][i] * stage_tau[1][i] +
-                              2.0 * stage_tau[2][i] * stage_tau[2][i] + (double)stage_tau[3][i] * stage_tau[3][i]);
+        /* in double in both builds: a float's square overflows at |tau| ~ 1.8e19 */
+        e_step += h / 6 * ((double)stage_tau[0][i] * (double)stage_tau[0][i] +
+                           2 * ((double)stage_tau[1][i] * (double)stage_tau[1][i]) +
+                           2 * ((double)stage_tau[2][i] * (double)stage_tau[2][i]) +
+                           (double)stage_tau[3][i] * (double)stage_tau[3][i]);
         if (!first) m->tv[i] += fabs((double)applied[i] - (double)prev[i]);
         for (st = 0; st < 4; ++st)
           if (fabs((double)stage_tau[st][i]) > m->peak[i]) m->peak[i] = fabs((double)stage_tau[st][i]);
@@ -371,10 +383,16 @@ static void run_truth(int law, const auvpolar_real s0[AUVPOLAR_NS], const auvpol
         break;
       }
     }
+    /* finite forces whose squares (or changes) overflow: the metrics would be infinite, so the step
+     * is not accepted and the run ends */
+    if (!isfinite(m->energy + e_step)) { status = AUVPOLAR_ERR_NONFINITE_RESULT; break; }
+    for (i = 0; i < AUVPOLAR_NTAU && isfinite(m->tv[i]); ++i) {}
+    if (i < AUVPOLAR_NTAU) { status = AUVPOLAR_ERR_NONFINITE_RESULT; break; }
     m->energy += e_step;     /* the step is accepted: its energy and saturation count */
     for (i = 0; i < AUVPOLAR_NTAU; ++i)
       if (sat[i]) m->sat_time[i] += h;
     memcpy(s, next, sizeof s);
+    pending_step = 0;
     b[0] = b1[0];
     b[1] = b1[1];
     ++n;
@@ -393,12 +411,16 @@ static void run_truth(int law, const auvpolar_real s0[AUVPOLAR_NS], const auvpol
       m->t_arrival = t - h + h * (e_prev - opt->e_stop) / (e_prev - e);
     }
   }
+  if (pending_step) {     /* the last row's tau and measured state are those of the last accepted step */
+    memcpy(applied, prev, sizeof applied);
+    memcpy(meas, meas_prev, sizeof meas);
+  }
   if (rw->n_rows > 0 && rw->t_last_row != t) put_row(rw, t, s, applied, meas);
   m->status = status;
   m->arrived = arrived;
   m->t_end = t;
   m->e_end = distance_(s);
-  m->abs_phi_end = fabs(wrap_((double)s[2] - atan2(-(double)s[1], -(double)s[0])));
+  m->abs_phi_end = abs_phi_of(s);
   for (i = 0; i < AUVPOLAR_NS - 3; ++i) m->abs_nu_end[i] = fabs((double)s[3 + i]);
   m->stiff_fired = stiff;
   m->error_estimate = worst;
@@ -476,6 +498,8 @@ int auvpolar_truth_noise(const auvpolar_truth_options *truth, long j, double noi
   for (i = 0; i < AUVPOLAR_NS; ++i)
     if (!(isfinite(truth->noise_sigma[i]) && truth->noise_sigma[i] >= 0)) return AUVPOLAR_ERR_NOISE_SIGMA;
   noise_of(truth, j, out);
+  for (i = 0; i < AUVPOLAR_NS; ++i)     /* sigma near DBL_MAX times a draw above 1 */
+    if (!isfinite(out[i])) return AUVPOLAR_ERR_NONFINITE_RESULT;
   memcpy(noise, out, sizeof out);
   return AUVPOLAR_OK;
 }
@@ -495,6 +519,8 @@ int auvpolar_truth_vc(const auvpolar_truth_options *truth, long n, double h, dou
     b[0] = b1[0];
     b[1] = b1[1];
   }
+  /* gm_sigma near DBL_MAX: b overflows, and 0 * inf is NaN once exp(-h / gm_tau) underflows */
+  if (!isfinite(truth->vc_x + b[0]) || !isfinite(truth->vc_y + b[1])) return AUVPOLAR_ERR_NONFINITE_RESULT;
   vc[0] = truth->vc_x + b[0];
   vc[1] = truth->vc_y + b[1];
   return AUVPOLAR_OK;

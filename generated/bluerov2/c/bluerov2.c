@@ -44,7 +44,7 @@ static int known_law(int law) {
   return law >= 0 && law < BLUEROV2_NLAWS;
 }
 
-/* The model's declared sign constraints, one status each. */
+/* The model's declared constraints, one status each: the signs, then M's minors. */
 static int check_model(const bluerov2_real p[BLUEROV2_NP]) {
   if (!(p[0] > 0)) return BLUEROV2_ERR_M;
   if (!(p[1] > 0)) return BLUEROV2_ERR_I_Z;
@@ -171,6 +171,7 @@ const char *bluerov2_strerror(int status) {
     case BLUEROV2_ERR_NOISE_SIGMA: return "noise_sigma: every entry must be finite and >= 0";
     case BLUEROV2_ERR_F_C: return "f_c: must be 0 (continuous) or > 0 with 1/(f_c dt) a whole number >= 1 of RK4 steps";
     case BLUEROV2_ERR_DELAY: return "delay: must be 0 or 1, and 1 only with f_c > 0";
+    case BLUEROV2_ERR_TRUTH_METHOD: return "method: the truth plant steps with rk4 only (the adaptive methods run the ideal plant)";
     default: return "unknown status";
   }
 }

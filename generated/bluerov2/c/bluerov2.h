@@ -138,7 +138,8 @@ enum bluerov2_status {
   BLUEROV2_ERR_GM_SIGMA = 37,  /* gm_sigma: must be finite and >= 0, and 0 when gm_tau = 0 */
   BLUEROV2_ERR_NOISE_SIGMA = 38,  /* noise_sigma: every entry must be finite and >= 0 */
   BLUEROV2_ERR_F_C = 39,  /* f_c: must be 0 (continuous) or > 0 with 1/(f_c dt) a whole number >= 1 of RK4 steps */
-  BLUEROV2_ERR_DELAY = 40   /* delay: must be 0 or 1, and 1 only with f_c > 0 */
+  BLUEROV2_ERR_DELAY = 40,  /* delay: must be 0 or 1, and 1 only with f_c > 0 */
+  BLUEROV2_ERR_TRUTH_METHOD = 41   /* method: the truth plant steps with rk4 only (the adaptive methods run the ideal plant) */
 };
 
 enum bluerov2_law {
@@ -256,7 +257,9 @@ typedef struct {
  * instants j sample_dt (j = 1..n_instants), and at the last instant: never more than max_rows.
  * An adaptive method has no fixed steps (n_full = n_steps = 0, dt unused): it writes a row at
  * t = 0, one at each instant j sample_dt from its dense output, and one at the end, so
- * max_rows = n_instants + 2. */
+ * max_rows = n_instants + 2. Every row is finite: where the dense output is not (atol is not
+ * bounded above, and a huge one lets the steps grow until the interpolant overflows), the run ends
+ * with BLUEROV2_ERR_NONFINITE_RESULT at the end of the step, its rows up to there kept. */
 typedef struct {
   long n_full;            /* steps of length dt */
   long n_steps;           /* all steps: n_full or n_full + 1 */
@@ -338,9 +341,10 @@ double bluerov2_doubling_norm(const bluerov2_real full[BLUEROV2_NS], const bluer
 
 /* A batch of n trajectories under one law and one (p, k, in), each run as bluerov2_simulate
  * runs one (same RK4 steps, same stop at e < e_stop, same last short step, same step-doubling
- * check), without samples. s0 and s_end hold n rows of BLUEROV2_NS (s_end may alias s0). For
- * each i: status[i] is BLUEROV2_OK, BLUEROV2_ERR_NONFINITE_RESULT or BLUEROV2_ERR_STIFF (the state is
- * the last accepted one), t_end[i] the time it stopped (arrived when e(s_end) < e_stop).
+ * check, same stop after max_steps steps), without samples. s0 and s_end hold n rows of BLUEROV2_NS
+ * (s_end may alias s0). For each i: status[i] is BLUEROV2_OK, BLUEROV2_ERR_NONFINITE_RESULT,
+ * BLUEROV2_ERR_STIFF or BLUEROV2_ERR_MAX_STEPS_RUN (the state is the last accepted one), t_end[i] the
+ * time it stopped (arrived when e(s_end) < e_stop).
  * Trajectories go through the kernels BLUEROV2_BLOCK at a time, laid out structure-of-arrays so
  * the compiler vectorizes across them: build bluerov2_batch.c with the SIMD_FLAGS of the
  * Makefile beside this file (then sin, cos, atan2 come from glibc's libmvec). Reentrant: split a
@@ -377,7 +381,7 @@ typedef struct {
 } bluerov2_truth_options;
 
 typedef struct {
-  int status;  /* the run's status: OK, ERR_STIFF or ERR_NONFINITE_RESULT */
+  int status;  /* the run's status: OK, ERR_STIFF, ERR_NONFINITE_RESULT or ERR_MAX_STEPS_RUN */
   int arrived;  /* 1 when the TRUE e fell below e_stop */
   double t_arrival;  /* first time the true e < e_stop, linear in the step (NaN: never) */
   double t_end;  /* time reached */
@@ -396,14 +400,20 @@ typedef struct {
   long n_held;  /* updates whose measured e < E_MIN: the last command held */
 } bluerov2_truth_metrics;
 
-/* The checks of a truth run's arguments, as a status naming the field (nothing run). */
+/* The checks of a truth run's arguments, as a status naming the field (nothing run). The truth
+ * plant steps with RK4 alone: opt->method must be BLUEROV2_METHOD_RK4 (BLUEROV2_ERR_TRUTH_METHOD
+ * otherwise; the adaptive methods run the ideal plant of bluerov2_simulate). */
 int bluerov2_truth_check(int law, const bluerov2_real s0[BLUEROV2_NS], const bluerov2_real p_nominal[BLUEROV2_NP],
     const bluerov2_real *k, const bluerov2_real *in, const bluerov2_truth_options *truth, const bluerov2_sim_options *opt);
 
 /* One trajectory. samples: rows (t, s_true) as bluerov2_simulate writes them (max_samples >=
  * bluerov2_max_samples(opt)); controls: NULL, or the same number of rows of (t, tau applied over the
  * step that ends at t (row 0: the first step), the measured state that tau came from), BLUEROV2_TRUTH_CROW
- * doubles each. res as bluerov2_simulate; metrics as the batch gives them. */
+ * doubles each. res as bluerov2_simulate (max_steps > 0 stops it with BLUEROV2_ERR_MAX_STEPS_RUN, as
+ * there); metrics as the batch gives them, all finite unless the status says otherwise: a step
+ * whose energy would overflow ends the run with BLUEROV2_ERR_NONFINITE_RESULT before it counts. A
+ * step that is not accepted leaves no trace in the rows: the last one holds the last accepted
+ * step's tau and the measured state it came from. */
 #define BLUEROV2_TRUTH_CROW (1 + BLUEROV2_NTAU + BLUEROV2_NS)
 int bluerov2_truth_simulate(int law, const bluerov2_real s0[BLUEROV2_NS], const bluerov2_real p_nominal[BLUEROV2_NP],
     const bluerov2_real *k, const bluerov2_real *in, const bluerov2_truth_options *truth, const bluerov2_sim_options *opt,
@@ -416,10 +426,12 @@ int bluerov2_truth_batch(int law, long n, const bluerov2_real *s0, const bluerov
     const bluerov2_real *k, const bluerov2_real *in, const bluerov2_truth_options *truth, const bluerov2_sim_options *opt,
     bluerov2_truth_metrics *metrics_out);
 
-/* The measurement noise of control sample j (what the run adds to s at that update). */
+/* The measurement noise of control sample j (what the run adds to s at that update);
+ * BLUEROV2_ERR_NONFINITE_RESULT when a draw is not finite (sigma near DBL_MAX). */
 int bluerov2_truth_noise(const bluerov2_truth_options *truth, long j, double noise[BLUEROV2_NS]);
 
-/* The water velocity V_c = (vc_x, vc_y) at the end of step n (n = 0: the start) for steps of h s. */
+/* The water velocity V_c = (vc_x, vc_y) at the end of step n (n = 0: the start) for steps of h s;
+ * BLUEROV2_ERR_NONFINITE_RESULT when it is not finite (gm_sigma near DBL_MAX). */
 int bluerov2_truth_vc(const bluerov2_truth_options *truth, long n, double h, double vc[2]);
 
 /* The truth plant's right-hand side (the generated kernel, checked). */

@@ -1020,7 +1020,9 @@ static double attempt(bluerov2_run *run, double h, double e_s, bluerov2_real s_n
 }
 
 /* Rows at the sampling instants j sample_dt in (t_old, t] of the step just accepted, from its
- * dense output; each raises last_instant, so their number is bounded by n_instants. */
+ * dense output; each raises last_instant, so their number is bounded by n_instants. The dense
+ * output can overflow where the step's ends are finite (a huge atol lets h grow unchecked): such
+ * a row is not written and the run ends with BLUEROV2_ERR_NONFINITE_RESULT at the step's end. */
 static void samples_of_step(bluerov2_run *run, int method, int *m) {
   bluerov2_adaptive *ad = &run->ad;
   bluerov2_real y[BLUEROV2_NS];
@@ -1033,6 +1035,7 @@ static void samples_of_step(bluerov2_run *run, int method, int *m) {
     else {
       if (!ad->dense_ready) *m = build_dense(run, method);
       dense_at(ad->dense, *m, (tj - ad->t_old) / ad->h_old, y);
+      if (!all_finite(y, BLUEROV2_NS)) { finish(run, BLUEROV2_ERR_NONFINITE_RESULT); return; }
       bluerov2_i_put_sample(run, tj, y);
     }
     run->last_instant = j;
@@ -1146,6 +1149,11 @@ int bluerov2_i_adaptive_advance(bluerov2_run *run, long max_steps) {
     }
     ++ad->attempts;
     method = ad->method;
+    /* what ran: auto's switch counts from RODAS4's first attempt, never from a test that fired on
+     * the run's last step */
+    if (method == BLUEROV2_METHOD_RODAS4 && opt->method == BLUEROV2_METHOD_AUTO && run->res.t_switch < 0)
+      run->res.t_switch = run->t;
+    run->res.method_used = method;
     order = order_of(method);
     alpha = 1.0 / order - 0.75 * PI_BETA;
     err = attempt(run, h, e_s, s_new, f_new, &e_new, &h_lambda);
@@ -1185,7 +1193,6 @@ int bluerov2_i_adaptive_advance(bluerov2_run *run, long max_steps) {
           if (opt->method == BLUEROV2_METHOD_AUTO) {
             ad->method = BLUEROV2_METHOD_RODAS4;
             ad->err_old = ERR_OLD_MIN;
-            run->res.t_switch = run->t;
           }
         }
       } else if (++ad->calm_hits >= CALM_STEPS) ad->stiff_hits = 0;
@@ -1195,12 +1202,11 @@ int bluerov2_i_adaptive_advance(bluerov2_run *run, long max_steps) {
     if (e < opt->e_stop) arrive(run, method, &m, 0, 1);
     else if (dip(run, method, &m, &lo, &hi)) arrive(run, method, &m, lo, hi);
     samples_of_step(run, method, &m);
-    if (run->res.arrived || run->t >= opt->t_final) finish(run, BLUEROV2_OK);
+    if (!run->res.finished && (run->res.arrived || run->t >= opt->t_final)) finish(run, BLUEROV2_OK);
   }
   if (!was_finished && run->res.finished && run->t_last_row != run->t) bluerov2_i_put_sample(run, run->t, run->s);
   run->res.t_end = run->t;
   run->res.e_end = bluerov2_i_distance(run->s);
   run->res.h_last = ad->h;
-  run->res.method_used = ad->method;
   return run->res.status;
 }

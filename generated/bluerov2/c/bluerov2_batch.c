@@ -1604,6 +1604,11 @@ static void run_block(block_kernel kern, long m, const bluerov2_real *s0, const 
   }
   /* bounded by the schedule's integer step count, as bluerov2_run_advance */
   while (n_live > 0 && n_step < sched->n_steps) {
+    if (opt->max_steps > 0 && n_step >= opt->max_steps) {   /* as bluerov2_run_advance: the steps are spent */
+      for (j = 0; j < BLUEROV2_BLOCK; ++j)
+        if (live[j]) { st[j] = BLUEROV2_ERR_MAX_STEPS_RUN; live[j] = 0; }
+      break;
+    }
     h = n_step < sched->n_full ? opt->dt : opt->t_final - (double)sched->n_full * opt->dt;
     kern(s, o, p, k, in, (bluerov2_real)h);
     check = opt->check_every > 0 && n_step % opt->check_every == 0;
