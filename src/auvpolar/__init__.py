@@ -11,8 +11,18 @@ or python-control until a function needs them):
     auvpolar.control.closed_loop("cartesian")     # python-control systems (the control extra)
 """
 import importlib
+import importlib.metadata
 
-__version__ = "0.1.0"
+
+def _installed_version():
+    """pyproject.toml's version, read from the installed package's metadata (its one source)."""
+    try:
+        return importlib.metadata.version("auvpolar")
+    except importlib.metadata.PackageNotFoundError:     # src/ on PYTHONPATH, never installed
+        return "0+unknown"
+
+
+__version__ = _installed_version()
 
 # public name -> the module that defines it (None: the name is a submodule)
 _LAZY = {

@@ -1,12 +1,6 @@
-"""The `auvpolar` command line: derive, verify, simulate, sweep, keys -- one module, the parser and the
-command behind each subcommand (the work itself is in the modules they call).
-
-    auvpolar derive --spec FILE --out DIR        proofs, CasADi and C of a spec (needs auvpolar[derive])
-    auvpolar verify [--generated DIR]            the proof obligations of DIR/proofs.json
-    auvpolar simulate [--generated DIR] --law L --scenario FILE ...
-    auvpolar sweep [--generated DIR] --law L --vary KEY=START:STOP:COUNT ...
-    auvpolar keys [--generated DIR]
-    auvpolar export-fmu [--generated DIR] --law L [--kind controller|closed-loop] [--fmi 2|3] --out FILE.fmu
+"""The `auvpolar` command line: one module, the parser and the command behind each subcommand (the
+work itself is in the modules they call). COMMANDS lists the subcommands; `auvpolar --help` lists them
+from it, each with its one-line help.
 
 --generated DIR reads spec.json, proofs.json, casadi/ and c/ from DIR (default: AUVPOLAR_GENERATED,
 else the repository's generated/); every law, key and C name comes from DIR's spec.json.
@@ -15,12 +9,19 @@ Exit status: 0 when every run ended as asked (at the target or at the horizon); 
 stopped (a stiff stop of the C backend, a non-finite state, CVODES giving up), with the files written
 and a message on stderr; 2 for a bad argument, scenario value, output folder or a missing generated
 folder, with nothing written; 130 when Ctrl-C stopped a run, with the samples so far written.
+`verify` has its own: see its --help.
+
+Every error is one line on stderr, `auvpolar CMD: error: ...`, after the usage of CMD (argparse's
+own errors too: _Parser). No option is matched by a prefix (`--la` is not `--law`); an unknown
+subcommand or option gets the nearest known ones ("did you mean").
 
 Every check comes before any work: the scenario, matplotlib, the generated folder, the output folder
 (created and probe-written), then the C build. Files are written atomically and recorded in the
 folder's manifest (manifest.py), which is all REPORT.md is built from.
 """
 import argparse
+import difflib
+import importlib.metadata
 import importlib.util
 import json
 import os
@@ -449,9 +450,67 @@ def add_campaign(sub):
 COMMANDS = [add_derive, add_verify, add_simulate, add_sweep, add_keys, add_export_fmu, add_campaign]
 
 
+DESCRIPTION = ("Bring a model and its control laws in one spec file: derive proofs, CasADi and C code from it, "
+               "verify the proof obligations, simulate, sweep a key, export an FMU and run campaigns.")
+EPILOG = "`auvpolar COMMAND --help` gives each command's options and exit status."
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse under the command line's rules, for the top level and (as argparse builds subparsers with
+    their parent's class) every subcommand: no prefix matching of options, the nearest known name for a
+    mistyped command, choice or option, and errors as `auvpolar CMD: error: ...` after CMD's usage, exit 2."""
+
+    def __init__(self, *args, allow_abbrev=False, **kwargs):
+        super().__init__(*args, allow_abbrev=allow_abbrev, **kwargs)
+
+    def error(self, message):
+        self.print_usage(sys.stderr)
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+
+    def _check_value(self, action, value):
+        if action.choices is not None and value not in action.choices:
+            known = [str(c) for c in action.choices]
+            raise argparse.ArgumentError(action, f"invalid choice: {value!r}{_did_you_mean(str(value), known)} "
+                                                 f"(choose from {', '.join(known)})")
+
+    def parse_known_args(self, args=None, namespace=None):
+        # a subcommand names an unknown option before it reports a missing one (--lw, not "--law is required")
+        if args is not None and self._subparsers is None:
+            tokens = list(args)[:list(args).index("--")] if "--" in args else list(args)
+            unknown = [t for t in tokens if t.startswith("--") and t.split("=", 1)[0] not in self._option_string_actions]
+            if unknown:
+                self.unrecognized(unknown)
+        return super().parse_known_args(args, namespace)
+
+    def unrecognized(self, extras):
+        """The error for arguments no option of this parser takes."""
+        known = [s for s in self._option_string_actions if s.startswith("--")]
+        hints = [f"{a.split('=', 1)[0]}{_did_you_mean(a.split('=', 1)[0], known)}"
+                 for a in extras if a.startswith("-") and _did_you_mean(a.split("=", 1)[0], known)]
+        self.error(f"unrecognized arguments: {' '.join(extras)}" + (f" ({'; '.join(hints)})" if hints else ""))
+
+
+def _did_you_mean(name, known):
+    """': did you mean X?' naming the known names `name` is a prefix of (which argparse no longer takes
+    as abbreviations), else the closest one (difflib); '' when none is near."""
+    close = [k for k in known if k.startswith(name) and k != name][:3] or difflib.get_close_matches(name, known, n=1)
+    return f": did you mean {' or '.join(close)}?" if close else ""
+
+
+def parser():
+    """The whole command line: the top level and one subparser per entry of COMMANDS."""
+    from . import __version__
+    ap = _Parser(prog="auvpolar", description=DESCRIPTION, epilog=EPILOG)
+    ap.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND", title="commands")
+    for add in COMMANDS:
+        add(sub)
+    return ap, sub
+
+
 def _chosen_generated(argv):
     """--generated DIR, read before the parser is built: the help texts list DIR's laws and keys."""
-    pre = argparse.ArgumentParser(add_help=False)
+    pre = argparse.ArgumentParser(add_help=False, allow_abbrev=False)
     pre.add_argument("--generated")
     known, _ = pre.parse_known_args(argv)
     return known.generated
@@ -461,11 +520,10 @@ def main(argv=None):
     argv = sys.argv[1:] if argv is None else [str(a) for a in argv]
     paths.use(_chosen_generated(argv))
     try:
-        ap = argparse.ArgumentParser(prog="auvpolar", description=__doc__.splitlines()[0])
-        sub = ap.add_subparsers(dest="command", required=True)
-        for add in COMMANDS:
-            add(sub)
-        args = ap.parse_args(argv)
+        ap, sub = parser()
+        args, extras = ap.parse_known_args(argv)
+        if extras:           # the subcommand's own usage and options, not the top level's
+            sub.choices[args.command].unrecognized(extras)
         args.argv = argv
         try:
             return args.func(args)
