@@ -1,4 +1,4 @@
-"""`make certify`: certificates beyond identities (issue 13), for every law of a spec.
+"""`make certify`: certificates beyond identities, for every law of a spec (docs/certificates.md).
 
     python -m derivations.certify --spec specs/yang.py --scenario scenarios/campaign-section4.toml --out out [--timeout 30]
 
@@ -16,6 +16,7 @@ import time
 
 from . import certify_roa, certify_vdot
 from .certify_smt import RELAXATION_FACTS, SOLVER, TIMEOUT, z3_version
+from .pipeline import TIMEOUT_MAX
 
 
 def scenario_limits(path, spec):
@@ -38,9 +39,17 @@ def scenario_limits(path, spec):
             raise SpecError(f"--scenario {path}: [plant] {key} must be a finite number > 0 ({f.unit}), got {val!r}")
         limits.append(sp.nsimplify(repr(val), rational=True))
     timeout = doc.get("certify", {}).get("timeout")
-    if timeout is not None and (isinstance(timeout, bool) or not isinstance(timeout, (int, float)) or not timeout > 0):
-        raise SpecError(f"--scenario {path}: [certify] timeout must be a number of seconds > 0, got {timeout!r}")
+    if timeout is not None and timeout_error(timeout):
+        raise SpecError(f"--scenario {path}: [certify] timeout {timeout_error(timeout)}")
     return tuple(limits), timeout
+
+
+def timeout_error(value):
+    """What is wrong with a timeout (seconds per z3 decision), or None: the range is the spec key's,
+    (0, pipeline.TIMEOUT_MAX]."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value <= TIMEOUT_MAX:
+        return f"must be a number of seconds in (0, {TIMEOUT_MAX:g}], got {value!r}"
+    return None
 
 
 def certificates(spec, limits, timeout=None):
@@ -89,7 +98,8 @@ def _summary(ob):
             return f"V-dot = {ob['at_scenario']['values']['0']} > 0 at {_point(w)}{extra} (symbolic gains: {sym})"
         return f"at the scenario: {ob['at_scenario']['verdict']}, symbolic gains: {sym}"
     if "c_star" in ob:
-        return f"c* = {ob['c_star']} (not certified at {ob.get('not_certified_at')}: {ob.get('not_certified_verdict')})"
+        return ob.get("message") or (f"c* = {ob['c_star']} (not certified at {ob.get('not_certified_at')}: "
+                                     f"{ob.get('not_certified_verdict')})")
     if "family" in ob:
         return f"tau unbounded as e -> 0: e*tau -> ({', '.join(ob['family']['coefficient_of_1_over_e'])})"
     return ob.get("probe_verdict", "")
@@ -148,10 +158,10 @@ def main(argv=None):
     ap.add_argument("--scenario", required=True, help="a scenario TOML with the thrust limits, [plant] <force>_max")
     ap.add_argument("--out", required=True)
     ap.add_argument("--timeout", type=float, default=None,
-                    help=f"seconds per z3 decision (> 0; default: the spec's [certify] timeout, else {TIMEOUT:g})")
+                    help=f"seconds per z3 decision (in (0, {TIMEOUT_MAX:g}]; default: the spec's [certify] timeout, else {TIMEOUT:g})")
     args = ap.parse_args(argv)
-    if args.timeout is not None and not args.timeout > 0:
-        print(f"certify: --timeout must be > 0 seconds, got {args.timeout}", file=sys.stderr)
+    if args.timeout is not None and timeout_error(args.timeout):
+        print(f"certify: error: --timeout {timeout_error(args.timeout)}", file=sys.stderr)
         return 2
     from .spec import SpecError, load_spec
     from .pipeline import context
@@ -160,7 +170,7 @@ def main(argv=None):
         context(spec)          # validates the spec and its [certify] timeout before any decision
         limits, scn_timeout = scenario_limits(args.scenario, spec)
     except (SpecError, OSError) as exc:
-        print(f"certify: {exc}", file=sys.stderr)
+        print(f"certify: error: {exc}", file=sys.stderr)
         return 2
     t0 = time.perf_counter()
     ctx, doc = certificates(spec, limits, args.timeout if args.timeout is not None else scn_timeout)
@@ -171,6 +181,9 @@ def main(argv=None):
     text = json.dumps(doc, indent=1, sort_keys=True) + "\n"
     _write(out / "certificates.json", text)
     _write(out / "CERTIFICATES.md", markdown(json.loads(text)))   # the markdown reads what the JSON holds
+    for ob in doc["obligations"]:
+        if ob.get("message"):
+            print(f"certify: {ob['id']}: {ob['message']}", file=sys.stderr)
     print(f"certify: {len(doc['obligations'])} obligations in {doc['seconds']:.1f} s -> {out}")
     return 0
 

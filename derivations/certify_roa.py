@@ -26,6 +26,7 @@ from .obligations import DIGITS
 LEVEL_REL_TOL = sp.Rational(1, 50)   # bisection on c stops at (hi - lo) <= LEVEL_REL_TOL * hi
 FIRST_LEVEL = sp.Integer(1)
 MAX_DOUBLINGS = 30
+MAX_HALVINGS = 30                    # no level proved down to FIRST_LEVEL / 2**MAX_HALVINGS: c* is reported as 0
 FAMILY_EXPONENTS = range(1, 9)       # the witness family's distances e = 10^-k
 
 
@@ -114,15 +115,22 @@ def largest_level(v, tau, limits, wrapped, timeout=TIMEOUT, keep_smtlib=True):
             break
     if hi is None:
         return {"verdict": "unbounded", "c_star": str(lo), "steps": steps}
-    while hi - lo > LEVEL_REL_TOL * hi:
+    smallest = FIRST_LEVEL / 2**MAX_HALVINGS
+    # with lo = 0 the relative tolerance is never met: the search stops at the smallest level instead
+    while hi - lo > LEVEL_REL_TOL * hi and (lo > 0 or hi > smallest):
         mid = sp.nsimplify(sp.Float((lo + hi) / 2, 6), rational=True)
         verdict = ask(mid)
         if verdict == "unsat":
             lo = mid
         else:
             hi, hi_verdict = mid, verdict
-    return {"verdict": "certified" if lo > 0 else "none", "c_star": str(lo), "c_star_float": float(lo),
-            "not_certified_at": str(hi), "not_certified_verdict": hi_verdict, "steps": steps}
+    out = {"verdict": "certified" if lo > 0 else "none", "c_star": str(lo), "c_star_float": float(lo),
+           "not_certified_at": str(hi), "not_certified_verdict": hi_verdict, "steps": steps}
+    if lo == 0:
+        out["message"] = (f"no level certified: {hi_verdict} at every level tried, down to c = {float(hi):.3g}"
+                          + (" (z3 gave up: a longer --timeout may decide)" if hi_verdict == "unknown" else
+                             " (a state asking for more than the limits at each)"))
+    return out
 
 
 def initial_set(ctx, derived, values, c_star):

@@ -200,8 +200,8 @@ def _rational(x):
 def decide(question, timeout=TIMEOUT, extra=()):
     """sat with a validated witness, unsat (a proof over the relaxation), or unknown (timeout or
     too many spurious candidates). `extra` are more z3 facts (a box, in certify_roa)."""
-    if not timeout > 0:
-        raise ValueError(f"timeout: must be > 0 seconds, got {timeout!r}")
+    if not 0 < timeout < float("inf"):      # z3 takes whole milliseconds: inf has none
+        raise ValueError(f"timeout: must be a finite number of seconds > 0, got {timeout!r}")
     enc = question if isinstance(question, Encoding) else Encoding(question)
     t0 = time.perf_counter()
     solver = z3.Tactic("qfnra-nlsat").solver()
