@@ -181,10 +181,9 @@ def obligation(ctx, derived, timeout=TIMEOUT):
     An unsat that sampling contradicts stops the derivation, as an identity verdict does."""
     law = derived.spec
     record = certify(ctx, derived, timeout)
-    domain = f"{law.singular[0]} > 0" if law.singular else "every state"
     ob = Obligation(
         record["id"], f"{law.source}; Lyapunov argument (z3)", law.name,
-        f"V-dot <= 0 at every state with {domain}, at the scenario's parameters and gains (z3, "
+        f"{record['claim']}, at the scenario's parameters and gains (z3, "
         "over the polynomialized V-dot; unsat is a proof)",
         r"\dot V \le 0", derived.v_dot, sp.Integer(0))
     v_dot = derived.v_dot.xreplace(scenario_values(ctx))
@@ -204,6 +203,17 @@ def obligation(ctx, derived, timeout=TIMEOUT):
         ob.residual = canonical(derived.v_dot - law.target)
         ob.counterexample = ({"point": witness, "V_dot": record["at_scenario"]["values"]["0"],
                               "validated_digits": DIGITS} if witness else {"point": where, "sampled": True})
+        at = ", ".join(f"{k} = {v}" for k, v in (witness or ob.counterexample["point"]).items())
+        ob.note = (f"z3 finds V-dot = {float(record['at_scenario']['values']['0']):.4g} > 0 at {at} "
+                   f"(validated at {DIGITS} digits)"
+                   if witness else f"V-dot > 0 at {positive} of {POINTS} sampled states, e.g. {at}")
+        overall = record.get("region", {}).get("overall", {})
+        if overall.get("verdict") == "bounded":
+            ob.note += (f"; V-dot > 0 is possible only for {record['region']['distance']} < "
+                        f"{float(sp.Rational(overall['hi'])):.4g} (proved)")
+        ob.note += "."
+    elif ob.verdict == "unknown":
+        ob.note = f"z3 gave up ({record['at_scenario'].get('reason') or 'unknown'}) and no sampled state has V-dot > 0."
     ob.certificate = _untimed({k: record[k] for k in ("at_scenario", "symbolic", "region", "wrapped_angles")
                                if k in record})
     ob.certificate.update({"solver": SOLVER, "version": z3_version(), "timeout_seconds": timeout,

@@ -43,6 +43,20 @@ class Sampler:
         return mpmath.mpf(rng.uniform(-5, 5))
 
 
+# Two kinds of obligation, so a reader tells a refuted claim from a failed design property: a claim is
+# the spec's own (extra_obligations: the paper's claims, for specs/yang.py), a property is what the
+# pipeline asks of every law (derivations/generic.py) and of the truth plant.
+CLAIM, PROPERTY = "claim", "property"
+
+
+def finding(kind, verdict):
+    """The word a reader sees for a verdict: holds; refuted (a claim that fails); does not hold (a
+    property that fails); undecided (unknown: the solver gave up, the tool did not decide)."""
+    if verdict == "fails":
+        return "refuted" if kind == CLAIM else "does not hold"
+    return {"holds": "holds", "unknown": "undecided"}[verdict]
+
+
 @dataclass
 class Obligation:
     id: str
@@ -59,6 +73,7 @@ class Obligation:
     note: str = ""
     sign_structure: list = None   # [(k_i, w_i)] when the claim is a sum of -k_i w_i**2
     certificate: dict = None      # a solver's decision record (v2dot-nonpositive-<law>): solver, version, formula
+    kind: str = PROPERTY          # CLAIM or PROPERTY: what a failing verdict means (finding)
 
     def as_record(self):
         def s(expr):
@@ -74,7 +89,7 @@ class Obligation:
             "claim": {"text": self.claim, "latex": self.claim_latex},
             "derived": {"sympy": s(self.derived), "latex": tex(self.derived)},
             "claimed": {"sympy": s(self.claimed), "latex": tex(self.claimed)},
-            "verdict": self.verdict,
+            "verdict": self.verdict, "kind": self.kind, "finding": finding(self.kind, self.verdict),
             "residual": None if self.residual is None else {"sympy": s(self.residual), "latex": tex(self.residual)},
             "numeric_check": self.numeric_check,
             "counterexample": self.counterexample,

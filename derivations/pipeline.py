@@ -6,7 +6,7 @@ from pathlib import Path
 from . import generic, truth
 from .backstepping import derive
 from .certify_smt import TIMEOUT
-from .obligations import Sampler, decide, scan
+from .obligations import CLAIM, Sampler, decide, scan
 from .section4 import read_defaults
 from .spec import SpecError
 from .validate import validate
@@ -100,6 +100,8 @@ def build(spec):
     """Every obligation of the spec: its extras (in their order), then the generic ones per law."""
     ctx = context(spec)
     obs = list(spec.extra_obligations(ctx)) if spec.extra_obligations else []
+    for ob in obs:                    # the spec's own claims: a failing one reads "refuted"
+        ob.kind = CLAIM
     obs += truth.obligations(ctx)     # issue 11: the truth plant reduces to the model at V_c = 0
     for law in spec.laws:
         obs += generic.obligations(ctx, ctx.laws[law.name])

@@ -15,10 +15,21 @@ def versions():
     return {"sympy": sp.__version__, "mpmath": mpmath.__version__, "casadi": casadi.__version__}
 
 
+def records(obligations):
+    """The obligations as proofs.json holds them, each failing one with "same_fact": the other failing
+    obligations of its law with the same residual (one fact seen from several claims or properties)."""
+    out = [ob.as_record() for ob in obligations]
+    for r in out:
+        r["same_fact"] = [o["id"] for o in out if o is not r and r["verdict"] == o["verdict"] == "fails"
+                          and o["law"] == r["law"] and o["residual"] and r["residual"]
+                          and o["residual"]["sympy"] == r["residual"]["sympy"]]
+    return out
+
+
 def proofs_json(obligations, inline_maths=None):
     """inline_maths: the inline sin/cos proof's bounds (derivations/fastmath.py's proof_record)."""
     doc = {"_banner": BANNER, "generator": GENERATOR, "versions": versions(),
-           "obligations": [ob.as_record() for ob in obligations]}
+           "obligations": records(obligations)}
     if inline_maths is not None:
         doc["inline_sin_cos"] = inline_maths
     return json.dumps(doc, indent=2, sort_keys=False, ensure_ascii=True) + "\n"
@@ -26,22 +37,31 @@ def proofs_json(obligations, inline_maths=None):
 
 def proofs_markdown(obligations, description):
     """The report; `description` is the spec's opening paragraph."""
+    recs = records(obligations)
+    counts = {w: sum(r["finding"] == w for r in recs) for w in FINDING_ORDER}
     out = [f"<!-- {BANNER} -->", "", "# Proof obligations", "", description, "",
-           "| id | source | law | verdict | numeric check |", "|---|---|---|---|---|"]
-    for ob in obligations:
+           f"{len(recs)} obligations: " + ", ".join(f"{n} {w}" for w, n in counts.items() if n) + ". "
+           "A *claim* (the spec's own) that fails is **refuted**; a *property* the pipeline asks of every law "
+           "that fails **does not hold**; **undecided** is a solver that gave up. Obligations with the same "
+           "residual are one fact: each says which others it shares it with.", "",
+           "| id | source | law | kind | verdict | numeric check | why |", "|---|---|---|---|---|---|---|"]
+    for ob, r in zip(obligations, recs):
         nc = ob.numeric_check
         dev = nc.get("max_relative_deviation", nc.get("max_abs_on_set", nc.get("min_abs_det",
                      nc.get("max_relative_value", ""))))
-        out.append(f"| `{ob.id}` | {ob.source} | {ob.law} | **{ob.verdict}** | "
-                   f"{nc['points']} pts, {nc['digits']} digits, {dev} |")
+        why = _why(r) if r["verdict"] != "holds" else ""
+        out.append(f"| `{ob.id}` | {ob.source} | {ob.law} | {ob.kind} | **{r['finding']}** | "
+                   f"{nc['points']} pts, {nc['digits']} digits, {dev} | {_cell(why)} |")
     out.append("")
-    for ob in obligations:
-        r = ob.as_record()
-        out += [f"## `{ob.id}`: {ob.verdict}", "", f"*{ob.source}, law `{ob.law}`.* {ob.claim}.", "",
-                "Claim:", "", f"$$ {ob.claim_latex} $$", "", "Derived:", "", f"$$ {r['derived']['latex']} $$", ""]
+    for ob, r in zip(obligations, recs):
+        out += [f"## `{ob.id}`: {r['finding']}", "", f"*{ob.source}, law `{ob.law}`, a {ob.kind}.* {ob.claim}.", ""]
+        if r["same_fact"]:
+            out += ["The same fact as " + ", ".join(f"`{i}`" for i in r["same_fact"]) + " (the same residual).", ""]
+        out += ["Claim:", "", f"$$ {ob.claim_latex} $$", "", "Derived:", "", f"$$ {r['derived']['latex']} $$", ""]
         if r["residual"] is not None:
             what = ("The part of V-dot outside the law's negative target form (what can make it positive), exact:"
-                    if ob.certificate else "Residual (derived minus claimed), exact:")
+                    if ob.certificate else "Residual (derived minus claimed), exact:" if ob.claimed is not None
+                    else "The value that decides it (see the note), exact:")
             out += [what, "", f"$$ {r['residual']['latex']} $$", "",
                     f"`{r['residual']['sympy']}`", ""]
         if ob.counterexample:
@@ -54,6 +74,21 @@ def proofs_markdown(obligations, description):
         if ob.certificate:
             out += certificate_markdown(ob.certificate)
     return "\n".join(out)
+
+
+FINDING_ORDER = ("holds", "refuted", "does not hold", "undecided")
+
+
+def _why(record):
+    """One line: why a verdict is not holds (the note's first sentence, else the residual)."""
+    note = record.get("note") or ""
+    if note:
+        return note.split(". ")[0].rstrip(".") + "."
+    return f"derived minus claimed = {record['residual']['sympy']}" if record.get("residual") else ""
+
+
+def _cell(text):
+    return str(text).replace("|", "\\|")
 
 
 def certificate_markdown(cert):

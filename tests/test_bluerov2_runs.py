@@ -123,7 +123,7 @@ def test_the_registry_reads_one_folder_at_a_time():
     assert "d_uu" in own.stdout and "m_au" in own.stdout and "m_u" not in own.stdout.split()
     assert "d_uu" not in outer.stdout and "m_u" in outer.stdout
     proc = cli("verify", "--generated", GENERATED)
-    assert proc.returncode == 0 and "19 obligations: 14 hold, 5 fail" in proc.stdout, proc.stderr
+    assert proc.returncode == 0 and "19 obligations: 14 hold, 1 refuted, 4 do not hold" in proc.stdout, proc.stderr
 
 
 @pytest.mark.parametrize("key, value, allowed", [("d_v", "-0.1", ">= 0"), ("d_r", "nan", ">= 0"),

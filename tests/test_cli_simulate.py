@@ -79,7 +79,7 @@ def test_several_laws_with_figures_and_report(tmp_path):
         assert (out / name).read_bytes()[:8] == PNG
     report = (out / "REPORT.md").read_text()
     for ob in proofs.load():                      # every verdict of proofs.json is in the table
-        assert f"| `{ob['id']}` |" in report and f"**{ob['verdict']}**" in report
+        assert f"| `{ob['id']}` |" in report and f"**{ob['finding']}**" in report
     assert "The paper's claims beside the simulation" in report and "![fig7_path.png](fig7_path.png)" in report
     assert "| " + " | ".join(LAWS) + " |" in report
 

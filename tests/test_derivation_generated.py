@@ -46,7 +46,7 @@ def run_cli(*args, env=None):
 def test_verify_prints_the_table_and_json():
     out = run_cli("verify")
     assert out.returncode == 0, out.stderr
-    assert "thm2-v2dot-paper" in out.stdout and "fails" in out.stdout
+    assert "thm2-v2dot-paper" in out.stdout and "REFUTED" in out.stdout
     js = run_cli("verify", "--json")
     assert js.returncode == 0
     obligations = json.loads(js.stdout)["obligations"]

@@ -66,31 +66,45 @@ def add_derive(sub):
     p.set_defaults(func=cmd_derive)
 
 
+EXIT_TOOL_ERROR, EXIT_VERDICT_CHANGED = 1, 3      # verify's own (VERIFY_EXITS)
+VERIFY_EXITS = (f"Exit {EXIT_OK}: every verdict as derived and as committed, whatever it says (a claim refuted "
+                f"is a finding, not a failure); {EXIT_TOOL_ERROR}: the tool failed (a numeric check that disagrees "
+                f"with its verdict, an undecided verdict, a required obligation missing); {EXIT_USAGE}: no readable "
+                f"proofs.json or spec.json; {EXIT_VERDICT_CHANGED}: a verdict differs from the committed "
+                "proofs.json (git HEAD).")
+
+
 def cmd_verify(args):
     try:
         obligations = proofs.load()
-        found = proofs.problems(obligations, proofs.committed_verdicts())
+        errors = proofs.problems(obligations)
+        changed = proofs.changes(obligations, proofs.committed_verdicts())
     except (FileNotFoundError, ValueError, KeyError) as exc:
-        print(f"auvpolar verify: {exc}", file=sys.stderr)
-        return 2
+        return _usage_error("verify", exc)
+    status = EXIT_TOOL_ERROR if errors else EXIT_VERDICT_CHANGED if changed else EXIT_OK
     if args.json:
-        print(json.dumps({"obligations": obligations, "problems": found}, indent=2))
+        print(json.dumps({"obligations": obligations, "facts": [[ob["id"] for ob in g] for g in proofs.facts(obligations)],
+                          "counts": proofs.counts(obligations), "problems": errors + changed, "exit_status": status},
+                         indent=2))
     else:
-        print(proofs.table(obligations))
-        held = sum(ob["verdict"] == "holds" for ob in obligations)
-        print(f"\n{len(obligations)} obligations: {held} hold, {len(obligations) - held} fail (as derived)")
-    for p in found:
-        print(f"problem: {p}", file=sys.stderr)
-    return 1 if found else 0
+        print(proofs.text(obligations) + ("; as derived and as committed" if status == EXIT_OK else ""))
+    for p in errors + changed:
+        print(f"auvpolar verify: error: {p}", file=sys.stderr)
+    return status
 
 
 def add_verify(sub):
-    p = sub.add_parser("verify", help="print the proof obligations of generated/proofs.json")
+    p = sub.add_parser("verify", help="the proof obligations of generated/proofs.json: what holds, what is refuted",
+                       description="Print the proof obligations of DIR/proofs.json: those that do not hold first, "
+                                   "grouped by fact (obligations with one residual), each with its reason, then "
+                                   "those that hold. A verdict is holds; refuted (a claim of the spec, the "
+                                   "paper's for specs/yang.py, that the derivation disproves); does not hold (a "
+                                   "property asked of every law, that this law lacks); undecided (the solver gave "
+                                   "up). " + VERIFY_EXITS)
     _generated_option(p)
-    p.add_argument("--json", action="store_true", help='print {"obligations": [...]}')
+    p.add_argument("--json", action="store_true",
+                   help='print {"obligations": [...], "facts": [[id, ...], ...], "counts", "problems", "exit_status"}')
     p.set_defaults(func=cmd_verify)
-
-
 
 
 def _law_list():

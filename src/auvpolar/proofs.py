@@ -25,9 +25,21 @@ def committed_verdicts():
     return {ob["id"]: ob["verdict"] for ob in json.loads(text)["obligations"]}
 
 
-def problems(obligations, committed=None):
-    """Every reason to distrust the report: a missing id, a numeric check that disagrees with
-    the verdict, a fails without residual, or a verdict that moved from the committed one."""
+# The words of a verdict are derive's (proofs.json "finding", derivations/obligations.finding): holds,
+# refuted (a claim of the spec, the paper's for specs/yang.py, that fails), does not hold (a property the
+# pipeline asks of every law that fails), undecided (the solver gave up). ERROR is this tool failing.
+FINDINGS = ("holds", "refuted", "does not hold", "undecided")
+ERROR = "error"
+
+
+def finding(ob):
+    """The reader's word for an obligation's verdict (a proofs.json derived before the words: its verdict)."""
+    return ob.get("finding", ob["verdict"])
+
+
+def problems(obligations):
+    """Every reason to distrust the report, the tool itself failing: a missing id, a numeric check that
+    disagrees with the verdict, a fails without residual, an undecided verdict."""
     out = []
     ids = {ob["id"] for ob in obligations}
     out += [f"{i}: required obligation missing" for i in required() if i not in ids]
@@ -36,19 +48,80 @@ def problems(obligations, committed=None):
             out.append(f"{ob['id']}: numeric check says {ob['numeric_check'].get('verdict')}, verdict {ob['verdict']}")
         if ob["verdict"] == "fails" and not ob.get("residual"):
             out.append(f"{ob['id']}: fails without a residual")
-        if committed is not None and committed.get(ob["id"], ob["verdict"]) != ob["verdict"]:
-            out.append(f"{ob['id']}: verdict {ob['verdict']} differs from the committed {committed[ob['id']]}")
+        if ob["verdict"] == "unknown":
+            out.append(f"{ob['id']}: undecided: {ob.get('note') or 'the solver gave up'}")
     return out
 
 
-def table(obligations):
-    rows = [("id", "source", "law", "verdict", "residual")]
+def changes(obligations, committed):
+    """The verdicts that moved from the committed ones (none outside a git checkout)."""
+    return [f"{ob['id']}: verdict {ob['verdict']} differs from the committed {committed[ob['id']]}"
+            for ob in obligations if committed and committed.get(ob["id"], ob["verdict"]) != ob["verdict"]]
+
+
+def facts(obligations):
+    """The obligations that do not hold, grouped: one list per fact (proofs.json "same_fact"), in file order."""
+    by_id = {ob["id"]: ob for ob in obligations}
+    groups, seen = [], set()
     for ob in obligations:
-        res = ob["residual"]["sympy"] if ob.get("residual") else ""
-        rows.append((ob["id"], ob["source"], ob["law"], ob["verdict"], res if len(res) < 70 else res[:67] + "..."))
-    widths = [max(len(r[i]) for r in rows) for i in range(5)]
-    lines = ["  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in rows]
-    lines.insert(1, "  ".join("-" * w for w in widths))
+        if ob["verdict"] == "holds" or ob["id"] in seen:
+            continue
+        group = [ob] + [by_id[i] for i in ob.get("same_fact", []) if i in by_id and i not in seen]
+        seen.update(o["id"] for o in group)
+        groups.append(group)
+    return groups
+
+
+def reason(ob):
+    """Why a verdict is not holds: its note, else its residual."""
+    if ob.get("note"):
+        return ob["note"]
+    if ob.get("residual"):
+        return f"derived minus claimed = {ob['residual']['sympy']}"
+    return ""
+
+
+def counts(obligations):
+    found = [finding(ob) for ob in obligations]
+    return {w: found.count(w) for w in dict.fromkeys([*FINDINGS, *found])}
+
+
+def summary_line(obligations):
+    """e.g. "32 obligations: 23 hold, 5 refuted, 4 do not hold" (what is 0 left out, hold always there)."""
+    c = counts(obligations)
+    words = [f"{c['holds']} hold"] + [f"{n} {w}" for w, n in c.items() if w != "holds" and n]
+    return f"{len(obligations)} obligations: " + ", ".join(words).replace(" does not hold", " do not hold")
+
+
+def text(obligations, width=100):
+    """verify's report: the obligations that do not hold, one block per fact with the reason beside each
+    obligation, then those that hold, then the counts."""
+    import textwrap
+    wrap = lambda t, ind: textwrap.fill(" ".join(str(t).split()), width, initial_indent=ind, subsequent_indent=ind)
+    groups = facts(obligations)
+    lines = []
+    if groups:
+        n = sum(len(g) for g in groups)
+        lines += [wrap(f"Not holding: {n} obligations, {len(groups)} facts. REFUTED: a claim of the spec (the "
+                       "paper's, for specs/yang.py) that the derivation disproves; DOES NOT HOLD: a property asked "
+                       "of every law that this law lacks; UNDECIDED: the solver gave up.", ""), ""]
+        for k, group in enumerate(groups, 1):
+            head = f"[{k}] law {group[0]['law']}"
+            if len(group) > 1:
+                head += f": one fact, {len(group)} obligations with the residual {group[0]['residual']['sympy']}"
+            lines.append(head)
+            for ob in group:
+                lines.append(f"    {finding(ob).upper():<14} {ob['id']}  ({ob['source']})")
+                lines.append(wrap(ob["claim"]["text"] + ".", " " * 19))
+                lines.append(wrap("why: " + reason(ob), " " * 19))
+            lines.append("")
+    held = [ob for ob in obligations if ob["verdict"] == "holds"]
+    if held:
+        w = max(len(ob["id"]) for ob in held)
+        lines.append(f"Holding: {len(held)} obligations")
+        lines += [f"    {ob['id']:<{w}}  {ob['law']:<10} {ob['source']}" for ob in held]
+        lines.append("")
+    lines.append(summary_line(obligations))
     return "\n".join(lines)
 
 

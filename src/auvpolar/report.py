@@ -35,23 +35,29 @@ def _cell(text):
 
 
 def proof_section(obligations):
+    """The verdicts in the words of `auvpolar verify` (proofs.finding), those that do not hold grouped by fact."""
     lines = [f"## Proof obligations ({paths.generated_dir().name}/proofs.json)", "",
              "| id | source | law | claim | verdict |", "|---|---|---|---|---|"]
     for ob in obligations:
         lines.append(f"| `{ob['id']}` | {_cell(ob['source'])} | {ob['law']} | {_cell(ob['claim']['text'])} | "
-                     f"**{ob['verdict']}** |")
-    held = sum(ob["verdict"] == "holds" for ob in obligations)
-    lines += ["", f"{len(obligations)} obligations: {held} hold, {len(obligations) - held} fail.", "",
+                     f"**{proofs.finding(ob)}** |")
+    lines += ["", proofs.summary_line(obligations) + " (refuted: a claim of the spec that the derivation "
+              "disproves; does not hold: a property asked of every law that this law lacks).", "",
               "### What the derivations found", ""]
-    for ob in obligations:
-        if ob["verdict"] != "fails" and not ob.get("note"):
-            continue
-        lines.append(f"- `{ob['id']}` ({_cell(ob['source'])}), **{ob['verdict']}**: {_cell(ob['claim']['text'])}.")
-        if ob["verdict"] == "fails" and ob.get("residual"):
-            lines.append(f"  Residual (derived minus claimed): `{ob['residual']['sympy']}`.")
-        if ob["verdict"] == "fails" and ob.get("counterexample"):
-            lines.append(f"  Counterexample: `{ob['counterexample']}`.")
-        if ob.get("note"):
+    for group in proofs.facts(obligations):
+        for k, ob in enumerate(group):
+            lines.append(f"{'-' if k == 0 else '  -'} `{ob['id']}` ({_cell(ob['source'])}), **{proofs.finding(ob)}**: "
+                         f"{_cell(ob['claim']['text'])}.")
+            if k == 0 and ob.get("residual"):
+                others = ", ".join("`" + o["id"] + "`" for o in group[1:])
+                lines.append(f"  Residual: `{ob['residual']['sympy']}`"
+                             + (f", the same for {others} (one fact)." if others else "."))
+            if ob.get("counterexample") and k == 0:
+                lines.append(f"  Counterexample: `{ob['counterexample']}`.")
+            lines.append(f"{'  ' if k == 0 else '    '}Why: {_cell(proofs.reason(ob))}")
+    for ob in obligations:            # a note on a verdict that holds says what it rests on
+        if ob["verdict"] == "holds" and ob.get("note"):
+            lines.append(f"- `{ob['id']}` ({_cell(ob['source'])}), **holds**: {_cell(ob['claim']['text'])}.")
             lines.append(f"  {_cell(ob['note'])}")
     return lines
 

@@ -2,6 +2,7 @@
 
     obs = auvpolar.obligations()                     # every obligation of generated/proofs.json
     [o.id for o in obs if o.law == "paper" and not o.holds]
+    [o.id for o in obs if o.finding == "refuted"]    # the claims of the spec (the paper's) disproved
 """
 from dataclasses import dataclass
 
@@ -25,11 +26,20 @@ class Obligation:
     claim : str
         The claim in words.
     verdict : str
-        ``"holds"`` or ``"fails"``.
+        ``"holds"``, ``"fails"`` or ``"unknown"`` (a solver that gave up).
     residual : str or None
         With ``fails``: the exact residual (SymPy text), derived minus claimed.
     numeric_check : dict
         The independent high-precision check behind the verdict (method, points, digits, verdict).
+    kind : str
+        ``"claim"`` (the spec's own: the paper's, for specs/yang.py) or ``"property"`` (asked of every law).
+    finding : str
+        The verdict in words, as `auvpolar verify` prints it: ``"holds"``, ``"refuted"`` (a claim that
+        fails), ``"does not hold"`` (a property that fails) or ``"undecided"``.
+    same_fact : tuple of str
+        The other failing obligations with the same law and residual: one fact.
+    note : str
+        Why the verdict is what it is, when the derivation says (empty otherwise).
     """
     id: str
     source: str
@@ -38,6 +48,10 @@ class Obligation:
     verdict: str
     residual: str | None
     numeric_check: dict
+    kind: str = "property"
+    finding: str = ""
+    same_fact: tuple = ()
+    note: str = ""
 
     @property
     def holds(self):
@@ -64,10 +78,14 @@ def obligations(generated=None, law=None):
     >>> obs = auvpolar.obligations()
     >>> all(o.verdict in ("holds", "fails") for o in obs)
     True
+    >>> sorted({o.finding for o in obs})
+    ['does not hold', 'holds', 'refuted']
     """
     with paths.using(generated):
         raw = proofs.load()
     out = [Obligation(id=o["id"], source=o["source"], law=o["law"], claim=o["claim"]["text"], verdict=o["verdict"],
-                      residual=(o.get("residual") or {}).get("sympy"), numeric_check=dict(o["numeric_check"]))
+                      residual=(o.get("residual") or {}).get("sympy"), numeric_check=dict(o["numeric_check"]),
+                      kind=o.get("kind", "property"), finding=proofs.finding(o), same_fact=tuple(o.get("same_fact", ())),
+                      note=o.get("note") or "")
            for o in raw]
     return [o for o in out if law is None or o.law == law]
