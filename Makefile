@@ -29,7 +29,7 @@ verify: $(STAMP)
 test: $(STAMP)
 	$(PY) -m pytest -q
 
-# the k4 sweep shows where the paper's law stops converging (k4 < k1 m_v); REPORT.md includes it
+# the k4 sweep: below k4 = k1 m_v the paper's law still arrives, with phi stalled; REPORT.md includes it
 run: verify
 	$(PY) -m auvpolar sweep --law paper --vary k4=1.0:3.0:21 --out out --no-progress
 	$(PY) -m auvpolar simulate --law paper,corrected,cartesian --out out
@@ -44,13 +44,13 @@ bench-quick: $(STAMP)
 fuzz:
 	$(MAKE) -C tests/fuzz run
 
-# z3 certificates of issue 13: out/certificates.json, out/CERTIFICATES.md, out/certified_set.png
+# z3 certificates (docs/certificates.md): out/certificates.json, out/CERTIFICATES.md, out/certified_set.png
 certify: $(STAMP)
 	$(PY) -m derivations.certify --spec specs/yang.py --scenario scenarios/campaign-section4.toml --out out
 	$(PY) -m auvpolar.certified --out out
 
-# issue 11's campaign, small: three laws x conditions (a)-(f) on Section 4's vehicle, then the BlueROV2
-# Heavy (generated/bluerov2, from the vehicle branch) with a 0.2 m/s current, noise and 10 Hz control set
+# the shipped campaigns, small: three laws x conditions (a)-(f) on Section 4's vehicle, then the BlueROV2
+# Heavy (generated/bluerov2, from specs/bluerov2.py) with a 0.2 m/s current, noise and 10 Hz control set
 # on its scenario; out/campaign/*/CAMPAIGN.md. --resume: a re-run continues, or only redraws the report.
 CAMPAIGN := $(PY) -m auvpolar campaign --law paper,corrected,cartesian --mismatch 0.2 --seed 1 --resume --no-progress
 BLUEROV2_TRUTH := --set current_x=0.2 --set sigma_x=0.01 --set sigma_y=0.01 --set sigma_psi=0.01 \
@@ -61,7 +61,7 @@ campaign: verify
 	if [ -f generated/bluerov2/spec.json ]; then \
 		$(CAMPAIGN) --generated generated/bluerov2 --scenario scenarios/bluerov2-heavy.toml $(BLUEROV2_TRUTH) \
 			--samples 100 --vary 'e0=log:0.3:10' --vary 'theta0=uniform:-pi:pi' --out out/campaign/bluerov2; \
-	else echo "campaign: no generated/bluerov2 (the vehicle branch): the BlueROV2 Heavy campaign skipped"; fi
+	else echo "campaign: no generated/bluerov2 (make derive writes it): the BlueROV2 Heavy campaign skipped"; fi
 
 clean:
 	rm -rf out build .pytest_cache

@@ -404,7 +404,7 @@ def proof_markdown(b):
     """PROOFS.md's section on the inline maths, with the bounds proved."""
     f = float
     return "\n".join([
-        "", "## Inline sin and cos (issue 10): **holds**", "",
+        "", "## Inline sin and cos: **holds**", "",
         f"For every double x with |x| <= {X_MAX} the inline sin and cos of the kernels "
         f"({'`'}fastmath.h{'`'}, derivations/fastmath.py) are within **{f(b['ulp_bound']):.3f} ulp** of the true value "
         f"(sin kernel {f(b['ulp_sin_kernel']):.3f}, cos kernel {f(b['ulp_cos_kernel']):.3f}), so within "

@@ -1,4 +1,4 @@
-"""The certified set of initial positions of `make certify` (issue 13) over a campaign's success map.
+"""The certified set of initial positions of `make certify` over a campaign's success map.
 
     python -m auvpolar.certified --out out      (after python -m derivations.certify ... --out out)
 
