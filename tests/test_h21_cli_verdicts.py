@@ -130,3 +130,6 @@ def test_proofs_md_and_report_use_the_same_words():
     assert "32 obligations: 23 hold, 5 refuted, 4 do not hold" in text
     for id_, word in NOT_HOLDING.items():
         assert f"`{id_}` (" in text and f"**{word}**" in text
+    # the residual-0 obligation claims an inequality: its 0 is the deciding value, not "derived minus claimed"
+    assert "`thm2-v2dot-definite` (Theorem 2, proof), **refuted**" in text
+    assert "  The value that decides it: `0`." in text

@@ -50,7 +50,8 @@ def proof_section(obligations):
                          f"{_cell(ob['claim']['text'])}.")
             if k == 0 and ob.get("residual"):
                 others = ", ".join("`" + o["id"] + "`" for o in group[1:])
-                lines.append(f"  Residual: `{ob['residual']['sympy']}`"
+                label = "Residual" if (ob.get("claimed") or {}).get("sympy") is not None else "The value that decides it"
+                lines.append(f"  {label}: `{ob['residual']['sympy']}`"
                              + (f", the same for {others} (one fact)." if others else "."))
             if ob.get("counterexample") and k == 0:
                 lines.append(f"  Counterexample: `{ob['counterexample']}`.")
