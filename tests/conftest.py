@@ -12,14 +12,25 @@
   [noise], [control]): the ideal plant, which the casadi backend integrates too, for comparing backends.
 - `generated_for(path)`: the committed generated folder whose spec takes its defaults from a scenario
   (generated/bluerov2 for scenarios/bluerov2-heavy.toml), else generated/.
+- `@pytest.mark.needs("clang", ...)`: the tools outside Python a test needs (tests/toolchains.py's
+  table); a missing one skips it naming the Debian package, or fails it under CI=true.
+
+Under pytest-xdist (`make test` runs `pytest -n auto`) each worker has its own session, so the derived
+folders are made once per run, not per worker: the first worker to ask derives under a file lock into
+a folder every worker of the run shares, and the others wait for it and read it.
 """
+import fcntl
+import hashlib
 import json
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+
+import toolchains
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
@@ -27,6 +38,13 @@ EXAMPLES = ROOT / "examples"
 
 def example_names():
     return sorted(p.stem for p in EXAMPLES.glob("*.py") if (EXAMPLES / f"{p.stem}.toml").is_file())
+
+
+@pytest.hookimpl(tryfirst=True)       # before any fixture of the test is set up
+def pytest_runtest_setup(item):
+    for mark in item.iter_markers("needs"):
+        for name in mark.args:
+            toolchains.require(name)
 
 
 def pytest_generate_tests(metafunc):
@@ -40,37 +58,43 @@ def root():
     return ROOT
 
 
+def _shared_dir(tmp_path_factory):
+    """A folder that every xdist worker of this run sees (the workers' base temps are siblings in
+    it); without xdist, the session's own base temp."""
+    base = tmp_path_factory.getbasetemp()
+    return base.parent if hasattr(tmp_path_factory.config, "workerinput") else base
+
+
+def _derive_once(shared, spec, command):
+    """`command + [--spec spec --out OUT]` run once per test run, whichever worker asks first: OUT is
+    keyed by the spec file's and the command's digest, and a .done file written after a successful derive is what the
+    other workers (waiting on the lock) look for; a folder a crashed worker left without it is redone."""
+    spec = Path(spec)
+    digest = hashlib.sha256(spec.read_bytes() + " ".join(command[1:]).encode()).hexdigest()[:16]
+    folder = shared / "derived" / f"{spec.stem}-{digest}"
+    folder.mkdir(parents=True, exist_ok=True)
+    out, done = folder / spec.stem, folder / ".done"
+    with open(folder / ".lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)          # released when the file closes (or the worker dies)
+        if not done.is_file():
+            shutil.rmtree(out, ignore_errors=True)
+            proc = subprocess.run([*command, "--spec", str(spec), "--out", str(out)],
+                                  capture_output=True, text=True, cwd=ROOT)
+            assert proc.returncode == 0, f"{' '.join(command[1:])} --spec {spec} failed:\n{proc.stderr}"
+            done.write_text("")
+    return out
+
+
 @pytest.fixture(scope="session")
 def derived_example(tmp_path_factory):
-    folders = {}
-
-    def derive(name):
-        if name not in folders:
-            out = tmp_path_factory.mktemp(f"derived-{name}") / name
-            proc = subprocess.run([sys.executable, "-m", "auvpolar", "derive", "--spec", str(EXAMPLES / f"{name}.py"),
-                                   "--out", str(out)], capture_output=True, text=True, cwd=ROOT)
-            assert proc.returncode == 0, f"auvpolar derive --spec examples/{name}.py failed:\n{proc.stderr}"
-            folders[name] = out
-        return folders[name]
-
-    return derive
+    shared = _shared_dir(tmp_path_factory)
+    return lambda name: _derive_once(shared, EXAMPLES / f"{name}.py", [sys.executable, "-m", "auvpolar", "derive"])
 
 
 @pytest.fixture(scope="session")
 def derived_spec(tmp_path_factory):
-    folders = {}
-
-    def derive(path):
-        path = Path(path)
-        if path not in folders:
-            out = tmp_path_factory.mktemp(f"derived-{path.stem}") / path.stem
-            proc = subprocess.run([sys.executable, "-m", "derivations.derive", "--spec", str(path), "--out", str(out)],
-                                  capture_output=True, text=True, cwd=ROOT)
-            assert proc.returncode == 0, f"derive --spec {path} failed:\n{proc.stderr}"
-            folders[path] = out
-        return folders[path]
-
-    return derive
+    shared = _shared_dir(tmp_path_factory)
+    return lambda path: _derive_once(shared, path, [sys.executable, "-m", "derivations.derive"])
 
 
 @pytest.fixture(scope="session")

@@ -9,6 +9,7 @@ apt libeigen3-dev for SymForce's C++); without it their tests skip.
 import numpy as np
 import pytest
 
+import toolchains
 from bench import baselines, checks, trajectory
 
 T_STAR = 28.555
@@ -105,8 +106,9 @@ def test_symforce_forces(scenario):
     """SymForce's generated C++ of the paper law's forces against CasADi's tau_paper, state by state
     (one pass over one state sums its forces alone) and over its timing loop's passes."""
     pytest.importorskip("symforce", reason="the bench extra is not installed: pip install -e '.[bench]'")
-    # its ImportError without Eigen's headers (apt libeigen3-dev) skips too, with its message
-    peer_symforce = pytest.importorskip("bench.peer_symforce", exc_type=ImportError)
+    toolchains.require("eigen")
+    toolchains.require("g++")
+    from bench import peer_symforce
     import auvpolar.generated as g
     from bench import clibs, controller
 

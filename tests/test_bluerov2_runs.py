@@ -20,6 +20,7 @@ import pytest
 
 from conftest import ROOT
 from oracles import check
+from toolchains import compilers
 
 GENERATED = ROOT / "generated" / "bluerov2"
 SCENARIO = ROOT / "scenarios" / "bluerov2-heavy.toml"
@@ -104,7 +105,7 @@ def test_the_shipped_scenario_saturates_at_the_box_and_never_reaches_it(runs, tm
         assert abs(traj["t"][-1] - ideal["t"][-1]) <= C_DT, r["law"]
 
 
-@pytest.mark.parametrize("cc", ["gcc", "clang"])
+@pytest.mark.parametrize("cc", compilers("gcc", "clang"))
 @pytest.mark.parametrize("single", [False, True])
 def test_the_c_compiles_strict_and_silent(cc, single, tmp_path):
     _, stderr = check.compile_c(GENERATED, cc, tmp_path, single=single)

@@ -13,7 +13,6 @@ strict flags' -ffp-contract=off stops it (docs/packaging.md, "aarch64"); the gcc
 build with clang's default contraction differs."""
 import functools
 import os
-import shutil
 import subprocess
 from pathlib import Path
 
@@ -28,12 +27,11 @@ from derivations import fastmath, fastmath_atan2 as fa
 from fastmath_probe import same_bits, ulp_of
 from test_c_inline_kernels import EDGE, K, LAWS, OUTSIDE, P, SPEC, states
 from test_fastmath_vector import N_STRUCTURED, _angles
+import toolchains
 
-GCC = shutil.which("aarch64-linux-gnu-gcc")
-QEMU = shutil.which("qemu-aarch64")
-pytestmark = pytest.mark.skipif(GCC is None or QEMU is None, reason=(
-    "needs the aarch64 cross compiler and qemu-user: apt-get install gcc-aarch64-linux-gnu qemu-user "
-    "(.ci/run does)"))
+GCC = toolchains.find("aarch64-linux-gnu-gcc")
+QEMU = toolchains.find("qemu-aarch64")
+pytestmark = pytest.mark.needs("aarch64-linux-gnu-gcc", "aarch64-libc", "qemu-aarch64")
 COMPILERS = {"gcc": [GCC or "aarch64-linux-gnu-gcc"], "clang": ["clang", "--target=aarch64-linux-gnu"]}
 DRIVER = Path(__file__).with_name("aarch64_driver.c")
 STATUS = {s["name"].removeprefix(SPEC["c"]["prefix"].upper()): s["value"] for s in SPEC["c"]["status"]}
@@ -122,8 +120,6 @@ def bits(column):
 @functools.cache
 def _clang_links():
     """clang --target=aarch64-linux-gnu links against the cross sysroot (Debian's gcc-aarch64-linux-gnu)"""
-    if shutil.which("clang") is None:
-        return False
     exe = Path(os.environ.get("TMPDIR", "/tmp")) / f"auvpolar_clang_a64_{os.getpid()}"
     c = exe.with_suffix(".c")
     c.write_text("#include <stdio.h>\nint main(void) { puts(\"ok\"); return 0; }\n")
@@ -139,8 +135,10 @@ _builds = {}
 
 
 def build(cc, tmp_factory, flags=(), fm_only=False):
-    if cc == "clang" and not _clang_links():
-        pytest.skip("clang --target=aarch64-linux-gnu does not link against the cross sysroot here")
+    if cc == "clang":
+        toolchains.require("clang")
+        if not _clang_links():
+            toolchains.unavailable("clang --target=aarch64-linux-gnu does not link against the cross sysroot here")
     key = (cc, tuple(flags), fm_only)
     if key not in _builds:
         _builds[key] = Build(cc, tmp_factory.mktemp(f"a64_{cc}"), flags, fm_only)

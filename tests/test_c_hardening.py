@@ -381,8 +381,7 @@ def test_status_table_is_the_headers():
 
 
 # ------------------------------------------------------------------ 12. clang
-needs_clang = pytest.mark.skipif(shutil.which("clang") is None,
-                                 reason="clang not found: install Debian's clang (CI does) to build the library with it")
+needs_clang = pytest.mark.needs("clang")
 
 
 @needs_clang

@@ -63,7 +63,7 @@ def casadi_kernel(lib, law):
     return call
 
 
-@pytest.fixture(scope="module", params=[("gcc", False), ("clang", False), ("gcc", True)],
+@pytest.fixture(scope="module", params=[("gcc", False), pytest.param(("clang", False), marks=pytest.mark.needs("clang")), ("gcc", True)],
                 ids=["gcc-double", "clang-double", "gcc-float"])
 def lib(request):
     cc, single = request.param

@@ -92,6 +92,7 @@ def test_batch_in_place_and_empty(lib):
                                            None) == CODES["ERR_ARG"]
 
 
+@pytest.mark.needs("nm")
 def test_the_paper_kernel_is_vectorized(lib):
     """The point of the batch: libmvec's vector maths are linked in, not the scalar calls only."""
     import subprocess

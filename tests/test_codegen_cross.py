@@ -10,7 +10,6 @@
 import os
 from pathlib import Path
 import re
-import shutil
 import subprocess
 import sys
 
@@ -20,6 +19,7 @@ import pytest
 import reference as R
 from auvpolar import clib
 from auvpolar.paths import generated_dir
+import toolchains
 
 # ------------------------------------------------------------------ float against double
 # Bounds picked from the measurement with margin (measured at the sample, Dec 2026:
@@ -54,12 +54,11 @@ def test_float_build_against_double(float_vs_double, function):
 
 
 # ------------------------------------------------------------------ Cortex-M4F
-ARM_CC = shutil.which("arm-none-eabi-gcc")
+ARM_CC = toolchains.find("arm-none-eabi-gcc")
 # the library's strict flags (spec.json's, -ffp-contract=off included: the M4F's FPU has FMA too)
 ARM_FLAGS = [*clib.STRICT, "-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16", "-fstack-usage", "-c"]
 SINGLE = ["-DAUVPOLAR_SINGLE", "-fsingle-precision-constant"]
-needs_arm = pytest.mark.skipif(ARM_CC is None, reason="arm-none-eabi-gcc not found: install Debian's "
-                               "gcc-arm-none-eabi (.ci/run does) to run the Cortex-M4F cross-compile checks")
+needs_arm = pytest.mark.needs("arm-none-eabi-gcc")
 BUILDS = ["double", "single"]
 HEAP_NAMES = {"malloc", "calloc", "realloc", "free", "sbrk", "_sbrk", "_malloc_r", "_calloc_r", "_realloc_r",
               "_free_r", "_sbrk_r", "aligned_alloc", "memalign", "posix_memalign"}
@@ -254,7 +253,7 @@ def test_kernel_banner_counts_operations():
         assert re.search(rf"auvpolar_k_{name}: \d+ ops \(", head), name
 
 
-@pytest.mark.skipif(shutil.which("nm") is None, reason="binutils' nm not found")
+@pytest.mark.needs("nm")
 def test_host_single_kernels_call_no_double_math(tmp_path):
     """With the host gcc (glibc's <tgmath.h> works), the float kernels call only float maths."""
     src = generated_dir() / "c"

@@ -3,13 +3,13 @@ spec's C prefix (the CasADi kernels and their helpers included), and the public 
 neither casadi_real nor a `#define sin sinf` into the user's code."""
 import json
 import re
-import shutil
 import subprocess
 
 import pytest
 
 from auvpolar.paths import generated_dir
 from oracles import check
+from toolchains import compilers
 
 PROGRAM = r"""
 #include <stdio.h>
@@ -57,7 +57,8 @@ def _archive(out, cc, work):
     return lib
 
 
-@pytest.mark.parametrize("cc", ["gcc", "clang"])
+@pytest.mark.needs("ar")
+@pytest.mark.parametrize("cc", compilers("gcc", "clang"))
 def test_two_libraries_link_into_one_program(aicardi, cc, tmp_path):
     yang = generated_dir()
     main_c = tmp_path / "main.c"
@@ -76,7 +77,7 @@ def test_two_libraries_link_into_one_program(aicardi, cc, tmp_path):
     assert float(second) == pytest.approx(0.8414709848078965, abs=1e-16)
 
 
-@pytest.mark.skipif(shutil.which("nm") is None, reason="binutils' nm not found")
+@pytest.mark.needs("ar", "nm")
 def test_every_defined_symbol_carries_the_prefix(aicardi, tmp_path):
     yang = generated_dir()
     for out in (yang, aicardi):

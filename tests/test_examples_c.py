@@ -9,6 +9,7 @@ import pytest
 
 from oracles import check
 from oracles.polar_laws import AICARDI, CURRENT, WEIGHTED
+from toolchains import compilers
 
 # example -> (law, oracle, xi's leading chart coordinates, n_p, n_k, current, phi_min)
 CASES = {
@@ -24,7 +25,7 @@ def example(request, derived_example):
     return request.param, derived_example(request.param)   # derived once per session (conftest)
 
 
-@pytest.mark.parametrize("cc", ["gcc", "clang"])
+@pytest.mark.parametrize("cc", compilers("gcc", "clang"))
 @pytest.mark.parametrize("single", [False, True])
 def test_compiles_strict_and_silent(example, cc, single, tmp_path):
     _, out = example

@@ -18,9 +18,10 @@ from derivations import fastmath
 from auvpolar import clib
 from auvpolar.paths import generated_dir
 from fastmath_probe import build, same_bits, ulp_of
+from toolchains import compilers
 
 
-@pytest.fixture(scope="module", params=["gcc", "clang"])
+@pytest.fixture(scope="module", params=compilers("gcc", "clang"))
 def probe(request, tmp_path_factory):
     return build(request.param, tmp_path_factory.mktemp(request.param))
 
@@ -172,7 +173,7 @@ def _assembly(cc, tmp_path, flags=()):
 
 @pytest.mark.skipif(platform.machine() != "x86_64", reason="reads x86-64 assembly")
 @pytest.mark.parametrize("form", ["vector", "scalar"])
-@pytest.mark.parametrize("cc", ["gcc", "clang"])
+@pytest.mark.parametrize("cc", compilers("gcc", "clang"))
 def test_the_call_free_forms_compile_with_no_branch_and_no_call(cc, form, tmp_path):
     """-O2 strict, both forms of sin and cos (two lanes, the default here, and -DAUVPOLAR_FM_SCALAR):
     sin and cos of one argument share one reduction and one evaluation of the kernels (no more FP

@@ -12,9 +12,10 @@ import pytest
 from derivations import fastmath_atan2 as fa
 from auvpolar.paths import generated_dir
 from fastmath_probe import build, same_bits, ulp_of
+from toolchains import compilers
 
 
-@pytest.fixture(scope="module", params=["gcc", "clang"])
+@pytest.fixture(scope="module", params=compilers("gcc", "clang"))
 def probe(request, tmp_path_factory):
     return build(request.param, tmp_path_factory.mktemp(request.param))
 

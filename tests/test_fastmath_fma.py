@@ -12,7 +12,6 @@ import ctypes
 import math
 import platform
 import re
-import shutil
 import subprocess
 
 import mpmath as mp
@@ -26,6 +25,8 @@ from fastmath_probe import build, same_bits, ulp_of
 import test_c_inline_kernels as inline_kernels
 import test_fastmath as plain_tests
 import test_fastmath_vector as vector_tests
+import toolchains
+from toolchains import compilers
 
 V3 = ("-march=x86-64-v3",)
 
@@ -45,7 +46,7 @@ pytestmark = pytest.mark.skipif(not _host_has_fma(), reason="needs an x86-64 CPU
                                 "'fma') to run code built with -march=x86-64-v3")
 
 
-@pytest.fixture(scope="module", params=["gcc", "clang"])
+@pytest.fixture(scope="module", params=compilers("gcc", "clang"))
 def pair(request, tmp_path_factory):
     """(cc, the FMA build's two-lane form, its scalar form)"""
     cc = request.param
@@ -335,7 +336,7 @@ def test_an_fma_rounding_under_counted_breaks_the_check(monkeypatch):
 
 
 @pytest.mark.parametrize("form", ["vector", "scalar"])
-@pytest.mark.parametrize("cc", ["gcc", "clang"])
+@pytest.mark.parametrize("cc", compilers("gcc", "clang"))
 def test_the_fma_form_compiles_with_no_branch_no_call_and_fused_ops(cc, form, tmp_path):
     flags = V3 if form == "vector" else (*V3, "-DAUVPOLAR_FM_SCALAR")
     body = plain_tests._assembly(cc, tmp_path, flags)
@@ -349,7 +350,7 @@ def test_the_fma_form_compiles_with_no_branch_no_call_and_fused_ops(cc, form, tm
 
 
 # -- the library at -march=x86-64-v3 ----------------------------------------------------------
-@pytest.fixture(scope="module", params=["gcc", "clang"])
+@pytest.fixture(scope="module", params=compilers("gcc", "clang"))
 def v3_lib(request):
     """The library built with the strict flags (-Werror) plus -march=x86-64-v3."""
     return clib.load(cc=request.param, flags=[*clib.STRICT, *V3])
@@ -364,7 +365,7 @@ GCC_NO_SLP_FMA = ("-fno-tree-slp-vectorize",)
 
 
 @pytest.mark.parametrize("law", sorted(inline_kernels.LAWS))
-@pytest.mark.parametrize("cc", ["gcc", "clang"])
+@pytest.mark.parametrize("cc", compilers("gcc", "clang"))
 def test_v3_public_call_is_casadis_kernel_bit_for_bit(cc, law):
     """The printed inline kernels and CasADi's (both through the FMA form in this build) agree bit for
     bit, the fallback outside the domain included: tests/test_c_inline_kernels.py's check on this build."""
@@ -408,7 +409,7 @@ def test_proofs_md_and_json_show_both_forms():
     assert doc["fma"]["ulp_bound"] < doc["plain"]["ulp_bound"] <= doc["budget_ulp"]
 
 
-AARCH64_CC, QEMU = shutil.which("aarch64-linux-gnu-gcc"), shutil.which("qemu-aarch64")
+AARCH64_CC, QEMU = toolchains.find("aarch64-linux-gnu-gcc"), toolchains.find("qemu-aarch64")
 AARCH64_RUN = r"""
 #include <stdio.h>
 #include "auvpolar_fastmath.h"
@@ -431,8 +432,7 @@ int main(int argc, char **argv) {
 """
 
 
-@pytest.mark.skipif(AARCH64_CC is None or QEMU is None, reason="needs aarch64-linux-gnu-gcc and qemu-aarch64 "
-                    "(Debian's gcc-aarch64-linux-gnu and qemu-user; .ci/run installs them)")
+@pytest.mark.needs("aarch64-linux-gnu-gcc", "aarch64-libc", "qemu-aarch64")
 def test_aarch64_fma_form_is_the_x86_fma_forms_bits(pair, tmp_path):
     """On aarch64 (FMA in the base ISA, the header's vfmaq_f64 on two lanes and C99 fma on one), cross-
     compiled by gcc and run under qemu: both forms give the x86-64-v3 FMA form's bits (each operation

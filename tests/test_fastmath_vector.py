@@ -12,6 +12,7 @@ import pytest
 from auvpolar.paths import generated_dir
 from derivations import fastmath
 from fastmath_probe import build, same_bits
+from toolchains import compilers
 
 HEADER = "auvpolar_fastmath.h"
 
@@ -49,7 +50,7 @@ def _angles():
                            rng.uniform(-1024, 1024, 200000), out])
 
 
-@pytest.fixture(scope="module", params=["gcc", "clang"])
+@pytest.fixture(scope="module", params=compilers("gcc", "clang"))
 def pair(request, tmp_path_factory):
     """(the default build: two lanes, the scalar build of the same header)"""
     cc = request.param
@@ -128,6 +129,7 @@ def _has_fma():
 
 
 @pytest.mark.skipif(not _has_fma(), reason="needs an x86-64 host with FMA")
+@pytest.mark.needs("clang")
 @pytest.mark.parametrize("form", [(), ("-DAUVPOLAR_FM_SCALAR",)], ids=["vector", "scalar"])
 def test_no_fused_multiply_add_where_the_compiler_could_fuse(tmp_path, form):
     """The proofs count one rounding per operation. clang contracts a * b + c into an FMA by default

@@ -153,6 +153,7 @@ def test_guid_is_a_hash_of_the_inputs_not_of_the_time(root, all_fmus, tmp_path):
     assert fmpy.read_model_description(str(other)).guid != fmpy.read_model_description(str(again)).guid
 
 
+@pytest.mark.needs("readelf", "nm")
 def test_binary_needs_only_libc_and_libm(fmus, fmi, tmp_path):
     for (law, kind), path in fmus.items():
         model_id = fmpy.read_model_description(str(path)).coSimulation.modelIdentifier

@@ -15,6 +15,8 @@ from pathlib import Path
 
 import pytest
 
+import toolchains
+
 FUZZ = Path(__file__).parent / "fuzz"
 SEEDS = FUZZ / "seeds"
 BUILDS = ("double", "single")
@@ -30,26 +32,11 @@ def _seeds_module():
     return mod
 
 
-def _missing_fuzzer(tmp):
-    """Why libFuzzer cannot be used here, or None."""
-    if shutil.which("clang") is None:
-        return "clang not found (Debian: apt-get install clang)"
-    probe = Path(tmp) / "probe.c"
-    probe.write_text("#include <stddef.h>\n#include <stdint.h>\n"
-                     "int LLVMFuzzerTestOneInput(const uint8_t *d, size_t n) { (void)d; (void)n; return 0; }\n")
-    proc = subprocess.run(["clang", "-fsanitize=fuzzer,address,undefined", str(probe), "-o", str(probe.with_suffix(""))],
-                          capture_output=True, text=True)
-    if proc.returncode != 0:
-        return f"clang has no libFuzzer runtime (Debian's clang package ships it): {proc.stderr.strip()[:300]}"
-    return None
-
-
 @pytest.fixture(scope="module")
 def targets(tmp_path_factory):
+    toolchains.require("clang")
+    toolchains.require("libfuzzer")
     build = tmp_path_factory.mktemp("fuzz-build")
-    reason = _missing_fuzzer(build)
-    if reason:
-        pytest.skip(reason)
     proc = subprocess.run(["make", "-s", "-C", str(FUZZ), f"BUILD={build}", "all"], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     # the harness compiles without a diagnostic (the library's own clang warnings are issue 8.12's)
