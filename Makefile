@@ -4,7 +4,7 @@ export PYTHONHASHSEED := 0
 # The stamp records what was installed from: a changed pyproject.toml reinstalls.
 STAMP := .venv/.installed
 
-.PHONY: install derive verify test run bench bench-quick fuzz certify clean campaign
+.PHONY: install derive verify test test-fast run bench bench-quick fuzz certify clean campaign
 
 install: $(STAMP)
 
@@ -26,8 +26,15 @@ verify: $(STAMP)
 	$(PY) -m derivations.freshness generated/bluerov2
 	$(PY) -m auvpolar verify --generated generated/bluerov2
 
+# every test, one pytest-xdist worker per core (docs/testing.md: the apt packages it needs, its time);
+# loadfile keeps a file's tests on one worker, so a module's C builds are made once
+PYTEST := $(PY) -m pytest -q -n auto --dist loadfile
 test: $(STAMP)
-	$(PY) -m pytest -q
+	$(PYTEST)
+
+# the same without the tests marked slow: a quick look while working, not what CI runs
+test-fast: $(STAMP)
+	$(PYTEST) -m "not slow"
 
 # the k4 sweep shows where the paper's law stops converging (k4 < k1 m_v); REPORT.md includes it
 run: verify

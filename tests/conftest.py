@@ -22,6 +22,7 @@ a folder every worker of the run shares, and the others wait for it and read it.
 import fcntl
 import hashlib
 import json
+import os
 import re
 import shutil
 import subprocess
@@ -62,7 +63,7 @@ def _shared_dir(tmp_path_factory):
     """A folder that every xdist worker of this run sees (the workers' base temps are siblings in
     it); without xdist, the session's own base temp."""
     base = tmp_path_factory.getbasetemp()
-    return base.parent if hasattr(tmp_path_factory.config, "workerinput") else base
+    return base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
 
 
 def _derive_once(shared, spec, command):
