@@ -147,3 +147,11 @@ def test_two_processes_building_one_cache_key_at_once_share_one_good_library(tmp
     keys = [d for d in cache.iterdir() if d.is_dir()]
     assert len(keys) == 1, keys
     assert [p.name for p in keys[0].iterdir()] == [clib.build(out_dir=tmp_path / "one").name], list(keys[0].iterdir())
+
+
+def test_docs_testing_names_every_package_of_the_table():
+    doc = (ROOT / "docs" / "testing.md").read_text()
+    # the libFuzzer runtime's package carries clang's version: the doc names Debian 12's
+    spelled = {t.package: re.sub(r"^libclang-rt-\d+-dev$", "libclang-rt-14-dev", t.package) for t in toolchains.TOOLS.values()}
+    missing = [p for p, doc_name in spelled.items() if f"`{doc_name}`" not in doc]
+    assert not missing, f"docs/testing.md does not name {missing}"
