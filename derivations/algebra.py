@@ -109,3 +109,11 @@ def negative_sum_of_squares(expr):
             return None
         found.append((sp.Mul(*c), sp.Mul(*w)))
     return found or None
+
+
+def undecided_minors(mass):
+    """(i, minor) for each leading principal minor of M (1-based order i) not provably positive by
+    its signs: the constraints beyond signs that the C and the scenario check at run time."""
+    mass = sp.Matrix(mass)
+    minors = ((i, canonical(mass[:i, :i].det())) for i in range(1, mass.shape[0] + 1))
+    return [(i, minor) for i, minor in minors if not minor.is_positive]

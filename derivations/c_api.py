@@ -8,7 +8,7 @@ import sympy as sp
 
 from . import c_fast_path
 from .spec import SpecError
-from .validate import undecided_minors
+from .algebra import undecided_minors
 
 # The codes every spec's library has, at the same values in every library.
 GENERIC_STATUS = (
@@ -270,7 +270,7 @@ def registry(spec):
 def mass_block(model, mp, code):
     """M positive definite at run time, by Sylvester's criterion: one check per leading principal
     minor the derivation could not prove positive by signs (the constraints spec.json's
-    "model"."constraints" records, validate.undecided_minors), each a C expression in double of p
+    "model"."constraints" records, algebra.undecided_minors), each a C expression in double of p
     with its own status naming the parameters it reads."""
     index = {d.symbol: i for i, d in enumerate(model.parameters)}
     checks = []

@@ -5,7 +5,7 @@ import re
 import sympy as sp
 
 from . import reserved
-from .algebra import canonical, negative_sum_of_squares
+from .algebra import canonical, negative_sum_of_squares, undecided_minors
 from .spec import SpecError, Wrap
 
 _ALLOWED = "+ - * /, integer powers, sqrt, sin, cos, Abs and exact numbers"
@@ -56,14 +56,6 @@ def _shape(where, m, rows, cols=1):
     if m is None or not isinstance(m, sp.MatrixBase) or m.shape != (rows, cols):
         got = None if m is None or not isinstance(m, sp.MatrixBase) else m.shape
         raise SpecError(f"{where}: must be a {rows}x{cols} Matrix (got {got})")
-
-
-def undecided_minors(mass):
-    """(i, minor) for each leading principal minor of M (1-based order i) not provably positive by
-    its signs: the constraints beyond signs that the C and the scenario check at run time."""
-    mass = sp.Matrix(mass)
-    minors = ((i, canonical(mass[:i, :i].det())) for i in range(1, mass.shape[0] + 1))
-    return [(i, minor) for i, minor in minors if not minor.is_positive]
 
 
 def _mass_constraints(model, defaults):
