@@ -320,3 +320,24 @@ def test_auto_reports_the_method_that_ran(lib64):
     # and a run that does switch reports a RODAS4 that stepped
     out = lib64.simulate("paper", S0, P, k, None, e_stop=1e-3, **kw)
     assert out.method == "rodas4" and out.n_jac > 0 and 0 <= out.t_switch <= out.t_end
+
+
+def test_a_truth_plant_that_overflows_at_the_start_is_a_run_that_stops(lib64):
+    """The project's fuzz target found it after the section-7 fixes: a truth plant whose derivative at s0
+    overflows (m_r of the water = 5e-315, a subnormal, and d_u = 1.6e209) made truth_check return
+    ERR_NONFINITE_RESULT, a run status, before the run wrote anything: the result struct and the rows
+    were left as the caller's memory. The check refuses bad inputs; a result that overflows is the run's,
+    which writes its start row and stops with the status."""
+    tr = Truth(lib64)
+    p_truth = [P[0], P[1], 5.3078668119807746e-315, 5.2998088236266445e-315, 1.6331577773877593e+209, P[5]]
+    s0 = [S0[0], S0[1], 1e18, *S0[3:]]
+    opt = lib64.options(1e-3, 1e-3, 1e-3, 1e-3, 0, 1e-6)
+    o = tr.options(p_truth=p_truth)
+    assert tr.check(lib64.law("cartesian").index, *(lib64.ptr(lib64.arr(v, n)) for v, n in (
+        (s0, lib64.n_s), (P, lib64.n_p), (K, 5))), lib64.ptr(lib64.law_inputs(lib64.law("cartesian"), None)),
+        ctypes.byref(o), ctypes.byref(opt)) == 0
+    rc, samples, _, res, met = tr.simulate("cartesian", s0, P, K, o, opt)
+    assert rc == lib64.codes["ERR_NONFINITE_RESULT"], rc
+    assert res.status == rc and met.status == rc and 1 <= res.n_samples <= samples.shape[0], (res.status, res.n_samples)
+    assert np.isfinite(samples[: res.n_samples]).all() and samples[0, 0] == 0.0
+    assert list(samples[0, 1:]) == s0

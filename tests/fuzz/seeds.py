@@ -134,6 +134,11 @@ def issue21(p, k, s0):
         "truth-float-energy": truth_run("cartesian", s0, p, k, 0.0, adaptive_options(4.0, 2.0, 1e-3, 2.0, 0), ideal),
         "truth-mixed-control-row": truth_run("corrected", s0, p, k, 0.0, ordinary,
                                              conditions(p, noise_sigma=(0, 0, DBL_MAX, 0, 0, 0), f_c=1000.0)),
+        # the truth plant's derivative overflows at s0 (a subnormal m_r of the water): the run's result,
+        # not a check's refusal (the project's own fuzz target found it)
+        "truth-plant-overflows-at-the-start": truth_run(
+            "cartesian", [s0[0], s0[1], 1e18, *s0[3:]], p, k, 0.0, adaptive_options(1e-3, 1e-3, 1e-3, 1e-3, 0),
+            conditions([p[0], p[1], 5.3078668119807746e-315, 5.2998088236266445e-315, 1.6331577773877593e+209, p[5]])),
         # the stiffness test fires on the step that reaches this e_stop (tests/test_h21_clib_fuzz_findings.py)
         "auto-switch-on-the-arrival-step": simulate_adaptive("paper", s0, p, stiff, 0.0, adaptive_options(
             60.0, 60.0, 98.55561699740326, 60.0, 0, "auto", rtol=1e-4, atol=1e-9)),
