@@ -135,7 +135,9 @@ static int check_truth(const auvpolar_real s0[AUVPOLAR_NS], const auvpolar_truth
   int i, rc;
   memset(zero, 0, sizeof zero);
   rc = auvpolar_plant(s0, zero, tr->p_truth, chk);   /* p_truth: finite and within the model's constraints */
-  if (rc) return rc;
+  /* a plant that overflows at s0 (a tiny mass) is the run's result, not a bad input: the run
+   * writes its start row and stops with that status */
+  if (rc && rc != AUVPOLAR_ERR_NONFINITE_RESULT) return rc;
   for (i = 0; i < AUVPOLAR_NTAU; ++i)
     if (!(tr->tau_max[i] > 0)) return AUVPOLAR_ERR_TAU_MAX;
   if (!(isfinite(tr->f_c) && tr->f_c >= 0)) return AUVPOLAR_ERR_F_C;

@@ -135,7 +135,9 @@ static int check_truth(const bluerov2_real s0[BLUEROV2_NS], const bluerov2_truth
   int i, rc;
   memset(zero, 0, sizeof zero);
   rc = bluerov2_plant(s0, zero, tr->p_truth, chk);   /* p_truth: finite and within the model's constraints */
-  if (rc) return rc;
+  /* a plant that overflows at s0 (a tiny mass) is the run's result, not a bad input: the run
+   * writes its start row and stops with that status */
+  if (rc && rc != BLUEROV2_ERR_NONFINITE_RESULT) return rc;
   for (i = 0; i < BLUEROV2_NTAU; ++i)
     if (!(tr->tau_max[i] > 0)) return BLUEROV2_ERR_TAU_MAX;
   if (!(isfinite(tr->f_c) && tr->f_c >= 0)) return BLUEROV2_ERR_F_C;
