@@ -6,6 +6,7 @@ from pathlib import Path
 import derivations
 
 from conftest import ROOT
+from import_graph import a_cycle
 
 PACKAGE = ROOT / "derivations"
 
@@ -26,42 +27,15 @@ def _imports(path):
     return out
 
 
-def _a_cycle(graph):
-    """One import cycle of `graph` (module -> modules it imports) as a list, or None: a depth-first
-    search that meets a module still on its path."""
-    state = {}
-
-    def visit(m, path):
-        state[m] = "open"
-        for d in sorted(graph.get(m, ())):
-            if d == m or d not in graph:
-                continue
-            if state.get(d) == "open":
-                return path[path.index(d):] + [d]
-            if d not in state:
-                found = visit(d, path + [d])
-                if found:
-                    return found
-        state[m] = "done"
-        return None
-
-    for m in sorted(graph):
-        if m not in state:
-            found = visit(m, [m])
-            if found:
-                return found
-    return None
-
-
 def test_no_derivations_modules_import_each_other_in_a_circle():
     """Two files or more: validate -> reserved -> c_api -> validate failed a fresh import of pipeline."""
     graph = {p.stem: _imports(p) for p in PACKAGE.glob("*.py")}
-    assert _a_cycle(graph) is None, f"an import circle in derivations/: {' -> '.join(_a_cycle(graph))}"
+    assert a_cycle(graph) is None, f"an import circle in derivations/: {' -> '.join(a_cycle(graph))}"
 
 
 def test_the_cycle_search_finds_a_three_file_circle():
-    assert _a_cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == ["a", "b", "c", "a"]
-    assert _a_cycle({"a": {"b"}, "b": {"c"}, "c": set()}) is None
+    assert a_cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == ["a", "b", "c", "a"]
+    assert a_cycle({"a": {"b"}, "b": {"c"}, "c": set()}) is None
 
 
 def test_the_package_docstring_says_it_derives_any_spec():
