@@ -3,5 +3,5 @@ paper's own, specs/yang.py (Yang, "Point Stabilization of Full-actuated AUV in P
 
 The single source of truth: everything in generated/ is written from here by `make derive`.
 This package knows SymPy and nothing of the runtime in src/auvpolar/: it never imports it, and reads
-only the runtime's scenario keys, as data (src/auvpolar/scenario_keys.py, by derivations.reserved).
+only the runtime's scenario keys, as data (src/auvpolar/scenario/builtin_keys.py, by derivations.reserved).
 """

@@ -5,7 +5,7 @@ A spec's names become scenario keys (--set m_u=...), C status codes (ERR_M_U), C
 input is an argument of the tau call), CasADi arguments and function names. A name that is also
 one of these, made by the runtime or the generator, would be silently shared (a Param dt set by
 --set dt) or make code that does not compile. What is reserved, read from where it is defined:
-- the runtime's scenario keys: src/auvpolar/scenario_keys.py, loaded by path as plain data
+- the runtime's scenario keys: src/auvpolar/scenario/builtin_keys.py, loaded by path as plain data
   (derivations never import the runtime);
 - the truth plant's keys and the C library's status codes and constants: the spec's C registry
   (derivations.c_api);
@@ -20,7 +20,7 @@ from pathlib import Path
 from . import c_api
 from .spec import SpecError
 
-SCENARIO_KEYS_FILE = Path(__file__).resolve().parents[1] / "src" / "auvpolar" / "scenario_keys.py"
+SCENARIO_KEYS_FILE = Path(__file__).resolve().parents[1] / "src" / "auvpolar" / "scenario" / "builtin_keys.py"
 IDENTIFIER = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 # C99 and C11 (ISO/IEC 9899:2011, 6.4.1): none can name a C argument or macro part
 C_KEYWORDS = frozenset("""
@@ -44,7 +44,7 @@ _runtime_keys = None
 
 
 def runtime_keys():
-    """src/auvpolar/scenario_keys.py as a module, loaded by path (it imports nothing)."""
+    """src/auvpolar/scenario/builtin_keys.py as a module, loaded by path (it imports nothing)."""
     global _runtime_keys
     if _runtime_keys is None:
         loader = importlib.util.spec_from_file_location("_auvpolar_scenario_keys", SCENARIO_KEYS_FILE)

@@ -108,7 +108,7 @@ def test_the_run_keys_are_the_runtimes_own():
     assert keys.RUN_DEFAULTS is not scenario.RUN_DEFAULTS and keys.RUN_DEFAULTS == scenario.RUN_DEFAULTS
     assert (keys.POLAR_KEYS, keys.LIMIT_KEYS, keys.CERTIFY_DEFAULTS) == (
         scenario.POLAR_KEYS, scenario.LIMIT_KEYS, scenario.CERTIFY_DEFAULTS)
-    assert keys.__file__ == scenario.scenario_keys.__file__
+    assert keys.__file__ == scenario.builtin_keys.__file__
 
 
 def test_reading_the_run_keys_imports_nothing_of_the_runtime():

@@ -4,7 +4,7 @@ Every law the runtime knows comes from the registry (spec.json); the check reads
 comments and docstrings removed and looks, for every law id of the project's manifest and of the
 examples' specs, for the law's name as a quoted string ("paper", 'cartesian') or as a part of a name
 built from it (tau_paper, paper_figures), the two ways code dispatches on a law. One allowance,
-stated: scenario.py's start frame "cartesian" (x0, y0, psi0) is the frame of the initial position,
+stated: scenario/validation.py's start frame "cartesian" (x0, y0, psi0) is the frame of the initial position,
 not the law of that name.
 """
 import ast
@@ -20,7 +20,7 @@ from auvpolar import registry, scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 SRC = ROOT / "src" / "auvpolar"
-ALLOWED = {("scenario.py", '"cartesian"'): "the frame of a start given as x0, y0, psi0"}
+ALLOWED = {("validation.py", '"cartesian"'): "the frame of a start given as x0, y0, psi0"}
 
 
 def law_ids():

@@ -1,4 +1,4 @@
-"""Scenario files and their validation (src/auvpolar/scenario.py)."""
+"""Scenario files and their validation (src/auvpolar/scenario/)."""
 import math
 from pathlib import Path
 

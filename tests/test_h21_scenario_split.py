@@ -1,0 +1,90 @@
+"""scenario/ along its seams: the package's modules are short, import one another one way only,
+and give auvpolar.scenario the names it had as one file; across the whole runtime no two modules
+import each other (a lazy import inside a function counts: it is the same circle, hidden)."""
+import ast
+from pathlib import Path
+
+import auvpolar
+from auvpolar import scenario
+
+SRC = Path(auvpolar.__file__).parent
+MAX_LINES = 350          # the one file was 753 lines
+
+
+def _module(path):
+    rel = path.relative_to(SRC.parent).with_suffix("")
+    parts = rel.parts[:-1] if rel.name == "__init__" else rel.parts
+    return ".".join(parts)
+
+
+def _imports(path):
+    """The auvpolar modules `path` imports (resolved from relative imports), at the top or in a function."""
+    here = _module(path).split(".")
+    package = here if path.name == "__init__.py" else here[:-1]
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom):
+            base = package[:len(package) - node.level + 1] if node.level else []
+            mod = ".".join([*base, *(node.module.split(".") if node.module else [])])
+            if not mod.startswith("auvpolar"):
+                continue
+            if node.module:
+                out.add(mod)
+            out.update(f"{mod}.{a.name}" for a in node.names)      # `from . import clib` is auvpolar.clib
+        elif isinstance(node, ast.Import):
+            out.update(a.name for a in node.names if a.name.startswith("auvpolar"))
+    return out
+
+
+def _graph():
+    files = {_module(p): p for p in SRC.rglob("*.py")}
+    return {m: {d for d in _imports(p) if d in files and d != m} for m, p in files.items()}
+
+
+def test_no_two_runtime_modules_import_each_other():
+    graph = _graph()
+    # a package's __init__ re-exporting its modules is not a circle: the modules never import it back
+    circles = sorted({tuple(sorted((a, b))) for a, deps in graph.items() for b in deps if a in graph.get(b, ())})
+    assert circles == [], f"two-file import circles in src/auvpolar/: {circles}"
+
+
+def test_the_three_named_circles_stay_broken():
+    graph = _graph()
+    for a, b in (("auvpolar.simulation", "auvpolar.truth"), ("auvpolar.campaign.figures", "auvpolar.campaign.report")):
+        assert not (b in graph[a] and a in graph[b]), (a, b)
+
+
+def test_the_scenario_package_is_split_along_its_seams():
+    package = SRC / "scenario"
+    assert not (SRC / "scenario.py").exists()
+    sizes = {p.name: len(p.read_text().splitlines()) for p in package.glob("*.py")}
+    assert {"builtin_keys.py", "keyset.py", "record.py", "validation.py", "files.py"} <= set(sizes), sizes
+    assert max(sizes.values()) <= MAX_LINES, sizes
+    # the plain data derivations/reserved.py loads by path imports nothing at all
+    tree = ast.parse((package / "builtin_keys.py").read_text())
+    assert not [n for n in ast.walk(tree) if isinstance(n, (ast.Import, ast.ImportFrom))]
+    # the seams run one way: files -> validation -> record -> keyset -> builtin_keys
+    graph = _graph()
+    order = ["files", "validation", "record", "keyset", "builtin_keys"]
+    for i, name in enumerate(order):
+        deps = {d.rsplit(".", 1)[1] for d in graph[f"auvpolar.scenario.{name}"] if d.startswith("auvpolar.scenario.")}
+        assert deps <= set(order[i + 1:]), (name, deps)
+
+
+def test_the_package_keeps_the_names_of_the_one_file():
+    names = ("ScenarioError", "Scenario", "load", "section4", "keys", "allowed", "default", "key_rows", "validate",
+             "check", "check_run", "steps_at_dt", "parse_number", "read_toml", "parse_override", "apply_overrides",
+             "default_backend", "BACKEND_WHY", "RUN_DEFAULTS", "OPTION_KEYS", "CERTIFY_DEFAULTS", "CERTIFY_TIMEOUT_MAX",
+             "LIMIT_KEYS", "LIMIT_DEFAULTS", "POLAR_KEYS", "TRUTH_NEUTRAL_KEYS", "ANGLE_MAX", "MAX_SAMPLES",
+             "BACKENDS", "Range")
+    missing = [n for n in names if not hasattr(scenario, n)]
+    assert missing == [], missing
+    assert sorted(scenario.__all__) == sorted(set(scenario.__all__))
+    # one object, not a copy: validation raises the class callers catch
+    scn = scenario.section4(law="paper")
+    try:
+        scenario.validate({**scn.values(), "t_final": -1})
+    except scenario.ScenarioError as exc:
+        assert exc.key == "t_final"
+    else:
+        raise AssertionError("t_final = -1 was accepted")
