@@ -26,7 +26,7 @@ def test_paper_toml_is_section4_exactly():
     assert (x, y) == pytest.approx((-100 * 0.5, -100 * math.sqrt(3) / 2), rel=1e-15)
     assert psi == pytest.approx(math.pi / 3 - math.pi / 4, rel=1e-15)
     assert (u, v, r) == (3, 1, 2)
-    assert scn.laws == ("paper",) and scn.backend == "casadi"
+    assert scn.laws == ("paper",) and scn.backend == S.default_backend()     # the file leaves it to the default
 
 
 def test_no_file_is_section4():
