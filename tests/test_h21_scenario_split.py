@@ -1,11 +1,13 @@
 """scenario/ along its seams: the package's modules are short, import one another one way only,
-and give auvpolar.scenario the names it had as one file; across the whole runtime no two modules
-import each other (a lazy import inside a function counts: it is the same circle, hidden)."""
+and give auvpolar.scenario the names it had as one file; across the whole runtime no modules import
+each other in a circle, of two files or more (a lazy import inside a function counts: the same circle, hidden)."""
 import ast
 from pathlib import Path
 
 import auvpolar
 from auvpolar import scenario
+
+from import_graph import a_cycle
 
 SRC = Path(auvpolar.__file__).parent
 MAX_LINES = 350          # the one file was 753 lines
@@ -41,11 +43,10 @@ def _graph():
     return {m: {d for d in _imports(p) if d in files and d != m} for m, p in files.items()}
 
 
-def test_no_two_runtime_modules_import_each_other():
+def test_no_runtime_modules_import_each_other_in_a_circle():
     graph = _graph()
-    # a package's __init__ re-exporting its modules is not a circle: the modules never import it back
-    circles = sorted({tuple(sorted((a, b))) for a, deps in graph.items() for b in deps if a in graph.get(b, ())})
-    assert circles == [], f"two-file import circles in src/auvpolar/: {circles}"
+    cycle = a_cycle(graph)
+    assert cycle is None, f"an import circle in src/auvpolar/: {' -> '.join(cycle)}"
 
 
 def test_the_three_named_circles_stay_broken():
