@@ -49,8 +49,12 @@ class Truth:
         R, D = lib._R, ctypes.POINTER(ctypes.c_double)
         opt, res, met = ctypes.POINTER(Options), ctypes.POINTER(lib.SimOptions), ctypes.POINTER(self.Metrics)
 
+        # a handle of its own: argtypes set on the shared lib.dll's functions would stay set for
+        # auvpolar.truth, which calls the same functions with its own structures in this process
+        dll = ctypes.CDLL(lib.dll._name)
+
         def sig(name, argtypes):
-            fn = getattr(lib.dll, lib.prefix + "truth_" + name)
+            fn = getattr(dll, lib.prefix + "truth_" + name)
             fn.argtypes, fn.restype = argtypes, ctypes.c_int
             return fn
 
@@ -60,7 +64,7 @@ class Truth:
         self._batch = sig("batch", [ctypes.c_int, ctypes.c_long, R, R, R, R, opt, res, met])
         self.noise = sig("noise", [opt, ctypes.c_long, D])
         self.vc = sig("vc", [opt, ctypes.c_long, ctypes.c_double, D])
-        assert getattr(lib.dll, lib.prefix + "truth_options_size")() == ctypes.sizeof(Options)
+        assert getattr(dll, lib.prefix + "truth_options_size")() == ctypes.sizeof(Options)
 
     def options(self, p_truth=P, **kw):
         o = self.Options()
@@ -341,3 +345,14 @@ def test_a_truth_plant_that_overflows_at_the_start_is_a_run_that_stops(lib64):
     assert res.status == rc and met.status == rc and 1 <= res.n_samples <= samples.shape[0], (res.status, res.n_samples)
     assert np.isfinite(samples[: res.n_samples]).all() and samples[0, 0] == 0.0
     assert list(samples[0, 1:]) == s0
+
+
+def test_the_helpers_own_handle_leaves_auvpolar_truth_working(lib64):
+    """Truth's argtypes once went onto the shared library's functions: a truth-plant run of the runtime
+    in the same process then failed with a ctypes ArgumentError (tests/test_campaign_conditions.py)."""
+    from auvpolar import scenario, simulation
+    Truth(lib64)
+    # check_every=0: a clipped force is a kink within a step, which the step-doubling check reads as stiffness
+    res = simulation.run(scenario.load(overrides=["backend=c", "method=rk4", "t_final=0.2", "tau_r_max=3",
+                                                  "check_every=0"]))
+    assert res.status == "horizon" and res.t[-1] == pytest.approx(0.2) and np.isfinite(res.s).all()
