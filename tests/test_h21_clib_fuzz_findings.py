@@ -351,8 +351,9 @@ def test_the_helpers_own_handle_leaves_auvpolar_truth_working(lib64):
     """Truth's argtypes once went onto the shared library's functions: a truth-plant run of the runtime
     in the same process then failed with a ctypes ArgumentError (tests/test_campaign_conditions.py)."""
     from auvpolar import scenario, simulation
-    Truth(lib64)
     # check_every=0: a clipped force is a kink within a step, which the step-doubling check reads as stiffness
-    res = simulation.run(scenario.load(overrides=["backend=c", "method=rk4", "t_final=0.2", "tau_r_max=3",
-                                                  "check_every=0"]))
-    assert res.status == "horizon" and res.t[-1] == pytest.approx(0.2) and np.isfinite(res.s).all()
+    scn = scenario.load(overrides=["backend=c", "method=rk4", "t_final=0.2", "tau_r_max=3", "check_every=0"])
+    before = simulation.run(scn)          # the runtime sets its argtypes first, as in a test session
+    Truth(lib64)
+    res = simulation.run(scn)
+    assert res.status == "horizon" and res.t[-1] == pytest.approx(0.2) and np.array_equal(res.s, before.s)
