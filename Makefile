@@ -4,7 +4,7 @@ export PYTHONHASHSEED := 0
 # The stamp records what was installed from: a changed pyproject.toml reinstalls.
 STAMP := .venv/.installed
 
-.PHONY: install derive verify test test-fast run bench bench-quick fuzz certify clean campaign
+.PHONY: install derive verify test test-slow test-all run bench bench-quick fuzz certify clean campaign
 
 install: $(STAMP)
 
@@ -27,15 +27,20 @@ verify: $(STAMP)
 	$(PY) -m derivations.freshness generated/bluerov2 --spec specs/bluerov2.py
 	$(PY) -m auvpolar verify --generated generated/bluerov2
 
-# every test, one pytest-xdist worker per core (docs/testing.md: the apt packages it needs, its time);
-# loadfile keeps a file's tests on one worker, so a module's C builds are made once
+# one pytest-xdist worker per core (docs/testing.md: the apt packages it needs, its time); loadfile
+# keeps a file's tests on one worker, so a module's C builds are made once
 PYTEST := $(PY) -m pytest -q -n auto --dist loadfile
+# every test but the slow ones (tests/slow_tests.py): within 6 minutes on 2 cores
 test: $(STAMP)
-	$(PYTEST)
-
-# the same without the tests marked slow: a quick look while working, not what CI runs
-test-fast: $(STAMP)
 	$(PYTEST) -m "not slow"
+
+# the slow ones: sanitizers, fuzzers, cross compilers, whole derivations, clusters, z3 (about 15 minutes)
+test-slow: $(STAMP)
+	$(PYTEST) -m slow
+
+# both in one run: what CI runs (.ci/run)
+test-all: $(STAMP)
+	$(PYTEST)
 
 # the k4 sweep: below k4 = k1 m_v the paper's law still arrives, with phi stalled; REPORT.md includes it
 run: verify

@@ -12,6 +12,8 @@
   [noise], [control]): the ideal plant, which the casadi backend integrates too, for comparing backends.
 - `generated_for(path)`: the committed generated folder whose spec takes its defaults from a scenario
   (generated/bluerov2 for scenarios/bluerov2-heavy.toml), else generated/.
+- the `slow` mark: tests/slow_tests.py's table (or @pytest.mark.slow in a file); `make test` leaves
+  them out, `make test-slow` runs them, CI runs both.
 - `@pytest.mark.needs("clang", ...)`: the tools outside Python a test needs (tests/toolchains.py's
   table); a missing one skips it naming the Debian package, or fails it under CI=true.
 
@@ -31,6 +33,7 @@ from pathlib import Path
 
 import pytest
 
+import slow_tests
 import toolchains
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -46,6 +49,13 @@ def pytest_runtest_setup(item):
     for mark in item.iter_markers("needs"):
         for name in mark.args:
             toolchains.require(name)
+
+
+def pytest_collection_modifyitems(config, items):
+    """tests/slow_tests.py's table: the tests `make test` leaves to `make test-slow`."""
+    for item in items:
+        if slow_tests.is_slow(item.nodeid):
+            item.add_marker(pytest.mark.slow)
 
 
 def pytest_generate_tests(metafunc):

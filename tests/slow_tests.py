@@ -1,0 +1,72 @@
+"""The tests `make test` leaves to `make test-slow`: each costs more than about 5 s (or shares a module
+fixture that does) on one core of the project's 2-core machine, setup included (measured with
+`pytest -n auto --dist loadfile --durations=50`), with why. An entry is a test file, or a file and a
+test (every parametrization of it). conftest.py marks them `slow` at collection; a test file may
+also mark a test itself with @pytest.mark.slow. CI runs both halves (.ci/run: make test, then
+make test-slow)."""
+
+SLOW = {
+    # derivations and whole-spec rebuilds
+    "test_codegen_cross.py": "derives twice for byte equality, builds both C types against mpmath (~3 min)",
+    "test_spec_registry.py::test_a_fourth_law_reaches_the_manifest_casadi_and_c": "derives a four-law spec (~40 s)",
+    "test_spec_api.py::test_the_base_spec_of_the_bad_cases_is_good": "derives the base spec (~15 s)",
+    "test_derivation_proofs.py": "derives Section 4's spec and a perturbed model (~2.5 min)",
+    "test_derivation_generated.py": "derives specs/yang.py in full for the freshness checks (~40 s)",
+    "test_bluerov2_model.py": "derives specs/bluerov2.py (~35 s)",
+    "test_tau_fast_path_classes.py": "one derivation per clause, every status class on both specs (~1 min)",
+    "test_codegen_casadi.py": "every CasADi function against mpmath on dense grids (~4 min)",
+    "test_codegen_c.py": "the C against mpmath, -Werror builds, the Makefile's examples (~1 min)",
+    "test_cli_derive.py": "auvpolar derive in child processes (~35 s)",
+    "test_api_control.py::test_a_users_own_law_from_a_spec": "derives examples/weighted.py (~35 s)",
+    "test_spec_api.py::test_off_diagonal_mass_and_quadratic_damping_derive_and_hold": "a derivation",
+    "test_docs_executed.py::test_every_python_block_runs": "runs the tutorial's and the docs' code (~20 s)",
+    "test_fastmath_atan2.py::test_the_proofs_hold_as_derive_runs_them": "the atan2 kernel's proofs",
+    "test_fastmath_atan2.py::test_the_proof_fails_where_it_should": "the same proofs, perturbed",
+    "test_fastmath.py::test_the_least_reduced_argument_is_a_lower_bound": "a search over every double exponent",
+    "test_h21_derive_out.py::test_freshness_compares_with_the_spec_it_is_given": "two derivations (~30 s)",
+    "test_h21_derive_budget.py::test_progress_names_each_stage_and_obligation": "a full derivation (~30 s)",
+    "test_h21_clib_constraints.py": "derives two specs with a symbolic mass matrix (~20 s)",
+    # C builds beyond the one cached library: sanitizers, fuzzers, cross compilers, strict warnings
+    "test_truth_hardening.py": "ASan/UBSan builds of the truth plant (~1.5 min)",
+    "test_c_hardening.py": "ASan/UBSan builds and clang builds of the library (~1.5 min)",
+    "test_c_adaptive.py::test_final_state_and_arrival_against_scipy": "scipy references at 1e-12",
+    "test_c_adaptive_inline.py": "inline builds against CasADi's kernels, bit for bit",
+    "test_c_inline_kernels.py": "inline builds under gcc and clang",
+    "test_bluerov2_runs.py": "the BlueROV2 Heavy's C, strict under both compilers, and its runs",
+    "test_examples_weighted.py": "the weighted example against its oracle",
+    "test_fmu_export.py": "FMUs built, validated by fmpy, rebuilt from their sources",
+    "test_h21_fmu_scenario_keys.py": "an FMU export per scenario key (~1 min)",
+    "test_h21_runtime_backend.py::test_cc_with_flags_builds_into_xdg_cache_home": "a fresh C build",
+    "test_h21_runtime_backend.py::test_export_fmu_takes_cc_with_flags": "a fresh FMU build",
+    "test_bench_correctness.py::test_timing_loops_compute_the_forces": "the bench's timing loops",
+    "test_fuzz_c.py": "builds both libFuzzer targets and fuzzes 30 s per build",
+    "test_c_adaptive.py::test_adaptive_loop_under_the_sanitizers": "an ASan/UBSan build (~40 s)",
+    "test_c_adaptive.py::test_adaptive_batch_under_the_sanitizers": "the same sanitized build",
+    "test_examples_c.py": "each example's C, strict under gcc and clang, and RK4 against the oracle (~3 min)",
+    "test_examples_current.py": "the current example against its oracle on both backends",
+    "test_examples_aicardi.py": "the Aicardi example against its oracle",
+    "test_c_aarch64.py": "aarch64 builds run under qemu",
+    "test_fastmath_fma.py": "x86-64-v3 builds under gcc and clang",
+    "test_codegen_link.py": "static archives linked under both compilers",
+    "test_h21_tests_toolchains.py": "whole test files re-run in child pytest sessions without clang",
+    # processes, clusters, solvers
+    "test_certify.py": "z3 level searches",
+    "test_campaign.py::test_same_rows_for_any_workers_and_chunking": "LocalClusters of 1 and 2 workers",
+    "test_campaign_conditions.py::test_rows_against_truth_single_runs": "a campaign and its rows run one by one",
+    "test_h21_campaign_lock.py": "two campaigns at once on one folder, a killed one",
+    "test_h21_campaign_resume.py": "campaigns resumed after damage to their chunks",
+    "test_h21_campaign_workers.py::test_a_killed_scheduler_gives_one_message_and_no_traceback": "a scheduler killed",
+    "test_h21_cli_certify.py::test_scenario_timeout_above_the_cap_is_exit_2": "a z3 run",
+    "test_cli_hardening.py::test_ctrl_c_in_a_real_process_exits_130_with_the_samples_so_far": "a child interrupted",
+    "test_cli_simulate.py::test_runtime_never_imports_sympy": "every command in a child process",
+    "test_campaign_cluster.py": "a Dask scheduler and workers, killed and resumed",
+    "test_campaign.py::test_unreachable_scheduler_within_10_s": "waits out a 10 s connect timeout",
+}
+
+
+def is_slow(nodeid):
+    """True when a test's node id (tests/test_x.py::test_y[param]) is in SLOW, by file or by test."""
+    path, _, name = nodeid.partition("::")
+    file = path.rsplit("/", 1)[-1]
+    test = name.split("[", 1)[0]
+    return file in SLOW or f"{file}::{test}" in SLOW
