@@ -21,6 +21,7 @@ import pytest
 from conftest import EXAMPLES, ROOT, example_names
 
 STATE_TOL = 1e-5
+ARRIVAL_TOL = 1e-4     # s: the arrival instants of the two backends
 pytestmark = pytest.mark.slow      # three derivations and six runs: about half a minute
 
 
@@ -84,5 +85,6 @@ def test_backends_agree(example):
     for col in ("x", "y", "psi", "u", "v", "r"):
         diff = np.max(np.abs(a[col][ia] - b[col][ib]))
         assert diff <= STATE_TOL, f"{name}: {col} differs by {diff:.3g} between casadi and c"
-    dt = scenario_law(name)["dt"]
-    assert abs(a["t"][-1] - b["t"][-1]) <= dt, (name, a["t"][-1], b["t"][-1])
+    # both adaptive (CVODES, the c backend's auto), both locating e = e_stop between steps
+    print(name, "arrival difference", abs(a["t"][-1] - b["t"][-1]))
+    assert abs(a["t"][-1] - b["t"][-1]) <= ARRIVAL_TOL, (name, a["t"][-1], b["t"][-1])
