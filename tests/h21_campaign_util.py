@@ -1,4 +1,4 @@
-"""Helpers of the tests/test_h21_campaign_*.py files: a small campaign's command line, run as a real
+"""Helpers of the campaign process tests (tests/test_h21_campaign_*.py, test_campaign_cluster.py): a small campaign's command line, run as a real
 process (its own session, so a test can signal the whole group as a terminal would)."""
 import os
 import signal

@@ -16,6 +16,7 @@ pytest.importorskip("pyarrow")
 
 from auvpolar.campaign import config, store  # noqa: E402
 from campaign_util import direct, rows, same, unique_keys  # noqa: E402
+from h21_campaign_util import spawn as _spawn, stop as _stop  # noqa: E402
 
 DASK = Path(sys.executable).parent / "dask"
 LAWS = "paper,corrected,cartesian"
@@ -39,22 +40,6 @@ def _argv(out, *extra):
 def _cfg():
     return config.build(None, ["t_final=4"], laws=LAWS, samples=SAMPLES, vary=VARY, mismatch=0.2, seed=3,
                         conditions="ideal", chunk=CHUNK)
-
-
-def _stop(proc, sig=signal.SIGTERM):
-    """End a process this test started (its own session: the group is its children only)."""
-    if proc.poll() is None:
-        os.killpg(proc.pid, sig)
-        try:
-            proc.wait(10)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait(10)
-
-
-def _spawn(cmd, **kw):
-    return subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            **kw)
 
 
 def _wait_for(pred, what):

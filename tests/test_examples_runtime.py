@@ -21,7 +21,7 @@ import pytest
 from conftest import EXAMPLES, ROOT, example_names
 
 STATE_TOL = 1e-5
-ARRIVAL_TOL = 1e-4     # s: the arrival instants of the two backends
+ARRIVAL_TOL = 1e-4     # s: the arrival instants of the two backends (3.4e-6 s at most, measured)
 pytestmark = pytest.mark.slow      # three derivations and six runs: about half a minute
 
 
@@ -86,5 +86,4 @@ def test_backends_agree(example):
         diff = np.max(np.abs(a[col][ia] - b[col][ib]))
         assert diff <= STATE_TOL, f"{name}: {col} differs by {diff:.3g} between casadi and c"
     # both adaptive (CVODES, the c backend's auto), both locating e = e_stop between steps
-    print(name, "arrival difference", abs(a["t"][-1] - b["t"][-1]))
     assert abs(a["t"][-1] - b["t"][-1]) <= ARRIVAL_TOL, (name, a["t"][-1], b["t"][-1])
