@@ -1,5 +1,6 @@
-"""Helpers of the campaign process tests (tests/test_h21_campaign_*.py, test_campaign_cluster.py): a small campaign's command line, run as a real
-process (its own session, so a test can signal the whole group as a terminal would)."""
+"""Helpers of the campaign process tests (tests/test_h21_campaign_*.py, test_campaign_cluster.py): a
+small campaign's command line, run as a real process (its own session, so a test can signal the
+whole group as a terminal would)."""
 import os
 import signal
 import socket
