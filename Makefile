@@ -34,7 +34,7 @@ PYTEST := $(PY) -m pytest -q -n auto --dist loadfile
 test: $(STAMP)
 	$(PYTEST) -m "not slow"
 
-# the slow ones: sanitizers, fuzzers, cross compilers, whole derivations, clusters, z3 (about 15 minutes)
+# the slow ones: sanitizers, fuzzers, cross compilers, whole derivations, clusters, z3 (about 22 minutes)
 test-slow: $(STAMP)
 	$(PYTEST) -m slow
 
