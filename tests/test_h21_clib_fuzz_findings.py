@@ -35,14 +35,7 @@ class Truth:
     def __init__(self, lib):
         self.lib = lib
         real = ctypes.c_float if lib.single else ctypes.c_double
-        n_s, n_p, n_tau = lib.n_s, lib.n_p, lib.n_tau
-
-        class Options(ctypes.Structure):
-            _fields_ = [("tau_max", ctypes.c_double * n_tau), ("tau_rate_max", ctypes.c_double * n_tau),
-                        ("p_truth", real * n_p), ("vc_x", ctypes.c_double), ("vc_y", ctypes.c_double),
-                        ("gm_tau", ctypes.c_double), ("gm_sigma", ctypes.c_double),
-                        ("noise_sigma", ctypes.c_double * n_s), ("f_c", ctypes.c_double), ("delay", ctypes.c_int),
-                        ("seed", ctypes.c_ulonglong), ("index", ctypes.c_ulonglong)]
+        Options = truth._options_type(lib.n_s, lib.n_p, lib.n_tau, real)     # the runtime's layout, either build
         self.Options = Options
         self.tb = truth.block(lib.reg)
         self.Metrics = truth._metrics_type(self.tb["metrics"])

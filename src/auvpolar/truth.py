@@ -48,10 +48,11 @@ def _columns():
 METRIC_COLUMNS, METRIC_UNITS = _columns()
 
 
-def _options_type(n_s, n_p, n_tau):
+def _options_type(n_s, n_p, n_tau, real=ctypes.c_double):
+    """<prefix>truth_options; real is the build's real type (p_truth is float in the float build)."""
     class TruthOptions(ctypes.Structure):
         _fields_ = [("tau_max", ctypes.c_double * n_tau), ("tau_rate_max", ctypes.c_double * n_tau),
-                    ("p_truth", ctypes.c_double * n_p), ("vc_x", ctypes.c_double), ("vc_y", ctypes.c_double),
+                    ("p_truth", real * n_p), ("vc_x", ctypes.c_double), ("vc_y", ctypes.c_double),
                     ("gm_tau", ctypes.c_double), ("gm_sigma", ctypes.c_double),
                     ("noise_sigma", ctypes.c_double * n_s), ("f_c", ctypes.c_double), ("delay", ctypes.c_int),
                     ("seed", ctypes.c_ulonglong), ("index", ctypes.c_ulonglong)]
