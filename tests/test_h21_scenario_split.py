@@ -7,40 +7,14 @@ from pathlib import Path
 import auvpolar
 from auvpolar import scenario
 
-from import_graph import a_cycle
+from import_graph import a_cycle, module_graph
 
 SRC = Path(auvpolar.__file__).parent
 MAX_LINES = 350          # the one file was 753 lines
 
 
-def _module(path):
-    rel = path.relative_to(SRC.parent).with_suffix("")
-    parts = rel.parts[:-1] if rel.name == "__init__" else rel.parts
-    return ".".join(parts)
-
-
-def _imports(path):
-    """The auvpolar modules `path` imports (resolved from relative imports), at the top or in a function."""
-    here = _module(path).split(".")
-    package = here if path.name == "__init__.py" else here[:-1]
-    out = set()
-    for node in ast.walk(ast.parse(path.read_text())):
-        if isinstance(node, ast.ImportFrom):
-            base = package[:len(package) - node.level + 1] if node.level else []
-            mod = ".".join([*base, *(node.module.split(".") if node.module else [])])
-            if not mod.startswith("auvpolar"):
-                continue
-            if node.module:
-                out.add(mod)
-            out.update(f"{mod}.{a.name}" for a in node.names)      # `from . import clib` is auvpolar.clib
-        elif isinstance(node, ast.Import):
-            out.update(a.name for a in node.names if a.name.startswith("auvpolar"))
-    return out
-
-
 def _graph():
-    files = {_module(p): p for p in SRC.rglob("*.py")}
-    return {m: {d for d in _imports(p) if d in files and d != m} for m, p in files.items()}
+    return module_graph(SRC)
 
 
 def test_no_runtime_modules_import_each_other_in_a_circle():
