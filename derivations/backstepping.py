@@ -1,9 +1,15 @@
-"""The generic backstepping pipeline: one Law and its Model in, alpha-dot, forces and V-dot out.
+"""The generic law pipeline: one Law and its Model in, alpha-dot, forces and V-dot out.
 
-alpha-dot is the total derivative along the true kinematics (not along alpha), the forces
-follow from the model's dynamics and the chosen error dynamics, and V-dot is differentiated
-from the definition of V = V1 + z^T W M z / 2 along the closed loop, then written in the
-errors z = nu - alpha.
+Two views of the same loop (issue 22, known and unknown):
+- the controller's: the kinematics and the model at its belief of each unknown parameter (0, or
+  the law's estimate of it from its controller states x_c). alpha-dot is the total derivative of
+  alpha(q, x_c) along these kinematics and along x_c_dot, and the forces follow from the believed
+  model's dynamics and the chosen error dynamics (a backstepping law) or are given (an explicit law);
+- the true closed loop: the plant at the unknowns' true values (kept as symbols), driven by those
+  forces, with x_c_dot. V-dot is differentiated from the definition of V along it, then written in
+  the errors z = nu - alpha (z = nu for an explicit law), with the unknowns still symbols: a law is
+  proved against the current it cannot see.
+A law with no unknown parameter and no controller state derives exactly as before.
 """
 from dataclasses import dataclass
 
@@ -11,7 +17,7 @@ import sympy as sp
 
 from .algebra import canonical, is_identically_zero
 from .polar import polar_rates
-from .spec import SpecError
+from .spec import EXPLICIT, SpecError
 
 
 @dataclass(frozen=True)
@@ -27,6 +33,9 @@ class DerivedLaw:
     residual: sp.Expr       # V-dot minus the target, in (q, z)
     closed_loop_z_dot: sp.Matrix  # M z_dot realised by the plant under tau, in (q, z)
     correction_failure: str = ""  # why no correction exists, when solving for one failed
+    xc_dot: sp.Matrix = None  # the controller states' dynamics in (q, nu, x_c)
+    beliefs: dict = None      # {unknown parameter: what the controller takes for it}
+    q_dot_known: sp.Matrix = None  # the kinematics at the controller's beliefs, in (q, nu, x_c)
 
 
 def nu_to_z(law, model):
@@ -78,6 +87,19 @@ def derive(law, model):
     return _derived[key][2]
 
 
+def beliefs(law, model):
+    """{unknown parameter: the controller's value for it}: the law's estimate, else the nominal 0."""
+    est = dict(law.estimates or {})
+    return {u: sp.sympify(est.get(u, 0)) for u in model.unknowns}
+
+
+def known_symbols(law, model):
+    """What the controller may read: its coordinates, the velocities (measured), the errors z,
+    its own states, the known parameters, its gains and inputs."""
+    return (set(law.chart.symbols) | set(model.nu) | set(model.z) | set(law.xc) | set(model.known_p)
+            | set(law.k) | set(law.input_symbols))
+
+
 def _correction(law, model, close):
     """The extra M z_dot terms delta that make V-dot equal the target, or why none exists.
     V-dot is affine in delta: V-dot = target + cross(q, z) + b(z)^T delta with b = W^T z, so
@@ -104,36 +126,85 @@ def _correction(law, model, close):
     return (-(big_b.T.inv() * grad)).applyfunc(canonical), ""
 
 
+def _state_dynamics(law, model):
+    """x_c_dot in (q, nu, x_c): the declared dynamics with z = nu - alpha substituted."""
+    if not law.xc:
+        return sp.zeros(0, 1)
+    return sp.Matrix(law.xc_dot).applyfunc(lambda c: canonical(c.xreplace(z_to_nu(law, model))))
+
+
+def _lyapunov_rate(lyap, q, q_dot, nu, nu_dot, xc, xc_dot):
+    """dV/dt along (q_dot, nu_dot, x_c_dot)."""
+    grad = sp.Matrix([lyap])
+    out = grad.jacobian(q) * q_dot + grad.jacobian(nu) * nu_dot
+    if xc:
+        out += grad.jacobian(sp.Matrix(xc)) * xc_dot
+    return out[0]
+
+
 def _derive(law, model):
     q = sp.Matrix(law.coordinates)
     nu = sp.Matrix(model.nu)
     mass = sp.Matrix(model.mass)
-    q_dot = law_kinematics(law, model)
-    # alpha-dot: the total derivative of alpha(q) along the true kinematics
-    alpha_dot = (law.alpha.jacobian(q) * q_dot).applyfunc(canonical)
-    z_of_nu = nu - law.alpha
-    weight = mass if law.z_weight is None else sp.Matrix(law.z_weight) * mass
-    lyap = law.lyapunov_kinematic + (z_of_nu.T * weight * z_of_nu)[0] / 2
+    xc = law.xc
+    q_dot = law_kinematics(law, model)                  # the true kinematics, unknowns as symbols
+    believed = beliefs(law, model)
+
+    def known(m):
+        return m.applyfunc(lambda c: c.xreplace(believed)) if believed else m
+
+    q_dot_known = known(q_dot)
+    xc_dot = _state_dynamics(law, model)
+    alpha = sp.Matrix(law.alpha)
+
+    def rate_of_alpha(kinematics):
+        out = alpha.jacobian(q) * kinematics
+        return out + alpha.jacobian(sp.Matrix(xc)) * xc_dot if xc else out
+
+    # alpha-dot: the total derivative of alpha(q, x_c) along the kinematics the controller knows
+    alpha_dot = rate_of_alpha(q_dot_known).applyfunc(canonical)
+    alpha_dot_true = rate_of_alpha(q_dot)
     sub_nu = z_to_nu(law, model)
+    if law.kind == EXPLICIT:
+        lyap = sp.sympify(law.lyapunov) if law.lyapunov is not None else None
+    else:
+        z_of_nu = nu - alpha
+        weight = mass if law.z_weight is None else sp.Matrix(law.z_weight) * mass
+        lyap = law.lyapunov_kinematic + (z_of_nu.T * weight * z_of_nu)[0] / 2
+
+    def along(tau):
+        """V-dot along the true closed loop under tau, and the M z_dot the true plant realises."""
+        nu_dot = model.accelerations(tau)     # the plant at the unknowns' true values, driven by tau
+        v_dot = sp.Integer(0) if lyap is None else _lyapunov_rate(lyap, q, q_dot, nu, nu_dot, xc, xc_dot)
+        return canonical(_in_z(v_dot, law, model)), mass * (nu_dot - alpha_dot_true)
 
     def close(m_z_dot):
-        """Forces for nu_dot = alpha_dot + M^-1 (M z_dot), and V-dot along them."""
+        """Forces for nu_dot = alpha_dot + M^-1 (M z_dot) on the believed model, and V-dot along them."""
         m_z_dot_nu = m_z_dot.applyfunc(lambda c: c.xreplace(sub_nu))
-        nu_dot_wanted = alpha_dot + mass.inv() * m_z_dot_nu
-        tau = model.tau_of(nu_dot_wanted)
-        nu_dot = model.accelerations(tau)     # the plant, driven by tau
-        v_dot = (sp.Matrix([lyap]).jacobian(q) * q_dot + sp.Matrix([lyap]).jacobian(nu) * nu_dot)[0]
-        z_dot_real = (law.alpha.jacobian(q) * q_dot)  # d/dt alpha along the plant
-        m_z_dot_real = mass * (nu_dot - z_dot_real)
-        return tau, canonical(_in_z(v_dot, law, model)), m_z_dot_real
+        tau = known(model.tau_of(alpha_dot + mass.inv() * m_z_dot_nu))
+        v_dot, m_z_dot_real = along(tau)
+        return tau, v_dot, m_z_dot_real
 
     correction, failure = sp.zeros(len(model.nu), 1), ""
-    if law.solve_correction:
-        correction, failure = _correction(law, model, close)
-    error_dynamics = law.error_dynamics + correction
-    tau, v_dot, m_z_dot_real = close(error_dynamics)
+    if law.kind == EXPLICIT:
+        error_dynamics = None
+        tau = sp.Matrix(law.tau).applyfunc(lambda c: c.xreplace(sub_nu))   # z, if used, is nu - alpha = nu
+        v_dot, m_z_dot_real = along(tau)
+    else:
+        if law.solve_correction:
+            correction, failure = _correction(law, model, close)
+            reads = sorted(set().union(*(c.free_symbols for c in correction)) & set(model.unknowns), key=str)
+            if reads:
+                failure = (f"the correction that cancels V-dot's cross terms reads the unknown "
+                           f"{', '.join(s.name for s in reads)}, which the controller does not know")
+                correction = sp.zeros(len(model.nu), 1)
+        error_dynamics = law.error_dynamics + correction
+        tau, v_dot, m_z_dot_real = close(error_dynamics)
+        error_dynamics = sp.Matrix(error_dynamics)
     tau = tau.applyfunc(canonical)
-    residual = canonical(v_dot - law.target)
-    m_z_dot_real = _in_z(m_z_dot_real, law, model).applyfunc(canonical)
-    return DerivedLaw(law, q_dot, alpha_dot, correction, sp.Matrix(error_dynamics), tau, lyap,
-                      v_dot, residual, m_z_dot_real, failure)
+    target = sp.Integer(0) if law.target is None else law.target
+    residual = canonical(v_dot - target)
+    # the realised error dynamics at the controller's beliefs (the plant it designed for)
+    m_z_dot_real = known(_in_z(m_z_dot_real, law, model)).applyfunc(canonical)
+    return DerivedLaw(law, q_dot, alpha_dot, correction, error_dynamics, tau, lyap,
+                      v_dot, residual, m_z_dot_real, failure, xc_dot, believed, q_dot_known)

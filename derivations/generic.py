@@ -8,14 +8,25 @@ from . import certify_demand, certify_vdot
 from .algebra import canonical, negative_sum_of_squares
 from .certify_smt import decided_sum_of_squares
 from .obligations import Obligation
+from .spec import BACKSTEPPING, EXPLICIT
 
 
 def obligations(ctx, derived):
-    name = derived.spec.name
+    law = derived.spec
+    name = law.name
+    has_v = law.kind == BACKSTEPPING or law.lyapunov is not None
     out = []
     for stem, make in _GENERIC:
+        if stem in _NEEDS_V and not has_v or stem == "error-dynamics" and law.kind == EXPLICIT:
+            continue
+        if stem == "known-only" and not ctx.model.unknowns:
+            continue
+        if stem == "states-at-rest" and (not law.xc or law.singular):   # a singular law has no state at e = 0
+            continue
         ctx.report(f"obligation {stem}-{name}")
         out.append(make(ctx, derived))
+    if not has_v:
+        return out
     ctx.report(f"obligation v2dot-nonpositive-{name} (z3, up to {ctx.certify_timeout:g} s per decision)")
     out.append(certify_vdot.obligation(ctx, derived, ctx.certify_timeout))
     if derived.spec.demand_bounds is not None:    # issue 22 item 5: only a law that declares bounds
@@ -26,9 +37,14 @@ def obligations(ctx, derived):
 
 def _vdot(ctx, d):
     law = d.spec
+    v = "the given V" if law.kind == EXPLICIT else "V = V1 + z^T W M z / 2"
+    along = "along the closed loop"
+    if ctx.model.unknowns or law.xc:
+        along = ("along the true closed loop (the plant at the unknowns' true values, kept as symbols, with the "
+                 "controller states' dynamics)")
     ob = ctx.decide(Obligation(
         f"vdot-target-{law.name}", law.source, law.name,
-        "V = V1 + z^T W M z / 2 has V_dot equal to the law's target form along the closed loop",
+        f"{v} has V_dot equal to the law's target form {along}",
         sp.latex(sp.Eq(sp.Symbol(r"\dot V"), law.target)), d.v_dot, law.target))
     if d.correction_failure:
         ob.note = "A correction was asked for and none exists: " + d.correction_failure + "."
@@ -74,11 +90,13 @@ def _tau_bounded(ctx, d):
         ob.note = (f"The residual is the coefficient of 1/{dist} in tau: where it is non-zero the law is unbounded "
                    f"near {dist} = 0, where it is undefined.")
         return ob
-    at = {**law.target_point, **{v: 0 for v in ctx.model.nu}}
+    at = {**law.target_point, **{v: 0 for v in ctx.model.nu}, **initial_states(law)}
     at_rest = d.tau.applyfunc(lambda c: canonical(c.xreplace(at)))
+    with_states = ", with its controller states at their initial values," if law.xc else ""
     ob = ctx.decide(Obligation(
         f"tau-bounded-{law.name}", law.source, law.name,
-        "At the target, at rest, the law asks for no force: tau = 0 there (bounded, and an equilibrium)",
+        f"At the target, at rest{with_states} the law asks for no force: tau = 0 there (bounded, and an "
+        "equilibrium)",
         r"\tau(q^\ast, \nu = 0) = 0", at_rest, sp.zeros(*d.tau.shape)))
     if ob.verdict != "holds":
         ob.note = ("The residual is tau at the target_point at rest: a non-zero force there means the target "
@@ -98,6 +116,52 @@ def _error_dynamics(ctx, d):
     return ob
 
 
+def initial_states(law):
+    """{controller state: its declared initial value}."""
+    return {d.symbol: sp.Rational(d.initial) for d in law.states}
+
+
+def _known_only(ctx, d):
+    """The forces and the controller states' dynamics read no unknown parameter: their derivatives
+    with respect to every unknown vanish identically (decided exactly, cross-checked numerically)."""
+    law, unknowns = d.spec, sp.Matrix(ctx.model.unknowns)
+    reads = sp.Matrix.vstack(d.tau, d.xc_dot) if law.xc else d.tau
+    jac = reads.jacobian(unknowns).applyfunc(canonical)
+    names = ", ".join(u.name for u in ctx.model.unknowns)
+    ob = ctx.decide(Obligation(
+        f"known-only-{law.name}", law.source, law.name,
+        f"The law reads only what the controller knows: tau{' and x_c_dot' if law.xc else ''} do not depend on "
+        f"the unknown {names}",
+        r"\partial(\tau, \dot x_c) / \partial \theta_{\mathrm{unknown}} = 0", jac, sp.zeros(*jac.shape)))
+    if ob.verdict != "holds":
+        read = sorted(set().union(*(c.free_symbols for c in reads)) & set(ctx.model.unknowns), key=str)
+        where = [f"{ctx.model.forces[i].name}" for i, c in enumerate(d.tau) if c.free_symbols & set(read)]
+        ob.note = (f"The law reads the unknown {', '.join(s.name for s in read)} (in {', '.join(where) or 'x_c_dot'}):"
+                   " a controller cannot compute it. The residual is the derivative of each force (then each "
+                   "x_c_dot) with respect to each unknown; estimate the unknown with a controller state "
+                   "(Law.estimates) or mark it known.")
+    return ob
+
+
+def _states_at_rest(ctx, d):
+    """The controller states are at rest at the target at rest: x_c_dot = 0 there, at their initial
+    values (so the target, with x_c at its initial value, is an equilibrium of the whole loop)."""
+    law = d.spec
+    at = {**law.target_point, **{v: 0 for v in ctx.model.nu}, **initial_states(law),
+          **{u: 0 for u in ctx.model.unknowns}}
+    rest = d.xc_dot.applyfunc(lambda c: canonical(c.xreplace(at)))
+    ob = ctx.decide(Obligation(
+        f"states-at-rest-{law.name}", law.source, law.name,
+        "At the target, at rest, with no unknown disturbance, the controller states stay at their initial values: "
+        "x_c_dot = 0 there",
+        r"\dot x_c(q^\ast, \nu = 0, x_c(0)) = 0", rest, sp.zeros(*rest.shape)))
+    if ob.verdict != "holds":
+        ob.note = ("The residual is x_c_dot at the target at rest: a non-zero rate means the controller's memory "
+                   "drifts at the target, which is then no equilibrium of the closed loop.")
+    return ob
+
+
 # (id stem, obligation) in their order: the stem names the step derive reports while building it
-_GENERIC = (("vdot-target", _vdot), ("target-negative", _target_negative), ("tau-bounded", _tau_bounded),
-            ("error-dynamics", _error_dynamics))
+_GENERIC = (("known-only", _known_only), ("vdot-target", _vdot), ("target-negative", _target_negative),
+            ("tau-bounded", _tau_bounded), ("error-dynamics", _error_dynamics), ("states-at-rest", _states_at_rest))
+_NEEDS_V = ("vdot-target", "target-negative")

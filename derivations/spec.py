@@ -64,8 +64,14 @@ class State(Declared):
     """A component of the state s (a pose coordinate or a body velocity)."""
 
 
+@dataclass(frozen=True)
 class Param(Declared):
-    """A model parameter: an entry of the parameter vector p (a mass, a damping, a current)."""
+    """A model parameter: an entry of the parameter vector p (a mass, a damping, a current).
+    known=False makes it an unknown constant of the water or the plant (a current, a damping error):
+    the plant runs at its true value, no law's forces or controller-state dynamics may read it
+    (obligation known-only-<law>), alpha-dot is taken along the kinematics at the controller's belief
+    of it (0, or the law's estimate of it), and V-dot along the true closed loop keeps it a symbol."""
+    known: bool = True
 
 
 class Gain(Declared):
@@ -79,6 +85,14 @@ class Input(Declared):
     build), e.g. an angle whose error psi - psi_d would lose its digits beyond it."""
     bound: str | None = None   # a decimal string, or None: any finite value
     bound_single: str | None = None  # the float build's bound; None: the same as bound
+
+
+@dataclass(frozen=True)
+class ControllerState(Declared):
+    """A state of a law's controller (an integral of the position error, an estimate of a current):
+    the controller's memory, integrated with the plant and held between the samples of a sampled
+    controller. `initial` is its value at the start of every run (a decimal string)."""
+    initial: str = "0"
 
 
 class Coordinate(Declared):
@@ -126,6 +140,15 @@ class Model:
     @property
     def p(self) -> tuple[sp.Symbol, ...]:
         return tuple(d.symbol for d in self.parameters)
+
+    @property
+    def unknowns(self) -> tuple[sp.Symbol, ...]:
+        """The parameters the controller does not know (Param(..., known=False)), in p's order."""
+        return tuple(d.symbol for d in self.parameters if not d.known)
+
+    @property
+    def known_p(self) -> tuple[sp.Symbol, ...]:
+        return tuple(d.symbol for d in self.parameters if d.known)
 
     @property
     def z(self) -> tuple[sp.Symbol, ...]:
@@ -209,19 +232,31 @@ class DemandBounds:
     states: dict[sp.Symbol, str] | None = None  # {velocity symbol: bound on |velocity|}: the set of states
 
 
+BACKSTEPPING = "backstepping"
+EXPLICIT = "explicit"
+LAW_KINDS = (BACKSTEPPING, EXPLICIT)
+
+
 @dataclass(frozen=True, eq=False)
 class Law:
-    """A backstepping law: virtual controls alpha(q), V = V1(q) + z^T W M z / 2, chosen M z_dot,
-    and the form V_dot must take."""
+    """A control law of one of two kinds (`kind`):
+    - backstepping: virtual controls alpha(q, x_c), V = V1(q, x_c) + z^T W M z / 2, chosen M z_dot,
+      and the form V_dot must take; tau is derived;
+    - explicit (tau given): tau as an expression in what the controller knows, with an optional
+      Lyapunov candidate `lyapunov` (the whole V) and, with it, the target V_dot must meet.
+    Either kind may declare controller states x_c (`states`, their dynamics `state_dynamics` in what
+    the controller measures: q, nu, z, x_c, the known parameters, gains and inputs) and estimates of
+    unknown parameters ({unknown Param symbol: expression of x_c}), which the controller's model uses
+    in place of the unknown's nominal 0."""
     name: str                 # the law's id: lower case letters, digits, underscores
     source: str               # where the law comes from (paper, equation)
     chart: Chart
     coordinates: tuple[sp.Symbol, ...]  # q: the chart coordinates the law uses
-    alpha: sp.MatrixBase      # virtual body velocities alpha(q)
-    lyapunov_kinematic: sp.Expr  # V1(q)
-    error_dynamics: sp.MatrixBase  # chosen M z_dot in (q, z), before a derived correction
-    target: sp.Expr           # the form V_dot must take: -sum c_i w_i**2
-    gains: tuple[Gain, ...]   # the gain vector k, in this order
+    alpha: sp.MatrixBase | None = None      # backstepping: virtual body velocities alpha(q, x_c)
+    lyapunov_kinematic: sp.Expr | None = None  # backstepping: V1(q, x_c, unknowns)
+    error_dynamics: sp.MatrixBase | None = None  # backstepping: chosen M z_dot in (q, z, x_c), before a correction
+    target: sp.Expr | None = None  # the form V_dot must take: -sum c_i w_i**2 (explicit: only with a lyapunov)
+    gains: tuple[Gain, ...] = ()   # the gain vector k, in this order
     inputs: tuple[Input, ...] = ()  # extra scalar inputs (a desired heading)
     z_weight: sp.MatrixBase | None = None  # W in V = V1 + z^T W M z / 2; None is the identity
     solve_correction: bool = False  # derive extra M z_dot terms that cancel V_dot's cross terms
@@ -233,11 +268,27 @@ class Law:
     unit_weights: tuple[str, ...] = ()  # units of implicit weights 1 by which V1, M z_dot and the target
     #                                    add unlike units (derivations/units.py)
     demand_bounds: DemandBounds | None = None  # bounds on alpha and tau over a set of states, decided by z3
+    states: tuple[ControllerState, ...] = ()  # x_c: the controller's own states, in this order
+    state_dynamics: sp.MatrixBase | None = None  # x_c_dot, one row per controller state
+    estimates: dict[sp.Symbol, sp.Expr] | None = None  # {unknown parameter: its estimate, in x_c}
+    tau: sp.MatrixBase | None = None        # explicit: the forces, in (q, nu, x_c, known p, k, inputs)
+    lyapunov: sp.Expr | None = None         # explicit: the Lyapunov candidate V(q, nu, x_c, unknowns)
 
     def __post_init__(self) -> None:
-        for name in ("alpha", "error_dynamics", "z_weight"):
+        for name in ("alpha", "error_dynamics", "z_weight", "state_dynamics", "tau"):
             object.__setattr__(self, name, _immutable(getattr(self, name)))
         object.__setattr__(self, "coordinates", tuple(self.coordinates))
+        object.__setattr__(self, "states", tuple(self.states))
+        if self.tau is not None and self.alpha is None:
+            # an explicit law has no virtual controls: z = nu - 0, so every later stage that writes
+            # V-dot or the Lyapunov function in z reads it in nu
+            object.__setattr__(self, "alpha", sp.ImmutableMatrix.zeros(self.tau.rows, 1))
+            if self.lyapunov_kinematic is None:
+                object.__setattr__(self, "lyapunov_kinematic", sp.Integer(0))
+
+    @property
+    def kind(self) -> str:
+        return EXPLICIT if self.tau is not None else BACKSTEPPING
 
     @property
     def k(self) -> tuple[sp.Symbol, ...]:
@@ -246,6 +297,16 @@ class Law:
     @property
     def input_symbols(self) -> tuple[sp.Symbol, ...]:
         return tuple(i.symbol for i in self.inputs)
+
+    @property
+    def xc(self) -> tuple[sp.Symbol, ...]:
+        """The controller states' symbols, in declared order."""
+        return tuple(d.symbol for d in self.states)
+
+    @property
+    def xc_dot(self) -> sp.ImmutableMatrix:
+        """x_c_dot as declared (an empty column for a law without controller states)."""
+        return self.state_dynamics if self.state_dynamics is not None else sp.ImmutableMatrix.zeros(0, 1)
 
     @property
     def polar(self) -> bool:

@@ -250,12 +250,23 @@ def _check_law(law, model, table, nu, force):
             table[d.symbol] = parse(d.unit, f"{w}: chart {law.chart.name}: {d.name}")
     table.update(_units(law.gains, f"{w}: gains"))
     table.update(_units(law.inputs, f"{w}: inputs"))
+    table.update(_units(law.states, f"{w}: states"))
+    for i, (row, d) in enumerate(zip(law.xc_dot, law.states, strict=True)):
+        want = table[d.symbol]
+        _expect(f"{w}: state_dynamics[{i}] (the rate of the controller state {d.name})", row,
+                None if want is None else want / SECOND, table)
+    for unknown, estimate in (law.estimates or {}).items():
+        _expect(f"{w}: estimates[{unknown}] (the estimate of the unknown {unknown})", estimate, table.get(unknown),
+                table)
     if law.chart.of_state is not None:
         for c, expr in law.chart.of_state.items():
             _expect(f"{w}: chart {law.chart.name}, coordinate {c}", expr, table.get(c), table)
     for i, (row, n) in enumerate(zip(law.alpha, nu, strict=True)):
         _expect(f"{w}: alpha[{i}] (the virtual {model.velocities[i].name})", row, n, table)
     lattice = _Lattice(parse(t, f"{w}: unit_weights") for t in law.unit_weights) if law.unit_weights else STRICT
+    if law.tau is not None:   # an explicit law: its forces, and V with its target when given
+        _check_explicit(w, law, model, table, force, lattice)
+        return
     if law.gains and all(table[g.symbol] is None for g in law.gains):
         # no gain declares a unit: the law opted out of its rules; the sums inside it are still checked
         for name in ("error_dynamics", "lyapunov_kinematic", "target"):
@@ -277,6 +288,20 @@ def _check_law(law, model, table, nu, force):
     v = vz if vz is not None else v1
     _expect(f"{w}: target (V_dot, the unit of V per second)", law.target, None if v is None else v / SECOND, table,
             lattice)
+    _check_conditions(w, law, table)
+
+
+def _check_explicit(w, law, model, table, force, lattice):
+    for i, (row, f) in enumerate(zip(law.tau, force, strict=True)):
+        _expect(f"{w}: tau[{i}] (the force {model.forces[i].name})", row, f, table)
+    if law.lyapunov is not None:
+        v = unit_of(law.lyapunov, table, _in(f"{w}: lyapunov", law.lyapunov), lattice)
+        _expect(f"{w}: target (V_dot, the unit of V per second)", law.target, None if v is None else v / SECOND,
+                table, lattice)
+    _check_conditions(w, law, table)
+
+
+def _check_conditions(w, law, table):
     for cond in law.conditions:
         where = f"{w}: condition {cond.name}"
         units = [(label, unit_of(e, table, _in(f"{where}, {label}", e)))

@@ -6,7 +6,7 @@ import sympy as sp
 
 from . import reserved, units
 from .algebra import canonical, negative_sum_of_squares, undecided_minors
-from .spec import SpecError, Wrap
+from .spec import EXPLICIT, SpecError, Wrap
 
 _ALLOWED = ("+ - * /, integer powers, sqrt, rational powers b**sp.Rational(p, q) of a base shown positive, sin, cos, "
             "tanh, log of an argument shown positive (log(1 + x)), Abs and exact numbers")
@@ -198,24 +198,87 @@ def _validate_law(law, model, model_table, n):
     if law.chart.polar and len(model.pose) != 3:
         raise SpecError(f"{w}: the polar chart needs a pose (x, y, psi) of three states")
     k, extra, p, z = set(law.k), set(law.input_symbols), set(model.p), set(model.z)
+    xc = _validate_states(w, law, model, table)
     if law.chart.of_state is not None:
         for c, expr in law.chart.of_state.items():
             _check_expression(f"{w}: chart {law.chart.name}, coordinate {c}", expr, set(model.s) | extra, chart=True)
-    _shape(f"{w}: alpha", law.alpha, n)
-    _check_expression(f"{w}: alpha", law.alpha, q | k | p | extra)
-    _check_expression(f"{w}: lyapunov_kinematic", law.lyapunov_kinematic, q | k | p)
-    _shape(f"{w}: error_dynamics", law.error_dynamics, n)
-    _check_expression(f"{w}: error_dynamics", law.error_dynamics, q | z | k | p | extra)
-    _check_expression(f"{w}: target", law.target, q | z | k | p)
-    if law.z_weight is not None:
-        _shape(f"{w}: z_weight", law.z_weight, n, n)
-        _check_expression(f"{w}: z_weight", law.z_weight, k | p)
-    _check_target(w, law.target)
+    if law.kind == EXPLICIT:
+        _validate_explicit(w, law, model, q | set(model.nu) | z | xc | k | p | extra, n)
+    else:
+        _validate_backstepping(w, law, q, k | p | extra | xc, z, n)
     _check_demand_bounds(w, law, model)
     if not set(law.singular) <= q:
         raise SpecError(f"{w}: singular must name coordinates of the law")
     if not law.singular and not law.target_point:
         raise SpecError(f"{w}: a law without a singularity states its target_point ({{coordinate: value}})")
+
+
+def _validate_backstepping(w, law, q, known, z, n):
+    for name in ("alpha", "lyapunov_kinematic", "error_dynamics", "target"):
+        if getattr(law, name) is None:
+            raise SpecError(f"{w}: a backstepping law gives {name} (or give tau for an explicit law)")
+    if law.lyapunov is not None:
+        raise SpecError(f"{w}: lyapunov is the whole V of an explicit law; a backstepping law's V is "
+                        "lyapunov_kinematic + z^T W M z / 2")
+    _shape(f"{w}: alpha", law.alpha, n)
+    _check_expression(f"{w}: alpha", law.alpha, q | known)
+    _check_expression(f"{w}: lyapunov_kinematic", law.lyapunov_kinematic, q | known)
+    _shape(f"{w}: error_dynamics", law.error_dynamics, n)
+    _check_expression(f"{w}: error_dynamics", law.error_dynamics, q | z | known)
+    _check_expression(f"{w}: target", law.target, q | z | known)
+    if law.z_weight is not None:
+        _shape(f"{w}: z_weight", law.z_weight, n, n)
+        _check_expression(f"{w}: z_weight", law.z_weight, known)
+    _check_target(w, law.target)
+
+
+def _validate_explicit(w, law, model, allowed, n):
+    """tau given: no virtual controls, error dynamics, z weight or correction; a target only with V."""
+    if law.error_dynamics is not None or law.z_weight is not None or law.solve_correction:
+        raise SpecError(f"{w}: an explicit law (tau given) has no error_dynamics, z_weight or solve_correction; "
+                        "those belong to a backstepping law")
+    if any(a != 0 for a in law.alpha):
+        raise SpecError(f"{w}: an explicit law (tau given) has no virtual controls alpha")
+    _shape(f"{w}: tau", law.tau, n)
+    _check_expression(f"{w}: tau", law.tau, allowed)
+    if (law.lyapunov is None) != (law.target is None):
+        raise SpecError(f"{w}: an explicit law gives lyapunov and target together (V and the form V_dot must take), "
+                        "or neither")
+    if law.lyapunov is not None:
+        _check_expression(f"{w}: lyapunov", law.lyapunov, allowed)
+        _check_expression(f"{w}: target", law.target, allowed)
+        _check_target(w, law.target)
+
+
+def _validate_states(w, law, model, table):
+    """Controller states: declared once with a decimal initial value, one dynamics row each, in what
+    the controller measures; estimates map unknown parameters to expressions of them."""
+    from .spec import ControllerState
+    for d in law.states:
+        if not isinstance(d, ControllerState):
+            raise SpecError(f"{w}: states: {d!r} is not a ControllerState(symbol, unit, description, initial=...)")
+        _declare(table, d, f"{w}: states")
+        try:
+            sp.Rational(d.initial)
+        except (TypeError, ValueError, sp.SympifyError):
+            raise SpecError(f"{w}: states: {d.name}: initial {d.initial!r} is not a decimal string "
+                            "(e.g. \"0\")") from None
+    xc = set(law.xc)
+    if not law.states:
+        if law.state_dynamics is not None and len(law.state_dynamics):
+            raise SpecError(f"{w}: state_dynamics given without states: declare each controller state")
+    else:
+        _shape(f"{w}: state_dynamics", law.state_dynamics, len(law.states))
+        measured = (set(law.chart.symbols) | set(model.nu) | set(model.z) | xc | set(model.p) | set(law.k)
+                    | set(law.input_symbols))
+        _check_expression(f"{w}: state_dynamics", law.state_dynamics, measured)
+    unknowns = set(model.unknowns)
+    for key, value in (law.estimates or {}).items():
+        if key not in unknowns:
+            raise SpecError(f"{w}: estimates: {key} is not an unknown parameter of the model (Param(..., known=False));"
+                            f" unknown: {', '.join(s.name for s in model.unknowns) or 'none'}")
+        _check_expression(f"{w}: estimates[{key}]", value, xc | set(model.known_p) | set(law.k))
+    return xc
 
 
 def _check_demand_bounds(w, law, model):
