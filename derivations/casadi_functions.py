@@ -5,6 +5,10 @@ a law's extra inputs (a desired heading) are scalar arguments after k. Per law:
 - tau_<law>: (xi, p, k, inputs) with xi = (q, nu) when the law is singular (the caller keeps the
   distance above its minimum), else (s, p, k, inputs);
 - closed_loop_<law>, jac_closed_loop_<law>, lyapunov_<law>: (s, p, k, inputs); rk4_step_<law>: (..., dt).
+A law with controller states x_c (issue 22) takes them as the argument xc after s (or xi) in
+tau_<law>, and its closed loop runs on the augmented state x = (s, x_c): closed_loop_<law>(x, p, k,
+inputs) -> x_dot, and likewise rk4_step, jac_closed_loop and lyapunov; xc_dot_<law>(s, xc, p, k,
+inputs) gives the controller states' rates alone.
 The polar chart adds to_polar(s) -> (e, theta, phi); every spec has plant(s, tau, p).
 """
 from dataclasses import dataclass
@@ -83,8 +87,14 @@ def build(spec, laws):
         extra = tuple((i.name, ca.SX.sym(i.name)) for i in spec_law.inputs)
         env_in = {i.symbol: sx for i, (_, sx) in zip(spec_law.inputs, extra, strict=True)}
         env_q = env_polar if spec_law.chart.polar else _chart_env(spec_law, model, env_s, env_in)
-        env_state = {**env_s, **env_p, **env_k, **env_in, **env_q}
+        n_xc = len(spec_law.xc)
+        xc = ca.SX.sym("xc", n_xc)
+        env_xc = dict(zip(spec_law.xc, ca.vertsplit(xc), strict=True))
+        env_state = {**env_s, **env_p, **env_k, **env_in, **env_q, **env_xc}
         ins = (("s", s), ("p", p), ("k", k)) + extra
+        with_xc = (("xc", xc),) if n_xc else ()
+        state = ca.vertcat(s, xc) if n_xc else s     # the closed loop's state: x = (s, x_c)
+        ins_x = (("x", state), ("p", p), ("k", k)) + extra if n_xc else ins
         fixed = set(model.p) | set(spec_law.k) | set(env_in)    # state-free: off the critical path
         if spec_law.singular:
             known = set(spec_law.coordinates) | set(model.nu) | set(model.p) | set(spec_law.k) | set(env_in)
@@ -95,32 +105,41 @@ def build(spec, laws):
                                 f"({', '.join(c.name for c in spec_law.coordinates)}); add it to coordinates")
             xi = ca.SX.sym("xi", len(spec_law.coordinates) + len(model.nu))
             env_xi = {**dict(zip(spec_law.coordinates + model.nu, ca.vertsplit(xi), strict=True)), **env_p, **env_k,
-                      **env_in}
-            specs.append(FunctionSpec(f"tau_{name}", (("xi", xi), ("p", p), ("k", k)) + extra,
+                      **env_in, **env_xc}
+            specs.append(FunctionSpec(f"tau_{name}", (("xi", xi),) + with_xc + (("p", p), ("k", k)) + extra,
                                       (("tau", to_sx(law.tau, env_xi, fixed, factor=True)),),
                                       f"forces and torque of the {name} law, {model.source} + error dynamics"))
         else:     # the controller's call: its op count matters
-            specs.append(FunctionSpec(f"tau_{name}", ins, (("tau", to_sx(law.tau, env_state, fixed, factor=True)),),
+            specs.append(FunctionSpec(f"tau_{name}", ins[:1] + with_xc + ins[1:],
+                                      (("tau", to_sx(law.tau, env_state, fixed, factor=True)),),
                                       f"forces and torque of the {name} law, {model.source} + error dynamics"))
         # the plant closed by the law in SymPy: the law's terms that the plant's cancel (m_v r v,
         # d_u u, the Coriolis u v (m_u - m_v), ~1e304 each at far states) are gone before any
         # rounding, and the sums are factored as the controller's are (fewer ops, none after sin)
         closed = plant.xreplace(dict(zip(model.tau, law.tau, strict=True)))
         s_dot = to_sx(closed, env_state, fixed, factor=True)
-        cl = FunctionSpec(f"closed_loop_{name}", ins, (("s_dot", ca.cse(s_dot)),),
-                          f"{model.source} closed by the {name} law")
+        if n_xc:    # the controller states' dynamics, in the same measured state
+            xc_dot = to_sx(law.xc_dot, env_state, fixed)
+            specs.append(FunctionSpec(f"xc_dot_{name}", (("s", s), ("xc", xc), ("p", p), ("k", k)) + extra,
+                                      (("xc_dot", ca.cse(xc_dot)),),
+                                      f"the {name} law's controller states' rates x_c_dot"))
+            s_dot = ca.vertcat(s_dot, xc_dot)
+        out_name = "x_dot" if n_xc else "s_dot"
+        cl = FunctionSpec(f"closed_loop_{name}", ins_x, ((out_name, ca.cse(s_dot)),),
+                          f"{model.source} closed by the {name} law" + (" with its controller states" if n_xc else ""))
         specs.append(cl)
         f = cl.function()
         args = [sx for _, sx in ins[1:]]
-        k1_ = f(s, *args)
-        k2_ = f(s + dt / 2 * k1_, *args)
-        k3_ = f(s + dt / 2 * k2_, *args)
-        k4_ = f(s + dt * k3_, *args)
-        s_next = s + dt / 6 * (k1_ + 2 * k2_ + 2 * k3_ + k4_)
-        specs.append(FunctionSpec(f"rk4_step_{name}", ins + (("dt", dt),), (("s_next", ca.cse(s_next)),),
+        k1_ = f(state, *args)
+        k2_ = f(state + dt / 2 * k1_, *args)
+        k3_ = f(state + dt / 2 * k2_, *args)
+        k4_ = f(state + dt * k3_, *args)
+        s_next = state + dt / 6 * (k1_ + 2 * k2_ + 2 * k3_ + k4_)
+        specs.append(FunctionSpec(f"rk4_step_{name}", ins_x + (("dt", dt),),
+                                  (("x_next" if n_xc else "s_next", ca.cse(s_next)),),
                                   f"one classical RK4 step of closed_loop_{name}"))
-        specs.append(FunctionSpec(f"jac_closed_loop_{name}", ins, (("J", ca.cse(ca.jacobian(s_dot, s))),),
-                                  f"d s_dot / d s of closed_loop_{name}"))
+        specs.append(FunctionSpec(f"jac_closed_loop_{name}", ins_x, (("J", ca.cse(ca.jacobian(s_dot, state))),),
+                                  f"d {out_name} / d {'x' if n_xc else 's'} of closed_loop_{name}"))
         for cond in spec_law.conditions:
             env_pk = {**env_p, **env_k}
             rates = ca.vertcat(*[to_sx(expr, env_pk) for _, expr in cond.rates])
@@ -130,7 +149,10 @@ def build(spec, laws):
         env_z = {**env_state}
         alpha_sx = to_sx(spec_law.alpha, env_state)
         env_z.update(dict(zip(model.z, ca.vertsplit(s[n_pose:] - alpha_sx), strict=True)))
-        specs.append(FunctionSpec(f"lyapunov_{name}", ins,
+        if law.lyapunov is None:    # an explicit law without a Lyapunov candidate
+            continue
+        # V and V-dot read the unknowns (the estimation error is in V): evaluated at p, the plant's values
+        specs.append(FunctionSpec(f"lyapunov_{name}", ins_x,
                                   (("V", to_sx(law.lyapunov, env_state)), ("V_dot", to_sx(law.v_dot, env_z))),
                                   f"the {name} law's Lyapunov function and its derived derivative"))
     return specs

@@ -8,7 +8,7 @@ from . import certify_demand, certify_vdot
 from .algebra import canonical, negative_sum_of_squares
 from .certify_smt import decided_sum_of_squares
 from .obligations import Obligation
-from .spec import BACKSTEPPING, EXPLICIT
+from .spec import BACKSTEPPING, EXPLICIT, Wrap
 
 
 def obligations(ctx, derived):
@@ -25,7 +25,10 @@ def obligations(ctx, derived):
             continue
         ctx.report(f"obligation {stem}-{name}")
         out.append(make(ctx, derived))
-    if not has_v:
+    if not has_v:    # an explicit law without V: its linearization at the target, decided at the defaults
+        if not law.singular:
+            ctx.report(f"obligation linear-stable-{name}")
+            out.append(_linear_stable(ctx, derived))
         return out
     ctx.report(f"obligation v2dot-nonpositive-{name} (z3, up to {ctx.certify_timeout:g} s per decision)")
     out.append(certify_vdot.obligation(ctx, derived, ctx.certify_timeout))
@@ -92,10 +95,10 @@ def _tau_bounded(ctx, d):
         return ob
     at = {**law.target_point, **{v: 0 for v in ctx.model.nu}, **initial_states(law)}
     at_rest = d.tau.applyfunc(lambda c: canonical(c.xreplace(at)))
-    with_states = ", with its controller states at their initial values," if law.xc else ""
+    with_states = ", with its controller states at their initial values" if law.xc else ""
     ob = ctx.decide(Obligation(
         f"tau-bounded-{law.name}", law.source, law.name,
-        f"At the target, at rest{with_states} the law asks for no force: tau = 0 there (bounded, and an "
+        f"At the target, at rest{with_states}, the law asks for no force: tau = 0 there (bounded, and an "
         "equilibrium)",
         r"\tau(q^\ast, \nu = 0) = 0", at_rest, sp.zeros(*d.tau.shape)))
     if ob.verdict != "holds":
@@ -158,6 +161,66 @@ def _states_at_rest(ctx, d):
     if ob.verdict != "holds":
         ob.note = ("The residual is x_c_dot at the target at rest: a non-zero rate means the controller's memory "
                    "drifts at the target, which is then no equilibrium of the closed loop.")
+    return ob
+
+
+def _hurwitz_minors(coeffs):
+    """The leading principal minors of the Hurwitz matrix of a_0 s^n + a_1 s^(n-1) + ... + a_n (a_0 > 0):
+    all are > 0 exactly when every root has a negative real part (Routh-Hurwitz)."""
+    n = len(coeffs) - 1
+    a = lambda i: coeffs[i] if 0 <= i <= n else 0
+    hurwitz = sp.Matrix(n, n, lambda i, j: a(2 * j - i + 1))
+    return [hurwitz[:k, :k].det() for k in range(1, n + 1)]
+
+
+def _linear_stable(ctx, d):
+    """For an explicit law without a Lyapunov candidate: the closed loop (plant and controller states)
+    linearized at the target at rest, at the spec's default parameters, gains and inputs, has every
+    eigenvalue in the open left half-plane (Routh-Hurwitz on its characteristic polynomial, exact in
+    rationals; cross-checked by the eigenvalues at 50 digits). Local exponential stability only."""
+    import mpmath
+    law, model = d.spec, ctx.model
+    values = {s: sp.Rational(v) for s, v in {**ctx.defaults_params, **ctx.defaults_gains}.items()
+              for s in [sp.Symbol(s)]}
+    named = {**{p.name: p for p in model.p}, **{k.name: k for k in law.k}}
+    values = {named[n.name]: v for n, v in values.items() if n.name in named}
+    values.update({i.symbol: sp.Rational(i.default or 0) for i in law.inputs})
+    unwrap = {w: w.args[0] for c in (law.chart.of_state or {}).values() for w in sp.sympify(c).atoms(Wrap)}
+    of_state = {c: sp.sympify(e).xreplace(unwrap) for c, e in (law.chart.of_state or {}).items()}
+    pose = [p.symbol for p in model.pose]
+    eqs = [sp.Eq(of_state.get(c, c), v) for c, v in law.target_point.items()]
+    sol = sp.solve([e.xreplace(values) for e in eqs], pose, dict=True)
+    at = {**{p: 0 for p in pose}, **(sol[0] if sol else {}), **{v: 0 for v in model.nu}, **initial_states(law)}
+    tau = d.tau.applyfunc(lambda c: c.xreplace(of_state))
+    f = model.plant(tau).col_join(d.xc_dot.applyfunc(lambda c: c.xreplace(of_state)))
+    x = sp.Matrix(list(model.s) + list(law.xc))
+    jac = f.jacobian(x).xreplace({**values, **at}).applyfunc(sp.nsimplify).applyfunc(canonical)
+    lam = sp.Symbol("lambda")
+    coeffs = sp.Poly(jac.charpoly(lam).as_expr(), lam).all_coeffs()
+    minors = [canonical(m) for m in _hurwitz_minors(coeffs)]
+    holds = coeffs[0] > 0 and all(m > 0 for m in minors)
+    with mpmath.workdps(50):
+        eig = mpmath.eig(mpmath.matrix(jac.tolist()))[0]
+    worst = max(mpmath.re(e) for e in eig)
+    ob = Obligation(
+        f"linear-stable-{law.name}", law.source, law.name,
+        "No Lyapunov candidate is given: the closed loop with its controller states, linearized at the target at "
+        "rest at the default parameters, gains and inputs, has every eigenvalue in the open left half-plane "
+        "(Routh-Hurwitz, exact): the target is locally exponentially stable",
+        r"\Delta_k(\det(\lambda I - \partial f / \partial x)) > 0,\ k = 1..n", sp.Matrix(minors), None)
+    ob.verdict = "holds" if holds else "fails"
+    ob.residual = sp.Matrix(minors)
+    numeric = bool(worst < 0)
+    ob.numeric_check = {"method": "mpmath.eig at 50 digits", "max_real_part": mpmath.nstr(worst, 6),
+                        "verdict": "holds" if numeric else "fails"}
+    if numeric != holds:
+        raise AssertionError(f"{ob.id}: Routh-Hurwitz says {ob.verdict}, the eigenvalues say {numeric}")
+    ob.note = (f"The residual lists the {len(minors)} Hurwitz determinants of the characteristic polynomial; the "
+               f"largest real part of an eigenvalue is {mpmath.nstr(worst, 6)} 1/s. Local only: the saturation and the "
+               "anti-windup act away from the target, where no V is given to decide.")
+    if not holds:
+        bad = next(i + 1 for i, m in enumerate(minors) if not m > 0)
+        ob.note = f"Hurwitz determinant {bad} is not > 0: an eigenvalue has a non-negative real part. " + ob.note
     return ob
 
 

@@ -18,6 +18,8 @@ def _number(text):
 
 def _decl(d, defaults=None):
     out = {"name": d.name, "unit": d.unit, "constraint": d.constraint, "description": d.description}
+    if getattr(d, "known", True) is False:    # an unknown parameter: the plant's, never the controller's
+        out["known"] = False
     if defaults is not None:
         out["default"] = _number(defaults.get(d.name))
     return out
@@ -48,10 +50,10 @@ def manifest(spec, ctx, fn_specs, c_reg, obligations):
                            "singular": f"{ch.distance} = 0" if ch.distance is not None else None,
                            "of_state": None if ch.of_state is None else
                            {c.name: sp.sstr(expr) for c, expr in ch.of_state.items()}}
-        functions = {kind: f"{kind}_{law.name}" for kind in ("tau", "closed_loop", "rk4_step",
-                                                             "jac_closed_loop", "lyapunov")}
-        assert set(functions.values()) <= fn_names
-        laws.append({
+        kinds = ("tau", "closed_loop", "rk4_step", "jac_closed_loop", "lyapunov", "xc_dot")
+        functions = {kind: f"{kind}_{law.name}" for kind in kinds if f"{kind}_{law.name}" in fn_names}
+        assert {"tau", "closed_loop", "rk4_step", "jac_closed_loop"} <= set(functions)
+        entry = {
             "id": law.name, "index": i, "source": law.source, "description": law.description,
             "c_enum": f"{spec.c_prefix.upper()}LAW_{law.name.upper()}",
             "chart": ch.name, "coordinates": [c.name for c in law.coordinates],
@@ -70,7 +72,16 @@ def manifest(spec, ctx, fn_specs, c_reg, obligations):
                             "rates": [f"{label}: {sp.sstr(expr)}" for label, expr in c.rates],
                             "than": f"{c.than[0]}: {sp.sstr(c.than[1])}", "source": c.source,
                             "references": dict(c.references or {})} for c in law.conditions],
-        })
+        }
+        # issue 22: written only when they differ from a backstepping law without controller states, so
+        # the manifest of a spec that uses neither keeps its bytes
+        if law.kind != "backstepping":
+            entry["kind"] = law.kind
+        if law.states:
+            entry["controller_states"] = [{**_decl(d), "default": _number(d.initial)} for d in law.states]
+        if law.estimates:
+            entry["estimates"] = {u.name: sp.sstr(e) for u, e in law.estimates.items()}
+        laws.append(entry)
     doc = {
         "_banner": banner([__file__], spec.path), "generator": GENERATOR, "versions": versions(),
         "spec": {"name": spec.name, "file": relative(spec.path), "defaults": relative(spec.defaults)},

@@ -51,7 +51,8 @@ ESTIMATE = sp.Matrix([Vh_x, Vh_y, 0])
 RMZ = R * M * Z
 
 ADAPTIVE = Law(
-    name="current_estimate", source="Cartesian backstepping with an adaptive current estimate (Krstic et al. 1995 style)",
+    name="current_estimate",
+    source="Cartesian backstepping with an adaptive current estimate (Krstic, Kanellakopoulos, Kokotovic 1995)",
     description="backstepping with an estimate of the current and its Lyapunov update law",
     chart=CHART, coordinates=Q,
     alpha=R.T * (-K_ETA * ETA_ERR - ESTIMATE),

@@ -61,7 +61,8 @@ def _law(name, description, alpha, lyapunov_kinematic, gains, **extra):
                unit_weights=UNIT_WEIGHTS, **extra)
 
 
-INTEGRAL = _law("integral_action", "integral action on the position error, with the velocity-error term the proof needs",
+INTEGRAL = _law("integral_action",
+                "integral action on the position error, with the velocity-error term the proof needs",
                 R.T * (-K_ETA * ETA_ERR - k_i * XI), V1_INTEGRAL, I_GAINS, states=STATES,
                 state_dynamics=sp.Matrix([x + lam * k1 * RMZ[0], y + lam * k1 * RMZ[1]]),
                 estimates={V_cx: k_i * xi_x, V_cy: k_i * xi_y})

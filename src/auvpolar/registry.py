@@ -48,6 +48,18 @@ class Law:
     c_functions: dict[str, str]  # the law's C function names (tau, rk4_step, ...)
     conditions: tuple[dict[str, Any], ...] = ()  # paper-specific conditions the report explains (spec data)
     obligations: tuple[str, ...] = ()
+    kind: str = "backstepping"  # or "explicit": tau given, not derived
+    # the controller's own states x_c (Decl.default is the initial value): the closed loop runs on (s, x_c)
+    controller_states: tuple[Decl, ...] = ()
+
+    @property
+    def xc_names(self) -> tuple[str, ...]:
+        return tuple(d.name for d in self.controller_states)
+
+    @property
+    def xc0(self) -> tuple[float, ...]:
+        """The controller states' initial values, in order."""
+        return tuple(float(d.default or 0.0) for d in self.controller_states)
 
     @property
     def gain_names(self) -> tuple[str, ...]:
@@ -133,7 +145,9 @@ def _law(d: dict[str, Any]) -> Law:
                inputs=tuple(Decl.of(x) for x in d.get("inputs", ())),
                gains=tuple(Decl.of(x) for x in d["gains"]), singular=bool(d.get("singularities")),
                functions=dict(d["functions"]), c_functions=dict(d.get("c_functions", {})),
-               conditions=tuple(d.get("conditions", ())), obligations=tuple(d.get("obligations", ())))
+               conditions=tuple(d.get("conditions", ())), obligations=tuple(d.get("obligations", ())),
+               kind=d.get("kind", "backstepping"),
+               controller_states=tuple(Decl.of(x) for x in d.get("controller_states", ())))
 
 
 def parse(folder: str | os.PathLike[str], data: dict[str, Any]) -> Registry:

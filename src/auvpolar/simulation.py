@@ -46,10 +46,17 @@ RUNAWAY_CHUNKS = 3           # ... over this many chunks in a row ...
 RUNAWAY_SPAN = 10.0          # ... while e shrank by this factor is a runaway (a burst of three chunks can be transient)
 
 
-def columns(reg=None):
-    """The CSV columns: t, the states, e, theta, phi, the forces, V, V_dot."""
+def columns(reg=None, law=None):
+    """The CSV columns: t, the states, e, theta, phi, the forces, V, V_dot, then the law's controller
+    states (a law without any has none)."""
     reg = reg or registry.load()
-    return ("t", *reg.state_names, *POLAR, *(d.name for d in reg.forces), "V", "V_dot")
+    xc = reg.law(law).xc_names if law is not None else ()
+    return ("t", *reg.state_names, *POLAR, *(d.name for d in reg.forces), "V", "V_dot", *xc)
+
+
+def initial_state(scn, law):
+    """The closed loop's initial state: s0, then the law's controller states at their initial values."""
+    return np.concatenate([np.asarray(scn.s0, dtype=float), registry.load().law(law).xc0])
 
 
 def _args(scn):
@@ -88,8 +95,10 @@ class _Cvodes:
         self.par = [x for v in values for x in v]
         reg = registry.load()
         units = {d.name: d.unit for d in reg.states}
-        self.angle = np.array([name in reg.pose and units[name] == "rad" for name in reg.state_names])
-        self.velocity = np.array([name in reg.velocities for name in reg.state_names])
+        # the law's controller states (after s) are scaled like an angle: 1, plus the floor
+        names = (*reg.state_names, *law.xc_names)
+        self.angle = np.array([(name in reg.pose and units[name] == "rad") or name not in units for name in names])
+        self.velocity = np.array([name in reg.velocities for name in names])
         self.floor = scn.atol_value / scn.rtol
 
     def scales(self, s):
@@ -185,7 +194,7 @@ def _run_casadi(law, scn, progress=lambda t: None, interrupted=lambda: False):
     steps_prev, e_prev, exponents = None, None, []
     h = scn.sample_dt
     n_full = int(math.floor(scn.t_final / h + 1e-9))
-    ts, ss = [0.0], [np.asarray(scn.s0, dtype=float)]
+    ts, ss = [0.0], [initial_state(scn, law)]
     status, t_arrival, message = RunStatus.HORIZON, None, f"reached the horizon t_final = {scn.t_final:g} s"
     j = 0
     span = CHUNK * h      # the simulated time of the call in progress, to unscale CVODES's messages
@@ -437,17 +446,24 @@ def derived(res, scn):
     law = reg.law(res.law)
     scn = scn.with_law(res.law)
     n = len(res.t)
-    S = np.ascontiguousarray(res.s.T)                      # (n_s, n)
+    X = np.ascontiguousarray(res.s.T)                      # (n_s + n_xc, n): the closed loop's state
+    n_s = len(reg.state_names)
+    S, XC = X[:n_s], X[n_s:]
     named = dict(zip(reg.state_names, S, strict=True))
     named.update(zip(POLAR, _polar(reg, S), strict=True))
     args = _args(scn)
     first = S if law.xi is None else np.vstack([named[name] for name in law.xi])
-    tau = np.array(g.load(law.functions["tau"]).map(n)(first, *args))
+    with_xc = (XC,) if law.controller_states else ()
+    tau = np.array(g.load(law.functions["tau"]).map(n)(first, *with_xc, *args))
     if res.tau_applied is not None:        # a truth run: the forces applied, not the law at the true state
         tau = np.asarray(res.tau_applied, dtype=float).T
-    V, V_dot = (np.array(a).ravel() for a in g.load(law.functions["lyapunov"]).map(n)(S, *args))
-    cols = {"t": res.t, **named, **{d.name: tau[i] for i, d in enumerate(reg.forces)}, "V": V, "V_dot": V_dot}
-    return {c: np.asarray(cols[c], dtype=float).ravel() for c in columns(reg)}
+    if "lyapunov" in law.functions:
+        V, V_dot = (np.array(a).ravel() for a in g.load(law.functions["lyapunov"]).map(n)(X, *args))
+    else:          # an explicit law without a Lyapunov candidate
+        V = V_dot = np.full(n, np.nan)
+    cols = {"t": res.t, **named, **{d.name: tau[i] for i, d in enumerate(reg.forces)}, "V": V, "V_dot": V_dot,
+            **dict(zip(law.xc_names, XC, strict=True))}
+    return {c: np.asarray(cols[c], dtype=float).ravel() for c in columns(reg, res.law)}
 
 
 def write_csv(path, cols):
