@@ -92,12 +92,13 @@ def artifacts(spec_path, progress=_quiet):
     validate.check_defaults(spec, ctx.defaults_params, ctx.defaults_gains)
     obligations = pipeline.build(spec)
     progress("CasADi functions")
-    fn_specs = casadi_functions.build(spec, ctx.laws) + truth.functions(spec, ctx.laws)
+    with_states = [law.name for law in spec.laws if law.xc]
+    # the truth plant's functions feed its C alone (none for such a spec, below)
+    fn_specs = casadi_functions.build(spec, ctx.laws) + ([] if with_states else truth.functions(spec, ctx.laws))
     progress("C library")
     c_reg = c_api.registry(spec)
     files = {}
     files.update(render.casadi_files(fn_specs, spec.path))
-    with_states = [law.name for law in spec.laws if law.xc]
     if with_states:
         # the C's integrators, batch and truth plant step the model's state s alone: a law whose closed
         # loop carries controller states runs on the casadi backend until they step x = (s, x_c)

@@ -211,7 +211,8 @@ def _linear_stable(ctx, d):
     ob.verdict = "holds" if holds else "fails"
     ob.residual = sp.Matrix(minors)
     numeric = bool(worst < 0)
-    ob.numeric_check = {"method": "mpmath.eig at 50 digits", "max_real_part": mpmath.nstr(worst, 6),
+    ob.numeric_check = {"method": "mpmath.eig", "points": 1, "digits": 50,   # the one point: the defaults
+                        "max_relative_value": f"max Re(lambda) = {mpmath.nstr(worst, 6)}",
                         "verdict": "holds" if numeric else "fails"}
     if numeric != holds:
         raise AssertionError(f"{ob.id}: Routh-Hurwitz says {ob.verdict}, the eigenvalues say {numeric}")

@@ -54,7 +54,7 @@ I_GAINS = GAINS + (Gain(k_i, "1/s^2", "integral gain", default="0.25"),)
 
 
 def _law(name, description, alpha, lyapunov_kinematic, gains, **extra):
-    return Law(name=name, source="Cartesian backstepping with integral action (issue 22's examples)",
+    return Law(name=name, source="Cartesian backstepping with integral action (examples/integral_backstepping.py)",
                description=description, chart=CHART, coordinates=Q, alpha=alpha,
                lyapunov_kinematic=lyapunov_kinematic, error_dynamics=ERROR_DYNAMICS, target=TARGET, gains=gains,
                inputs=(HEADING,), z_weight=lam * sp.eye(3), solve_correction=True, target_point=TARGET_POINT,
