@@ -1,4 +1,4 @@
-"""Cartesian backstepping with an estimate of an unknown constant current (issue 22's examples).
+"""Cartesian backstepping with an estimate of an unknown constant current.
 
 The controller keeps an estimate V_c_hat = (Vh_x, Vh_y) of the current (two controller states) and
 uses it where its model needs the current: alpha = R(psi)^T (-K eta_err - (Vh_x, Vh_y, 0)), with

@@ -1,5 +1,5 @@
 """Cartesian backstepping with integral action on the position error, against a constant current the
-controller does not know (issue 22's examples; the model is examples/unknown_current.py's).
+controller does not know (the model is examples/unknown_current's).
 
 Three laws, each derived and decided along the true closed loop with V_cx, V_cy as symbols:
 - integral_action: the integral xi = int (x, y) dt (two controller states, m s) enters alpha as
