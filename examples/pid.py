@@ -1,4 +1,4 @@
-"""A PID / dynamic-positioning controller with anti-windup, written as an explicit law
+"""A PID / dynamic-positioning controller with anti-windup, written as an explicit law:
 the baseline every law of this project is compared against, as a law of the spec, not a script
 beside it. This file holds it on the paper's vehicle; pid_bluerov2.py on the BlueROV2 Heavy.
 
