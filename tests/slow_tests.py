@@ -64,6 +64,16 @@ SLOW = {
     "test_cli_simulate.py::test_runtime_never_imports_sympy": "every command in a child process",
     "test_campaign_cluster.py": "a Dask scheduler and workers, killed and resumed",
     "test_campaign.py::test_unreachable_scheduler_within_10_s": "waits out a 10 s connect timeout",
+    # controller states: each derives an example spec (10-25 s) or runs it (3-7 s)
+    "test_controller_states.py::test_the_current_estimate_is_proved_against_the_current_it_cannot_see":
+        "derives examples/adaptive_current.py (~15 s)",
+    "test_controller_states.py::test_integral_action_is_proved_and_the_textbook_integrator_and_no_integrator_are_not":
+        "derives examples/integral_backstepping.py (~25 s)",
+    "test_controller_states.py::test_every_law_reads_only_what_it_knows": "the two derivations above",
+    "test_controller_states.py::test_integral_action_holds_position_in_the_current_and_no_integrator_keeps_an_offset":
+        "a derivation and two 80 s runs on casadi (~7 s)",
+    "test_controller_states.py::test_the_estimate_converges_to_the_current": "a derivation and a 60 s run",
+    "test_controller_states.py::test_the_pid_is_locally_stable_where_its_eigenvalues_say": "derives examples/pid.py",
 }
 
 
