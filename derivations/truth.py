@@ -18,6 +18,16 @@ At V_c = 0 and V_c_dot = 0 this is the model of Eq. (1)-(2) (obligation truth-re
 decided exactly). A model to which this applies has the pose (x, y, psi) in (m, m, rad), three
 body velocities and the kinematics eta_dot = R(psi) nu (checked exactly); for any other the truth
 plant is not generated (`applies` says why).
+
+A model whose kinematics carry a current of its own that the controller does not know, eta_dot =
+R(psi) nu + (a, b, 0) with a and b two distinct unknown parameters in m/s (Param(..., known=False);
+`kinematic_current`, checked exactly), is written in the velocity through the water: its nu is
+already nu_r, its dynamics already those of the relative velocity. Its truth plant is the model
+itself with (a, b) -> (V_cx(t), V_cy(t)), the truth current, at p_truth for every other parameter:
+eta_dot = R(psi) nu + V_c(t), and the model's dynamics in nu (for a varying current this neglects
+the current's own acceleration, the approximation the plant above makes too); the parameters a and
+b play no part (obligation truth-reduces-to-model: at a constant current it is the model at
+(a, b) = (V_cx, V_cy), decided exactly).
 """
 import casadi as ca
 import sympy as sp
@@ -40,15 +50,41 @@ def rotation(psi):
     return sp.Matrix([[c, -s, 0], [s, c, 0], [0, 0, 1]])
 
 
+def _gap(model):
+    """eta_dot - R(psi) nu of the model's kinematics."""
+    return sp.Matrix(model.kinematics) - rotation(model.pose[2].symbol) * sp.Matrix(model.nu)
+
+
+def kinematic_current(model):
+    """(a, b) when the model's kinematics are exactly R(psi) nu + (a, b, 0) with a, b two distinct
+    unknown parameters (known=False) in m/s: the model carries a current the controller does not
+    know, and its nu is the velocity through the water. None otherwise (R(psi) nu alone included)."""
+    if len(model.pose) != 3 or len(model.velocities) != 3:
+        return None
+    gap = _gap(model)
+    unknown = [d.symbol for d in model.parameters if not d.known and d.unit == "m/s"]
+    for a in unknown:
+        for b in unknown:
+            if a != b and all(is_identically_zero(canonical(g - w)) for g, w in zip(gap, (a, b, 0), strict=True)):
+                return a, b
+    return None
+
+
 def applies(model):
     """None when the truth plant applies to the model, else the reason it does not."""
     units = tuple(d.unit for d in model.pose), tuple(d.unit for d in model.velocities)
     if units[0] != ("m", "m", "rad") or len(model.velocities) != 3 or len(model.forces) != 3:
         return "the truth plant needs the pose (x, y, psi) in (m, m, rad), three velocities and three forces"
-    psi = model.pose[2].symbol
-    gap = sp.Matrix(model.kinematics) - rotation(psi) * sp.Matrix(model.nu)
-    if not all(is_identically_zero(canonical(g)) for g in gap):
-        return "the truth plant's current presumes the kinematics eta_dot = R(psi) nu, which this model's are not"
+    if all(is_identically_zero(canonical(g)) for g in _gap(model)):
+        return None
+    kc = kinematic_current(model)
+    if kc is None:
+        return ("the truth plant's current presumes the kinematics eta_dot = R(psi) nu, or R(psi) nu + (a, b, 0) "
+                "with a, b two unknown parameters in m/s (a current the controller does not know), which this "
+                "model's are not")
+    clash = sorted(str(q) for q in set(model.p) - set(kc) if q in CURRENT + CURRENT_DOT)
+    if clash:
+        return f"the model's parameters {', '.join(clash)} are named as the truth plant's current; rename them"
     return None
 
 
@@ -59,7 +95,12 @@ def current_body(model):
 
 
 def plant(model):
-    """s_dot of the truth plant in (s, tau, p, V_c, V_c_dot): the spec's model at nu_r."""
+    """s_dot of the truth plant in (s, tau, p, V_c, V_c_dot): the spec's model at nu_r; for a model
+    with a kinematic current (a, b), the model itself at (a, b) = V_c(t)."""
+    kc = kinematic_current(model)
+    if kc is not None:
+        # nu is already the velocity through the water: eta_dot = R(psi) nu + V_c(t), the dynamics in nu
+        return model.plant().xreplace(dict(zip(kc, CURRENT, strict=True)))
     nu = sp.Matrix(model.nu)
     psi, r = model.pose[2].symbol, model.nu[2]
     nu_c = current_body(model)
@@ -76,6 +117,9 @@ def obligations(ctx):
     model = ctx.model
     if applies(model) is not None:
         return []
+    kc = kinematic_current(model)
+    if kc is not None:
+        return [_reduces_kinematic(ctx, model, kc)]
     still = {**dict.fromkeys(CURRENT, 0), **dict.fromkeys(CURRENT_DOT, 0)}
     ob = ctx.decide(Obligation(
         "truth-reduces-to-model", "Eq. (1)-(2); Fossen (2011) Sec. 8.3", "model",
@@ -86,6 +130,26 @@ def obligations(ctx):
     ob.note = ("The current enters through the relative velocity (Fossen's convention); its body-frame rate "
                "dR^T/dpsi r V_c + R^T V_c_dot keeps the velocity over ground continuous.")
     return [ob]
+
+
+def _reduces_kinematic(ctx, model, kc):
+    """truth-reduces-to-model for a kinematic current (a, b): at a constant current (V_c_dot = 0) the
+    truth plant is the model with (a, b) = (V_cx, V_cy)."""
+    a, b = kc
+    ob = ctx.decide(Obligation(
+        "truth-reduces-to-model", "Eq. (1)-(2) with the model's current; Fossen (2011) Sec. 8.3", "model",
+        f"The truth plant (the model with its unknown current ({a}, {b}) set to the truth current V_c(t)) is, "
+        f"at a constant current, the model with ({a}, {b}) = V_c",
+        rf"f_{{\mathrm{{truth}}}}(s, \tau, p; V_c, \dot V_c = 0) = f(s, \tau, p)|_{{({sp.latex(a)}, {sp.latex(b)}) = "
+        rf"(V_{{cx}}, V_{{cy}})}}",
+        plant(model).xreplace(dict.fromkeys(CURRENT_DOT, 0)).applyfunc(canonical),
+        model.plant().xreplace({a: V_cx, b: V_cy}).applyfunc(canonical)))
+    ob.note = (f"The model's nu is the velocity through the water and its kinematics carry the current: the truth "
+               f"plant is the model at the truth current V_c(t) (the scenario's [current]), whatever the "
+               f"parameters {a}, {b} say; a constant current the model would meet is exactly its own at those values. "
+               f"For a varying current the dynamics in nu neglect the current's acceleration, as the truth plant "
+               f"for eta_dot = R(psi) nu does.")
+    return ob
 
 
 def functions(spec, laws):
@@ -109,7 +173,9 @@ def functions(spec, laws):
            **dict(zip(CURRENT_DOT, ca.vertsplit(vc_dot), strict=True))}
     out = [FunctionSpec("truth_plant", (("s", s), ("tau", tau), ("p", p), ("vc", vc), ("vc_dot", vc_dot)),
                         (("s_dot", ca.cse(to_sx(plant(model), env))),),
-                        f"{model.source} at nu_r = nu - R(psi)^T V_c (Fossen 2011 Sec. 8.3): the truth plant")]
+                        f"{model.source} at nu_r = nu - R(psi)^T V_c (Fossen 2011 Sec. 8.3): the truth plant"
+                        if kinematic_current(model) is None else
+                        f"{model.source} at its current = V_c (the truth current): the truth plant")]
     env_polar = _polar_env(model, s, env_s)[0] if any(law.chart.polar for law in spec.laws) else None
     for spec_law in spec.laws:
         k = ca.SX.sym("k", len(spec_law.k))
