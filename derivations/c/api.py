@@ -375,6 +375,8 @@ def truth_block(spec, prefix, code):
     if truth.applies(spec.model) is not None:
         return None
     model, stem = spec.model, prefix[:-1]
+    # a kinematic current (a, b): the truth plant reads V_c in their place, so their mismatch must be 0
+    current = [str(q) for q in truth.kinematic_current(model) or ()]
     per = {"forces": model.forces, "parameters": model.parameters, "states": model.states,
            "velocities": model.velocities}
     settings = []
@@ -382,9 +384,12 @@ def truth_block(spec, prefix, code):
                                                                   for row in rows):
         items = list(enumerate(per[over])) if over else [(None, None)]
         for index, d in items:
+            fixed = fld == "p_truth" and d.name in current
             settings.append({"key": key.format(d.name) if d else key, "table": table, "field": fld, "index": index,
-                             "unit": unit.format(d.unit) if d else unit, "constraint": constraint,
-                             "default": default, "doc": doc})
+                             "unit": unit.format(d.unit) if d else unit, "constraint": "0" if fixed else constraint,
+                             "default": default,
+                             "doc": "parameter mismatch delta (0 only: the model's current, which the truth plant "
+                                    "takes from [current])" if fixed else doc})
     metrics, columns = [], []
     for fld, ctype, over, col, unit, doc in TRUTH_METRICS:
         items = list(per[over]) if over else [None]
@@ -394,7 +399,8 @@ def truth_block(spec, prefix, code):
                             "index": None if d is None else items.index(d),
                             "unit": unit.format(d.unit) if d else unit, "doc": doc})
     status = {name: code(f"ERR_{name}", message, fld) for name, message, fld in TRUTH_STATUS}
-    return {"sources": [f"{stem}_truth.c", f"{stem}_truth_kernels.c"],
+    extra = {"kinematic_current": current} if current else {}   # absent for eta_dot = R(psi) nu
+    return {**extra,"sources": [f"{stem}_truth.c", f"{stem}_truth_kernels.c"],
             "headers": [f"{stem}_truth_kernels.h"], "source": f"{stem}_truth.c",
             "kernels_source": f"{stem}_truth_kernels.c", "kernels_header": f"{stem}_truth_kernels.h",
             "kernels": {"plant": f"{prefix}k_truth_plant",

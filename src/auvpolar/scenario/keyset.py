@@ -253,8 +253,11 @@ class Unbounded(Range):
         return x == math.inf or Range.__contains__(self, x)
 
 
-_TRUTH_RANGES = {"> 0": Unbounded(0.0), ">= 0": Range(0.0, math.inf, True), "> -1": Range(-1.0), "real": ANY}
-_TRUTH_TEXT = {"> 0": "> 0, or inf (no limit)", "0 or 1": "0 or 1", "integer >= 0": "an integer in [0, 2^64)"}
+_TRUTH_RANGES = {"> 0": Unbounded(0.0), ">= 0": Range(0.0, math.inf, True), "> -1": Range(-1.0), "real": ANY,
+                 "0": Range(0.0, 0.0, True, True)}
+_TRUTH_TEXT = {"> 0": "> 0, or inf (no limit)", "0 or 1": "0 or 1", "integer >= 0": "an integer in [0, 2^64)",
+               "0": "of 0 (the parameter is the model's current, which the truth plant takes from [current]: "
+                    "current_x, current_y)"}
 
 
 def _truth_keys(reg: registry.Registry) -> tuple[dict[str, tuple[str, ...]], dict[str, Key], dict[str, Any]]:
