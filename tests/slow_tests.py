@@ -27,6 +27,7 @@ SLOW = {
     "test_h21_derive_budget.py::test_progress_names_each_stage_and_obligation": "a full derivation (~30 s)",
     "test_h21_clib_constraints.py": "derives two specs with a symbolic mass matrix (~20 s)",
     "test_h22_offdiag_mass_constraint.py": "derives an off-diagonal-mass spec (~50 s)",
+    "test_truth_kinematic_current.py": "derives tests/kinematic_current_spec.py, builds its C, a Dask campaign (~45 s)",
     # C builds beyond the one cached library: sanitizers, fuzzers, cross compilers, strict warnings
     "test_truth_hardening.py": "ASan/UBSan builds of the truth plant (~1.5 min)",
     "test_c_hardening.py": "ASan/UBSan builds and clang builds of the library (~1.5 min)",
