@@ -5,9 +5,9 @@ generated): which models it applies to, the obligation's verdict, one truth run 
 SciPy reference, the steady offset against the ideal casadi run, the refused mismatch and the ignored
 [params] values of the current, and a small campaign on real Dask writing its Parquet."""
 import json
-from dataclasses import replace
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import casadi as ca

@@ -32,7 +32,8 @@ def block(reg=None):
     tb = reg.c.get("truth")
     if not tb:
         raise ValueError("this spec has no truth plant (spec.json c.truth is null: its model is not planar with "
-                         "eta_dot = R(psi) nu, or R(psi) nu + an unknown current, see derivations/truth.py); run the ideal backends instead")
+                         "eta_dot = R(psi) nu, or R(psi) nu + an unknown current, see derivations/truth.py); run "
+                         "the ideal backends instead")
     return tb
 
 
