@@ -18,6 +18,8 @@ SLOW = {
     "test_codegen_c.py": "the C against mpmath, -Werror builds, the Makefile's examples (~1 min)",
     "test_cli_derive.py": "auvpolar derive in child processes (~35 s)",
     "test_api_control.py::test_a_users_own_law_from_a_spec": "derives examples/weighted.py (~35 s)",
+    "test_control_controller_states.py": ("derives examples/adaptive_current.py and examples/pid.py (~30 s); the PID "
+                                          "loop's 20 s response through python-control (~60 s)"),
     "test_spec_api.py::test_off_diagonal_mass_and_quadratic_damping_derive_and_hold": "a derivation",
     "test_docs_executed.py::test_every_python_block_runs": "runs the tutorial's and the docs' code (~20 s)",
     "test_fastmath_atan2.py::test_the_proofs_hold_as_derive_runs_them": "the atan2 kernel's proofs",

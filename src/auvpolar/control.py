@@ -9,17 +9,24 @@
 Three NonlinearIOSystems, every signal and parameter named as the registry (generated/spec.json)
 names it, so the same three calls serve every law of any spec, a user's own included:
 
-- `controller(law)`: static (no states); inputs the model's state then the law's inputs (psi_d
-  for the Cartesian law); outputs the forces. Underneath: the law's generated `tau` function, fed
-  the state, or the chart's coordinates of it (the generated `to_polar`) where the law's kernel
-  takes xi = (e, phi, u, v, r).
+- `controller(law)`: inputs the model's state then the law's inputs (psi_d for the Cartesian law);
+  outputs the forces. Underneath: the law's generated `tau` function, fed the state, or the chart's
+  coordinates of it (the generated `to_polar`) where the law's kernel takes xi = (e, phi, u, v, r).
+  Static for a law without controller states; a law with some (an integrator, an estimate: spec.json's
+  "controller_states") is a dynamic system whose states are they, by their registry names, its
+  update the generated `xc_dot_<law>(s, xc, p, k, inputs)` and its output `tau_<law>(s or xi, xc, ...)`.
 - `plant(scenario)`: the model's states, inputs the forces, outputs the states; underneath the
   generated `plant(s, tau, p)`, Eq. (1) and Eq. (2).
 - `closed_loop(law)`: the two joined by `control.interconnect` on their signal names; inputs the
-  law's inputs, outputs the states.
+  law's inputs, outputs the states; its states are the plant's then the controller's, x = (s, x_c)
+  (python-control names them plant_x, ..., controller_<x_c name>), and `initial_state(law=...)`
+  gives (s0, x_c0).
 
 Parameters (python-control `params`): the model's parameters and the law's gains by name (m_u,
-..., k1, ...), their defaults the scenario's. Units: `units(law)` (signal or parameter -> unit).
+..., k1, ...), their defaults the scenario's. A parameter the controller cannot read (spec.json's
+"known": false, an unknown current) is the plant's alone: the controller takes no such parameter and
+its CasADi calls get NaN there (the derivation proves tau and x_c_dot do not read it). Units:
+`units(law)` (signal or parameter -> unit).
 Every value is checked by the scenario's own rules (scenario.validate), when a system is built and
 each time python-control hands it parameters (input_output_response(..., params=), linearize,
 interconnect's params, an edited `sys.params`): a bad one raises ScenarioError, a ValueError naming
@@ -109,9 +116,11 @@ def scenario_params(law=None, scenario=None, generated=None):
         return out
 
 
-def initial_state(scenario=None, generated=None):
+def initial_state(scenario=None, generated=None, law=None):
     """The scenario's initial state s0 in the model's order (default Section 4's), for
-    ``control.input_output_response(..., initial_state=...)``.
+    ``control.input_output_response(..., initial_state=...)``; with `law`, the state of
+    `closed_loop(law)`: s0 then the law's controller states at their initial values (spec.json's
+    defaults), so (s0, x_c0) (s0 alone for a law without controller states).
 
     Examples
     --------
@@ -119,12 +128,13 @@ def initial_state(scenario=None, generated=None):
     -50.0
     """
     with paths.using(generated):
-        return np.array(_scn(scenario).s0, dtype=float)
+        xc0 = registry.load().law(law).xc0 if law is not None else ()
+        return np.concatenate([np.array(_scn(scenario).s0, dtype=float), np.array(xc0, dtype=float)])
 
 
 def units(law=None, generated=None):
     """Signal and parameter name -> unit, from the registry (states, forces, parameters; with
-    `law`, its gains and inputs).
+    `law`, its gains, inputs and controller states).
 
     Examples
     --------
@@ -136,13 +146,14 @@ def units(law=None, generated=None):
         decls = [*reg.states, *reg.forces, *reg.params]
         if law is not None:
             spec = reg.law(law)
-            decls += [*spec.gains, *spec.inputs]
+            decls += [*spec.gains, *spec.inputs, *spec.controller_states]
         return {d.name: d.unit for d in decls}
 
 
 def _tau_of_state(reg, law):
     """One CasADi Function (s, p, k, *inputs) -> tau composed from the generated ones: the law's tau,
-    fed the chart's coordinates of s where its kernel takes xi."""
+    fed the chart's coordinates of s where its kernel takes xi; (s, xc, p, k, *inputs) for a law with
+    controller states (the generated tau's own arguments after its first)."""
     tau = _gen.load(law.functions["tau"])
     s = casadi.SX.sym("s", len(reg.states))
     args = [casadi.SX.sym(tau.name_in(i), tau.size1_in(i)) for i in range(1, tau.n_in())]
@@ -170,7 +181,8 @@ def _vector(params, names):
 
 
 def controller(law, scenario=None, generated=None, name=None, params=None):
-    """The law as a static python-control NonlinearIOSystem: state (and the law's inputs) in, forces out.
+    """The law as a python-control NonlinearIOSystem: state (and the law's inputs) in, forces out;
+    static, or with the law's controller states as its states.
 
     Parameters
     ----------
@@ -191,8 +203,10 @@ def controller(law, scenario=None, generated=None, name=None, params=None):
         inputs: the state (paper's spec: x, y in m, psi in rad, u, v in m/s, r in rad/s) then the
         law's inputs (psi_d in rad for the Cartesian law); outputs: the forces (tau_u, tau_v in N,
         tau_r in N m); params: the model's parameters (m_u, m_v kg; m_r kg m^2; d_u, d_v kg/s;
-        d_r kg m^2/s) and the law's gains (k1, k2 1/s; k3, k4 kg/s; k5 kg m^2/s). `units(law)` has
-        them for any spec. A singular law gives zero forces for a state with e < E_MIN (undefined there).
+        d_r kg m^2/s) and the law's gains (k1, k2 1/s; k3, k4 kg/s; k5 kg m^2/s), not the unknown
+        parameters; states: none, or the law's controller states (their rates `xc_dot_<law>`).
+        `units(law)` has them for any spec. A singular law gives zero forces (and still controller
+        states) for a state with e < E_MIN (undefined there).
 
     Examples
     --------
@@ -203,29 +217,50 @@ def controller(law, scenario=None, generated=None, name=None, params=None):
     ct = _ct()
     with paths.using(generated):
         scn = _scn(scenario, law)                   # validates law and scenario: ScenarioError as at the CLI
-        defaults = scenario_params(law, scn)
         reg = registry.load()
+        unknown = set(reg.unknown_param_names)
+        # the parameters the controller cannot read are not its own: the plant's alone
+        defaults = {n: v for n, v in scenario_params(law, scn).items() if n not in unknown}
         spec = reg.law(law)
         fn = _tau_of_state(reg, spec)
+        xc_dot = _gen.load(spec.functions["xc_dot"]) if spec.controller_states else None
         check = _checker(scn, list(defaults))
-        defaults.update(params or {})
-    n_s, n_tau = len(reg.states), len(reg.forces)
+        defaults.update({n: v for n, v in (params or {}).items() if n not in unknown})
+    n_s, n_tau, n_xc = len(reg.states), len(reg.forces), len(spec.controller_states)
     pnames, knames = reg.param_names, spec.gain_names
     e_min = _e_min(reg) if spec.singular else None
 
-    def output(t, x, u, params):
+    def p_vector(params):
+        # NaN at an unknown: the derivation proves the law does not read it, and a NaN would show if it did
+        return [math.nan if n in unknown else float(params[n]) for n in pnames]
+
+    def parts(x, u, params):
         u = np.asarray(u, dtype=float)
         s = u[:n_s]
-        if e_min is not None and not math.hypot(s[0], s[1]) >= e_min:
+        below = e_min is not None and not math.hypot(s[0], s[1]) >= e_min
+        with_xc = [np.asarray(x, dtype=float)] if n_xc else []
+        args = [*with_xc, p_vector(params), _vector(params, knames), *([v] for v in u[n_s:])]
+        return s, below, args
+
+    def output(t, x, u, params):
+        s, below, args = parts(x, u, params)
+        if below:
             # the law is undefined there (it divides by e): switch to no force, never divide by zero.
             # python-control asks for it: interconnect first evaluates every block at zero inputs,
             # and a NaN would poison its fixed-point pass over the loop.
             return np.zeros(n_tau)
-        extra = [[v] for v in u[n_s:]]
-        return np.array(fn(s, _vector(params, pnames), _vector(params, knames), *extra)).ravel()
+        return np.array(fn(s, *args)).ravel()
 
-    return _system(ct, check, None, output, defaults, inputs=[*reg.state_names, *spec.input_names],
-                   outputs=[d.name for d in reg.forces], name=name or "controller")
+    def update(t, x, u, params):
+        s, below, args = parts(x, u, params)
+        if below:           # as the forces: the rates are not evaluated where the law is undefined
+            return np.zeros(n_xc)
+        return np.array(xc_dot(s, *args)).ravel()
+
+    states = {"states": list(spec.xc_names)} if n_xc else {}
+    return _system(ct, check, update if n_xc else None, output, defaults,
+                   inputs=[*reg.state_names, *spec.input_names], outputs=[d.name for d in reg.forces],
+                   name=name or "controller", **states)
 
 
 def plant(scenario=None, generated=None, name=None, params=None):
@@ -293,7 +328,8 @@ def closed_loop(law, scenario=None, generated=None, name=None, params=None):
     Returns
     -------
     control.InterconnectedSystem
-        states: the plant's (``plant_x``, ... in python-control's naming) ; inputs: the law's inputs
+        states: the plant's (``plant_x``, ... in python-control's naming), then the law's controller
+        states (``controller_xi_x``, ...; `initial_state(law=law)` is their start); inputs: the law's inputs
         (none for the polar laws, psi_d in rad for the Cartesian one); outputs: the state.
 
     Examples

@@ -26,11 +26,12 @@ class Decl:
     description: str = ""
     default: float | None = None
     bound: float | None = None  # |x| <= bound, when the manifest gives one
+    known: bool = True         # a parameter the controller may read (False: the plant's alone)
 
     @classmethod
     def of(cls, d: dict[str, Any]) -> "Decl":
         return cls(d["name"], d.get("unit", ""), d.get("constraint", "real"), d.get("description", ""),
-                   d.get("default"), d.get("bound"))
+                   d.get("default"), d.get("bound"), bool(d.get("known", True)))
 
 
 @dataclass(frozen=True)
@@ -99,6 +100,11 @@ class Registry:
     @property
     def param_names(self) -> tuple[str, ...]:
         return tuple(d.name for d in self.params)
+
+    @property
+    def unknown_param_names(self) -> tuple[str, ...]:
+        """The parameters no law reads (spec.json's "known": false): the plant runs at their value."""
+        return tuple(d.name for d in self.params if not d.known)
 
     @property
     def gains(self) -> tuple[Decl, ...]:
