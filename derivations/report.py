@@ -83,12 +83,10 @@ def proofs_markdown(obligations, description, spec_path=None, sources=()):
     for ob, r in zip(obligations, recs, strict=True):
         nc = ob.numeric_check
         dev = nc.get("max_relative_deviation", nc.get("max_abs_on_set", nc.get("min_abs_det",
-                     nc.get("max_relative_value", nc.get("max_real_part", "")))))
+                     nc.get("max_relative_value", ""))))
         why = _why(r) if r["verdict"] != "holds" else ""
-        # a sampled check gives its points and digits; another (linear-stable: eigenvalues) its method
-        how = f"{nc['points']} pts, {nc['digits']} digits" if "points" in nc else nc.get("method", "")
         out.append(f"| `{ob.id}` | {ob.source} | {ob.law} | {ob.kind} | **{r['finding']}** | "
-                   f"{how}, {dev} | {_cell(why)} |")
+                   f"{nc['points']} pts, {nc['digits']} digits, {dev} | {_cell(why)} |")
     out.append("")
     for ob, r in zip(obligations, recs, strict=True):
         out += [f"## `{ob.id}`: {r['finding']}", "", f"*{ob.source}, law `{ob.law}`, a {ob.kind}.* {ob.claim}.", ""]

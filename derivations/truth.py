@@ -178,8 +178,6 @@ def functions(spec, laws):
                         f"{model.source} at its current = V_c (the truth current): the truth plant")]
     env_polar = _polar_env(model, s, env_s)[0] if any(law.chart.polar for law in spec.laws) else None
     for spec_law in spec.laws:
-        if spec_law.xc:     # its tau reads controller states, which the truth C (absent for it) does not step
-            continue
         k = ca.SX.sym("k", len(spec_law.k))
         extra = tuple((i.name, ca.SX.sym(i.name)) for i in spec_law.inputs)
         env_in = {i.symbol: sx for i, (_, sx) in zip(spec_law.inputs, extra, strict=True)}
