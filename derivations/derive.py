@@ -97,16 +97,7 @@ def artifacts(spec_path, progress=_quiet):
     c_reg = c_api.registry(spec)
     files = {}
     files.update(render.casadi_files(fn_specs, spec.path))
-    with_states = [law.name for law in spec.laws if law.xc]
-    if with_states:
-        # the C's integrators, batch and truth plant step the model's state s alone: a law whose closed
-        # loop carries controller states runs on the casadi backend until they step x = (s, x_c)
-        several = len(with_states) > 1
-        c_reg["absent"] = (f"no C library: the law{'s' if several else ''} {', '.join(with_states)} "
-                           f"{'carry' if several else 'carries'} controller states, which the C integrators do not "
-                           "step yet; run --backend casadi")
-    else:
-        files.update(render.c_files(spec, ctx, fn_specs, c_reg))
+    files.update(render.c_files(spec, ctx, fn_specs, c_reg))
     progress("proofs.json and PROOFS.md (with the inline maths' proofs)")
     files["proofs.json"] = report.proofs_json(obligations, inline_maths=fastmath.proof_record(),
                                               spec_path=spec.path, sources=[fastmath.__file__])

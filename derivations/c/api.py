@@ -195,6 +195,7 @@ def registry(spec):
             inputs.append(item)
         n_xi = len(law.coordinates) + len(model.velocities) if law.singular else len(model.states)
         uid = law.name.upper()
+        n_xc = len(law.states)
         laws.append({
             "id": law.name, "index": index, "enum": f"{mp}LAW_{uid}", "description": law.description,
             "n_k": len(law.gains), "n_in": len(law.inputs), "n_xi": n_xi,
@@ -219,7 +220,14 @@ def registry(spec):
             "soa_rhs": f"soa_rhs_{law.name}",
             "inline_rhs": f"inline_rhs_{law.name}",   # the adaptive steppers' own copy (inline.py)
             "inline_tau": f"inline_tau_{law.name}",   # the public call's own copy (inline.py)
+            # the closed loop's state x = (s, x_c): the law's controller states after s
+            "n_xc": n_xc, "nxc_macro": f"{mp}NXC_{uid}", "nx_macro": f"{mp}NX_{uid}",
+            "n_x": len(model.states) + n_xc, "xc": [d.name for d in law.states],
+            "xc0": [d.initial for d in law.states],
         })
+        if n_xc:
+            laws[-1]["functions"]["xc_dot"] = f"{prefix}xc_dot_{law.name}"
+            laws[-1]["kernels"]["xc_dot"] = f"{prefix}k_xc_dot_{law.name}"
         n_in_max, n_k_max = max(n_in_max, len(law.inputs)), max(n_k_max, len(law.gains))
 
     fmt_p = {"MP": mp, "P": prefix}
@@ -241,6 +249,9 @@ def registry(spec):
     exported += [law["functions"]["tau"] for law in laws] + ([f"{prefix}to_polar"] if polar else [])
     # issue 10: a controller prepared once per vehicle (p and k checked once), x checked per call
     exported += [f"{prefix}prepare", f"{prefix}controller_size"] + [law["functions"]["tau_prepared"] for law in laws]
+    n_xc_max = max(law["n_xc"] for law in laws)
+    if n_xc_max:   # a spec whose laws carry controller states: their xc_dot and the width of x per law
+        exported += [law["functions"]["xc_dot"] for law in laws if law["n_xc"]] + [f"{prefix}n_x"]
     truth = truth_block(spec, prefix, code)   # issue 11: None for a model the truth plant does not apply to
     if truth:
         sources += truth["sources"]
@@ -253,7 +264,8 @@ def registry(spec):
                   "single": [f.format(**fmt) for f in SINGLE], "single_gcc": list(SINGLE_GCC)},
         "constants": constants, "status": status,
         "n_s": len(model.states), "n_p": len(model.parameters), "n_tau": len(model.forces), "n_pose": n_pose,
-        "row": 1 + len(model.states), "n_k_max": n_k_max, "n_in_max": n_in_max,
+        "row": 1 + len(model.states), "n_x_max": len(model.states) + n_xc_max,
+        "controller_states": n_xc_max > 0, "n_k_max": n_k_max, "n_in_max": n_in_max,
         "states": states, "parameters": [d.name for d in model.parameters], "param_checks": param_checks,
         "mass_checks": mass_checks,
         "polar": polar, "laws": laws, "functions": sorted(exported),
@@ -289,7 +301,11 @@ def mass_block(model, mp, code):
 
 def manifest_view(reg):
     """spec.json's "c": the registry, with the constants as {NAME: number, NAME_SINGLE: number}."""
-    out = {k: v for k, v in reg.items() if k not in ("constants", "laws", "states", "param_checks")}
+    # n_x_max and controller_states only for a spec whose laws carry controller states (so the
+    # manifest of one without them keeps its bytes)
+    hidden = ("constants", "laws", "states", "param_checks") + (() if reg["controller_states"]
+                                                                 else ("n_x_max", "controller_states"))
+    out = {k: v for k, v in reg.items() if k not in hidden}
     consts = {}
     for c in reg["constants"]:
         consts[c["name"]] = _number(c["value"])
@@ -297,7 +313,8 @@ def manifest_view(reg):
             consts[c["name"] + "_SINGLE"] = _number(c["single"].rstrip("f"))
     out["constants"] = consts
     out["laws"] = {law["id"]: {k: law[k] for k in ("enum", "index", "n_k", "n_in", "n_xi", "tau_input",
-                                                    "functions", "kernels")}
+                                                    "functions", "kernels")
+                               + (("n_xc", "n_x", "xc", "xc0") if law["n_xc"] else ())}
                    for law in reg["laws"]}
     return out
 
@@ -369,6 +386,10 @@ TRUTH_STATUS = (
 )
 
 
+TRUTH_CONTROLLER_STATES = ("law: the truth plant does not step controller states yet (run this law on the ideal "
+                           "plant: simulate, run_start, simulate_batch)")
+
+
 def truth_block(spec, prefix, code):
     """The truth plant's C names, settings, metrics and status codes; None when it does not apply."""
     from .. import truth
@@ -394,11 +415,14 @@ def truth_block(spec, prefix, code):
                             "index": None if d is None else items.index(d),
                             "unit": unit.format(d.unit) if d else unit, "doc": doc})
     status = {name: code(f"ERR_{name}", message, fld) for name, message, fld in TRUTH_STATUS}
+    if any(law.states for law in spec.laws):   # the truth plant steps s alone: it refuses a law with controller states
+        status["TRUTH_CONTROLLER_STATES"] = code("ERR_TRUTH_CONTROLLER_STATES", TRUTH_CONTROLLER_STATES, "law")
     return {"sources": [f"{stem}_truth.c", f"{stem}_truth_kernels.c"],
             "headers": [f"{stem}_truth_kernels.h"], "source": f"{stem}_truth.c",
             "kernels_source": f"{stem}_truth_kernels.c", "kernels_header": f"{stem}_truth_kernels.h",
             "kernels": {"plant": f"{prefix}k_truth_plant",
-                        "tau": {law.name: f"{prefix}k_truth_tau_{law.name}" for law in spec.laws}},
+                        "tau": {law.name: f"{prefix}k_truth_tau_{law.name}" for law in spec.laws
+                                if not law.states}},
             "functions": [f"{prefix}truth_{n}" for n in ("simulate", "batch", "check", "noise", "vc",
                                                          "plant", "options_size", "metrics_size")],
             "settings": settings, "metrics": metrics, "columns": columns, "status": status}

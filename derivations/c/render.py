@@ -60,7 +60,19 @@ def _kernel_functions(reg):
     # the adaptive integrators' right-hand side and (RODAS4) Jacobian
     out += [(f"closed_loop_{law['id']}", law["kernels"]["rhs"]) for law in reg["laws"]]
     out += [(f"jac_closed_loop_{law['id']}", law["kernels"]["jac"]) for law in reg["laws"]]
+    # a law with controller states: their rates x_c_dot
+    out += [(f"xc_dot_{law['id']}", law["kernels"]["xc_dot"]) for law in reg["laws"] if law["n_xc"]]
     return out
+
+
+def _state_named_s(fn):
+    """fn with its first input named s: a closed loop on x = (s, x_c) reads its state as the batch's
+    lanes read s (their arrays are NX_MAX wide in a spec whose laws carry controller states)."""
+    if fn.name_in(0) == "s":
+        return fn
+    ins = fn.sx_in()
+    return ca.Function(fn.name(), ins, fn.call(ins), ["s"] + [fn.name_in(i) for i in range(1, fn.n_in())],
+                       [fn.name_out(i) for i in range(fn.n_out())])
 
 
 def _dense(fn, cname):
@@ -148,30 +160,62 @@ def _fastmath_fma(prefix):
             "ulp": f"{math.ceil(float(b['ulp_bound']) * 100) / 100:.2f}"}
 
 
+# A spec whose laws carry controller states steps x = (s, x_c): the runtime's integrators run on
+# arrays NX_MAX wide (their template heads redefine NS as NX_MAX for the hand-written part), and
+# the sample row writer writes the run's law's own width, 1 + NX_<LAW>: these lines of the runtime,
+# each found exactly once, are what changes (a spec without controller states copies it as it is).
+_XC_ROWS = {
+    "adaptive.c": (
+        ("  row = run->samples + MP_(ROW) * run->res.n_samples;",
+         "  row = run->samples + (1 + NX_OF_RUN(run)) * run->res.n_samples;"),
+        ("  for (i = 0; i < MP_(NS); ++i) row[1 + i] = (double)s[i];",
+         "  for (i = 0; i < NX_OF_RUN(run); ++i) row[1 + i] = (double)s[i];"),
+    ),
+}
+
+
+def _runtime_text(runtime, reg):
+    text = (RUNTIME / runtime).read_text()
+    if not reg["controller_states"]:
+        return text
+    for old, new in _XC_ROWS.get(runtime, ()):
+        if text.count(old) != 1:
+            raise RuntimeError(f"derivations/c/runtime/{runtime}: expected one line {old.strip()!r} to widen for "
+                               "controller states (render._XC_ROWS)")
+        text = text.replace(old, new)
+    return text
+
+
 def c_files(spec, ctx, fn_specs, reg):
     """{path: text} of the C library: header, private header, kernels, API, batch, example, Makefile."""
     by_name = {f.name: f for f in fn_specs}
     kernels_c, kernels_h = _kernels(reg, by_name, spec.path)
-    soa = "\n".join(soa_kernel(by_name[f"rk4_step_{law['id']}"].function(), law["soa"], reg["prefix"])
+    soa = "\n".join(soa_kernel(_state_named_s(by_name[f"rk4_step_{law['id']}"].function()), law["soa"], reg["prefix"])
                     for law in reg["laws"])
-    soa_rhs = "\n".join(soa_kernel(by_name[f"closed_loop_{law['id']}"].function(), law["soa_rhs"], reg["prefix"],
+    soa_rhs = "\n".join(soa_kernel(_state_named_s(by_name[f"closed_loop_{law['id']}"].function()), law["soa_rhs"],
+                                    reg["prefix"],
                                   step=False, reciprocals=True) for law in reg["laws"])
     # the call-free copies of the kernels that the API's and the adaptive steppers' files inline; the
     # public tau calls write the forces only when finite, so their copies test that on registers; they
     # are always inlined into the calls (inline.h.j2's TAU_INLINE: measured faster than gcc's call)
     tau_inline = reg["macro_prefix"] + "TAU_INLINE"
+    # (a law with controller states has no inline tau: its public calls take CasADi's kernel)
     inline = {kind: "\n".join(inline_kernel(_dense(by_name[f"{fn}_{law['id']}"].function(), law[kind]), law[kind],
                                             reg["prefix"], finite_output=finite, qualifier=qualifier)
-                              for law in reg["laws"])
+                              for law in reg["laws"] if kind == "inline_rhs" or not law["n_xc"])
               for kind, fn, finite, qualifier in (("inline_rhs", "closed_loop", False, "static inline"),
                                                   ("inline_tau", "tau", True, tau_inline))}
     # the prepared calls' copies: the laws' parameter-only nodes computed once by prepare
     prepared = [prepared_kernel(_dense(by_name[f"tau_{law['id']}"].function(), law["inline_tau"]), law["inline_tau"],
-                                reg["prefix"], finite_output=True, qualifier=tau_inline) for law in reg["laws"]]
+                                reg["prefix"], finite_output=True, qualifier=tau_inline) for law in reg["laws"]
+                if not law["n_xc"]]
     scale = [{"position": 0, "angle": 1, "velocity": 2}[s["scale"]] for s in reg["states"]]
     # the adaptive methods' weights: the same groups, an angular rate apart (3, tableaus.ERROR_NORM)
     norm_scale = [3 if k == 2 and s["unit"] == tableaus.ERROR_NORM["rate_unit"] else k
                   for k, s in zip(scale, reg["states"], strict=True)]
+    cs = reg["controller_states"]
+    if cs:   # the controller states after s, weighed as an angle (against 1), as the casadi backend does
+        norm_scale += [1] * (reg["n_x_max"] - reg["n_s"])
     env = _environment()
     common = {"c": reg, "P": reg["prefix"], "MP": reg["macro_prefix"], "stem": reg["stem"],
               "spec_name": spec.name, "spec_file": Path(spec.path).name if spec.path else spec.name,
@@ -180,7 +224,11 @@ def c_files(spec, ctx, fn_specs, reg):
               "kernels": soa, "rhs_kernels": soa_rhs,
               "inline_rhs": inline["inline_rhs"], "inline_tau": inline["inline_tau"],
               "inline_tau_prepared": "\n".join(f"{pre}\n{call}" for call, pre, _ in prepared),
-              "n_pre_max": max(n for _, _, n in prepared),
+              "n_pre_max": max((n for _, _, n in prepared), default=1),
+              # the width of the closed loop's state inside the run functions: x = (s, x_c), padded to
+              # NX_MAX in a spec whose laws carry controller states (docs/c-api.md)
+              "cs": cs, "SX": reg["macro_prefix"] + ("NX_MAX" if cs else "NS"),
+              "NXL": "NX[law]" if cs else reg["macro_prefix"] + "NS",   # the width of law's x, in the C
               "example": _example(spec, ctx, reg), "fm": _fastmath(reg["prefix"]),
               # the kernels' half-open atan2 (to_casadi.atan2_half_open), for a C that has no to_polar
               "half_open_tiny": repr(to_casadi._TINY),
@@ -199,7 +247,7 @@ def c_files(spec, ctx, fn_specs, reg):
         part (the template head: its includes, tables and kernel calls) and before the per-law part
         (the template tail, if any); the banner names all three, a line names each later part."""
         sources = [RUNTIME / runtime] + ([TEMPLATES / tail] if tail else [])
-        text = render(head, *sources) + part(RUNTIME / runtime, (RUNTIME / runtime).read_text())
+        text = render(head, *sources) + part(RUNTIME / runtime, _runtime_text(runtime, reg))
         if tail:
             text += part(TEMPLATES / tail, env.get_template(tail).render(**common))
         return text

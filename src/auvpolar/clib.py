@@ -275,11 +275,18 @@ class CLib:
         self._sig("simulate", [ctypes.c_int, R, R, R, R, opt, _R, ctypes.c_long, res])
         self._sig("simulate_batch", [ctypes.c_int, ctypes.c_long, R, R, R, R, opt, R, _R, ctypes.POINTER(ctypes.c_int)])
         self._tau: dict[str, Any] = {}
+        self._xc_dot: dict[str, Any] = {}
         for law in reg.laws:
+            xc = [R] if law.controller_states else []   # a law with controller states reads x_c after s or xi
             fn = getattr(self.dll, self._c_name(law, "tau"))
-            fn.argtypes = [R, R, R, *([self._real_t] * len(law.inputs)), R]
+            fn.argtypes = [R, *xc, R, R, *([self._real_t] * len(law.inputs)), R]
             fn.restype = ctypes.c_int
             self._tau[law.id] = fn
+            if law.controller_states:
+                fn = getattr(self.dll, self._c_name(law, "xc_dot"))
+                fn.argtypes = [R, R, R, R, *([self._real_t] * len(law.inputs)), R]
+                fn.restype = ctypes.c_int
+                self._xc_dot[law.id] = fn
         # the statuses a run can end with; any other is an argument error
         self.run_ends = tuple(self.codes[n] for n in ("OK", "ERR_NONFINITE_RESULT", "ERR_STIFF", "ERR_UNDERFLOW",
                                                       "ERR_MAX_STEPS_RUN"))
@@ -399,15 +406,34 @@ class CLib:
     def to_polar(self, s: Any) -> tuple[int, np.ndarray]:
         return self._call(self._c_to_polar, [self.arr(s, self.n_s)], 3)
 
-    def tau(self, law: str, state: Any, p: Any, k: Any, inputs: Inputs = None) -> tuple[int, np.ndarray]:
-        """The law's forces: `state` is its xi (the chart's coordinates and the velocities) or the state."""
+    def n_x(self, law: str | registry.Law) -> int:
+        """The width of the law's closed-loop state x = (s, x_c): n_s plus its controller states."""
+        spec = self.law(law) if isinstance(law, str) else law
+        return self.n_s + len(spec.controller_states)
+
+    def tau(self, law: str, state: Any, p: Any, k: Any, inputs: Inputs = None,
+            xc: Any = None) -> tuple[int, np.ndarray]:
+        """The law's forces: `state` is its xi (the chart's coordinates and the velocities) or the state;
+        xc its controller states (a law that has them; None: their initial values)."""
         spec = self.law(law)
         n_x = len(spec.xi) if spec.xi is not None else self.n_s
         ins = self.law_inputs(spec, inputs)
         scalars = [] if ins is None else [float(x) for x in ins]
+        xcs = [self.arr(spec.xc0 if xc is None else xc, len(spec.controller_states))] if spec.controller_states else []
         return self._call(self._tau[spec.id],
-                          [self.arr(state, n_x), self.arr(p, self.n_p), self.arr(k, len(spec.gains))],
+                          [self.arr(state, n_x), *xcs, self.arr(p, self.n_p), self.arr(k, len(spec.gains))],
                           self.n_tau, scalars)
+
+    def xc_dot(self, law: str, s: Any, xc: Any, p: Any, k: Any, inputs: Inputs = None) -> tuple[int, np.ndarray]:
+        """The rates of a law's controller states at (s, x_c); ValueError for a law without them."""
+        spec = self.law(law)
+        if not spec.controller_states:
+            raise ValueError(f"law: the {spec.id} law has no controller states")
+        ins = self.law_inputs(spec, inputs)
+        scalars = [] if ins is None else [float(x) for x in ins]
+        n_xc = len(spec.controller_states)
+        return self._call(self._xc_dot[spec.id], [self.arr(s, self.n_s), self.arr(xc, n_xc), self.arr(p, self.n_p),
+                                                  self.arr(k, len(spec.gains))], n_xc, scalars)
 
     def plant(self, s: Any, tau: Any, p: Any) -> tuple[int, np.ndarray]:
         return self._call(self._c_plant, [self.arr(s, self.n_s), self.arr(tau, self.n_tau), self.arr(p, self.n_p)],
@@ -415,9 +441,10 @@ class CLib:
 
     def rk4_step(self, law: str, s: Any, p: Any, k: Any, inputs: Inputs = None,
                  dt: float | None = None) -> tuple[int, np.ndarray]:
-        """Returns (status, new state); the input array is not modified."""
+        """Returns (status, new state); the input array is not modified. For a law with controller
+        states, s is the closed loop's x = (s, x_c) (n_x(law) entries)."""
         spec = self.law(law)
-        st = self.arr(s, self.n_s).copy()
+        st = self.arr(s, self.n_x(spec)).copy()
         rc = self._c_rk4_step(spec.index, self.ptr(st), self.ptr(self.arr(p, self.n_p)),
                               self.ptr(self.arr(k, len(spec.gains))), self.ptr(self.law_inputs(spec, inputs)), dt)
         return rc, st
@@ -472,14 +499,16 @@ class CLib:
                        dt: float | None = None, e_stop: float, check_every: int = 10, check_rtol: float = 1e-6,
                        threads: int = 1, method: str = "rk4", rtol: float = 1e-10, atol: float | None = None,
                        h0: float = 0.0, max_steps: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """n trajectories (s0: n x n_s) in C, split over `threads` threads (ctypes releases the GIL).
-        Returns (s_end n x n_s, t_end n, status n)."""
+        """n trajectories (s0: n x n_x, the closed loop's x = (s, x_c); n_s for a law without controller
+        states) in C, split over `threads` threads (ctypes releases the GIL).
+        Returns (s_end n x n_x, t_end n, status n)."""
         from concurrent.futures import ThreadPoolExecutor
 
         spec = self.law(law)
         s0 = np.ascontiguousarray(s0, dtype=self.real)
-        if s0.ndim != 2 or s0.shape[1] != self.n_s:
-            raise ValueError(f"s0 must be n x {self.n_s}, got shape {s0.shape}")
+        n_x = self.n_x(spec)
+        if s0.ndim != 2 or s0.shape[1] != n_x:
+            raise ValueError(f"s0 must be n x {n_x}, got shape {s0.shape}")
         n = s0.shape[0]
         s_end, t_end, status = np.empty_like(s0), np.empty(n), np.empty(n, dtype=np.intc)
         if dt is None:
@@ -521,7 +550,8 @@ class Run:
     def __init__(self, lib: CLib, law: str, s0: Any, p: Any, k: Any, inputs: Inputs, opt: ctypes.Structure) -> None:
         self.lib, self.opt = lib, opt
         spec = lib.law(law)
-        arrays = {"s0": lib.arr(s0, lib.n_s), "p": lib.arr(p, lib.n_p), "k": lib.arr(k, len(spec.gains))}
+        n_x = lib.n_x(spec)       # x = (s, x_c) for a law with controller states
+        arrays = {"s0": lib.arr(s0, n_x), "p": lib.arr(p, lib.n_p), "k": lib.arr(k, len(spec.gains))}
         in_ = lib.law_inputs(spec, inputs)
         args = (spec.index, *(lib.ptr(a) for a in arrays.values()), lib.ptr(in_))
         rc = lib._c_check_run(*args, ctypes.byref(opt))
@@ -530,7 +560,7 @@ class Run:
             raise ValueError(f"{lib.prefix}simulate: {why} ({lib.strerror(rc)}, status {rc})")
         self.schedule = Schedule()
         lib._c_schedule_of(ctypes.byref(opt), ctypes.byref(self.schedule))
-        self.rows = np.zeros((self.schedule.max_rows, 1 + lib.n_s))
+        self.rows = np.zeros((self.schedule.max_rows, 1 + n_x))
         # doubles: 8-byte alignment, which is all the run struct needs
         self._state = np.zeros(-(-int(lib._c_run_size()) // 8), dtype=np.float64)
         self._keep = (arrays, in_)        # the C copies them; kept alive for the run's lifetime anyway

@@ -281,7 +281,8 @@ def _run_c(law, scn, progress, interrupted):
         return truth.result(scn, law)
     from . import clib
     lib = clib.load()
-    run = lib.start(law, scn.s0, scn.p, scn.k, scn.input_values, t_final=scn.t_final, dt=scn.dt, e_stop=scn.e_stop,
+    run = lib.start(law, initial_state(scn, law), scn.p, scn.k, scn.input_values, t_final=scn.t_final, dt=scn.dt,
+                    e_stop=scn.e_stop,
                     sample_dt=scn.sample_dt, check_every=scn.check_every, check_rtol=scn.check_rtol,
                     method=scn.method, rtol=scn.rtol, atol=scn.atol_value)
     stopped = False

@@ -126,11 +126,8 @@ def validate(values: Mapping[str, Any], source: str = "Section 4 of the paper",
         for k in POLAR_KEYS:
             v.pop(k, None)
     v.update(values)
-    no_c = ks.reg.c.get("absent")    # why this spec has no C library (spec.json), else None
     if v.get("backend") is None:
-        v["backend"] = "casadi" if no_c else default_backend()
-    if v["backend"] == "c" and no_c:
-        raise ScenarioError("backend", f"must be casadi for this spec ({no_c})")
+        v["backend"] = default_backend()
     num = {key: _in_range(key, parse_number(key, v[key]), ks) for key in ks.numeric if key in v}
     frame = "cartesian" if given_cart else "polar"
     if not isinstance(v["method"], str) or v["method"] not in ks.methods():
