@@ -83,10 +83,12 @@ def proofs_markdown(obligations, description, spec_path=None, sources=()):
     for ob, r in zip(obligations, recs, strict=True):
         nc = ob.numeric_check
         dev = nc.get("max_relative_deviation", nc.get("max_abs_on_set", nc.get("min_abs_det",
-                     nc.get("max_relative_value", ""))))
+                     nc.get("max_relative_value", nc.get("max_real_part", "")))))
         why = _why(r) if r["verdict"] != "holds" else ""
+        # a check at sample points, or one of another method (linear-stable's eigenvalues: no points)
+        check = f"{nc['points']} pts, {nc['digits']} digits, {dev}" if "points" in nc else f"{nc['method']}, {dev}"
         out.append(f"| `{ob.id}` | {ob.source} | {ob.law} | {ob.kind} | **{r['finding']}** | "
-                   f"{nc['points']} pts, {nc['digits']} digits, {dev} | {_cell(why)} |")
+                   f"{check} | {_cell(why)} |")
     out.append("")
     for ob, r in zip(obligations, recs, strict=True):
         out += [f"## `{ob.id}`: {r['finding']}", "", f"*{ob.source}, law `{ob.law}`, a {ob.kind}.* {ob.claim}.", ""]

@@ -112,6 +112,8 @@ def functions(spec, laws):
                         f"{model.source} at nu_r = nu - R(psi)^T V_c (Fossen 2011 Sec. 8.3): the truth plant")]
     env_polar = _polar_env(model, s, env_s)[0] if any(law.chart.polar for law in spec.laws) else None
     for spec_law in spec.laws:
+        if spec_law.states:   # the truth plant does not step controller states yet: it refuses such a law
+            continue
         k = ca.SX.sym("k", len(spec_law.k))
         extra = tuple((i.name, ca.SX.sym(i.name)) for i in spec_law.inputs)
         env_in = {i.symbol: sx for i, (_, sx) in zip(spec_law.inputs, extra, strict=True)}
