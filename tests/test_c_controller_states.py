@@ -25,6 +25,7 @@ import pytest
 from conftest import ROOT
 from oracles import check
 from scipy.integrate import solve_ivp
+from toolchains import compilers
 
 from auvpolar import clib, paths
 
@@ -70,6 +71,13 @@ def scipy_reference(gen, law, x0, p, k, inputs, times):
 
 def test_compiles_strict_and_silent(built):
     assert built[3] == ""
+
+
+@pytest.mark.parametrize("cc", compilers("gcc", "clang"))
+@pytest.mark.parametrize("single", [False, True])
+def test_compiles_strict_and_silent_under_both_compilers_and_in_float(built, cc, single, tmp_path):
+    _, gen, _, _ = built
+    assert check.compile_c(gen, cc, tmp_path, single=single)[1] == ""
 
 
 def test_registry_and_manifest_carry_the_widths(built):
