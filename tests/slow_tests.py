@@ -46,8 +46,8 @@ SLOW = {
     "test_c_adaptive.py::test_adaptive_loop_under_the_sanitizers": "an ASan/UBSan build (~40 s)",
     "test_c_adaptive.py::test_adaptive_batch_under_the_sanitizers": "the same sanitized build",
     "test_examples_c.py": "each example's C, strict under gcc and clang, and RK4 against the oracle (~3 min)",
-    "test_c_controller_states.py": ("derives three examples with controller states, builds their C strictly and runs "
-                                    "both backends (~1.5 min)"),
+    "test_c_controller_states.py": ("derives three examples with controller states, builds their C strictly "
+                                    "(gcc, clang, float) and runs both backends (~2 min)"),
     "test_examples_current.py": "the current example against its oracle on both backends",
     "test_examples_aicardi.py": "the Aicardi example against its oracle",
     "test_c_aarch64.py": "aarch64 builds run under qemu",
