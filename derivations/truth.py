@@ -21,7 +21,7 @@ plant is not generated (`applies` says why).
 
 A model whose kinematics carry a current of its own that the controller does not know, eta_dot =
 R(psi) nu + (a, b, 0) with a and b two distinct unknown parameters in m/s (Param(..., known=False);
-`kinematic_current`, checked exactly), is written in the velocity through the water: its nu is
+`current_parameters`, checked exactly), is written in the velocity through the water: its nu is
 already nu_r, its dynamics already those of the relative velocity. Its truth plant is the model
 itself with (a, b) -> (V_cx(t), V_cy(t)), the truth current, at p_truth for every other parameter:
 eta_dot = R(psi) nu + V_c(t), and the model's dynamics in nu (for a varying current this neglects
@@ -55,7 +55,7 @@ def _gap(model):
     return sp.Matrix(model.kinematics) - rotation(model.pose[2].symbol) * sp.Matrix(model.nu)
 
 
-def kinematic_current(model):
+def current_parameters(model):
     """(a, b) when the model's kinematics are exactly R(psi) nu + (a, b, 0) with a, b two distinct
     unknown parameters (known=False) in m/s: the model carries a current the controller does not
     know, and its nu is the velocity through the water. None otherwise (R(psi) nu alone included)."""
@@ -77,7 +77,7 @@ def applies(model):
         return "the truth plant needs the pose (x, y, psi) in (m, m, rad), three velocities and three forces"
     if all(is_identically_zero(canonical(g)) for g in _gap(model)):
         return None
-    kc = kinematic_current(model)
+    kc = current_parameters(model)
     if kc is None:
         return ("the truth plant's current presumes the kinematics eta_dot = R(psi) nu, or R(psi) nu + (a, b, 0) "
                 "with a, b two unknown parameters in m/s (a current the controller does not know), which this "
@@ -97,7 +97,7 @@ def current_body(model):
 def plant(model):
     """s_dot of the truth plant in (s, tau, p, V_c, V_c_dot): the spec's model at nu_r; for a model
     with a kinematic current (a, b), the model itself at (a, b) = V_c(t)."""
-    kc = kinematic_current(model)
+    kc = current_parameters(model)
     if kc is not None:
         # nu is already the velocity through the water: eta_dot = R(psi) nu + V_c(t), the dynamics in nu
         return model.plant().xreplace(dict(zip(kc, CURRENT, strict=True)))
@@ -117,7 +117,7 @@ def obligations(ctx):
     model = ctx.model
     if applies(model) is not None:
         return []
-    kc = kinematic_current(model)
+    kc = current_parameters(model)
     if kc is not None:
         return [_reduces_kinematic(ctx, model, kc)]
     still = {**dict.fromkeys(CURRENT, 0), **dict.fromkeys(CURRENT_DOT, 0)}
@@ -174,7 +174,7 @@ def functions(spec, laws):
     out = [FunctionSpec("truth_plant", (("s", s), ("tau", tau), ("p", p), ("vc", vc), ("vc_dot", vc_dot)),
                         (("s_dot", ca.cse(to_sx(plant(model), env))),),
                         f"{model.source} at nu_r = nu - R(psi)^T V_c (Fossen 2011 Sec. 8.3): the truth plant"
-                        if kinematic_current(model) is None else
+                        if current_parameters(model) is None else
                         f"{model.source} at its current = V_c (the truth current): the truth plant")]
     env_polar = _polar_env(model, s, env_s)[0] if any(law.chart.polar for law in spec.laws) else None
     for spec_law in spec.laws:

@@ -56,9 +56,9 @@ e_stop = 1e-12
 # ---- which models: decided exactly
 
 def test_applies_to_a_kinematic_current_of_two_distinct_unknowns_only():
-    assert dtruth.kinematic_current(MODEL) == tuple(sp.symbols("V_cx V_cy", real=True))
+    assert dtruth.current_parameters(MODEL) == tuple(sp.symbols("V_cx V_cy", real=True))
     assert dtruth.applies(MODEL) is None
-    assert dtruth.applies(PAPER_MODEL) is None and dtruth.kinematic_current(PAPER_MODEL) is None
+    assert dtruth.applies(PAPER_MODEL) is None and dtruth.current_parameters(PAPER_MODEL) is None
     # the same kinematics with the current's parameters known (examples/current.py): refused
     params = PAPER_MODEL.parameters + tuple(replace(d, known=True) for d in MODEL.parameters[-2:])
     known = MODEL.__class__(**{**_fields(MODEL), "parameters": params})
@@ -69,10 +69,10 @@ def test_applies_to_a_kinematic_current_of_two_distinct_unknowns_only():
     R = dtruth.rotation(MODEL.pose[2].symbol)
     for extra in ([a, a, 0], [a, b, a], [2 * a, b, 0], [b, a * b, 0]):
         bad = MODEL.__class__(**{**_fields(MODEL), "kinematics": R * sp.Matrix(MODEL.nu) + sp.Matrix(extra)})
-        assert dtruth.kinematic_current(bad) is None and dtruth.applies(bad) is not None, extra
+        assert dtruth.current_parameters(bad) is None and dtruth.applies(bad) is not None, extra
     # swapped (a, b) = (V_cy, V_cx) is still a kinematic current, in that order
     swapped = MODEL.__class__(**{**_fields(MODEL), "kinematics": R * sp.Matrix(MODEL.nu) + sp.Matrix([b, a, 0])})
-    assert dtruth.kinematic_current(swapped) == (b, a)
+    assert dtruth.current_parameters(swapped) == (b, a)
     f = dtruth.plant(swapped)
     assert sp.simplify(f[0] - MODEL.kinematics[0]) == 0 and sp.simplify(f[1] - MODEL.kinematics[1]) == 0
 
@@ -88,7 +88,7 @@ def test_the_obligation_holds_and_the_registry_names_the_current(out):
     assert ob["verdict"] == "holds"
     assert "at a constant current" in ob["claim"]["text"] and "velocity through the water" in ob["note"]
     tb = json.loads((out / "spec.json").read_text())["c"]["truth"]
-    assert tb["kinematic_current"] == ["V_cx", "V_cy"]
+    assert tb["current_parameters"] == ["V_cx", "V_cy"]
     fixed = {st["key"]: st["constraint"] for st in tb["settings"] if st["field"] == "p_truth"}
     assert fixed["delta_V_cx"] == fixed["delta_V_cy"] == "0" and fixed["delta_m_u"] == "> -1"
 

@@ -397,7 +397,7 @@ def truth_block(spec, prefix, code):
         return None
     model, stem = spec.model, prefix[:-1]
     # a kinematic current (a, b): the truth plant reads V_c in their place, so their mismatch must be 0
-    current = [str(q) for q in truth.kinematic_current(model) or ()]
+    current = [str(q) for q in truth.current_parameters(model) or ()]
     per = {"forces": model.forces, "parameters": model.parameters, "states": model.states,
            "velocities": model.velocities}
     settings = []
@@ -422,7 +422,7 @@ def truth_block(spec, prefix, code):
     status = {name: code(f"ERR_{name}", message, fld) for name, message, fld in TRUTH_STATUS}
     if any(law.states for law in spec.laws):   # the truth plant steps s alone: it refuses a law with controller states
         status["TRUTH_CONTROLLER_STATES"] = code("ERR_TRUTH_CONTROLLER_STATES", TRUTH_CONTROLLER_STATES, "law")
-    extra = {"kinematic_current": current} if current else {}   # absent for eta_dot = R(psi) nu
+    extra = {"current_parameters": current} if current else {}   # absent for eta_dot = R(psi) nu
     return {**extra, "sources": [f"{stem}_truth.c", f"{stem}_truth_kernels.c"],
             "headers": [f"{stem}_truth_kernels.h"], "source": f"{stem}_truth.c",
             "kernels_source": f"{stem}_truth_kernels.c", "kernels_header": f"{stem}_truth_kernels.h",

@@ -114,7 +114,7 @@ def inputs(cfg, scn, condition, index):
     if "mismatch" not in config.CONDITIONS[condition]:
         drawn = {k: (np.zeros_like(v) if k.startswith("delta_") else v) for k, v in drawn.items()}
     # a model's kinematic current: the truth plant takes it from [current], never mismatched (spec.json c.truth)
-    fixed = {f"delta_{n}" for n in truth.block().get("kinematic_current", ())}
+    fixed = {f"delta_{n}" for n in truth.block().get("current_parameters", ())}
     drawn = {k: (np.zeros_like(v) if k in fixed else v) for k, v in drawn.items()}
     return drawn, s0
 
