@@ -86,6 +86,8 @@ WHY = {
     "current": ("the closed-loop FMU's plant has no water current", _PLANT_OF_MASTER),
     "noise_sigma": ("the FMU's law reads the true state: no measurement noise is built in",
                     "the controller FMU's law reads the state its master gives it; add the noise there"),
+    "saturation": ("the c backend's truth plant does not run a law with controller states: its closed-loop FMU has "
+                   "no saturation limits (the controller FMU of the law has them)", None),
     "sampled": ("the FMU's law acts in every RK4 stage (continuous control): sampled control and its delay are "
                 "not built in", "the master samples the controller FMU at its own communication step"),
 }
@@ -94,20 +96,22 @@ _TRUTH_KIND = {"tau_rate_max": "tau_rate_max", "p_truth": "p_truth", "vc_x": "cu
                "delay": "sampled"}
 
 
-def honoured(reg, kind):
+def honoured(reg, kind, law=None):
     """The scenario keys an FMU of `kind` builds in: start values (parameters, gains, law inputs, the
     initial state), the default experiment (t_final, sample_dt), the saturation limits, the seed
     (which draws nothing without noise or a current) and, for the closed loop, its RK4 (dt, e_stop,
-    check_every, check_rtol). backend must be c and (closed loop) method rk4: see refusals()."""
+    check_every, check_rtol). backend must be c and (closed loop) method rk4: see refusals(). The
+    closed loop of a `law` (registry Law) with controller states has no saturation limits."""
     ks = scenario.keys(reg)
+    saturates = kind != "closed-loop" or law is None or not law.controller_states
     keys = {*ks.param_keys, *ks.gain_keys, *ks.input_keys, *ks.tables["initial"], "law", "t_final", "sample_dt",
-            *(st["key"] for st in saturation_settings(reg)), *scenario.TRUTH_NEUTRAL_KEYS}
+            *(st["key"] for st in saturation_settings(reg) if saturates), *scenario.TRUTH_NEUTRAL_KEYS}
     if kind == "closed-loop":
         keys |= {"dt", "e_stop", "check_every", "check_rtol"}
     return keys
 
 
-def refusals(reg, kind, scn):
+def refusals(reg, kind, scn, law=None):
     """(key, value, why) of every setting of `scn` the FMU of `kind` cannot honour: a key it does not
     build in, set away from its default; backend other than c; a closed loop's method other than rk4."""
     ks = scenario.keys(reg)
@@ -126,9 +130,10 @@ def refusals(reg, kind, scn):
     why_of = {**{k: "tolerance" for k in ("rtol", "atol")},
               **{k: "integration" for k in ("dt", "e_stop", "check_every", "check_rtol")},
               **{k: "limits" for k in ks.tables["limits"]}, **{k: "certify" for k in ks.tables["certify"]},
-              **{k: v for k, v in truth_kind.items() if v}}
+              **{k: v for k, v in truth_kind.items() if v},
+              **{st["key"]: "saturation" for st in saturation_settings(reg)}}
     values = scn.values()
-    keep = honoured(reg, kind) | {"backend", "method"}
+    keep = honoured(reg, kind, law or scn.law) | {"backend", "method"}
     for key in ks.table_of:
         if key in keep or key not in values or values[key] == ks.defaults.get(key):
             continue
@@ -137,6 +142,41 @@ def refusals(reg, kind, scn):
         else:
             out.append((key, values[key], WHY[why_of[key]][column]))
     return out
+
+
+XC_IF = "#if FMU_NXC"
+
+
+def without_controller_states(text):
+    """`text` (fmu_core.c) without its `#if FMU_NXC` blocks, their `#else` branches kept: the source
+    of an FMU of a law without controller states, the same bytes as before those blocks were
+    written (unifdef of one macro, FMU_NXC = 0)."""
+    out, stack = [], []          # stack: [is an FMU_NXC block, its lines kept] of each open #if
+    for line in text.splitlines(keepends=True):
+        word = line.strip().split(" ", 1)[0] if line.lstrip().startswith("#") else ""
+        if line.rstrip() == XC_IF:
+            stack.append([True, False])
+            continue
+        if word in ("#if", "#ifdef", "#ifndef"):
+            stack.append([False, True])
+        elif word in ("#else", "#elif", "#endif") and stack and stack[-1][0]:
+            if word == "#elif":
+                raise ValueError("an #elif in an FMU_NXC block")
+            if word == "#else":
+                stack[-1][1] = True
+            else:
+                stack.pop()
+            continue
+        elif word == "#endif":
+            stack.pop()
+            if all(keep for _, keep in stack):
+                out.append(line)
+            continue
+        if all(keep for _, keep in (stack[:-1] if word in ("#if", "#ifdef", "#ifndef") else stack)):
+            out.append(line)
+    if stack:
+        raise ValueError("an #if without its #endif")
+    return "".join(out)
 
 
 def _c_block(reg, law):
@@ -254,7 +294,7 @@ def build(law_id, kind, out, scn, cc=None, fmi="2"):
     if kind not in KINDS:
         raise FmuError(f"kind: must be one of {', '.join(KINDS)}, got {kind!r}")
     scn = scenario.check(scn)        # the rules of the command line, however scn was built
-    refused = refusals(reg, kind, scn)
+    refused = refusals(reg, kind, scn, law)
     if refused:
         raise Unhonoured(refused)
     out = check_out(out)
@@ -271,6 +311,8 @@ def build(law_id, kind, out, scn, cc=None, fmi="2"):
     files = {n: (gen_c / n).read_bytes() for n in (*lib_sources, *c["headers"])}
     files.update({n: (HERE / api.header_dir / n).read_bytes() for n in api.header_files})
     files.update({n: (HERE / n).read_bytes() for n in (*CORE, api.wrapper)})
+    if not law.controller_states:    # fmu_core.c as it was before laws had controller states
+        files[CORE[0]] = without_controller_states(files[CORE[0]].decode()).encode()
     own_sources = [CORE[0], api.wrapper]
     c_files = [*lib_sources, *own_sources]
     write_md = model_description.WRITERS[fmi]

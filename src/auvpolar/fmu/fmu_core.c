@@ -1,4 +1,15 @@
 /* The FMU's model (fmu_core.h): the law of fmu_model.h behind value references, for both FMI APIs. */
+#if FMU_NXC
+/* A law with controller states x_c (export-fmu keeps these FMU_NXC blocks for such a law only): r[]
+ * holds x = (s, x_c) from FMU_VR_S, x_c the outputs at FMU_VR_XC = FMU_VR_S + FMU_NS, their initial
+ * values the fixed parameters at FMU_VR_XC0, copied into x_c when initialization ends.
+ *   controller   tau is the law's at (s, x_c) and the inputs, when asked for; each doStep of h
+ *                advances x_c by one RK4 step of h of x_c_dot(s, x_c) with s and the law's inputs
+ *                held at their values at the step's start (a controller sampled at the communication
+ *                step: tau from the inputs at the step's start, x_c carried over the step);
+ *   closed loop  the library's RK4 of x = (s, x_c) (the run functions' width FMU_NX); no saturation
+ *                limits (the c backend's truth plant does not run such a law). */
+#endif
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -98,6 +109,16 @@ static int update_outputs(fmu_core *m) {
 int fmu_core_exit_init(fmu_core *m) {
   if (m->state != FMU_ST_INITIALIZATION) return fail(m, "%s: %s", "initialization", "was not entered");
   if (bad_limits(m)) return 1;
+#if FMU_NXC
+  {
+    int j;
+    for (j = 0; j < FMU_NXC; ++j) {
+      if (!isfinite(m->r[FMU_VR_XC0 + j])) return fail(m, "%s: %s", FMU_NAMES[FMU_VR_XC0 + j], "must be finite");
+      m->r[FMU_VR_XC + j] = m->r[FMU_VR_XC0 + j];
+    }
+    m->tau_stale = 1;
+  }
+#endif
 #if FMU_CLOSED_LOOP
   {
     double dt = m->r[FMU_VR_DT], e_stop = m->r[FMU_VR_E_STOP], rtol = m->r[FMU_VR_CHECK_RTOL];
@@ -240,9 +261,15 @@ static int step(const fmu_core *m, double *s, double h) {
 /* The c backend's accuracy check (auvpolar_run_advance): one step against two half steps every
  * check_every steps; above check_rtol the step is refused and the state stays the last accepted. */
 static int doubling_check(fmu_core *m, double t, double h) {
+#if FMU_NXC
+  double full[FMU_NX], two[FMU_NX], err;   /* x = (s, x_c); the norm weighs s, as the library's does */
+  int i;
+  for (i = 0; i < FMU_NX; ++i) full[i] = two[i] = m->r[FMU_VR_S + i];
+#else
   double full[FMU_NS], two[FMU_NS], err;
   int i;
   for (i = 0; i < FMU_NS; ++i) full[i] = two[i] = m->r[FMU_VR_S + i];
+#endif
   if (step(m, full, h) || step(m, two, h / 2) || step(m, two, h / 2))
     err = INFINITY;
   else
@@ -287,6 +314,32 @@ static int integrate(fmu_core *m, double t0, double h) {
 }
 #endif
 
+#if FMU_NXC
+#if !FMU_CLOSED_LOOP
+/* The controller's states over one communication step h: one RK4 step of x_c' = x_c_dot(s, x_c),
+ * s and the law's inputs held at their values at the step's start (fmu_tau read them there). */
+static int advance_xc(fmu_core *m, double h) {
+  static const double C[4] = {0.0, 0.5, 0.5, 1.0};
+  double x[FMU_NX], kk[4][FMU_NXC], next[FMU_NXC];
+  const double *p = m->r + FMU_VR_P, *k = m->r + FMU_VR_K, *in = m->r + FMU_VR_IN, *xc = m->r + FMU_VR_XC;
+  int st, j, rc;
+  for (j = 0; j < FMU_NS; ++j) x[j] = m->r[FMU_VR_S + j];
+  for (st = 0; st < 4; ++st) {
+    for (j = 0; j < FMU_NXC; ++j) x[FMU_NS + j] = st == 0 ? xc[j] : xc[j] + (C[st] * h) * kk[st - 1][j];
+    rc = fmu_xc_dot(x, p, k, in, kk[st]);
+    if (rc != 0)
+      return fail(m, "x_c_dot: %s (%s)", fmu_strerror(rc), "the law refused the state, inputs, parameters or gains");
+  }
+  for (j = 0; j < FMU_NXC; ++j) next[j] = xc[j] + h / 6 * (kk[0][j] + 2 * kk[1][j] + 2 * kk[2][j] + kk[3][j]);
+  for (j = 0; j < FMU_NXC; ++j)
+    if (!isfinite(next[j])) return fail(m, "%s: %s", FMU_NAMES[FMU_VR_XC + j], "not finite after the step");
+  for (j = 0; j < FMU_NXC; ++j) m->r[FMU_VR_XC + j] = next[j];
+  m->tau_stale = 1;
+  return 0;
+}
+
+#endif
+#endif
 int fmu_core_do_step(fmu_core *m, double t, double h) {
   if (m->state != FMU_ST_STEPPING) return fail(m, "%s: %s", "doStep", "only after initialization");
   if (!(h >= 0) || !isfinite(h) || !isfinite(t))
@@ -296,6 +349,11 @@ int fmu_core_do_step(fmu_core *m, double t, double h) {
     int rc = integrate(m, t, h);
     if (rc != FMU_OK) return rc;
   }
+#endif
+#if FMU_NXC
+#if !FMU_CLOSED_LOOP
+  if (h > 0 && advance_xc(m, h)) return FMU_FAIL;
+#endif
 #endif
   m->t = t + h;
   return FMU_OK;

@@ -55,11 +55,17 @@ def model_headers(reg, law, kind, variables, guid, model_id):
              f"#define FMU_NS {len(reg.states)}",
              f"#define FMU_NTAU {len(reg.forces)}", f"#define FMU_SINGULAR {int(law.singular)}",
              f"#define FMU_E_MIN {macro}E_MIN", f"#define FMU_MAX_STEPS_PER_DO_STEP {MAX_STEPS_PER_DO_STEP}L"]
-    for group in ("s", "in", "tau", "p", "k", "tau_max", "s0", "dt", "e_stop", "check_rtol", "chart"):
+    n_xc = len(law.controller_states)
+    if n_xc:     # x = (s, x_c): r[] holds x_c right after s (variables.layout), the run functions' width
+        lines += [f"#define FMU_NXC {n_xc}  /* the law's controller states ({', '.join(law.xc_names)}) */",
+                  "#define FMU_NX (FMU_NS + FMU_NXC)  /* x = (s, x_c) */"]
+    for group in ("s", "xc", "in", "tau", "p", "k", "tau_max", "s0", "xc0", "dt", "e_stop", "check_rtol", "chart"):
         if group in off:
             lines.append(f"#define FMU_VR_{group.upper()} {off[group][0]}")
     lines.append(f"#define FMU_NSAT {off.get('tau_max', (0, 0))[1]}  /* saturation limits: one per force, or none */")
-    if "tau_max" not in off:
+    if "tau_max" not in off and n_xc and kind == "closed-loop":
+        lines.append("#define FMU_VR_TAU_MAX FMU_VR_TAU  /* no saturation with controller states: never read */")
+    elif "tau_max" not in off:
         lines.append("#define FMU_VR_TAU_MAX FMU_VR_TAU  /* no truth plant in the spec: never read */")
     if "in" not in off:
         lines.append("#define FMU_VR_IN FMU_VR_TAU  /* the law has no inputs: a valid pointer, never read */")
@@ -83,9 +89,12 @@ def model_headers(reg, law, kind, variables, guid, model_id):
     n_in = len(law.inputs)
     call_in = "".join(f", in[{i}]" for i in range(n_in))
     body = ["static int fmu_tau(const double *s, const double *p, const double *k, const double *in, double *tau) {"]
+    xc = ", s + FMU_NS" if n_xc else ""   # s is x = (s, x_c) for a law with controller states
+    if n_xc:
+        body[0] = body[0].replace("(const double *s,", "(const double *s /* x = (s, x_c) */,")
     if xi is None:
         body += [] if n_in else ["  (void)in;"]
-        body.append(f"  return {law.c_functions['tau']}(s, p, k{call_in}, tau);")
+        body.append(f"  return {law.c_functions['tau']}(s{xc}, p, k{call_in}, tau);")
     else:
         body += [f"  double xi[{len(xi)}];"]
         if any(t.startswith("pol") for t in xi):
@@ -94,8 +103,14 @@ def model_headers(reg, law, kind, variables, guid, model_id):
         body += [f"  xi[{i}] = {t};" for i, t in enumerate(xi)]
         if not n_in:
             body.append("  (void)in;")
-        body.append(f"  return {law.c_functions['tau']}(xi, p, k{call_in}, tau);")
+        body.append(f"  return {law.c_functions['tau']}(xi{xc}, p, k{call_in}, tau);")
     body += ["}", ""]
+    if n_xc:     # the controller FMU advances x_c itself (fmu_core.c's advance_xc); the closed loop's library does
+        body += ["#if !FMU_CLOSED_LOOP",
+                 "/* x_c_dot of the law at x = (s, x_c) and its inputs */",
+                 "static int fmu_xc_dot(const double *x, const double *p, const double *k, const double *in, "
+                 "double *xc_dot) {", *([] if n_in else ["  (void)in;"]),
+                 f"  return {law.c_functions['xc_dot']}(x, x + FMU_NS, p, k{call_in}, xc_dot);", "}", "#endif", ""]
     body += ["#if FMU_CLOSED_LOOP  /* the controller integrates nothing */",
              "static int fmu_step(double *s, const double *p, const double *k, const double *in, double h) {",
              *([] if n_in else ["  (void)in;"]),

@@ -4,13 +4,18 @@ are both written from.
 
 Real value references are consecutive in this order (fmu_core.c reads the groups by offset):
     s       the state            controller: input        closed loop: output
+    xc      the law's controller states (Law.controller_states), when it has any: output (both kinds);
+            right after s, so that r[] holds x = (s, x_c) as the C run functions take it
     in      the law's inputs     input (both kinds)
     tau     the forces           output
     p       the model's params   tunable parameter
     k       the law's gains      tunable parameter
     tau_max the saturation limits of the applied forces (tau_u_max, ...: the truth plant's keys of
-            the scenario, INF: none)   tunable parameter, when the spec has a truth plant
+            the scenario, INF: none)   tunable parameter, when the spec has a truth plant (a closed loop
+            of a law with controller states has none: the c backend's truth plant does not run it)
     s0      initial state        closed loop only: fixed parameter, named <state>0 as the scenario keys
+    xc0     initial controller states (the law's declared initial values)   fixed parameter, named
+            <state>0 too (both kinds: in the controller after tau_max, in the closed loop after s0)
     dt      RK4 step (s)         closed loop only: fixed parameter
     e_stop  capture radius (m)   closed loop only: fixed parameter
     chart   the singular chart's coordinates of the state (e, theta, phi)   closed loop only: output
@@ -29,7 +34,7 @@ SATURATION_FIELD = "tau_max"   # spec.json's c.truth.settings field of the satur
 @dataclass(frozen=True)
 class Var:
     name: str
-    group: str                 # s, in, tau, p, k, s0, dt, e_stop, chart, arrived
+    group: str                 # s, xc, in, tau, p, k, tau_max, s0, xc0, dt, e_stop, chart, arrived
     causality: str             # input, output, parameter
     variability: str           # continuous, tunable, fixed, discrete
     unit: str
@@ -52,6 +57,10 @@ def layout(reg, law, kind, scn):
     s0 = scn.s0
     out = [Var(d.name, "s", "output" if closed else "input", "continuous", d.unit, d.description or "state", s0[i])
            for i, d in enumerate(reg.states)]
+    out += [Var(d.name, "xc", "output", "continuous", d.unit, d.description or "controller state", x0)
+            for d, x0 in zip(law.controller_states, law.xc0, strict=True)]
+    xc0 = [Var(f"{d.name}0", "xc0", "parameter", "fixed", d.unit, f"initial {d.name}", x0)
+           for d, x0 in zip(law.controller_states, law.xc0, strict=True)]
     out += [Var(d.name, "in", "input", "continuous", d.unit, d.description or "law input", scn.inputs[d.name])
             for d in law.inputs]
     out += [Var(d.name, "tau", "output", "continuous", d.unit, d.description or "force of the law", 0.0)
@@ -63,10 +72,13 @@ def layout(reg, law, kind, scn):
     out += [Var(st["key"], "tau_max", "parameter", "tunable", st["unit"],
                 f"{st['doc']}: |{reg.forces[st['index']].name}| <= {st['key']} (INF: no limit)",
                 scn.truth.get(st["key"], math.inf))
-            for st in saturation_settings(reg)]
+            for st in saturation_settings(reg) if not (closed and law.controller_states)]
+    if not closed:
+        out += xc0
     if closed:
         out += [Var(f"{d.name}0", "s0", "parameter", "fixed", d.unit, f"initial {d.name}", s0[i])
                 for i, d in enumerate(reg.states)]
+        out += xc0
         out += [Var("dt", "dt", "parameter", "fixed", "s", "RK4 step of the library (auvpolar_rk4_step)", scn.dt),
                 Var("e_stop", "e_stop", "parameter", "fixed", "m",
                     "capture radius: integration stops once e = hypot(x, y) < e_stop", scn.e_stop),
