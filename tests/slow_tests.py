@@ -41,6 +41,8 @@ SLOW = {
     "test_examples_bounded.py": ("derives examples/bounded.py and a law that fails its demand bounds, runs both "
                                  "backends (~4 min)"),
     "test_fmu_export.py": "FMUs built, validated by fmpy, rebuilt from their sources",
+    "test_fmu_controller_states.py": ("derives examples/pid.py (~20 s), builds its four FMUs; the controller "
+                                      "co-simulated with a DOP853 plant against CasADi (~25 s per FMI version)"),
     "test_h21_fmu_scenario_keys.py": "an FMU export per scenario key (~1 min)",
     "test_h21_runtime_backend.py::test_cc_with_flags_builds_into_xdg_cache_home": "a fresh C build",
     "test_h21_runtime_backend.py::test_export_fmu_takes_cc_with_flags": "a fresh FMU build",
