@@ -72,7 +72,8 @@ class Unhonoured(FmuError):
 # Why the FMU refuses a scenario key set away from its default: one reason per kind of key, as
 # (closed loop, controller). The keys it honours are those of honoured() below (a None is never
 # shown: the closed loop honours its integration keys); every other key lands here.
-_INTEGRATES_NOTHING = "the controller FMU integrates nothing (its master does); --kind closed-loop integrates"
+_INTEGRATES_NOTHING = ("the controller FMU integrates no plant (its master does; a law's controller states take one "
+                       "RK4 step per communication step); --kind closed-loop integrates")
 _PLANT_OF_MASTER = "the controller FMU holds the law alone; the plant, and so this, is its master's"
 WHY = {
     "tolerance": ("tolerance of the adaptive integrators; the closed loop is RK4 at the fixed step dt (the "
