@@ -155,9 +155,11 @@ def _reduces_kinematic(ctx, model, kc):
 def functions(spec, laws):
     """CasADi functions of the truth C: truth_plant(s, tau, p, vc, vc_dot) and, per law,
     truth_tau_<law>(s, p, k, inputs): the law's tau at a (measured) Cartesian state, through the
-    same chart conversion as its closed loop (the caller keeps e >= E_MIN for a singular law).
-    `laws` are the derived laws by name (pipeline.context(spec).laws): passed in, so this module
-    does not import the pipeline that imports it."""
+    same chart conversion as its closed loop (the caller keeps e >= E_MIN for a singular law). A law
+    with controller states x_c (the controller's memory) has truth_tau_<law>(s, xc, p, k, inputs) and
+    truth_xc_dot_<law>(s, xc, p, k, inputs): its tau and x_c's rates at the measured s and the held
+    x_c, on the nominal p. `laws` are the derived laws by name (pipeline.context(spec).laws): passed
+    in, so this module does not import the pipeline that imports it."""
     model = spec.model
     if applies(model) is not None:
         return []
@@ -178,15 +180,24 @@ def functions(spec, laws):
                         f"{model.source} at its current = V_c (the truth current): the truth plant")]
     env_polar = _polar_env(model, s, env_s)[0] if any(law.chart.polar for law in spec.laws) else None
     for spec_law in spec.laws:
-        if spec_law.states:   # the truth plant does not step controller states yet: it refuses such a law
-            continue
         k = ca.SX.sym("k", len(spec_law.k))
         extra = tuple((i.name, ca.SX.sym(i.name)) for i in spec_law.inputs)
         env_in = {i.symbol: sx for i, (_, sx) in zip(spec_law.inputs, extra, strict=True)}
         env_q = env_polar if spec_law.chart.polar else _chart_env(spec_law, model, env_s, env_in)
+        xc = ca.SX.sym("xc", len(spec_law.states))
+        with_xc = (("xc", xc),) if spec_law.states else ()
         env_law = {**env_s, **dict(zip(model.p, ca.vertsplit(p), strict=True)),
-                   **dict(zip(spec_law.k, ca.vertsplit(k), strict=True)), **env_in, **env_q}
-        out.append(FunctionSpec(f"truth_tau_{spec_law.name}", (("s", s), ("p", p), ("k", k)) + extra,
+                   **dict(zip(spec_law.k, ca.vertsplit(k), strict=True)), **env_in, **env_q,
+                   **dict(zip(spec_law.xc, ca.vertsplit(xc), strict=True))}
+        ins = (("s", s),) + with_xc + (("p", p), ("k", k)) + extra
+        out.append(FunctionSpec(f"truth_tau_{spec_law.name}", ins,
                                 (("tau", ca.cse(to_sx(laws[spec_law.name].tau, env_law))),),
-                                f"the {spec_law.name} law's tau at a measured state s, on the nominal p"))
+                                f"the {spec_law.name} law's tau at a measured state s"
+                                + (" and its held controller states x_c" if spec_law.states else "")
+                                + ", on the nominal p"))
+        if spec_law.states:
+            out.append(FunctionSpec(f"truth_xc_dot_{spec_law.name}", ins,
+                                    (("xc_dot", ca.cse(to_sx(laws[spec_law.name].xc_dot, env_law))),),
+                                    f"the {spec_law.name} law's controller states' rates x_c_dot at a measured "
+                                    f"state s and x_c, on the nominal p"))
     return out

@@ -386,10 +386,6 @@ TRUTH_STATUS = (
 )
 
 
-TRUTH_CONTROLLER_STATES = ("law: the truth plant does not step controller states yet (run this law on the ideal "
-                           "plant: simulate, run_start, simulate_batch)")
-
-
 def truth_block(spec, prefix, code):
     """The truth plant's C names, settings, metrics and status codes; None when it does not apply."""
     from .. import truth
@@ -420,15 +416,15 @@ def truth_block(spec, prefix, code):
                             "index": None if d is None else items.index(d),
                             "unit": unit.format(d.unit) if d else unit, "doc": doc})
     status = {name: code(f"ERR_{name}", message, fld) for name, message, fld in TRUTH_STATUS}
-    if any(law.states for law in spec.laws):   # the truth plant steps s alone: it refuses a law with controller states
-        status["TRUTH_CONTROLLER_STATES"] = code("ERR_TRUTH_CONTROLLER_STATES", TRUTH_CONTROLLER_STATES, "law")
     extra = {"kinematic_current": current} if current else {}   # absent for eta_dot = R(psi) nu
     return {**extra, "sources": [f"{stem}_truth.c", f"{stem}_truth_kernels.c"],
             "headers": [f"{stem}_truth_kernels.h"], "source": f"{stem}_truth.c",
             "kernels_source": f"{stem}_truth_kernels.c", "kernels_header": f"{stem}_truth_kernels.h",
             "kernels": {"plant": f"{prefix}k_truth_plant",
-                        "tau": {law.name: f"{prefix}k_truth_tau_{law.name}" for law in spec.laws
-                                if not law.states}},
+                        "tau": {law.name: f"{prefix}k_truth_tau_{law.name}" for law in spec.laws},
+                        # a law's controller states x_c: their rates at the measured state (only in such a spec)
+                        **({"xc_dot": {law.name: f"{prefix}k_truth_xc_dot_{law.name}" for law in spec.laws
+                                       if law.states}} if any(law.states for law in spec.laws) else {})},
             "functions": [f"{prefix}truth_{n}" for n in ("simulate", "batch", "check", "noise", "vc",
                                                          "plant", "options_size", "metrics_size")],
             "settings": settings, "metrics": metrics, "columns": columns, "status": status}

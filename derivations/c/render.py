@@ -174,8 +174,35 @@ _XC_ROWS = {
 }
 
 
+XC_FLAG = "TRUTH_XC"
+
+
+def _unifdef(text, on, where):
+    """The text with each `#if TRUTH_XC` ... [`#else` ...] `#endif` block resolved: the first branch
+    when `on` (a spec whose laws carry controller states), else the `#else` branch; no directive is
+    left. A block holds no other conditional (raises)."""
+    out, branch = [], None      # None: outside a block; True: its #if part; False: its #else part
+    for line in text.splitlines(keepends=True):
+        word = line.strip()
+        if word == f"#if {XC_FLAG}":
+            if branch is not None:
+                raise RuntimeError(f"{where}: a nested #if {XC_FLAG}")
+            branch = True
+        elif branch is not None and word == "#else":
+            branch = False
+        elif branch is not None and word == "#endif":
+            branch = None
+        elif branch is not None and word.startswith("#if"):
+            raise RuntimeError(f"{where}: a conditional inside an #if {XC_FLAG} block")
+        elif branch is None or branch == on:
+            out.append(line)
+    if branch is not None:
+        raise RuntimeError(f"{where}: an #if {XC_FLAG} without its #endif")
+    return "".join(out)
+
+
 def _runtime_text(runtime, reg):
-    text = (RUNTIME / runtime).read_text()
+    text = _unifdef((RUNTIME / runtime).read_text(), bool(reg["controller_states"]), f"derivations/c/runtime/{runtime}")
     if not reg["controller_states"]:
         return text
     for old, new in _XC_ROWS.get(runtime, ()):
@@ -258,6 +285,7 @@ def c_files(spec, ctx, fn_specs, reg):
     if truth:   # issue 11: the truth plant's kernels in their own file, and the loop around them
         pairs = [("truth_plant", truth["kernels"]["plant"])] + [(f"truth_tau_{law}", cname)
                                                                for law, cname in truth["kernels"]["tau"].items()]
+        pairs += [(f"truth_xc_dot_{law}", cname) for law, cname in truth["kernels"].get("xc_dot", {}).items()]
         tk_c, tk_h = _kernels(reg, by_name, spec.path, truth["kernels_source"][:-2], pairs)
         files[f"c/{truth['kernels_source']}"] = tk_c
         files[f"c/{truth['kernels_header']}"] = tk_h

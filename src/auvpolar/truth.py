@@ -12,6 +12,11 @@ is the generated truth kernel at p_truth with the current (docs/truth-plant.md).
 the C comes from spec.json's "c"."truth" block: the settings' names and ranges, the metrics struct
 (and from it METRIC_COLUMNS and METRIC_UNITS), the status codes; nothing is typed again here.
 A trajectory depends only on (seed, index): split a batch any way.
+
+A law with controller states x_c (the controller's memory) runs on its x = (s, x_c): s0 is then the
+law's x0 (clib's n_x(law) wide: the scenario's s0 followed by the law's initial x_c, as the ideal
+run's), and the sample rows are (t, x). Only s is measured; sampled, x_c is stepped by forward
+Euler at the control period and held; continuous, with the plant in the RK4 stages.
 """
 import ctypes
 import math
@@ -215,17 +220,18 @@ class TruthLib:
 
     def simulate(self, law, s0, *, p_nominal, k, inputs, conditions, p_truth, seed=0, index=0, t_final, dt,
                  e_stop, sample_dt, check_every=10, check_rtol=1e-6):
-        """One trajectory: (samples (t, s_true) rows, controls (t, tau applied, measured s) rows,
-        SimResult, {column: value})."""
+        """One trajectory: (samples (t, x_true) rows, controls (t, tau applied, measured s) rows,
+        SimResult, {column: value}); s0 is the law's x0 (n_x(law) wide: s0, then x_c0)."""
         lib = self.lib
         spec = lib.law(law)
+        n_x = lib.n_x(spec)
         opt = lib.options(t_final, dt, e_stop, sample_dt, check_every, check_rtol)
-        arrays = [lib.arr(s0, lib.n_s), lib.arr(p_nominal, lib.n_p), lib.arr(k, len(spec.gains))]
+        arrays = [lib.arr(s0, n_x), lib.arr(p_nominal, lib.n_p), lib.arr(k, len(spec.gains))]
         in_ = lib.law_inputs(spec, inputs)
         self.check_p_truth(lib.arr(p_truth, lib.n_p))
         o = self.options(conditions, lib.arr(p_truth, lib.n_p), seed, index)
         rows = max(int(lib._c_max_samples(ctypes.byref(opt))), 1)
-        samples = np.zeros((rows, 1 + lib.n_s))
+        samples = np.zeros((rows, 1 + n_x))
         controls = np.zeros((rows, 1 + lib.n_tau + lib.n_s))
         res, met = clib.SimResult(), self.Metrics()
         rc = self._simulate(spec.index, *(lib.ptr(a) for a in arrays), lib.ptr(in_), ctypes.byref(o), ctypes.byref(opt),
@@ -249,8 +255,11 @@ class TruthLib:
         spec = lib.law(law)
         s0 = np.ascontiguousarray(s0, dtype=np.float64)
         n = s0.shape[0] if s0.ndim == 2 else -1
-        if s0.ndim != 2 or s0.shape[1] != lib.n_s:
-            raise ValueError(f"s0: must be an (N, {lib.n_s}) array, got shape {s0.shape}")
+        n_x = lib.n_x(spec)     # a law with controller states: each row is its x0 = (s0, x_c0)
+        if s0.ndim != 2 or s0.shape[1] != n_x:
+            raise ValueError(f"s0: must be an (N, {n_x}) array"
+                             + (f" (the states, then the {law} law's controller states)" if n_x != lib.n_s else "")
+                             + f", got shape {s0.shape}")
         p_truth = np.ascontiguousarray(p_truth, dtype=np.float64)
         if p_truth.shape != (n, lib.n_p):
             raise ValueError(f"p_truth: must be an (N, {lib.n_p}) array with N = {n} (s0's rows), got shape "
@@ -294,7 +303,7 @@ def lib():
 def run_batch(law, s0, *, p_nominal, k, inputs, conditions, p_truth, seed, index, t_final, dt, e_stop,
               check_every=10, check_rtol=1e-6):
     """N trajectories through <prefix>truth_batch: {column: (N,) array} for METRIC_COLUMNS. s0 is
-    (N, NS), p_truth (N, NP) (the truth plant's parameters of each), index (N,) uint64: with seed,
+    (N, NS), or (N, n_x(law)) for a law with controller states (x0 = (s0, x_c0) per row), p_truth (N, NP) (the truth plant's parameters of each), index (N,) uint64: with seed,
     the key of each trajectory's noise and current. ValueError naming the field for bad input."""
     return lib().batch(law, s0, p_nominal=p_nominal, k=k, inputs=inputs, conditions=conditions, p_truth=p_truth,
                        seed=seed, index=index, t_final=t_final, dt=dt, e_stop=e_stop, check_every=check_every,
@@ -319,7 +328,8 @@ def trace(scn, law=None):
     law = law or scn.laws[0]
     scn = scn.with_law(law)
     settings = scn.truth
-    return lib().simulate(law, scn.s0, p_nominal=scn.p, k=scn.k, inputs=scn.input_values,
+    x0 = np.concatenate([np.asarray(scn.s0, dtype=float), registry.load().law(law).xc0])   # (s0, x_c0)
+    return lib().simulate(law, x0, p_nominal=scn.p, k=scn.k, inputs=scn.input_values,
                           conditions=Conditions.from_settings(settings), p_truth=p_truth_of(scn.p, deltas_of(settings)),
                           seed=int(settings.get("seed", 0)), index=0, t_final=scn.t_final, dt=scn.dt,
                           e_stop=scn.e_stop, sample_dt=scn.sample_dt, check_every=scn.check_every,
@@ -327,7 +337,7 @@ def trace(scn, law=None):
 
 
 def run(scn, law=None):
-    """One trajectory of a scenario on the truth plant: (samples (t, s_true) rows, {column: value})."""
+    """One trajectory of a scenario on the truth plant: (samples (t, x_true) rows, {column: value})."""
     samples, _, _, metrics = trace(scn, law)
     return samples, metrics
 

@@ -3,6 +3,11 @@
  * (derivations/c/templates/truth.c.j2: SINGULAR, TRUTH_TO_POLAR, HALF_OPEN_TINY and the kernel calls
  * law_tau and plant_of). Every prefixed name is P_(name) or MP_(NAME) (<stem>_private.h), so the
  * symbols are the spec's own. */
+#if TRUTH_XC
+/* A spec whose laws carry controller states x_c (the controller's memory): the state is x = (s, x_c),
+ * NX_[law] wide, stepped with s. (The runtime's `#if TRUTH_XC` parts: derivations/c/render.py's
+ * _runtime_text keeps one branch of each for the spec, with no directive.) */
+#endif
 
 #define PI_ 3.14159265358979323846
 /* a step that ends within SAMPLE_TOL dt before a sampling instant counts as at it (as P_(simulate)) */
@@ -117,7 +122,11 @@ static int check_truth(const P_(real) s0[MP_(NS)], const P_(truth_options) *tr, 
   return MP_(OK);
 }
 
+#if TRUTH_XC
+int P_(truth_check)(int law, const P_(real) *s0, const P_(real) p_nominal[MP_(NP)],
+#else
 int P_(truth_check)(int law, const P_(real) s0[MP_(NS)], const P_(real) p_nominal[MP_(NP)],
+#endif
     const P_(real) *k, const P_(real) *in, const P_(truth_options) *truth, const P_(sim_options) *opt) {
   int rc = P_(check_run)(law, s0, p_nominal, k, in, opt);
   if (rc) return rc;
@@ -136,8 +145,32 @@ typedef struct {
   double noise[MP_(NS)];           /* of this update (continuous: of this step) */
   P_(real) cmd[MP_(NTAU)];      /* the last command the law gave (0 before the first) */
   long n_held, n_updates;
+#if TRUTH_XC
+  int nx, nxc;                        /* the law's width of x = (s, x_c) and of x_c */
+  P_(real) xc_dot[MP_(NX_MAX) - MP_(NS)];   /* x_c's rates at the last evaluation (0 when held) */
+#endif
 } loop;
 
+#if TRUTH_XC
+/* The law at the measured state s + noise and the controller's memory x_c = x[NS..] (never measured:
+ * the controller holds it); below E_MIN for a singular law the last command is kept (and counted)
+ * and x_c's rates are 0. meas receives the measured s, lp->xc_dot x_c's rates there. */
+static int command(loop *lp, const P_(real) *x, P_(real) meas[MP_(NS)]) {
+  P_(real) out[MP_(NTAU)], rate[MP_(NX_MAX) - MP_(NS)];
+  int i, rc;
+  for (i = 0; i < MP_(NS); ++i) meas[i] = (P_(real))((double)x[i] + lp->noise[i]);
+  ++lp->n_updates;
+  memset(lp->xc_dot, 0, sizeof lp->xc_dot);
+  if (SINGULAR[lp->law] && !(hypot(meas[0], meas[1]) >= MP_(E_MIN))) { ++lp->n_held; return MP_(OK); }
+  rc = law_tau(lp->law, meas, x + MP_(NS), lp->p, lp->k, lp->in, out);
+  if (rc || !all_finite_(out, MP_(NTAU))) return MP_(ERR_NONFINITE_RESULT);
+  rc = law_xc_dot(lp->law, meas, x + MP_(NS), lp->p, lp->k, lp->in, rate);
+  if (rc || !all_finite_(rate, lp->nxc)) return MP_(ERR_NONFINITE_RESULT);
+  memcpy(lp->cmd, out, sizeof out);
+  memcpy(lp->xc_dot, rate, sizeof rate[0] * (size_t)lp->nxc);
+  return MP_(OK);
+}
+#else
 /* The law at the measured state x + noise; below E_MIN for a singular law the last command is
  * kept (and counted). meas receives the measured state. */
 static int command(loop *lp, const P_(real) x[MP_(NS)], P_(real) meas[MP_(NS)]) {
@@ -151,6 +184,7 @@ static int command(loop *lp, const P_(real) x[MP_(NS)], P_(real) meas[MP_(NS)]) 
   memcpy(lp->cmd, out, sizeof out);
   return MP_(OK);
 }
+#endif
 
 /* saturation; sat[i] = 1 where it clipped */
 static void saturate(const P_(truth_options) *tr, P_(real) tau[MP_(NTAU)], int sat[MP_(NTAU)]) {
@@ -164,6 +198,21 @@ static void saturate(const P_(truth_options) *tr, P_(real) tau[MP_(NTAU)], int s
 
 /* One RK4 step of h from x (V_c = vc0 + vc_dot (t - t0) over it); tau_held when sampled, else the
  * law in every stage (stage_tau[4][NTAU] and stage_sat[4][NTAU] receive the applied values). */
+#if TRUTH_XC
+/* x = (s, x_c): sampled, x_c is held (its rates 0: the update writes x_c,k+1 after the step);
+ * continuous, x_c's rates at each stage's measured state join the plant's in the same stages. */
+static int rk4(loop *lp, const P_(real) x[MP_(NX_MAX)], double h, const double vc0[2], const double vcd[2],
+               const P_(real) *tau_held, P_(real) stage_tau[4][MP_(NTAU)], int stage_sat[4][MP_(NTAU)],
+               P_(real) meas0[MP_(NS)], P_(real) out[MP_(NX_MAX)]) {
+  static const double C[4] = {0.0, 0.5, 0.5, 1.0};
+  P_(real) kk[4][MP_(NX_MAX)], xs[MP_(NX_MAX)], tau[MP_(NTAU)], meas[MP_(NS)], vc[2], vd[2];
+  int st, i, rc, sat[MP_(NTAU)];
+  vd[0] = (P_(real))vcd[0];
+  vd[1] = (P_(real))vcd[1];
+  for (st = 0; st < 4; ++st) {
+    for (i = 0; i < lp->nx; ++i)
+      xs[i] = st == 0 ? x[i] : (P_(real))(x[i] + (C[st] * h) * kk[st - 1][i]);
+#else
 static int rk4(loop *lp, const P_(real) x[MP_(NS)], double h, const double vc0[2], const double vcd[2],
                const P_(real) *tau_held, P_(real) stage_tau[4][MP_(NTAU)], int stage_sat[4][MP_(NTAU)],
                P_(real) meas0[MP_(NS)], P_(real) out[MP_(NS)]) {
@@ -175,6 +224,7 @@ static int rk4(loop *lp, const P_(real) x[MP_(NS)], double h, const double vc0[2
   for (st = 0; st < 4; ++st) {
     for (i = 0; i < MP_(NS); ++i)
       xs[i] = st == 0 ? x[i] : (P_(real))(x[i] + (C[st] * h) * kk[st - 1][i]);
+#endif
     vc[0] = (P_(real))(vc0[0] + vcd[0] * C[st] * h);
     vc[1] = (P_(real))(vc0[1] + vcd[1] * C[st] * h);
     if (tau_held) memcpy(tau, tau_held, sizeof tau);
@@ -187,12 +237,22 @@ static int rk4(loop *lp, const P_(real) x[MP_(NS)], double h, const double vc0[2
       if (stage_tau) memcpy(stage_tau[st], tau, sizeof tau);
       if (stage_sat) memcpy(stage_sat[st], sat, sizeof sat);
     }
+#if TRUTH_XC
+    for (i = 0; i < lp->nxc; ++i) kk[st][MP_(NS) + i] = tau_held ? (P_(real))0 : lp->xc_dot[i];
+#endif
     rc = plant_of(xs, tau, lp->tr->p_truth, vc, vd, kk[st]);
     if (rc || !all_finite_(kk[st], MP_(NS))) return MP_(ERR_NONFINITE_RESULT);
   }
+#if TRUTH_XC
+  for (i = 0; i < lp->nx; ++i)
+    out[i] = (P_(real))(x[i] + h / 6 * (kk[0][i] + 2 * kk[1][i] + 2 * kk[2][i] + kk[3][i]));
+  for (; i < MP_(NX_MAX); ++i) out[i] = 0;
+  return all_finite_(out, lp->nx) ? MP_(OK) : MP_(ERR_NONFINITE_RESULT);
+#else
   for (i = 0; i < MP_(NS); ++i)
     out[i] = (P_(real))(x[i] + h / 6 * (kk[0][i] + 2 * kk[1][i] + 2 * kk[2][i] + kk[3][i]));
   return all_finite_(out, MP_(NS)) ? MP_(OK) : MP_(ERR_NONFINITE_RESULT);
+#endif
 }
 
 static double distance_(const P_(real) s[MP_(NS)]) {
@@ -203,8 +263,21 @@ typedef struct {
   double *samples, *controls;
   long max_rows, n_rows, last_instant, n_instants;
   double sample_dt, dt, t_last_row;
+#if TRUTH_XC
+  int nx;                             /* the law's width of x: rows of (t, x), 1 + nx doubles */
+#endif
 } rows;
 
+#if TRUTH_XC
+static void put_row(rows *rw, double t, const P_(real) *s, const P_(real) tau[MP_(NTAU)],
+                    const P_(real) meas[MP_(NS)]) {
+  double *row;
+  int i;
+  if (!rw->samples || rw->n_rows >= rw->max_rows) return;   /* never full: max_rows >= the schedule's */
+  row = rw->samples + (1 + rw->nx) * rw->n_rows;
+  row[0] = t;
+  for (i = 0; i < rw->nx; ++i) row[1 + i] = (double)s[i];
+#else
 static void put_row(rows *rw, double t, const P_(real) s[MP_(NS)], const P_(real) tau[MP_(NTAU)],
                     const P_(real) meas[MP_(NS)]) {
   double *row;
@@ -213,6 +286,7 @@ static void put_row(rows *rw, double t, const P_(real) s[MP_(NS)], const P_(real
   row = rw->samples + MP_(ROW) * rw->n_rows;
   row[0] = t;
   for (i = 0; i < MP_(NS); ++i) row[1 + i] = (double)s[i];
+#endif
   if (rw->controls) {
     row = rw->controls + MP_(TRUTH_CROW) * rw->n_rows;
     row[0] = t;
@@ -246,12 +320,24 @@ static double abs_phi_of(const P_(real) s[MP_(NS)]) {
 }
 
 /* The run, on checked arguments. */
+#if TRUTH_XC
+/* s, next, half and two hold x = (s, x_c); the step-doubling watch and e look at s alone. */
+static void run_truth(int law, const P_(real) *s0, const P_(real) *p, const P_(real) *k,
+                      const P_(real) *in, const P_(truth_options) *tr, const P_(sim_options) *opt,
+                      rows *rw, P_(sim_result) *res, P_(truth_metrics) *m) {
+  P_(schedule) sched;
+  loop lp;
+  P_(real) s[MP_(NX_MAX)], next[MP_(NX_MAX)], half[MP_(NX_MAX)], two[MP_(NX_MAX)], meas[MP_(NS)], meas_prev[MP_(NS)];
+  P_(real) xc_next[MP_(NX_MAX) - MP_(NS)];
+  int update = 0;     /* this step starts with a controller update: x_c,k+1 = xc_next after it */
+#else
 static void run_truth(int law, const P_(real) s0[MP_(NS)], const P_(real) *p, const P_(real) *k,
                       const P_(real) *in, const P_(truth_options) *tr, const P_(sim_options) *opt,
                       rows *rw, P_(sim_result) *res, P_(truth_metrics) *m) {
   P_(schedule) sched;
   loop lp;
   P_(real) s[MP_(NS)], next[MP_(NS)], half[MP_(NS)], two[MP_(NS)], meas[MP_(NS)], meas_prev[MP_(NS)];
+#endif
   P_(real) applied[MP_(NTAU)], pending[MP_(NTAU)], prev[MP_(NTAU)], stage_tau[4][MP_(NTAU)];
   int stage_sat[4][MP_(NTAU)], sat[MP_(NTAU)], i, st, status = MP_(OK), arrived = 0, stiff = 0, first = 1;
   int pending_step = 0;   /* applied and meas hold a step that is not accepted (yet) */
@@ -263,7 +349,14 @@ static void run_truth(int law, const P_(real) s0[MP_(NS)], const P_(real) *p, co
   lp.n_c = period_steps(tr, opt);
   memset(m, 0, sizeof *m);
   m->t_arrival = NAN;
+#if TRUTH_XC
+  lp.nx = NX_[law];
+  lp.nxc = NXC_[law];
+  memset(s, 0, sizeof s);
+  memcpy(s, s0, sizeof s[0] * (size_t)lp.nx);
+#else
   memcpy(s, s0, sizeof s);
+#endif
   memset(applied, 0, sizeof applied);
   memset(pending, 0, sizeof pending);
   memset(sat, 0, sizeof sat);
@@ -287,10 +380,20 @@ static void run_truth(int law, const P_(real) s0[MP_(NS)], const P_(real) *p, co
     memcpy(prev, applied, sizeof prev);
     memcpy(meas_prev, meas, sizeof meas_prev);
     pending_step = 1;
+#if TRUTH_XC
+    update = 0;
+#endif
     if (lp.n_c > 0 && n % lp.n_c == 0) {   /* a controller update: measure, command, delay, limit, hold */
       j = n / lp.n_c;
       noise_of(tr, j, lp.noise);
       if (command(&lp, s, meas)) { status = MP_(ERR_NONFINITE_RESULT); break; }
+#if TRUTH_XC
+      /* the controller's memory: forward Euler at its period T_c = n_c dt, held until the next update */
+      for (i = 0; i < lp.nxc; ++i)
+        xc_next[i] = (P_(real))((double)s[MP_(NS) + i] + (double)lp.n_c * opt->dt * (double)lp.xc_dot[i]);
+      if (!all_finite_(xc_next, lp.nxc)) { status = MP_(ERR_NONFINITE_RESULT); break; }
+      update = 1;
+#endif
       for (i = 0; i < MP_(NTAU); ++i) {
         P_(real) want = tr->delay ? pending[i] : lp.cmd[i];
         limit = tr->tau_rate_max[i] * (double)lp.n_c * opt->dt;   /* INFINITY: no rate limit */
@@ -310,6 +413,9 @@ static void run_truth(int law, const P_(real) s0[MP_(NS)], const P_(real) *p, co
     }
     st = rk4(&lp, s, h, vc0, vcd, lp.n_c > 0 ? applied : NULL, stage_tau, stage_sat, meas, next);
     if (st) { status = st; break; }
+#if TRUTH_XC
+    if (update) memcpy(next + MP_(NS), xc_next, sizeof xc_next[0] * (size_t)lp.nxc);
+#endif
     e_step = 0;
     if (lp.n_c == 0) {     /* the law in every stage: Simpson's weights of RK4 for the energy */
       for (i = 0; i < MP_(NTAU); ++i) {
@@ -409,7 +515,11 @@ static void run_truth(int law, const P_(real) s0[MP_(NS)], const P_(real) *p, co
   }
 }
 
+#if TRUTH_XC
+int P_(truth_simulate)(int law, const P_(real) *s0, const P_(real) p_nominal[MP_(NP)],
+#else
 int P_(truth_simulate)(int law, const P_(real) s0[MP_(NS)], const P_(real) p_nominal[MP_(NP)],
+#endif
     const P_(real) *k, const P_(real) *in, const P_(truth_options) *truth, const P_(sim_options) *opt,
     double *samples, long max_samples, double *controls, P_(sim_result) *res, P_(truth_metrics) *metrics) {
   P_(schedule) sched;
@@ -431,6 +541,9 @@ int P_(truth_simulate)(int law, const P_(real) s0[MP_(NS)], const P_(real) p_nom
   rw.n_instants = sched.n_instants;
   rw.sample_dt = opt->sample_dt;
   rw.dt = opt->dt;
+#if TRUTH_XC
+  rw.nx = NX_[law];
+#endif
   run_truth(law, s0, p_nominal, k, in, &tr, opt, &rw, &r, &m);
   *res = r;
   *metrics = m;
@@ -444,16 +557,27 @@ int P_(truth_batch)(int law, long n, const P_(real) *s0, const P_(real) p_nomina
   rows rw;
   long i;
   int rc;
+#if TRUTH_XC
+  long nx = law >= 0 && law < MP_(NLAWS) ? NX_[law] : MP_(NS);   /* s0: n rows of the law's x */
+  if (n < 0 || (n > 0 && (!s0 || !truth || !metrics_out))) return MP_(ERR_ARG);
+  for (i = 0; i < n; ++i) {   /* every trajectory is checked before any is run */
+    rc = P_(truth_check)(law, s0 + nx * i, p_nominal, k, in, truth + i, opt);
+#else
   if (n < 0 || (n > 0 && (!s0 || !truth || !metrics_out))) return MP_(ERR_ARG);
   for (i = 0; i < n; ++i) {   /* every trajectory is checked before any is run */
     rc = P_(truth_check)(law, s0 + MP_(NS) * i, p_nominal, k, in, truth + i, opt);
+#endif
     if (rc) return rc;
   }
   for (i = 0; i < n; ++i) {
     memset(&rw, 0, sizeof rw);     /* no samples */
     rw.sample_dt = opt->sample_dt;
     rw.dt = opt->dt;
+#if TRUTH_XC
+    run_truth(law, s0 + nx * i, p_nominal, k, in, truth + i, opt, &rw, NULL, &m);
+#else
     run_truth(law, s0 + MP_(NS) * i, p_nominal, k, in, truth + i, opt, &rw, NULL, &m);
+#endif
     metrics_out[i] = m;
   }
   return MP_(OK);

@@ -95,7 +95,7 @@ def compute(cfg, scn, law, condition, s0, drawn, index):
     """The truth plant's metrics of these trajectories (truth.run_batch), status as a name."""
     deltas = np.column_stack([drawn[n] for n in config.delta_names()])
     spec = registry.load().law(law)
-    out = truth.run_batch(law, s0, p_nominal=scn.p, k=[scn.gains[g] for g in spec.gain_names],
+    out = truth.run_batch(law, x0_of(spec, s0), p_nominal=scn.p, k=[scn.gains[g] for g in spec.gain_names],
                           inputs=[scn.inputs[n] for n in spec.input_names], conditions=conditions(scn, condition),
                           p_truth=truth.p_truth_of(scn.p, deltas), seed=cfg.seed, index=index, t_final=scn.t_final,
                           dt=scn.dt, e_stop=scn.e_stop, check_every=scn.check_every, check_rtol=scn.check_rtol)
@@ -104,6 +104,13 @@ def compute(cfg, scn, law, condition, s0, drawn, index):
     for flag in ("arrived", "stiff_fired"):
         out[flag] = out[flag].astype(bool)
     return out
+
+
+def x0_of(spec, s0):
+    """The rows of x0 = (s0, x_c0): each draw's start, then the law's initial controller states (none
+    for a law without them)."""
+    s0 = np.asarray(s0, dtype=float)
+    return np.hstack([s0, np.tile(np.asarray(spec.xc0, dtype=float), (s0.shape[0], 1))])
 
 
 def inputs(cfg, scn, condition, index):
@@ -120,12 +127,12 @@ def inputs(cfg, scn, condition, index):
 
 
 def simulate(cfg, scn, law, condition, index):
-    """One trajectory of the campaign again, with its samples: truth's single run (samples (t, s_true),
+    """One trajectory of the campaign again, with its samples: truth's single run (samples (t, x_true),
     controls (t, tau applied, measured s), SimResult, metrics) on the row's inputs, seed and index."""
     drawn, s0 = inputs(cfg, scn, condition, np.array([index], dtype=np.uint64))
     spec = registry.load().law(law)
     deltas = [drawn[n][0] for n in config.delta_names()]
-    return truth.lib().simulate(law, s0[0], p_nominal=scn.p, k=[scn.gains[g] for g in spec.gain_names],
+    return truth.lib().simulate(law, x0_of(spec, s0)[0], p_nominal=scn.p, k=[scn.gains[g] for g in spec.gain_names],
                                 inputs=[scn.inputs[n] for n in spec.input_names],
                                 conditions=conditions(scn, condition), p_truth=truth.p_truth_of(scn.p, deltas),
                                 seed=cfg.seed, index=int(index), t_final=scn.t_final, dt=scn.dt, e_stop=scn.e_stop,

@@ -175,11 +175,6 @@ def validate(values: Mapping[str, Any], source: str = "Section 4 of the paper",
                    limits={k: num[k] for k in LIMIT_KEYS}, source=source, overrides=tuple(overrides),
                    certify={k: num[k] for k in CERTIFY_DEFAULTS}, truth=truth,
                    method=v["method"])
-    stateful = [law for law in laws if ks.reg.law(law).controller_states]
-    if stateful and not scn.truth_ideal:   # the C's truth entry points refuse them (ERR_TRUTH_CONTROLLER_STATES)
-        raise ScenarioError("law", f"the truth plant does not step controller states yet: the {', '.join(stateful)} "
-                            f"law{'s' if len(stateful) > 1 else ''} carr{'y' if len(stateful) > 1 else 'ies'} them; "
-                            "run on the ideal plant (no [plant], [current], [noise] or [control] settings)")
     if not scn.e0 > scn.e_stop:
         key = "e0" if frame == "polar" else ks.cartesian[0]
         raise ScenarioError(key, f"the initial distance e0 = {scn.e0!r} m must exceed e_stop = {scn.e_stop!r} m")
