@@ -30,6 +30,8 @@ SLOW = {
     "test_h21_clib_constraints.py": "derives two specs with a symbolic mass matrix (~20 s)",
     "test_h22_offdiag_mass_constraint.py": "derives an off-diagonal-mass spec (~50 s)",
     "test_truth_kinematic_current.py": "derives tests/kinematic_current_spec.py, builds its C, a Dask campaign (~45 s)",
+    "test_truth_controller_states.py": ("derives examples/pid.py, pid_bluerov2.py and integral_backstepping.py, "
+                                        "builds their C, two Dask campaigns (~2 min)"),
     # C builds beyond the one cached library: sanitizers, fuzzers, cross compilers, strict warnings
     "test_truth_hardening.py": "ASan/UBSan builds of the truth plant (~1.5 min)",
     "test_c_hardening.py": "ASan/UBSan builds and clang builds of the library (~1.5 min)",

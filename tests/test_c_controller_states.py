@@ -28,6 +28,7 @@ from scipy.integrate import solve_ivp
 from toolchains import compilers
 
 from auvpolar import clib, paths
+from auvpolar import truth as truth_module
 
 TOL = 1e-6          # m, rad, m/s, rad/s and the controller states' units, at every sample
 T_FINAL = 30.0
@@ -238,25 +239,30 @@ def test_the_c_and_casadi_backends_agree_through_simulate(built, tmp_path):
     assert np.array_equal(c["t"][:n], cas["t"][:n]) and worst < TOL, worst
 
 
-def test_the_truth_plant_refuses_a_law_with_controller_states(derived_example, tmp_path):
-    """examples/pid.py's model is one the truth plant applies to: the library has its truth entry
-    points, and they refuse the pid law (3 controller states) with their own status."""
+def test_the_truth_plant_runs_a_law_with_controller_states(derived_example, tmp_path):
+    """examples/pid.py's model is one the truth plant applies to: its truth entry points take the pid
+    law's x0 = (s0, x_c0) (3 controller states) and run it, as its ideal plant does
+    (tests/test_truth_controller_states.py checks the runs against references)."""
     gen = derived_example("pid")
     lib_path, stderr = check.compile_c(gen, "gcc", tmp_path)
     assert stderr == ""
     c = check.c_registry(gen)
-    code = {st["name"]: st["value"] for st in c["status"]}[c["macro_prefix"] + "ERR_TRUTH_CONTROLLER_STATES"]
+    assert not any("CONTROLLER_STATES" in st["name"] for st in c["status"])
     dll = ctypes.CDLL(str(lib_path))
     with paths.using(gen):
         lib = clib.CLib(lib_path)
         spec, p, k, inputs = defaults(lib, "pid")
         x0 = lib.arr(x0_of(spec), lib.n_x("pid"))
         opt = lib.options(10.0, 1e-3, 0.0, 0.1, 0, 1e-6, "rk4", 1e-10, 1e-12, 0.0, 0)
-        truth = (ctypes.c_char * int(dll[c["prefix"] + "truth_options_size"]()))()
+        truth = truth_module.TruthLib(lib)
+        o = truth.options(truth_module.Conditions.from_settings({"f_c": 10}, lib.reg), p, 0, 0)
         rc = dll[c["prefix"] + "truth_check"](0, lib.ptr(x0), lib.ptr(lib.arr(p, lib.n_p)),
                                               lib.ptr(lib.arr(k, len(k))), lib.ptr(lib.law_inputs(spec, inputs)),
-                                              truth, ctypes.byref(opt))
-        assert rc == code
-        assert "does not step controller states" in lib.strerror(rc)
+                                              ctypes.byref(o), ctypes.byref(opt))
+        assert rc == 0
+        samples, _, res, _ = truth.simulate("pid", x0, p_nominal=p, k=k, inputs=inputs,
+                                            conditions=truth_module.Conditions.from_settings({"f_c": 10}, lib.reg),
+                                            p_truth=p, t_final=1.0, dt=1e-3, e_stop=0.0, sample_dt=0.1)
+        assert res.status == 0 and samples.shape == (11, 1 + lib.n_x("pid"))
         # and its ideal plant runs
         assert lib.simulate("pid", x0, p, k, inputs, t_final=1.0, dt=1e-3, e_stop=0.0).status == 0
