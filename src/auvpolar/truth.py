@@ -303,8 +303,9 @@ def lib():
 def run_batch(law, s0, *, p_nominal, k, inputs, conditions, p_truth, seed, index, t_final, dt, e_stop,
               check_every=10, check_rtol=1e-6):
     """N trajectories through <prefix>truth_batch: {column: (N,) array} for METRIC_COLUMNS. s0 is
-    (N, NS), or (N, n_x(law)) for a law with controller states (x0 = (s0, x_c0) per row), p_truth (N, NP) (the truth plant's parameters of each), index (N,) uint64: with seed,
-    the key of each trajectory's noise and current. ValueError naming the field for bad input."""
+    (N, NS), or (N, n_x(law)) for a law with controller states (x0 = (s0, x_c0) per row), p_truth
+    (N, NP) (the truth plant's parameters of each), index (N,) uint64: with seed, the key of each
+    trajectory's noise and current. ValueError naming the field for bad input."""
     return lib().batch(law, s0, p_nominal=p_nominal, k=k, inputs=inputs, conditions=conditions, p_truth=p_truth,
                        seed=seed, index=index, t_final=t_final, dt=dt, e_stop=e_stop, check_every=check_every,
                        check_rtol=check_rtol)
