@@ -87,8 +87,8 @@ WHY = {
     "current": ("the closed-loop FMU's plant has no water current", _PLANT_OF_MASTER),
     "noise_sigma": ("the FMU's law reads the true state: no measurement noise is built in",
                     "the controller FMU's law reads the state its master gives it; add the noise there"),
-    "saturation": ("the c backend's truth plant does not run a law with controller states: its closed-loop FMU has "
-                   "no saturation limits (the controller FMU of the law has them)", None),
+    "saturation": ("the closed-loop FMU of a law with controller states steps the library's RK4 of x = (s, x_c), "
+                   "which clips no force: it has no saturation limits (the controller FMU of the law has them)", None),
     "sampled": ("the FMU's law acts in every RK4 stage (continuous control): sampled control and its delay are "
                 "not built in", "the master samples the controller FMU at its own communication step"),
 }
