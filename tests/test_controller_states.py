@@ -118,6 +118,41 @@ def test_every_law_reads_only_what_it_knows(adaptive, integral):
         assert np.array_equal(np.array(tau(s, *xc, p, k, 0.0)), np.array(tau(s, *xc, other, k, 0.0)))
 
 
+# scenarios of their own (the examples' TOMLs start from Section 4, as tests/test_examples_runtime.py wants)
+HOLD = """name = "hold"
+description = "1 m off the target, at rest, in the unknown current, to the horizon"
+[initial]
+x0 = 1.0
+y0 = 0.0
+psi0 = 0.0
+u0 = 0.0
+v0 = 0.0
+r0 = 0.0
+[run]
+t_final = 80.0
+e_stop = 1e-12
+"""
+ESTIMATE = """name = "estimate"
+description = "(5, -3) m, heading 0.5 rad, at rest, in the unknown current"
+[initial]
+x0 = 5.0
+y0 = -3.0
+psi0 = 0.5
+u0 = 0.0
+v0 = 0.0
+r0 = 0.0
+[run]
+t_final = 60.0
+e_stop = 1e-9
+"""
+
+
+def _scenario(tmp_path, text):
+    path = tmp_path / "scenario.toml"
+    path.write_text(text)
+    return path
+
+
 def _run(folder, scenario, law, out):
     proc = subprocess.run([sys.executable, "-m", "auvpolar", "simulate", "--generated", str(folder), "--scenario",
                            str(scenario), "--law", law, "--out", str(out), "--no-progress"],
@@ -126,8 +161,8 @@ def _run(folder, scenario, law, out):
     return list(csv.DictReader(open(out / "trajectory.csv")))
 
 
-def test_integral_action_holds_position_in_the_current_and_no_integrator_keeps_an_offset(integral, root, tmp_path):
-    scenario = root / "examples" / "integral_backstepping.toml"
+def test_integral_action_holds_position_in_the_current_and_no_integrator_keeps_an_offset(integral, tmp_path):
+    scenario = _scenario(tmp_path, HOLD)
     rows = _run(integral, scenario, "integral_action", tmp_path / "ia")
     last = rows[-1]
     assert float(last["e"]) < 1e-9
@@ -144,8 +179,8 @@ def test_integral_action_holds_position_in_the_current_and_no_integrator_keeps_a
     assert np.ptp(e[t > 60]) < 1e-6 and e[-1] > 0.3          # a steady offset, never the target
 
 
-def test_the_estimate_converges_to_the_current(adaptive, root, tmp_path):
-    rows = _run(adaptive, root / "examples" / "adaptive_current.toml", "current_estimate", tmp_path / "ac")
+def test_the_estimate_converges_to_the_current(adaptive, tmp_path):
+    rows = _run(adaptive, _scenario(tmp_path, ESTIMATE), "current_estimate", tmp_path / "ac")
     last = rows[-1]
     assert float(last["e"]) <= 1e-9 + 1e-15
     assert [float(last["Vh_x"]), float(last["Vh_y"])] == pytest.approx(V_C, abs=1e-6)

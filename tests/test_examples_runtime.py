@@ -20,6 +20,9 @@ import pytest
 from conftest import EXAMPLES, ROOT, example_names
 
 STATE_TOL = 1e-5
+# CVODES loses order at the kinks of a saturated law (examples/pid.py clips its demand with Abs): measured
+# against the C's RK4 at dt = 1e-5, CVODES is 3.0e-5 off in r and 1.5e-5 in u, the C's auto 4.2e-6
+KINKED_TOL = {"pid": 5e-5}
 ARRIVAL_TOL = 1e-4     # s: the arrival instants of the two backends (3.4e-6 s at most, measured)
 pytestmark = pytest.mark.slow      # three derivations and six runs: about half a minute
 
@@ -83,6 +86,6 @@ def test_backends_agree(example):
     ia, ib = np.searchsorted(ta, common), np.searchsorted(tb, common)
     for col in ("x", "y", "psi", "u", "v", "r"):
         diff = np.max(np.abs(a[col][ia] - b[col][ib]))
-        assert diff <= STATE_TOL, f"{name}: {col} differs by {diff:.3g} between casadi and c"
+        assert diff <= KINKED_TOL.get(name, STATE_TOL), f"{name}: {col} differs by {diff:.3g} between casadi and c"
     # both adaptive (CVODES, the c backend's auto), both locating e = e_stop between steps
     assert abs(a["t"][-1] - b["t"][-1]) <= ARRIVAL_TOL, (name, a["t"][-1], b["t"][-1])
