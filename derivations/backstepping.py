@@ -34,8 +34,6 @@ class DerivedLaw:
     closed_loop_z_dot: sp.Matrix  # M z_dot realised by the plant under tau, in (q, z)
     correction_failure: str = ""  # why no correction exists, when solving for one failed
     xc_dot: sp.Matrix = None  # the controller states' dynamics in (q, nu, x_c)
-    beliefs: dict = None      # {unknown parameter: what the controller takes for it}
-    q_dot_known: sp.Matrix = None  # the kinematics at the controller's beliefs, in (q, nu, x_c)
 
 
 def nu_to_z(law, model):
@@ -93,13 +91,6 @@ def beliefs(law, model):
     return {u: sp.sympify(est.get(u, 0)) for u in model.unknowns}
 
 
-def known_symbols(law, model):
-    """What the controller may read: its coordinates, the velocities (measured), the errors z,
-    its own states, the known parameters, its gains and inputs."""
-    return (set(law.chart.symbols) | set(model.nu) | set(model.z) | set(law.xc) | set(model.known_p)
-            | set(law.k) | set(law.input_symbols))
-
-
 def _correction(law, model, close):
     """The extra M z_dot terms delta that make V-dot equal the target, or why none exists.
     V-dot is affine in delta: V-dot = target + cross(q, z) + b(z)^T delta with b = W^T z, so
@@ -153,7 +144,6 @@ def _derive(law, model):
     def known(m):
         return m.applyfunc(lambda c: c.xreplace(believed)) if believed else m
 
-    q_dot_known = known(q_dot)
     xc_dot = _state_dynamics(law, model)
     alpha = sp.Matrix(law.alpha)
 
@@ -162,7 +152,7 @@ def _derive(law, model):
         return out + alpha.jacobian(sp.Matrix(xc)) * xc_dot if xc else out
 
     # alpha-dot: the total derivative of alpha(q, x_c) along the kinematics the controller knows
-    alpha_dot = rate_of_alpha(q_dot_known).applyfunc(canonical)
+    alpha_dot = rate_of_alpha(known(q_dot)).applyfunc(canonical)
     alpha_dot_true = rate_of_alpha(q_dot)
     sub_nu = z_to_nu(law, model)
     if law.kind == EXPLICIT:
@@ -207,4 +197,4 @@ def _derive(law, model):
     # the realised error dynamics at the controller's beliefs (the plant it designed for)
     m_z_dot_real = known(_in_z(m_z_dot_real, law, model)).applyfunc(canonical)
     return DerivedLaw(law, q_dot, alpha_dot, correction, error_dynamics, tau, lyap,
-                      v_dot, residual, m_z_dot_real, failure, xc_dot, believed, q_dot_known)
+                      v_dot, residual, m_z_dot_real, failure, xc_dot)

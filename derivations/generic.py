@@ -180,11 +180,7 @@ def _linear_stable(ctx, d):
     rationals; cross-checked by the eigenvalues at 50 digits). Local exponential stability only."""
     import mpmath
     law, model = d.spec, ctx.model
-    values = {s: sp.Rational(v) for s, v in {**ctx.defaults_params, **ctx.defaults_gains}.items()
-              for s in [sp.Symbol(s)]}
-    named = {**{p.name: p for p in model.p}, **{k.name: k for k in law.k}}
-    values = {named[n.name]: v for n, v in values.items() if n.name in named}
-    values.update({i.symbol: sp.Rational(i.default or 0) for i in law.inputs})
+    values = {**certify_vdot.scenario_values(ctx), **{i.symbol: sp.Rational(i.default or 0) for i in law.inputs}}
     unwrap = {w: w.args[0] for c in (law.chart.of_state or {}).values() for w in sp.sympify(c).atoms(Wrap)}
     of_state = {c: sp.sympify(e).xreplace(unwrap) for c, e in (law.chart.of_state or {}).items()}
     pose = [p.symbol for p in model.pose]

@@ -128,8 +128,8 @@ def initial_state(scenario=None, generated=None, law=None):
     -50.0
     """
     with paths.using(generated):
-        xc0 = registry.load().law(law).xc0 if law is not None else ()
-        return np.concatenate([np.array(_scn(scenario).s0, dtype=float), np.array(xc0, dtype=float)])
+        s0 = _scn(scenario).s0
+        return np.asarray(registry.load().law(law).x0(s0) if law is not None else s0, dtype=float)
 
 
 def units(law=None, generated=None):

@@ -62,6 +62,10 @@ class Law:
         """The controller states' initial values, in order."""
         return tuple(float(d.default or 0.0) for d in self.controller_states)
 
+    def x0(self, s0: Any) -> tuple[float, ...]:
+        """The closed loop's initial state: s0, then the controller states at their initial values."""
+        return (*(float(v) for v in s0), *self.xc0)
+
     @property
     def gain_names(self) -> tuple[str, ...]:
         return tuple(g.name for g in self.gains)

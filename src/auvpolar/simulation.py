@@ -55,8 +55,8 @@ def columns(reg=None, law=None):
 
 
 def initial_state(scn, law):
-    """The closed loop's initial state: s0, then the law's controller states at their initial values."""
-    return np.concatenate([np.asarray(scn.s0, dtype=float), registry.load().law(law).xc0])
+    """The closed loop's initial state (registry.Law.x0): s0, then the law's controller states."""
+    return np.asarray(registry.load().law(law).x0(scn.s0), dtype=float)
 
 
 def _args(scn):

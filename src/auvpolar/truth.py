@@ -329,7 +329,7 @@ def trace(scn, law=None):
     law = law or scn.laws[0]
     scn = scn.with_law(law)
     settings = scn.truth
-    x0 = np.concatenate([np.asarray(scn.s0, dtype=float), registry.load().law(law).xc0])   # (s0, x_c0)
+    x0 = np.asarray(registry.load().law(law).x0(scn.s0), dtype=float)   # (s0, x_c0)
     return lib().simulate(law, x0, p_nominal=scn.p, k=scn.k, inputs=scn.input_values,
                           conditions=Conditions.from_settings(settings), p_truth=p_truth_of(scn.p, deltas_of(settings)),
                           seed=int(settings.get("seed", 0)), index=0, t_final=scn.t_final, dt=scn.dt,
