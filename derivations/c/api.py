@@ -80,6 +80,9 @@ ADAPTIVE_STATUS = (
     ("ERR_UNDERFLOW", "the step size underflowed (h < 16 eps |t|): res.t_end and res.e_end say where", None),
     ("ERR_MAX_STEPS_RUN", "the run took max_steps step attempts before t_final: res.t_end and res.e_end say where",
      None),
+    ("ERR_RUNAWAY", "the truth run's adaptive steps used up their budget of {MP}TRUTH_STEP_BUDGET attempts per "
+                    "simulated second: dynamics far faster than any vehicle's (a diverging loop); res.t_end and "
+                    "res.e_end say where", None),
 )
 
 # (name, double value, float value or None, why): rendered as #ifndef-guarded macros.
@@ -91,6 +94,9 @@ CONSTANTS = (
                               "count is an integer computed before the run (and fits a long on every target)."),
     ("RTOL_MIN", "2.220446049250313e-15", "1.1920929e-06f", "The smallest rtol an adaptive method accepts: 10 "
                                                              "machine epsilons of the real type."),
+    ("TRUTH_STEP_BUDGET", "1000", None, "Step attempts per simulated second an adaptive truth run may take when "
+                                         "max_steps is 0: a run that needs more has left every vehicle's time "
+                                         "scale (a diverging loop spinning up) and ends ERR_RUNAWAY."),
     ("BLOCK", "64", None, "Trajectories per vectorized block of the batch: about 13 KB of stack in double; "
                           "define it 2 on a microcontroller."),
 )
@@ -381,8 +387,8 @@ TRUTH_STATUS = (
     ("F_C", "f_c: must be 0 (continuous) or > 0 with 1/(f_c dt) a whole number >= 1 of RK4 steps",
      "f_c"),
     ("DELAY", "delay: must be 0 or 1, and 1 only with f_c > 0", "delay"),
-    ("TRUTH_METHOD", "method: the truth plant steps with rk4 only (the adaptive methods run the ideal plant)",
-     "method"),
+    ("TRUTH_METHOD", "method: the truth plant steps with rk4, dopri5, dop853 or auto (it has no Jacobian for "
+                     "rodas4)", "method"),
 )
 
 

@@ -260,7 +260,7 @@ def c_files(spec, ctx, fn_specs, reg):
               # the kernels' half-open atan2 (to_casadi.atan2_half_open), for a C that has no to_polar
               "half_open_tiny": repr(to_casadi._TINY),
               "t": {name.lower(): _tableau_literals(getattr(tableaus, name))
-                    for name in ("DOPRI5", "DOP853", "RODAS4", "CONTROLLER", "ERROR_NORM")}}
+                    for name in ("DOPRI5", "DOP853", "RODAS4", "CONTROLLER", "ERROR_NORM", "LOCATION")}}
 
     def render(template, *sources):
         return env.get_template(template).render(**common, banner=banner([TEMPLATES / template, *sources], spec.path))
@@ -270,11 +270,13 @@ def c_files(spec, ctx, fn_specs, reg):
         return f"\n/* ---- {repo_path(source)}: */\n" + text
 
     def assembled(head, runtime, tail=None):
-        """A file of hand-written C (derivations/c/runtime/<runtime>, copied as it is) after the spec's
-        part (the template head: its includes, tables and kernel calls) and before the per-law part
-        (the template tail, if any); the banner names all three, a line names each later part."""
-        sources = [RUNTIME / runtime] + ([TEMPLATES / tail] if tail else [])
-        text = render(head, *sources) + part(RUNTIME / runtime, _runtime_text(runtime, reg))
+        """A file of hand-written C (derivations/c/runtime/<runtime>, copied as it is; a tuple of names:
+        each in turn) after the spec's part (the template head: its includes, tables and kernel calls)
+        and before the per-law part (the template tail, if any); the banner names them all, a line
+        names each later part."""
+        runtimes = runtime if isinstance(runtime, tuple) else (runtime,)
+        sources = [RUNTIME / r for r in runtimes] + ([TEMPLATES / tail] if tail else [])
+        text = render(head, *sources) + "".join(part(RUNTIME / r, _runtime_text(r, reg)) for r in runtimes)
         if tail:
             text += part(TEMPLATES / tail, env.get_template(tail).render(**common))
         return text
@@ -289,7 +291,7 @@ def c_files(spec, ctx, fn_specs, reg):
         tk_c, tk_h = _kernels(reg, by_name, spec.path, truth["kernels_source"][:-2], pairs)
         files[f"c/{truth['kernels_source']}"] = tk_c
         files[f"c/{truth['kernels_header']}"] = tk_h
-        files[f"c/{truth['source']}"] = assembled("truth.c.j2", "truth.c")
+        files[f"c/{truth['source']}"] = assembled("truth.c.j2", ("truth.c", "truth_adaptive.c"))
     return files | {
         f"c/{stem}_kernels.c": kernels_c,
         f"c/{stem}_kernels.h": kernels_h,

@@ -81,7 +81,14 @@ RODAS4 = {
 # with the constants of Hairer's dopri5.f: h_new = h * clamp(SAFETY * err^-alpha * err_old^beta,
 # FAC_MIN, FAC_MAX), alpha = 1/order - 0.75 beta, err_old floored at ERR_OLD_MIN.
 CONTROLLER = {"beta": 0.04, "safety": 0.9, "fac_min": 0.2, "fac_max": 10.0, "err_old_min": 1e-4,
-              "stiff_steps": 15, "calm_steps": 6}
+              "stiff_steps": 15, "calm_steps": 6,
+              # AUTO starts with DOP853 at or below this rtol, with DOPRI5 above it (Hairer's advice)
+              "auto_high_order_rtol": 1e-8}
+
+# Event location on a step's dense output (the arrival at e_stop, and the truth plant's saturation
+# switches): bisection to a bracket of location_tol seconds, in at most location_iterations halvings
+# (a bound that does not depend on floating-point luck).
+LOCATION = {"location_tol": 2.5e-13, "location_iterations": 200}
 
 # The error weights of the adaptive methods (docs/integrators.md, "Tolerances"): a state in
 # rate_unit (an angular rate, whose error integrates into an angle, weighed against 1) is weighed

@@ -289,7 +289,7 @@ class CLib:
                 self._xc_dot[law.id] = fn
         # the statuses a run can end with; any other is an argument error
         self.run_ends = tuple(self.codes[n] for n in ("OK", "ERR_NONFINITE_RESULT", "ERR_STIFF", "ERR_UNDERFLOW",
-                                                      "ERR_MAX_STEPS_RUN"))
+                                                      "ERR_MAX_STEPS_RUN", "ERR_RUNAWAY"))
 
     def _sig(self, name: str, argtypes: list[Any], restype: Any = ctypes.c_int) -> None:
         fn = getattr(self.dll, self.prefix + name)

@@ -40,6 +40,7 @@ class RunStatus(enum.StrEnum):
     INTERRUPTED = "interrupted", EXIT_INTERRUPTED, None, "Ctrl-C stopped the run; the samples so far are kept"
     UNDERFLOW = "underflow", EXIT_STOPPED, "ERR_UNDERFLOW", None
     MAX_STEPS = "max_steps", EXIT_STOPPED, "ERR_MAX_STEPS_RUN", None
+    RUNAWAY = "runaway", EXIT_STOPPED, "ERR_RUNAWAY", None
 
     def __new__(cls, value, exit_code, c_name, text):
         member = str.__new__(cls, value)

@@ -219,13 +219,15 @@ class TruthLib:
         return rc, out
 
     def simulate(self, law, s0, *, p_nominal, k, inputs, conditions, p_truth, seed=0, index=0, t_final, dt,
-                 e_stop, sample_dt, check_every=10, check_rtol=1e-6):
+                 e_stop, sample_dt, check_every=10, check_rtol=1e-6, method="rk4", rtol=1e-10, atol=None):
         """One trajectory: (samples (t, x_true) rows, controls (t, tau applied, measured s) rows,
-        SimResult, {column: value}); s0 is the law's x0 (n_x(law) wide: s0, then x_c0)."""
+        SimResult, {column: value}); s0 is the law's x0 (n_x(law) wide: s0, then x_c0). method: rk4 at
+        dt (check_every, check_rtol its step-doubling watch), or dopri5, dop853, auto at rtol, atol
+        (None: 1e-9 e_stop) between the dt grid's breaks (docs/truth-plant.md)."""
         lib = self.lib
         spec = lib.law(law)
         n_x = lib.n_x(spec)
-        opt = lib.options(t_final, dt, e_stop, sample_dt, check_every, check_rtol)
+        opt = lib.options(t_final, dt, e_stop, sample_dt, check_every, check_rtol, method, rtol, atol)
         arrays = [lib.arr(s0, n_x), lib.arr(p_nominal, lib.n_p), lib.arr(k, len(spec.gains))]
         in_ = lib.law_inputs(spec, inputs)
         self.check_p_truth(lib.arr(p_truth, lib.n_p))
@@ -250,7 +252,7 @@ class TruthLib:
         return ValueError(f"{self.lib.prefix}truth_{where}: {why} ({self.lib.strerror(rc)}, status {rc})")
 
     def batch(self, law, s0, *, p_nominal, k, inputs, conditions, p_truth, seed, index, t_final, dt, e_stop,
-              check_every=10, check_rtol=1e-6):
+              check_every=10, check_rtol=1e-6, method="rk4", rtol=1e-10, atol=None):
         lib = self.lib
         spec = lib.law(law)
         s0 = np.ascontiguousarray(s0, dtype=np.float64)
@@ -269,7 +271,7 @@ class TruthLib:
             raise ValueError(f"index: must be an (N,) array of integers >= 0 with N = {n}, got shape {index.shape} "
                              f"of {index.dtype}")
         self.check_p_truth(p_truth)
-        opt = lib.options(t_final, dt, e_stop, t_final, check_every, check_rtol)
+        opt = lib.options(t_final, dt, e_stop, t_final, check_every, check_rtol, method, rtol, atol)
         arrays = [lib.arr(p_nominal, lib.n_p), lib.arr(k, len(spec.gains))]
         in_ = lib.law_inputs(spec, inputs)
         opts = (self.Options * max(n, 1))()
@@ -301,14 +303,14 @@ def lib():
 
 
 def run_batch(law, s0, *, p_nominal, k, inputs, conditions, p_truth, seed, index, t_final, dt, e_stop,
-              check_every=10, check_rtol=1e-6):
+              check_every=10, check_rtol=1e-6, method="rk4", rtol=1e-10, atol=None):
     """N trajectories through <prefix>truth_batch: {column: (N,) array} for METRIC_COLUMNS. s0 is
     (N, NS), or (N, n_x(law)) for a law with controller states (x0 = (s0, x_c0) per row), p_truth
     (N, NP) (the truth plant's parameters of each), index (N,) uint64: with seed, the key of each
     trajectory's noise and current. ValueError naming the field for bad input."""
     return lib().batch(law, s0, p_nominal=p_nominal, k=k, inputs=inputs, conditions=conditions, p_truth=p_truth,
                        seed=seed, index=index, t_final=t_final, dt=dt, e_stop=e_stop, check_every=check_every,
-                       check_rtol=check_rtol)
+                       check_rtol=check_rtol, method=method, rtol=rtol, atol=atol)
 
 
 def p_truth_of(p_nominal, delta):
@@ -334,7 +336,7 @@ def trace(scn, law=None):
                           conditions=Conditions.from_settings(settings), p_truth=p_truth_of(scn.p, deltas_of(settings)),
                           seed=int(settings.get("seed", 0)), index=0, t_final=scn.t_final, dt=scn.dt,
                           e_stop=scn.e_stop, sample_dt=scn.sample_dt, check_every=scn.check_every,
-                          check_rtol=scn.check_rtol)
+                          check_rtol=scn.check_rtol, method=scn.method, rtol=scn.rtol, atol=scn.atol_value)
 
 
 def run(scn, law=None):
@@ -349,7 +351,11 @@ def result(scn, law):
     samples, controls, res, metrics = trace(scn, law)
     t, s = samples[:, 0].copy(), samples[:, 1:].copy()
     status = RunStatus.from_c(res.status, lib().lib.c, res.arrived)
-    if status is RunStatus.STIFF:
+    if status is RunStatus.STIFF and scn.method != "rk4":
+        message = (f"the truth run stopped at t = {res.t_end:.6g} s, e = {res.e_end:.3g} m: its {scn.method} steps "
+                   f"sat beyond the method's stability boundary (Hairer's stiffness test): the truth plant has no "
+                   f"implicit method; --method rk4 with a small enough dt steps through it")
+    elif status is RunStatus.STIFF:
         message = (f"the truth run stopped at t = {res.t_end:.6g} s, e = {res.e_end:.3g} m: the RK4 step dt = "
                    f"{scn.dt:g} s is too large for the dynamics there (step-doubling error "
                    f"{res.error_estimate:.3g} x check_rtol = {scn.check_rtol:g}; about dt <= {res.dt_needed:.3g} s)")
@@ -359,14 +365,18 @@ def result(scn, law):
         message = f"the true e < e_stop = {scn.e_stop:g} m at t = {metrics['t_arrival']:.6g} s (truth plant)"
     elif status is RunStatus.HORIZON:
         message = f"reached the horizon t_final = {scn.t_final:g} s (truth plant)"
-    else:       # UNDERFLOW or MAX_STEPS, which the truth plant's RK4 within MAX_STEPS does not reach
+    else:       # UNDERFLOW, MAX_STEPS or RUNAWAY (the adaptive methods'; RK4 within MAX_STEPS reaches none)
         message = (f"the truth run stopped at t = {res.t_end:.6g} s, e = {res.e_end:.3g} m: "
                    f"{lib().lib.strerror(res.status)}")
     n_tau = len(lib().lib.reg.forces)
     clean = {k: (None if isinstance(v, float) and not math.isfinite(v) else v.item() if hasattr(v, "item") else v)
              for k, v in metrics.items()}
-    stats = {"dt": scn.dt, "n_steps": res.n_steps, "check_every": scn.check_every, "check_rtol": scn.check_rtol,
-             "error_estimate": res.error_estimate, "arrival_resolution": "linear in the step",
+    rk4 = scn.method == "rk4"
+    stats = {"method": scn.method, "dt": scn.dt, "n_steps": res.n_steps, "check_every": scn.check_every,
+             "check_rtol": scn.check_rtol, "error_estimate": res.error_estimate,
+             **({} if rk4 else {"rtol": scn.rtol, "atol": scn.atol_value, "n_rejected": res.n_rejected,
+                                "n_rhs": res.n_rhs}),
+             "arrival_resolution": "linear in the step" if rk4 else "bisected on the dense output to 2.5e-13 s",
              "truth": {"settings": dict(scn.truth), "metrics": clean,
                        "units": {c: METRIC_UNITS[c] for c in clean}}}
     stiff = ({"t": res.t_end, "e": res.e_end, "dt": scn.dt, "dt_needed": res.dt_needed,

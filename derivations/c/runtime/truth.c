@@ -131,8 +131,17 @@ int P_(truth_check)(int law, const P_(real) s0[MP_(NS)], const P_(real) p_nomina
   int rc = P_(check_run)(law, s0, p_nominal, k, in, opt);
   if (rc) return rc;
   if (!truth) return MP_(ERR_ARG);
-  /* the truth plant steps with RK4 alone: an adaptive method would take no step and say OK */
-  if (opt->method != MP_(METHOD_RK4)) return MP_(ERR_TRUTH_METHOD);
+  /* RK4 at dt, or an explicit pair (dopri5, dop853, auto) between the controller's instants; the
+   * truth plant has no Jacobian for RODAS4 */
+  if (opt->method == MP_(METHOD_RODAS4)) return MP_(ERR_TRUTH_METHOD);
+  if (opt->method != MP_(METHOD_RK4)) {    /* the adaptive runs keep the dt grid of the noise and the current */
+    P_(sim_options) grid = *opt;
+    P_(schedule) sched;
+    grid.method = MP_(METHOD_RK4);
+    grid.check_every = 0;
+    rc = P_(schedule_of)(&grid, &sched);
+    if (rc) return rc;
+  }
   return check_truth(s0, truth, opt);
 }
 
@@ -196,6 +205,43 @@ static void saturate(const P_(truth_options) *tr, P_(real) tau[MP_(NTAU)], int s
   }
 }
 
+/* The controller's update j at the sampling instant (t = j n_c dt): measure x's s with noise j,
+ * command, delay, rate-limit, saturate; applied and pending are the held and the delayed forces,
+ * prev the forces before (for the total variation), sat the clip flags. xc_next (a law with
+ * controller states) receives x_c,k+1 = x_c,k + T_c x_c_dot, forward Euler at the period T_c. */
+static int control_update(loop *lp, const P_(sim_options) *opt, long j, const P_(real) *x, P_(real) meas[MP_(NS)],
+                          P_(real) applied[MP_(NTAU)], P_(real) pending[MP_(NTAU)], const P_(real) prev[MP_(NTAU)],
+                          int sat[MP_(NTAU)], P_(truth_metrics) *m, int *first, P_(real) *xc_next) {
+  const P_(truth_options) *tr = lp->tr;
+  double limit, d;
+  int i;
+  noise_of(tr, j, lp->noise);
+  if (command(lp, x, meas)) return MP_(ERR_NONFINITE_RESULT);
+#if TRUTH_XC
+  /* the controller's memory: forward Euler at its period T_c = n_c dt, held until the next update */
+  for (i = 0; i < lp->nxc; ++i)
+    xc_next[i] = (P_(real))((double)x[MP_(NS) + i] + (double)lp->n_c * opt->dt * (double)lp->xc_dot[i]);
+  if (!all_finite_(xc_next, lp->nxc)) return MP_(ERR_NONFINITE_RESULT);
+#else
+  (void)xc_next;
+#endif
+  for (i = 0; i < MP_(NTAU); ++i) {
+    P_(real) want = tr->delay ? pending[i] : lp->cmd[i];
+    limit = tr->tau_rate_max[i] * (double)lp->n_c * opt->dt;   /* INFINITY: no rate limit */
+    d = (double)want - (double)applied[i];
+    if (d > limit) d = limit;
+    if (d < -limit) d = -limit;
+    applied[i] = (P_(real))((double)applied[i] + d);
+    pending[i] = lp->cmd[i];
+  }
+  saturate(tr, applied, sat);
+  for (i = 0; i < MP_(NTAU) && !*first; ++i) m->tv[i] += fabs((double)applied[i] - (double)prev[i]);
+  for (i = 0; i < MP_(NTAU); ++i)
+    if (fabs((double)applied[i]) > m->peak[i]) m->peak[i] = fabs((double)applied[i]);
+  *first = 0;
+  return MP_(OK);
+}
+
 /* One RK4 step of h from x (V_c = vc0 + vc_dot (t - t0) over it); tau_held when sampled, else the
  * law in every stage (stage_tau[4][NTAU] and stage_sat[4][NTAU] receive the applied values). */
 #if TRUTH_XC
@@ -253,6 +299,22 @@ static int rk4(loop *lp, const P_(real) x[MP_(NS)], double h, const double vc0[2
     out[i] = (P_(real))(x[i] + h / 6 * (kk[0][i] + 2 * kk[1][i] + 2 * kk[2][i] + kk[3][i]));
   return all_finite_(out, MP_(NS)) ? MP_(OK) : MP_(ERR_NONFINITE_RESULT);
 #endif
+}
+
+/* 1 when the law's forces cross a saturation limit inside an RK4 step of continuous control, seen
+ * as a change of the clip pattern (-1, 0, +1 per force) between its stages and its halves' (stage_tau):
+ * the step-doubling estimate then measures the kink, not the step's error, and is not used. */
+static int kinked(const P_(truth_options) *tr, P_(real) stage_tau[3][4][MP_(NTAU)]) {
+  int st, i, a, b;
+  for (i = 0; i < MP_(NTAU); ++i) {
+    a = (double)stage_tau[0][0][i] >= tr->tau_max[i] ? 1 : (double)stage_tau[0][0][i] <= -tr->tau_max[i] ? -1 : 0;
+    for (st = 1; st < 12; ++st) {
+      double v = (double)stage_tau[st / 4][st % 4][i];
+      b = v >= tr->tau_max[i] ? 1 : v <= -tr->tau_max[i] ? -1 : 0;
+      if (b != a) return 1;
+    }
+  }
+  return 0;
 }
 
 static double distance_(const P_(real) s[MP_(NS)]) {
@@ -319,7 +381,12 @@ static double abs_phi_of(const P_(real) s[MP_(NS)]) {
 #endif
 }
 
-/* The run, on checked arguments. */
+/* The run with an explicit pair (runtime/truth_adaptive.c, later in this file). */
+static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, const P_(real) *k,
+                               const P_(real) *in, const P_(truth_options) *tr, const P_(sim_options) *opt,
+                               rows *rw, P_(sim_result) *res, P_(truth_metrics) *m);
+
+/* The run with RK4 at dt, on checked arguments. */
 #if TRUTH_XC
 /* s, next, half and two hold x = (s, x_c); the step-doubling watch and e look at s alone. */
 static void run_truth(int law, const P_(real) *s0, const P_(real) *p, const P_(real) *k,
@@ -341,7 +408,7 @@ static void run_truth(int law, const P_(real) s0[MP_(NS)], const P_(real) *p, co
   P_(real) applied[MP_(NTAU)], pending[MP_(NTAU)], prev[MP_(NTAU)], stage_tau[4][MP_(NTAU)];
   int stage_sat[4][MP_(NTAU)], sat[MP_(NTAU)], i, st, status = MP_(OK), arrived = 0, stiff = 0, first = 1;
   int pending_step = 0;   /* applied and meas hold a step that is not accepted (yet) */
-  double b[2], b1[2], vc0[2], vcd[2], vmid[2], h, t = 0, e, e_prev = 0, e_step, err, worst = 0, dt_needed = 0, limit, d;
+  double b[2], b1[2], vc0[2], vcd[2], vmid[2], h, t = 0, e, e_prev = 0, e_step, err, worst = 0, dt_needed = 0;
   long n = 0, j;
   P_(schedule_of)(opt, &sched);
   memset(&lp, 0, sizeof lp);
@@ -384,30 +451,18 @@ static void run_truth(int law, const P_(real) s0[MP_(NS)], const P_(real) *p, co
     update = 0;
 #endif
     if (lp.n_c > 0 && n % lp.n_c == 0) {   /* a controller update: measure, command, delay, limit, hold */
-      j = n / lp.n_c;
-      noise_of(tr, j, lp.noise);
-      if (command(&lp, s, meas)) { status = MP_(ERR_NONFINITE_RESULT); break; }
 #if TRUTH_XC
-      /* the controller's memory: forward Euler at its period T_c = n_c dt, held until the next update */
-      for (i = 0; i < lp.nxc; ++i)
-        xc_next[i] = (P_(real))((double)s[MP_(NS) + i] + (double)lp.n_c * opt->dt * (double)lp.xc_dot[i]);
-      if (!all_finite_(xc_next, lp.nxc)) { status = MP_(ERR_NONFINITE_RESULT); break; }
-      update = 1;
-#endif
-      for (i = 0; i < MP_(NTAU); ++i) {
-        P_(real) want = tr->delay ? pending[i] : lp.cmd[i];
-        limit = tr->tau_rate_max[i] * (double)lp.n_c * opt->dt;   /* INFINITY: no rate limit */
-        d = (double)want - (double)applied[i];
-        if (d > limit) d = limit;
-        if (d < -limit) d = -limit;
-        applied[i] = (P_(real))((double)applied[i] + d);
-        pending[i] = lp.cmd[i];
+      if (control_update(&lp, opt, n / lp.n_c, s, meas, applied, pending, prev, sat, m, &first, xc_next)) {
+        status = MP_(ERR_NONFINITE_RESULT);
+        break;
       }
-      saturate(tr, applied, sat);
-      for (i = 0; i < MP_(NTAU) && !first; ++i) m->tv[i] += fabs((double)applied[i] - (double)prev[i]);
-      for (i = 0; i < MP_(NTAU); ++i)
-        if (fabs((double)applied[i]) > m->peak[i]) m->peak[i] = fabs((double)applied[i]);
-      first = 0;
+      update = 1;
+#else
+      if (control_update(&lp, opt, n / lp.n_c, s, meas, applied, pending, prev, sat, m, &first, NULL)) {
+        status = MP_(ERR_NONFINITE_RESULT);
+        break;
+      }
+#endif
     } else if (lp.n_c == 0) {
       noise_of(tr, n, lp.noise);
     }
@@ -439,16 +494,25 @@ static void run_truth(int law, const P_(real) s0[MP_(NS)], const P_(real) *p, co
       /* the check's own law evaluations are neither updates nor the last command */
       long kept_held = lp.n_held, kept_updates = lp.n_updates;
       P_(real) kept_cmd[MP_(NTAU)];
+      /* continuous control: the 4 stages of the step and the 8 of its halves, whose clip patterns
+       * show a saturation switch inside the step (kinked) */
+      P_(real) check_tau[3][4][MP_(NTAU)];
+      int check_sat[2][4][MP_(NTAU)];
       memcpy(kept_cmd, lp.cmd, sizeof kept_cmd);
       vmid[0] = vc0[0] + vcd[0] * h / 2;
       vmid[1] = vc0[1] + vcd[1] * h / 2;
+      memcpy(check_tau[0], stage_tau, sizeof stage_tau);
       err = INFINITY;
-      if (!rk4(&lp, s, h / 2, vc0, vcd, lp.n_c > 0 ? applied : NULL, NULL, NULL, NULL, half) &&
-          !rk4(&lp, half, h / 2, vmid, vcd, lp.n_c > 0 ? applied : NULL, NULL, NULL, NULL, two))
+      if (!rk4(&lp, s, h / 2, vc0, vcd, lp.n_c > 0 ? applied : NULL, check_tau[1],
+               check_sat[0], NULL, half) &&
+          !rk4(&lp, half, h / 2, vmid, vcd, lp.n_c > 0 ? applied : NULL, check_tau[2],
+               check_sat[1], NULL, two))
         err = P_(doubling_norm)(next, two, opt->check_rtol);
       lp.n_held = kept_held;
       lp.n_updates = kept_updates;
       memcpy(lp.cmd, kept_cmd, sizeof kept_cmd);
+      /* a kink inside the step: its estimate is not the step's error, and the step is accepted as it is */
+      if (lp.n_c == 0 && isfinite(err) && kinked(tr, check_tau)) err = 0;
       if (!(err <= worst)) worst = err;
       if (!(err <= 1.0)) {
         status = MP_(ERR_STIFF);
@@ -544,7 +608,7 @@ int P_(truth_simulate)(int law, const P_(real) s0[MP_(NS)], const P_(real) p_nom
 #if TRUTH_XC
   rw.nx = NX_[law];
 #endif
-  run_truth(law, s0, p_nominal, k, in, &tr, opt, &rw, &r, &m);
+  (opt->method == MP_(METHOD_RK4) ? run_truth : run_truth_adaptive)(law, s0, p_nominal, k, in, &tr, opt, &rw, &r, &m);
   *res = r;
   *metrics = m;
   return r.status;
@@ -574,9 +638,11 @@ int P_(truth_batch)(int law, long n, const P_(real) *s0, const P_(real) p_nomina
     rw.sample_dt = opt->sample_dt;
     rw.dt = opt->dt;
 #if TRUTH_XC
-    run_truth(law, s0 + nx * i, p_nominal, k, in, truth + i, opt, &rw, NULL, &m);
+    (opt->method == MP_(METHOD_RK4) ? run_truth : run_truth_adaptive)(law, s0 + nx * i, p_nominal, k, in, truth + i, opt,
+                                                                       &rw, NULL, &m);
 #else
-    run_truth(law, s0 + MP_(NS) * i, p_nominal, k, in, truth + i, opt, &rw, NULL, &m);
+    (opt->method == MP_(METHOD_RK4) ? run_truth : run_truth_adaptive)(law, s0 + MP_(NS) * i, p_nominal, k, in, truth + i, opt,
+                                                                       &rw, NULL, &m);
 #endif
     metrics_out[i] = m;
   }

@@ -234,15 +234,15 @@ def _truth_values(given: Mapping[str, Any], v: Mapping[str, Any], num: dict[str,
 
 
 def steps_at_dt(scn: Scenario) -> bool:
-    """True when a run of `scn` steps at dt: the c backend's rk4, and the truth plant (RK4 at dt
-    whatever the method)."""
+    """True when a run of `scn` reads dt: the c backend's rk4, and the truth plant (its RK4 steps at
+    dt; its adaptive methods keep dt as the grid of the noise, the current and the control period)."""
     return scn.backend == "c" and (scn.method == "rk4" or not scn.truth_ideal)
 
 
 def check_run(scn: Scenario) -> Scenario:
     """Refuse, for one run (simulate, sweep, the API), the settings it would ignore: a dt other than
     the default where nothing steps at dt, and a method other than the default on the casadi backend.
-    (A campaign always runs the truth plant's RK4 at dt: validate() accepts dt for it.)"""
+    (A campaign always runs the truth plant, which reads dt: validate() accepts dt for it.)"""
     if scn.backend != "c" and scn.method != RUN_DEFAULTS["method"]:
         raise ScenarioError("method", f"the casadi backend always runs CVODES; method = {scn.method!r} is for "
                             f"the c backend (--backend c), got backend = {scn.backend!r}")

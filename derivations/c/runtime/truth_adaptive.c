@@ -1,0 +1,583 @@
+/* The truth plant with the ideal plant's explicit pairs (DOPRI5, DOP853, AUTO), copied as it is after
+ * runtime/truth.c into <stem>_truth.c (it uses that part's loop, command, control_update, generator,
+ * rows and checks; its tableaus come from the template head, derivations/c/tableaus.py).
+ *
+ * The run is cut into segments at the breaks of the dt grid where something the right-hand side
+ * reads changes: the controller's instants (sampled control: the held forces), and every dt when
+ * the Gauss-Markov current is on (its slope) or, with continuous control, the noise is (the
+ * measurement). Noise and current are drawn on the dt grid exactly as the RK4 loop draws them, so a
+ * trajectory sees the same realization whatever the method. Inside a segment the right-hand side is
+ * smooth, with one exception: under continuous control a force can cross its saturation limit. That
+ * kink is located as an event: within a step the clip pattern (-1, 0, +1 per force) is frozen, so
+ * the error estimate never spans a kink; a stage or the step's end whose law force leaves the
+ * pattern starts a scan of the step's dense output, the first crossing is bisected to
+ * TA_LOCATION_TOL, the step is retaken to end there, and the pattern switches.
+ *
+ * The arrival is located on the dense output as the ideal runs locate it, and a dip below e_stop
+ * inside a step (both ends above it) is looked for on the dense output whenever the step's ends are
+ * close enough to e_stop for its speed to reach it. Every loop is bounded by an integer: the
+ * stages, the states, the segments (the dt grid's steps), max_steps attempts, the scans and the
+ * bisections; the attempts, by max_steps or else by MP_(TRUTH_STEP_BUDGET) per simulated second (a run
+ * that needs more has diverged: it ends MP_(ERR_RUNAWAY)). The truth plant has no implicit method: a run whose steps Hairer's stiffness test
+ * finds beyond the stability boundary TA_STIFF_STEPS times in a row stops with MP_(ERR_STIFF). */
+
+#if TRUTH_XC
+#define TA_NX MP_(NX_MAX)
+#else
+#define TA_NX MP_(NS)
+#endif
+/* points of the dense output a step's scan for a saturation switch or a dip looks at */
+#define TA_SCAN 16
+
+/* A segment: what the right-hand side holds fixed between two breaks. */
+typedef struct {
+  loop *lp;
+  const P_(sim_options) *opt;
+  int sampled;
+  const P_(real) *held;        /* sampled: the applied forces */
+  int pattern[MP_(NTAU)];      /* continuous: -1 at -tau_max, +1 at +tau_max, 0 the law's own force */
+  double t0, vc0[2], vcd[2];   /* V_c = vc0 + vcd (t - t0) */
+  long n_rhs;
+} seg;
+
+static int width_(const loop *lp) {
+#if TRUTH_XC
+  return lp->nx;
+#else
+  (void)lp;
+  return MP_(NS);
+#endif
+}
+
+static int clip_of(double raw, double mx) {
+  return raw > mx ? 1 : raw < -mx ? -1 : 0;
+}
+
+/* f = x_dot of the truth closed loop at (t, x) in the segment; tau receives the applied forces and
+ * *left is set when (continuous control) a law force is outside the frozen pattern. */
+static int ta_rhs(seg *sg, double t, const P_(real) *x, P_(real) *f, P_(real) tau[MP_(NTAU)], int *left) {
+  loop *lp = sg->lp;
+  P_(real) meas[MP_(NS)], vc[2], vd[2];
+  int i;
+  ++sg->n_rhs;
+  if (sg->sampled) memcpy(tau, sg->held, sizeof(P_(real)) * MP_(NTAU));
+  else {
+    if (command(lp, x, meas)) return MP_(ERR_NONFINITE_RESULT);
+    for (i = 0; i < MP_(NTAU); ++i) {
+      if (clip_of((double)lp->cmd[i], lp->tr->tau_max[i]) != sg->pattern[i]) *left = 1;
+      tau[i] = sg->pattern[i] > 0 ? (P_(real))lp->tr->tau_max[i]
+             : sg->pattern[i] < 0 ? (P_(real))-lp->tr->tau_max[i] : lp->cmd[i];
+    }
+  }
+  vc[0] = (P_(real))(sg->vc0[0] + sg->vcd[0] * (t - sg->t0));
+  vc[1] = (P_(real))(sg->vc0[1] + sg->vcd[1] * (t - sg->t0));
+  vd[0] = (P_(real))sg->vcd[0];
+  vd[1] = (P_(real))sg->vcd[1];
+#if TRUTH_XC
+  for (i = 0; i < lp->nxc; ++i) f[MP_(NS) + i] = sg->sampled ? (P_(real))0 : lp->xc_dot[i];
+  for (i = lp->nx; i < MP_(NX_MAX); ++i) f[i] = 0;
+#endif
+  if (plant_of(x, tau, lp->tr->p_truth, vc, vd, f) || !all_finite_(f, MP_(NS))) return MP_(ERR_NONFINITE_RESULT);
+  return MP_(OK);
+}
+
+/* The clip pattern of the law's forces at x (continuous control): the law evaluated once more,
+ * its updates and held count and last command kept. */
+static int pattern_at(seg *sg, const P_(real) *x, int pattern[MP_(NTAU)]) {
+  loop *lp = sg->lp;
+  P_(real) meas[MP_(NS)], kept[MP_(NTAU)];
+  long kept_updates = lp->n_updates, kept_held = lp->n_held;
+  int i, rc;
+  memcpy(kept, lp->cmd, sizeof kept);
+  rc = command(lp, x, meas);
+  for (i = 0; i < MP_(NTAU) && !rc; ++i) pattern[i] = clip_of((double)lp->cmd[i], lp->tr->tau_max[i]);
+  memcpy(lp->cmd, kept, sizeof kept);
+  lp->n_updates = kept_updates;
+  lp->n_held = kept_held;
+  return rc;
+}
+
+static double a_(int dp8, int i, int j) { return dp8 ? TA_DP8_A[i][j] : TA_DP5_A[i][j]; }
+static double c_(int dp8, int i) { return dp8 ? TA_DP8_C[i] : TA_DP5_C[i]; }
+
+/* One step of the pair from (t, x) of length h, k[0] = f(x) given: k holds the stages and, after
+ * the last, f(x_new); st_tau the applied forces of each (row 0 given). Returns the error norm
+ * (INFINITY when a value is not finite) and Hairer's estimate h |lambda| from the stage at c = 1. */
+static double ta_step(seg *sg, int dp8, double t, double h, const P_(real) *x, P_(real) k[16][TA_NX],
+                      P_(real) st_tau[16][MP_(NTAU)], P_(real) x_new[TA_NX], double *h_lambda, int *left) {
+  const int ns = dp8 ? TA_DP8_STAGES : TA_DP5_STAGES, w = width_(sg->lp);
+  P_(real) y[TA_NX];
+  double acc, v5[TA_NX], v3[TA_NX], num = 0, den = 0, d, n5, n3;
+  int i, j, c;
+  memset(y, 0, sizeof y);
+  memset(x_new, 0, sizeof(P_(real)) * TA_NX);
+  for (i = 1; i < ns; ++i) {
+    for (c = 0; c < w; ++c) {
+      acc = 0;
+      for (j = 0; j < i; ++j) acc += a_(dp8, i, j) * (double)k[j][c];
+      y[c] = (P_(real))((double)x[c] + h * acc);
+    }
+    if (ta_rhs(sg, t + c_(dp8, i) * h, y, k[i], st_tau[i], left)) return INFINITY;
+  }
+  for (c = 0; c < w; ++c) {
+    acc = 0;
+    for (j = 0; j < ns; ++j) acc += a_(dp8, ns, j) * (double)k[j][c];
+    x_new[c] = (P_(real))((double)x[c] + h * acc);
+  }
+  if (!all_finite_(x_new, w) || ta_rhs(sg, t + h, x_new, k[ns], st_tau[ns], left)) return INFINITY;
+  for (c = 0; c < w; ++c) {
+    d = (double)k[ns][c] - (double)k[ns - 1][c];
+    num += d * d;
+    d = (double)x_new[c] - (double)y[c];
+    den += d * d;
+  }
+  *h_lambda = den > 0 ? h * sqrt(num / den) : 0;
+  memset(v5, 0, sizeof v5);
+  memset(v3, 0, sizeof v3);
+  for (c = 0; c < w; ++c)
+    for (j = 0; j <= ns; ++j) {
+      if (dp8) {
+        v5[c] += TA_DP8_E5[j] * (double)k[j][c];
+        v3[c] += TA_DP8_E3[j] * (double)k[j][c];
+      } else v5[c] += h * TA_DP5_E[j] * (double)k[j][c];
+    }
+  n5 = P_(i_error_sq)(sg->opt, x, x_new, v5);
+  if (!dp8) d = sqrt(n5 / TA_NX);
+  else {
+    n3 = P_(i_error_sq)(sg->opt, x, x_new, v3);
+    d = n5 == 0 && n3 == 0 ? 0 : fabs(h) * n5 / sqrt((n5 + 0.01 * n3) * TA_NX);
+  }
+  return isfinite(d) ? d : INFINITY;
+}
+
+/* The dense output of the step from x to x_new (stages k): its terms, as the ideal plant's; DOP853's
+ * costs 3 more evaluations, and the cubic Hermite stands in if one is not finite. Returns the count. */
+static int ta_dense(seg *sg, int dp8, double t, double h, const P_(real) *x, const P_(real) *x_new,
+                    P_(real) k[16][TA_NX], P_(real) dense[8][TA_NX]) {
+  const int ns = dp8 ? TA_DP8_STAGES : TA_DP5_STAGES;
+  P_(real) y[TA_NX], scratch[MP_(NTAU)];
+  double d, acc;
+  int c, i, j, m = dp8 ? 7 : 4, ignored = 0;
+  memset(y, 0, sizeof y);
+  for (c = 0; c < TA_NX; ++c) {
+    d = (double)x_new[c] - (double)x[c];
+    dense[0][c] = x[c];
+    dense[1][c] = (P_(real))d;
+    dense[2][c] = (P_(real))(h * (double)k[0][c] - d);
+    dense[3][c] = (P_(real))(2 * d - h * ((double)k[0][c] + (double)k[ns][c]));
+  }
+  if (!dp8) {
+    for (c = 0; c < TA_NX; ++c) {
+      acc = 0;
+      for (j = 0; j <= ns; ++j) acc += TA_DP5_D[j] * (double)k[j][c];
+      dense[4][c] = (P_(real))(h * acc);
+    }
+    return m;
+  }
+  for (i = ns + 1; i < 16 && m == 7; ++i) {
+    for (c = 0; c < width_(sg->lp); ++c) {
+      acc = 0;
+      for (j = 0; j < i; ++j) acc += TA_DP8_A[i][j] * (double)k[j][c];
+      y[c] = (P_(real))((double)x[c] + h * acc);
+    }
+    if (ta_rhs(sg, t + TA_DP8_C[i] * h, y, k[i], scratch, &ignored)) m = 3;
+  }
+  for (i = 0; i < 4 && m == 7; ++i)
+    for (c = 0; c < TA_NX; ++c) {
+      acc = 0;
+      for (j = 0; j < 16; ++j) acc += TA_DP8_D[i][j] * (double)k[j][c];
+      dense[4 + i][c] = (P_(real))(h * acc);
+    }
+  return m;
+}
+
+/* The first theta in (0, 1] of the step where the law's forces leave the frozen pattern, on the
+ * dense output: a scan of TA_SCAN points, then bisection of the first bracket to TA_LOCATION_TOL.
+ * Returns 0 when the scan finds none (a stage's excursion the path does not make), else 1 with the
+ * bracket [lo, hi] (hi: outside the pattern) and hi's pattern in next. */
+static int switch_in(seg *sg, P_(real) dense[8][TA_NX], int m, double h, double *lo, double *hi,
+                     int next[MP_(NTAU)]) {
+  P_(real) y[TA_NX];
+  int pat[MP_(NTAU)], i, it, found = 0, same;
+  double a = 0, b = 1, mid;
+  for (i = 1; i <= TA_SCAN && !found; ++i) {
+    P_(i_dense_at)(dense, m, (double)i / TA_SCAN, y);
+    if (pattern_at(sg, y, pat)) return 0;
+    same = !memcmp(pat, sg->pattern, sizeof pat);
+    if (!same) { found = 1; b = (double)i / TA_SCAN; memcpy(next, pat, sizeof pat); }
+    else a = (double)i / TA_SCAN;
+  }
+  if (!found) return 0;
+  for (it = 0; it < TA_LOCATION_ITERATIONS && (b - a) * h > TA_LOCATION_TOL; ++it) {
+    mid = 0.5 * (a + b);
+    P_(i_dense_at)(dense, m, mid, y);
+    if (pattern_at(sg, y, pat)) break;
+    if (memcmp(pat, sg->pattern, sizeof pat)) { b = mid; memcpy(next, pat, sizeof pat); }
+    else a = mid;
+  }
+  *lo = a;
+  *hi = b;
+  return 1;
+}
+
+/* A dip below e_stop inside the step whose ends are above it, on the dense output: looked for only
+ * when the ends' distances minus e_stop are within what the step's speeds can cover. Returns 1 with
+ * the bracket [lo, hi] of the first such point; *e_low receives the smallest e the scan saw. */
+static int dip_in(const seg *sg, P_(real) dense[8][TA_NX], int m, double h, const P_(real) *x,
+                  const P_(real) *x_new, double e_stop, double *lo, double *hi, double *e_low) {
+  P_(real) y[TA_NX];
+  /* twice the ends' |(u, v)| and the water's speed over the segment (a kinematic-current model's
+   * position moves with it too): the step's ground speed, with room for its change inside the step */
+  double drift = hypot(sg->vc0[0], sg->vc0[1]) + hypot(sg->vcd[0], sg->vcd[1]) * (sg->opt->t_final - sg->t0);
+  double speed = hypot((double)x[3], (double)x[4]) + hypot((double)x_new[3], (double)x_new[4]) + 2 * drift;
+  double e0 = distance_(x), e1 = distance_(x_new), e, prev = 0;
+  int i;
+  *e_low = fmin(e0, e1);
+  /* the ground speed |R nu| is |(u, v)|: e changes by at most the speed times the step */
+  if (!(fmin(e0, e1) - e_stop <= h * speed)) return 0;
+  for (i = 1; i < TA_SCAN; ++i) {
+    P_(i_dense_at)(dense, m, (double)i / TA_SCAN, y);
+    e = distance_(y);
+    if (e < *e_low) *e_low = e;
+    if (e < e_stop) { *lo = prev; *hi = (double)i / TA_SCAN; return 1; }
+    prev = (double)i / TA_SCAN;
+  }
+  return 0;
+}
+
+/* The energy of a step, h sum_i b_i |tau_i|^2 over its stages' applied forces (the pair's own
+ * quadrature of the integral, as if it were a state), in double. */
+static double step_energy(int dp8, double h, P_(real) st_tau[16][MP_(NTAU)]) {
+  const int ns = dp8 ? TA_DP8_STAGES : TA_DP5_STAGES;
+  double sum = 0, q;
+  int i, j;
+  for (j = 0; j < ns; ++j)
+    for (i = 0; i < MP_(NTAU); ++i) {
+      q = (double)st_tau[j][i];
+      sum += a_(dp8, ns, j) * (q * q);
+    }
+  return h * sum;
+}
+
+/* Hairer's initial step (hinit of dopri5.f) from f(x) = f0: one more evaluation. */
+static double ta_initial_step(seg *sg, int order, double t, const P_(real) *x, const P_(real) *f0, double hmax) {
+  P_(real) y1[TA_NX], f1[TA_NX], scratch[MP_(NTAU)];
+  double v[TA_NX], dnf, dny, der2, h, h1;
+  int c, w = width_(sg->lp), ignored = 0;
+  memset(v, 0, sizeof v);
+  memset(y1, 0, sizeof y1);
+  for (c = 0; c < w; ++c) v[c] = (double)f0[c];
+  dnf = sqrt(P_(i_error_sq)(sg->opt, x, x, v) / TA_NX);
+  for (c = 0; c < w; ++c) v[c] = (double)x[c];
+  dny = sqrt(P_(i_error_sq)(sg->opt, x, x, v) / TA_NX);
+  h = (dnf <= 1e-5 || dny <= 1e-5) ? 1e-6 : 0.01 * dny / dnf;
+  h = fmin(h, hmax);
+  for (c = 0; c < w; ++c) y1[c] = (P_(real))((double)x[c] + h * (double)f0[c]);
+  if (ta_rhs(sg, t + h, y1, f1, scratch, &ignored)) return fmin(1e-6, hmax);
+  for (c = 0; c < w; ++c) v[c] = ((double)f1[c] - (double)f0[c]) / h;
+  der2 = sqrt(P_(i_error_sq)(sg->opt, x, x, v) / TA_NX);
+  der2 = fmax(der2, dnf);
+  h1 = der2 <= 1e-15 ? fmax(1e-6, h * 1e-3) : pow(0.01 / der2, 1.0 / order);
+  h = fmin(fmin(100 * h, h1), hmax);
+  return isfinite(h) && h > 0 ? h : fmin(1e-6, hmax);
+}
+
+/* The applied forces and measured state at x for a row (continuous control): the law once more,
+ * clipped, its counts kept. */
+static void row_forces(seg *sg, const P_(real) *x, P_(real) tau[MP_(NTAU)], P_(real) meas[MP_(NS)]) {
+  loop *lp = sg->lp;
+  P_(real) kept[MP_(NTAU)];
+  long kept_updates = lp->n_updates, kept_held = lp->n_held;
+  int sat[MP_(NTAU)];
+  memcpy(kept, lp->cmd, sizeof kept);
+  if (command(lp, x, meas)) memset(meas, 0, sizeof(P_(real)) * MP_(NS));
+  memcpy(tau, lp->cmd, sizeof kept);
+  saturate(lp->tr, tau, sat);
+  memcpy(lp->cmd, kept, sizeof kept);
+  lp->n_updates = kept_updates;
+  lp->n_held = kept_held;
+}
+
+/* The run, on checked arguments, with opt->method one of the explicit pairs or AUTO. */
+static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, const P_(real) *k,
+                               const P_(real) *in, const P_(truth_options) *tr, const P_(sim_options) *opt,
+                               rows *rw, P_(sim_result) *res, P_(truth_metrics) *m) {
+  P_(sim_options) grid_opt = *opt;
+  P_(schedule) grid, sched;
+  loop lp;
+  seg sg;
+  P_(real) x[TA_NX], x_new[TA_NX], x_old[TA_NX], kk[16][TA_NX], st_tau[16][MP_(NTAU)], dense[8][TA_NX];
+  P_(real) applied[MP_(NTAU)], pending[MP_(NTAU)], prev[MP_(NTAU)], meas[MP_(NS)], y[TA_NX];
+  P_(real) row_tau[MP_(NTAU)], row_meas[MP_(NS)];
+#if TRUTH_XC
+  P_(real) xc_next[MP_(NX_MAX) - MP_(NS)];
+#endif
+  int sat[MP_(NTAU)], next_pattern[MP_(NTAU)], i, mm, dp8, left, switched, status = MP_(OK), arrived = 0, stiff = 0;
+  int first = 1, have_dense, noise_on = 0, gm_on, gridded, last, stiff_hits = 0, calm_hits = 0, order, rejected = 0;
+  double b[2], b1[2], t = 0, t_old, t_end_seg, h = opt->h0, hh, err, err_old = TA_ERR_OLD_MIN, fac, alpha;
+  double h_lambda, lo, hi, e, e_low, t_a, tj, h_n, unused_hl;
+  /* max_steps, else the budget per simulated second (t_final <= MAX_STEPS dt, so it fits a long) */
+  const double budget = fmin(ceil(MP_(TRUTH_STEP_BUDGET) * fmax(opt->t_final, 1.0)), MP_(MAX_STEPS));
+  const long limit = opt->max_steps > 0 ? opt->max_steps : (long)budget;
+  long n = 0, n_end, stride, attempts = 0, accepted = 0, rejected_count = 0, j;
+  grid_opt.method = MP_(METHOD_RK4);
+  grid_opt.check_every = 0;
+  P_(schedule_of)(&grid_opt, &grid);     /* checked in truth_check */
+  P_(schedule_of)(opt, &sched);
+  memset(&lp, 0, sizeof lp);
+  lp.law = law; lp.p = p; lp.k = k; lp.in = in; lp.tr = tr;
+  lp.n_c = period_steps(tr, opt);
+  memset(&sg, 0, sizeof sg);
+  sg.lp = &lp;
+  sg.opt = opt;
+  sg.sampled = lp.n_c > 0;
+  sg.held = applied;
+  memset(m, 0, sizeof *m);
+  m->t_arrival = NAN;
+  memset(x, 0, sizeof x);
+#if TRUTH_XC
+  lp.nx = NX_[law];
+  lp.nxc = NXC_[law];
+  memcpy(x, s0, sizeof x[0] * (size_t)lp.nx);
+#else
+  memcpy(x, s0, sizeof x[0] * MP_(NS));
+#endif
+  memset(applied, 0, sizeof applied);
+  memset(pending, 0, sizeof pending);
+  memset(prev, 0, sizeof prev);
+  memset(sat, 0, sizeof sat);
+  memcpy(meas, s0, sizeof meas);
+  for (i = 0; i < MP_(NS); ++i) noise_on |= tr->noise_sigma[i] > 0;
+  gm_on = tr->gm_tau > 0 && tr->gm_sigma > 0;
+  gridded = gm_on || (!sg.sampled && noise_on);
+  stride = gridded ? 1 : sg.sampled ? lp.n_c : grid.n_steps;
+  dp8 = opt->method == MP_(METHOD_DOP853) ||
+        (opt->method == MP_(METHOD_AUTO) && opt->rtol <= TA_AUTO_HIGH_ORDER_RTOL);
+  order = dp8 ? TA_DP8_ORDER : TA_DP5_ORDER;
+  alpha = 1.0 / order - 0.75 * TA_PI_BETA;
+  current_start(tr, b);
+  b1[0] = b[0];
+  b1[1] = b[1];
+  e = distance_(x);
+  m->e_min = e;
+  rw->n_rows = 0;
+  rw->last_instant = 0;
+  put_row(rw, 0.0, x, applied, meas);   /* its control part is rewritten once the first forces are known */
+  if (e < opt->e_stop) { arrived = 1; m->t_arrival = 0; }
+  /* the segments: bounded by the dt grid's integer step count */
+  while (!arrived && status == MP_(OK) && n < grid.n_steps) {
+    n_end = n + stride < grid.n_steps ? n + stride : grid.n_steps;
+    t_end_seg = n_end <= grid.n_full ? (double)n_end * opt->dt : opt->t_final;
+    if (gm_on) {     /* the current's slope over this dt step, drawn as the RK4 loop draws it */
+      h_n = n < grid.n_full ? opt->dt : opt->t_final - (double)grid.n_full * opt->dt;
+      current_next(tr, n + 1, h_n, b, b1);
+      sg.vcd[0] = (b1[0] - b[0]) / h_n;
+      sg.vcd[1] = (b1[1] - b[1]) / h_n;
+    }
+    sg.t0 = t;
+    sg.vc0[0] = tr->vc_x + b[0];
+    sg.vc0[1] = tr->vc_y + b[1];
+    if (sg.sampled && n % lp.n_c == 0) {     /* a controller update, as the RK4 loop's */
+      memcpy(prev, applied, sizeof prev);
+#if TRUTH_XC
+      if (control_update(&lp, opt, n / lp.n_c, x, meas, applied, pending, prev, sat, m, &first, xc_next)) {
+        status = MP_(ERR_NONFINITE_RESULT);
+        break;
+      }
+      memcpy(x + MP_(NS), xc_next, sizeof xc_next[0] * (size_t)lp.nxc);   /* x_c,k+1, held until the next */
+#else
+      if (control_update(&lp, opt, n / lp.n_c, x, meas, applied, pending, prev, sat, m, &first, NULL)) {
+        status = MP_(ERR_NONFINITE_RESULT);
+        break;
+      }
+#endif
+    } else if (!sg.sampled) {
+      if (noise_on) noise_of(tr, n, lp.noise);
+      if (pattern_at(&sg, x, sg.pattern)) { status = MP_(ERR_NONFINITE_RESULT); break; }
+    }
+    /* the right-hand side changed at the break: f(x) afresh */
+    left = 0;
+    if (ta_rhs(&sg, t, x, kk[0], st_tau[0], &left)) { status = MP_(ERR_NONFINITE_RESULT); break; }
+    if (!sg.sampled) {
+      for (i = 0; i < MP_(NTAU); ++i) sat[i] = sg.pattern[i] != 0;
+      for (i = 0; i < MP_(NS); ++i) meas[i] = (P_(real))((double)x[i] + lp.noise[i]);
+      memcpy(applied, st_tau[0], sizeof applied);
+    }
+    if (n == 0) {
+      rw->n_rows = 0;
+      put_row(rw, 0.0, x, applied, meas);
+    }
+    if (!(h > 0)) h = ta_initial_step(&sg, order, t, x, kk[0], t_end_seg - t);
+    /* the steps of the segment: bounded by max_steps attempts in all */
+    while (t < t_end_seg) {
+      if (attempts >= limit) { status = opt->max_steps > 0 ? MP_(ERR_MAX_STEPS_RUN) : MP_(ERR_RUNAWAY); break; }
+      hh = h;
+      last = t + 1.01 * hh >= t_end_seg;     /* never a sliver before the break */
+      if (last) hh = t_end_seg - t;
+      if (!(hh > 16 * DBL_EPSILON * fabs(t)) || !(hh > 0)) { status = MP_(ERR_UNDERFLOW); break; }
+      ++attempts;
+      left = 0;
+      err = ta_step(&sg, dp8, t, hh, x, kk, st_tau, x_new, &h_lambda, &left);
+      if (!(err <= 1)) {     /* rejected (a NaN too): shrink, never grow */
+        h = hh * (isfinite(err) ? fmax(TA_FAC_MIN, TA_SAFETY * pow(err, -alpha)) : TA_FAC_MIN);
+        rejected = 1;
+        ++rejected_count;
+        continue;
+      }
+      have_dense = 0;
+      mm = 0;
+      switched = 0;
+      if (!sg.sampled && left) {     /* a force may have crossed its limit: find where, end the step there */
+        mm = ta_dense(&sg, dp8, t, hh, x, x_new, kk, dense);
+        if (switch_in(&sg, dense, mm, hh, &lo, &hi, next_pattern)) {
+          if (lo > 0) {
+            ++attempts;
+            left = 0;
+            err = ta_step(&sg, dp8, t, lo * hh, x, kk, st_tau, x_new, &unused_hl, &left);
+            if (!isfinite(err) || !all_finite_(x_new, width_(&lp))) {
+              P_(i_dense_at)(dense, mm, lo, x_new);
+              err = 1;
+            }
+            hh *= lo;
+            last = 0;
+          } else {    /* at the step's start (the pattern was found there): switch, step again */
+            memcpy(sg.pattern, next_pattern, sizeof sg.pattern);
+            left = 0;
+            if (ta_rhs(&sg, t, x, kk[0], st_tau[0], &left)) { status = MP_(ERR_NONFINITE_RESULT); break; }
+            continue;
+          }
+          switched = 1;
+        }
+      }
+      /* accepted: the PI controller proposes the next step (a step cut at a switch keeps the proposal) */
+      if (!switched) {
+        fac = err == 0 ? TA_FAC_MAX : TA_SAFETY * pow(err, -alpha) * pow(err_old, TA_PI_BETA);
+        fac = fmin(TA_FAC_MAX, fmax(TA_FAC_MIN, fac));
+        h = rejected ? fmin(hh * fac, hh) : hh * fac;
+        err_old = fmax(err, TA_ERR_OLD_MIN);
+      }
+      rejected = 0;
+      ++accepted;
+      /* Hairer's stiffness test: TA_STIFF_STEPS in a row beyond the stability boundary stop the run */
+      if (h_lambda > (dp8 ? TA_DP8_STIFF_RADIUS : TA_DP5_STIFF_RADIUS)) {
+        calm_hits = 0;
+        if (++stiff_hits >= TA_STIFF_STEPS) { stiff = 1; status = MP_(ERR_STIFF); }
+      } else if (++calm_hits >= TA_CALM_STEPS) stiff_hits = 0;
+      /* the step's energy, saturation time and forces (continuous: its stages') */
+      if (sg.sampled) {
+        for (i = 0; i < MP_(NTAU); ++i) m->energy += hh * (double)applied[i] * (double)applied[i];
+      } else {
+        m->energy += step_energy(dp8, hh, st_tau);
+        for (j = 0; j <= (dp8 ? TA_DP8_STAGES : TA_DP5_STAGES); ++j)
+          for (i = 0; i < MP_(NTAU); ++i)
+            if (fabs((double)st_tau[j][i]) > m->peak[i]) m->peak[i] = fabs((double)st_tau[j][i]);
+      }
+      for (i = 0; i < MP_(NTAU); ++i)
+        if (sat[i]) m->sat_time[i] += hh;
+      if (!isfinite(m->energy)) { status = MP_(ERR_NONFINITE_RESULT); break; }
+      t_old = t;
+      memcpy(x_old, x, sizeof x_old);
+      memcpy(x, x_new, sizeof x);
+      t = last ? t_end_seg : t_old + hh;
+      e = distance_(x);
+      if (!isfinite(e)) { status = MP_(ERR_NONFINITE_RESULT); break; }
+      if (e < m->e_min) m->e_min = e;
+      /* the arrival, at the step's end or at a dip inside it, on the dense output */
+      lo = 0;
+      hi = 1;
+      if (!(e < opt->e_stop)) {
+        if (!have_dense && !mm) mm = ta_dense(&sg, dp8, t_old, hh, x_old, x, kk, dense);
+        else if (switched) mm = ta_dense(&sg, dp8, t_old, hh, x_old, x, kk, dense);
+        have_dense = 1;
+        if (dip_in(&sg, dense, mm, hh, x_old, x, opt->e_stop, &lo, &hi, &e_low)) e = 0;
+        if (e_low < m->e_min) m->e_min = e_low;
+      }
+      if (e < opt->e_stop) {
+        if (!have_dense || switched) mm = ta_dense(&sg, dp8, t_old, hh, x_old, x, kk, dense);
+        have_dense = 1;
+        t_a = P_(i_locate_in)(dense, mm, t_old, hh, lo, hi, opt->e_stop);
+        if (t_a < t) {     /* the state at the arrival: one more step of the pair from the step's start */
+          P_(real) k2[16][TA_NX];
+          int ignored = 0;
+          memcpy(k2[0], kk[0], sizeof k2[0]);
+          err = ta_step(&sg, dp8, t_old, t_a - t_old, x_old, k2, st_tau, y, &unused_hl, &ignored);
+          if (!isfinite(err) || !all_finite_(y, width_(&lp))) P_(i_dense_at)(dense, mm, (t_a - t_old) / hh, y);
+          memcpy(x, y, sizeof x);
+          t = t_a;
+        }
+        arrived = 1;
+        m->t_arrival = t;
+        if (distance_(x) < m->e_min) m->e_min = distance_(x);
+      }
+      /* rows at the sampling instants of the step, from its dense output */
+      for (j = rw->last_instant + 1; rw->samples && j <= sched.n_instants; ++j) {
+        tj = fmin((double)j * opt->sample_dt, opt->t_final);
+        if (tj > t) break;
+        if (tj == t) memcpy(y, x, sizeof y);
+        else {
+          if (!have_dense) mm = ta_dense(&sg, dp8, t_old, hh, x_old, x_new, kk, dense);
+          have_dense = 1;
+          P_(i_dense_at)(dense, mm, (tj - t_old) / hh, y);
+        }
+        if (sg.sampled) put_row(rw, tj, y, applied, meas);
+        else {
+          row_forces(&sg, y, row_tau, row_meas);
+          put_row(rw, tj, y, row_tau, row_meas);
+        }
+        rw->last_instant = j;
+      }
+      if (arrived || status) break;
+      /* continuous control: the forces at the step's end, and the pattern after a switch */
+      if (!sg.sampled) {
+        for (i = 0; i < MP_(NTAU) && !first; ++i)
+          m->tv[i] += fabs((double)st_tau[dp8 ? TA_DP8_STAGES : TA_DP5_STAGES][i] - (double)applied[i]);
+        first = 0;
+        memcpy(applied, st_tau[dp8 ? TA_DP8_STAGES : TA_DP5_STAGES], sizeof applied);
+        for (i = 0; i < MP_(NS); ++i) meas[i] = (P_(real))((double)x[i] + lp.noise[i]);
+        if (switched) {
+          memcpy(sg.pattern, next_pattern, sizeof sg.pattern);
+          for (i = 0; i < MP_(NTAU); ++i) sat[i] = sg.pattern[i] != 0;
+          left = 0;
+          if (ta_rhs(&sg, t, x, kk[0], st_tau[0], &left)) { status = MP_(ERR_NONFINITE_RESULT); break; }
+          memcpy(applied, st_tau[0], sizeof applied);
+          continue;
+        }
+      }
+      memcpy(kk[0], kk[dp8 ? TA_DP8_STAGES : TA_DP5_STAGES], sizeof kk[0]);    /* FSAL */
+      memcpy(st_tau[0], st_tau[dp8 ? TA_DP8_STAGES : TA_DP5_STAGES], sizeof st_tau[0]);
+    }
+    if (status || arrived) break;
+    b[0] = b1[0];
+    b[1] = b1[1];
+    n = n_end;
+    t = t_end_seg;
+  }
+  if (rw->n_rows > 0 && rw->t_last_row != t) put_row(rw, t, x, applied, meas);
+  m->status = status;
+  m->arrived = arrived;
+  m->t_end = t;
+  m->e_end = distance_(x);
+  m->abs_phi_end = abs_phi_of(x);
+  for (i = 0; i < MP_(NS) - 3; ++i) m->abs_nu_end[i] = fabs((double)x[3 + i]);
+  m->stiff_fired = stiff;
+  m->error_estimate = 0;
+  m->n_steps = accepted;
+  m->n_updates = lp.n_updates;
+  m->n_held = lp.n_held;
+  if (res) {
+    memset(res, 0, sizeof *res);
+    res->status = status;
+    res->arrived = arrived;
+    res->t_end = t;
+    res->e_end = m->e_end;
+    res->n_steps = accepted;
+    res->n_samples = rw->n_rows;
+    res->n_rejected = rejected_count;
+    res->n_rhs = sg.n_rhs;
+    res->t_arrival = arrived ? m->t_arrival : -1;
+    res->method_used = dp8 ? MP_(METHOD_DOP853) : MP_(METHOD_DOPRI5);
+    res->t_switch = -1;
+    res->h_last = h;
+    res->finished = 1;
+  }
+}
