@@ -79,6 +79,13 @@ typedef double auvpolar_real;
 #endif
 #endif
 
+/* Step attempts per simulated second an adaptive truth run may take when max_steps is 0: a run
+ * that needs more has left every vehicle's time scale (a diverging loop spinning up) and ends
+ * ERR_RUNAWAY. */
+#ifndef AUVPOLAR_TRUTH_STEP_BUDGET
+#define AUVPOLAR_TRUTH_STEP_BUDGET 1000
+#endif
+
 /* Trajectories per vectorized block of the batch: about 13 KB of stack in double; define it 2 on a
  * microcontroller. */
 #ifndef AUVPOLAR_BLOCK
@@ -124,15 +131,16 @@ enum auvpolar_status {
   AUVPOLAR_ERR_MAX_STEPS = 25,  /* max_steps: must be in [0, AUVPOLAR_MAX_STEPS] */
   AUVPOLAR_ERR_UNDERFLOW = 26,  /* the step size underflowed (h < 16 eps |t|): res.t_end and res.e_end say where */
   AUVPOLAR_ERR_MAX_STEPS_RUN = 27,  /* the run took max_steps step attempts before t_final: res.t_end and res.e_end say where */
-  AUVPOLAR_ERR_TAU_MAX = 28,  /* tau_max: every entry must be > 0 (INFINITY: no limit) */
-  AUVPOLAR_ERR_TAU_RATE_MAX = 29,  /* tau_rate_max: every entry must be > 0 (INFINITY: no limit), and finite only with f_c > 0 */
-  AUVPOLAR_ERR_VC = 30,  /* vc_x, vc_y: the mean water velocity must be finite */
-  AUVPOLAR_ERR_GM_TAU = 31,  /* gm_tau: must be finite and >= 0 (0: a constant current) */
-  AUVPOLAR_ERR_GM_SIGMA = 32,  /* gm_sigma: must be finite and >= 0, and 0 when gm_tau = 0 */
-  AUVPOLAR_ERR_NOISE_SIGMA = 33,  /* noise_sigma: every entry must be finite and >= 0 */
-  AUVPOLAR_ERR_F_C = 34,  /* f_c: must be 0 (continuous) or > 0 with 1/(f_c dt) a whole number >= 1 of RK4 steps */
-  AUVPOLAR_ERR_DELAY = 35,  /* delay: must be 0 or 1, and 1 only with f_c > 0 */
-  AUVPOLAR_ERR_TRUTH_METHOD = 36   /* method: the truth plant steps with rk4 only (the adaptive methods run the ideal plant) */
+  AUVPOLAR_ERR_RUNAWAY = 28,  /* the truth run's adaptive steps used up their budget of AUVPOLAR_TRUTH_STEP_BUDGET attempts per simulated second: dynamics far faster than any vehicle's (a diverging loop); res.t_end and res.e_end say where */
+  AUVPOLAR_ERR_TAU_MAX = 29,  /* tau_max: every entry must be > 0 (INFINITY: no limit) */
+  AUVPOLAR_ERR_TAU_RATE_MAX = 30,  /* tau_rate_max: every entry must be > 0 (INFINITY: no limit), and finite only with f_c > 0 */
+  AUVPOLAR_ERR_VC = 31,  /* vc_x, vc_y: the mean water velocity must be finite */
+  AUVPOLAR_ERR_GM_TAU = 32,  /* gm_tau: must be finite and >= 0 (0: a constant current) */
+  AUVPOLAR_ERR_GM_SIGMA = 33,  /* gm_sigma: must be finite and >= 0, and 0 when gm_tau = 0 */
+  AUVPOLAR_ERR_NOISE_SIGMA = 34,  /* noise_sigma: every entry must be finite and >= 0 */
+  AUVPOLAR_ERR_F_C = 35,  /* f_c: must be 0 (continuous) or > 0 with 1/(f_c dt) a whole number >= 1 of RK4 steps */
+  AUVPOLAR_ERR_DELAY = 36,  /* delay: must be 0 or 1, and 1 only with f_c > 0 */
+  AUVPOLAR_ERR_TRUTH_METHOD = 37   /* method: the truth plant steps with rk4, dopri5, dop853 or auto (it has no Jacobian for rodas4) */
 };
 
 enum auvpolar_law {

@@ -163,6 +163,7 @@ const char *bluerov2_strerror(int status) {
     case BLUEROV2_ERR_MAX_STEPS: return "max_steps: must be in [0, BLUEROV2_MAX_STEPS]";
     case BLUEROV2_ERR_UNDERFLOW: return "the step size underflowed (h < 16 eps |t|): res.t_end and res.e_end say where";
     case BLUEROV2_ERR_MAX_STEPS_RUN: return "the run took max_steps step attempts before t_final: res.t_end and res.e_end say where";
+    case BLUEROV2_ERR_RUNAWAY: return "the truth run's adaptive steps used up their budget of BLUEROV2_TRUTH_STEP_BUDGET attempts per simulated second: dynamics far faster than any vehicle's (a diverging loop); res.t_end and res.e_end say where";
     case BLUEROV2_ERR_TAU_MAX: return "tau_max: every entry must be > 0 (INFINITY: no limit)";
     case BLUEROV2_ERR_TAU_RATE_MAX: return "tau_rate_max: every entry must be > 0 (INFINITY: no limit), and finite only with f_c > 0";
     case BLUEROV2_ERR_VC: return "vc_x, vc_y: the mean water velocity must be finite";
@@ -171,7 +172,7 @@ const char *bluerov2_strerror(int status) {
     case BLUEROV2_ERR_NOISE_SIGMA: return "noise_sigma: every entry must be finite and >= 0";
     case BLUEROV2_ERR_F_C: return "f_c: must be 0 (continuous) or > 0 with 1/(f_c dt) a whole number >= 1 of RK4 steps";
     case BLUEROV2_ERR_DELAY: return "delay: must be 0 or 1, and 1 only with f_c > 0";
-    case BLUEROV2_ERR_TRUTH_METHOD: return "method: the truth plant steps with rk4 only (the adaptive methods run the ideal plant)";
+    case BLUEROV2_ERR_TRUTH_METHOD: return "method: the truth plant steps with rk4, dopri5, dop853 or auto (it has no Jacobian for rodas4)";
     default: return "unknown status";
   }
 }

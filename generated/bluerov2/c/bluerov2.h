@@ -79,6 +79,13 @@ typedef double bluerov2_real;
 #endif
 #endif
 
+/* Step attempts per simulated second an adaptive truth run may take when max_steps is 0: a run
+ * that needs more has left every vehicle's time scale (a diverging loop spinning up) and ends
+ * ERR_RUNAWAY. */
+#ifndef BLUEROV2_TRUTH_STEP_BUDGET
+#define BLUEROV2_TRUTH_STEP_BUDGET 1000
+#endif
+
 /* Trajectories per vectorized block of the batch: about 13 KB of stack in double; define it 2 on a
  * microcontroller. */
 #ifndef BLUEROV2_BLOCK
@@ -129,15 +136,16 @@ enum bluerov2_status {
   BLUEROV2_ERR_MAX_STEPS = 30,  /* max_steps: must be in [0, BLUEROV2_MAX_STEPS] */
   BLUEROV2_ERR_UNDERFLOW = 31,  /* the step size underflowed (h < 16 eps |t|): res.t_end and res.e_end say where */
   BLUEROV2_ERR_MAX_STEPS_RUN = 32,  /* the run took max_steps step attempts before t_final: res.t_end and res.e_end say where */
-  BLUEROV2_ERR_TAU_MAX = 33,  /* tau_max: every entry must be > 0 (INFINITY: no limit) */
-  BLUEROV2_ERR_TAU_RATE_MAX = 34,  /* tau_rate_max: every entry must be > 0 (INFINITY: no limit), and finite only with f_c > 0 */
-  BLUEROV2_ERR_VC = 35,  /* vc_x, vc_y: the mean water velocity must be finite */
-  BLUEROV2_ERR_GM_TAU = 36,  /* gm_tau: must be finite and >= 0 (0: a constant current) */
-  BLUEROV2_ERR_GM_SIGMA = 37,  /* gm_sigma: must be finite and >= 0, and 0 when gm_tau = 0 */
-  BLUEROV2_ERR_NOISE_SIGMA = 38,  /* noise_sigma: every entry must be finite and >= 0 */
-  BLUEROV2_ERR_F_C = 39,  /* f_c: must be 0 (continuous) or > 0 with 1/(f_c dt) a whole number >= 1 of RK4 steps */
-  BLUEROV2_ERR_DELAY = 40,  /* delay: must be 0 or 1, and 1 only with f_c > 0 */
-  BLUEROV2_ERR_TRUTH_METHOD = 41   /* method: the truth plant steps with rk4 only (the adaptive methods run the ideal plant) */
+  BLUEROV2_ERR_RUNAWAY = 33,  /* the truth run's adaptive steps used up their budget of BLUEROV2_TRUTH_STEP_BUDGET attempts per simulated second: dynamics far faster than any vehicle's (a diverging loop); res.t_end and res.e_end say where */
+  BLUEROV2_ERR_TAU_MAX = 34,  /* tau_max: every entry must be > 0 (INFINITY: no limit) */
+  BLUEROV2_ERR_TAU_RATE_MAX = 35,  /* tau_rate_max: every entry must be > 0 (INFINITY: no limit), and finite only with f_c > 0 */
+  BLUEROV2_ERR_VC = 36,  /* vc_x, vc_y: the mean water velocity must be finite */
+  BLUEROV2_ERR_GM_TAU = 37,  /* gm_tau: must be finite and >= 0 (0: a constant current) */
+  BLUEROV2_ERR_GM_SIGMA = 38,  /* gm_sigma: must be finite and >= 0, and 0 when gm_tau = 0 */
+  BLUEROV2_ERR_NOISE_SIGMA = 39,  /* noise_sigma: every entry must be finite and >= 0 */
+  BLUEROV2_ERR_F_C = 40,  /* f_c: must be 0 (continuous) or > 0 with 1/(f_c dt) a whole number >= 1 of RK4 steps */
+  BLUEROV2_ERR_DELAY = 41,  /* delay: must be 0 or 1, and 1 only with f_c > 0 */
+  BLUEROV2_ERR_TRUTH_METHOD = 42   /* method: the truth plant steps with rk4, dopri5, dop853 or auto (it has no Jacobian for rodas4) */
 };
 
 enum bluerov2_law {

@@ -98,7 +98,7 @@ static const double ROS_M[6] = {1.221224509226641, 6.019134481288629, 12.5370833
 #define DP5_STIFF_RADIUS 3.25
 #define DP8_STIFF_RADIUS 6.1
 /* AUTO starts with DOP853 at or below this rtol, with DOPRI5 above it (Hairer's advice). */
-#define AUTO_HIGH_ORDER_RTOL 1e-8
+#define AUTO_HIGH_ORDER_RTOL 1e-08
 /* The arrival is located to a bracket this narrow (s), in at most ARRIVAL_ITERATIONS halvings. */
 #define ARRIVAL_TOL 2.5e-13
 #define ARRIVAL_ITERATIONS 200
@@ -186,6 +186,19 @@ static double rms(const double v[MP_(NS)], const double sc[MP_(NS)]) {
     sum += q * q;
   }
   return sqrt(sum / MP_(NS));
+}
+
+/* The sum of (v_i / sc_i)^2 over the states, sc the error weights between a and b (weights): the
+ * truth plant's steppers (runtime/truth_adaptive.c) weigh their errors as this file's do. */
+double P_(i_error_sq)(const P_(sim_options) *opt, const P_(real) *a, const P_(real) *b, const double *v) {
+  double sc[MP_(NS)], sum = 0, q;
+  int i;
+  weights(opt, a, b, sc);
+  for (i = 0; i < MP_(NS); ++i) {
+    q = v[i] / sc[i];
+    sum += q * q;
+  }
+  return sum;
 }
 
 static int order_of(int method) {
@@ -322,6 +335,14 @@ static double locate_in(P_(real) dense[8][MP_(NS)], int m, double t0, double h, 
     else lo = mid;
   }
   return t0 + hi * h;
+}
+
+double P_(i_locate_in)(P_(real) dense[8][MP_(NS)], int m, double t0, double h, double lo, double hi, double e_stop) {
+  return locate_in(dense, m, t0, h, lo, hi, e_stop);
+}
+
+void P_(i_dense_at)(P_(real) dense[8][MP_(NS)], int m, double theta, P_(real) out[MP_(NS)]) {
+  dense_at(dense, m, theta, out);
 }
 
 static double locate(P_(real) dense[8][MP_(NS)], int m, double t0, double h, double e_stop) {

@@ -50,4 +50,10 @@ void bluerov2_i_put_sample(bluerov2_run *run, double t, const bluerov2_real s[BL
 void bluerov2_i_dopri5_arrival(int law, const bluerov2_real *p, const bluerov2_real *k, const bluerov2_real *in,
     const bluerov2_sim_options *opt, bluerov2_real stages[7][BLUEROV2_NS], const bluerov2_real s_old[BLUEROV2_NS],
     bluerov2_real s[BLUEROV2_NS], double t_old, double h, double *t);
+/* The adaptive files' error weights, dense output and arrival bisection, for the truth plant's own
+ * steppers (derivations/c/runtime/truth_adaptive.c): arrays BLUEROV2_NS wide. */
+double bluerov2_i_error_sq(const bluerov2_sim_options *opt, const bluerov2_real *a, const bluerov2_real *b, const double *v);
+void bluerov2_i_dense_at(bluerov2_real dense[8][BLUEROV2_NS], int m, double theta, bluerov2_real out[BLUEROV2_NS]);
+double bluerov2_i_locate_in(bluerov2_real dense[8][BLUEROV2_NS], int m, double t0, double h, double lo, double hi,
+    double e_stop);
 #endif
