@@ -350,30 +350,36 @@ def test_the_python_right_hand_sides_are_the_casadi_files_and_the_hand_plant(tl)
             np.testing.assert_allclose(got, lib_tau, rtol=1e-11, atol=1e-11 * np.abs(got).max())
 
 
-# (law, conditions, dt, bound). Measured, rows every 0.1 s over 4 s, the mismatch on: sampled MEAS_S,
-# continuous (current, no limits) MEAS_C: RK4's fourth order (2.1e-9, 1.3e-10, 8.4e-12, 9.0e-13 m at dt = 4e-4, 2e-4,
-# 1e-4, 5e-5). Continuous with saturation, RK4 meets each kink of the clip inside a step and falls to low order:
-# 2.3e-6 m at dt = 1e-4, 6.0e-8 at 5e-5, 3.1e-8 at 1e-5, 4.6e-9 at 5e-6, so that case runs at dt = 2.5e-6: MEAS_K.
+# (law, conditions, dt, t_final, bound). Measured, rows every 0.1 s, the mismatch on: sampled (rate limit, delay,
+# noise, limits, current) 3.7e-10 m at dt = 1e-4 (7.7e-9 at 2e-4, then a plateau of 1e-10: the paper law's 10 Hz
+# loop amplifies the reference's own 1e-12 error that far, see SPREAD below); continuous (current, no limits)
+# 8.4e-12 m, RK4's fourth order (2.1e-9, 1.3e-10, 8.4e-12, 9.0e-13 m at dt = 4e-4, 2e-4, 1e-4, 5e-5). Continuous
+# with saturation, RK4 meets each kink of the clip inside a step and falls to low order: 2.3e-6 m at dt = 1e-4,
+# 6.0e-8 at 5e-5, 3.1e-8 at 1e-5, 4.6e-9 at 5e-6, so that case runs at dt = 2.5e-6: 6.3e-11 m. A Gauss-Markov
+# current (the reference restarting at every dt), sampled, over 1 s: 4.0e-10, 2.5e-11, 1.5e-12 m at dt = 1e-3,
+# 5e-4, 2.5e-4 (fourth order: the current is linear over each RK4 step).
 VALIDATION = {
     "sampled": ("paper", dict(f_c=10.0, tau_max=(20.0, 20.0, 5.0), current_x=0.2, tau_rate_max=(100.0, 100.0, 20.0),
-                              noise_sigma=(0.01,) * 6, delay=1), 1e-4, 1e-9),
-    "continuous": ("corrected", dict(current_x=0.2, current_y=-0.1), 1e-4, 1e-10),
+                              noise_sigma=(0.01,) * 6, delay=1), 1e-4, 4.0, 1e-9),
+    "continuous": ("corrected", dict(current_x=0.2, current_y=-0.1), 1e-4, 4.0, 1e-10),
     "continuous_saturated": ("corrected", dict(tau_max=(20.0, 20.0, 5.0), current_x=0.2, current_y=-0.1), 2.5e-6,
-                             1e-9),
+                             4.0, 1e-9),
+    "sampled_gauss_markov": ("cartesian", dict(f_c=10.0, tau_max=(20.0, 20.0, 5.0), current_x=0.2, current_tau=5.0,
+                                               current_sigma=0.05, noise_sigma=(0.01,) * 6), 5e-4, 1.0, 1e-10),
 }
 
 
 @pytest.mark.parametrize("case", sorted(VALIDATION))
 def test_the_reference_is_the_rk4_c_to_rk4s_accuracy(tl, case):
     """Against today's C (fixed-step RK4) with the mismatch: the two agree to RK4's own error."""
-    law, kw, dt, bound = VALIDATION[case]
+    law, kw, dt, t_final, bound = VALIDATION[case]
     s = scenario.section4().with_law(law)
     cond = conditions(tl, **kw)
     p_truth = truth.p_truth_of(s.p, DELTA)
-    S, m, ref = run_both(tl, law, s, cond, p_truth, t_final=4.0, dt=dt, e_stop=1e-9, seed=3, index=2)
-    assert m["status"] == 0 and m["t_end"] == 4.0
+    S, m, ref = run_both(tl, law, s, cond, p_truth, t_final=t_final, dt=dt, e_stop=1e-9, seed=3, index=2)
+    assert m["status"] == 0 and m["t_end"] == t_final
     err, n = position_error(S, ref)
-    assert n == 41
+    assert n == round(t_final / 0.1) + 1
     print(f"{case}: max position error {err:.3g} m over {n} rows")
     assert err <= bound, f"{case}: max position error {err:.3g} m over {n} rows"
 
@@ -486,15 +492,24 @@ def test_the_adaptive_c_is_the_reference_in_a_gauss_markov_current(tl, method):
 
 # The arrival: e_stop = 5 cm (the campaign's) from Section 4's start, continuous and sampled
 E_ARRIVAL, T_ARRIVAL = 0.05, 40.0
-ARRIVAL = {"continuous": ("paper", "saturation"), "sampled": ("cartesian", "all")}
+ARRIVAL = {"continuous": ("paper", "current"), "sampled": ("cartesian", "all")}
+
+
+@cache
+def arrival_reference(case):
+    law, s, cond, p_truth = ARRIVAL[case][0], *campaign_case(*ARRIVAL[case])
+    return reference(truth.lib(), law, s.s0, p_nominal=s.p, k=s.k, inputs=s.input_values, conditions=cond,
+                     p_truth=p_truth, seed=1, index=4, t_final=T_ARRIVAL, dt=DT, e_stop=E_ARRIVAL)
 
 
 @pytest.mark.parametrize("method", ADAPTIVE)
 @pytest.mark.parametrize("case", sorted(ARRIVAL))
 def test_the_adaptive_cs_arrival_is_the_references_event(tl, case, method):
     law, s, cond, p_truth = ARRIVAL[case][0], *campaign_case(*ARRIVAL[case])
-    S, m, ref = run_both(tl, law, s, cond, p_truth, t_final=T_ARRIVAL, dt=DT, e_stop=E_ARRIVAL, seed=1, index=4,
-                         method=method)
+    _, _, _, m = tl.simulate(law, s.s0, p_nominal=s.p, k=s.k, inputs=s.input_values, conditions=cond,
+                             p_truth=p_truth, seed=1, index=4, t_final=T_ARRIVAL, dt=DT, e_stop=E_ARRIVAL,
+                             sample_dt=0.1, check_every=0, method=method)
+    ref = arrival_reference(case)
     assert ref.t_cross is not None
     msg = f"{case} {method}: C t_arrival {m['t_arrival']!r}, reference {ref.t_cross!r}"
     print(msg)
