@@ -25,6 +25,7 @@ import casadi
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
 from test_truth_plant import _xi, hand_plant
 
 from auvpolar import paths, scenario, truth
@@ -166,9 +167,28 @@ def reference(tl, law, s0, *, p_nominal, k, inputs, conditions, p_truth, seed=0,
     escape.terminal = True
     escape.direction = 1
 
+    def radial(t, s):
+        """d(e^2)/dt / 2 from the state (eta_dot = R(psi) nu): its upward zeros are e's minima"""
+        c_, s_ = math.cos(s[2]), math.sin(s[2])
+        return s[0] * (s[3] * c_ - s[4] * s_) + s[1] * (s[3] * s_ + s[4] * c_)
+    radial.direction = 1
+
+    def dips(sol):
+        """The first crossing of e = e_stop inside a step whose ends are both above it (passing the target at
+        speed, e's minimum is a sharp V: a sign change at the step ends cannot see it), at e's minima."""
+        for tm in sol.t_events[-1]:
+            e_at = lambda tt: math.hypot(*sol.sol(tt)[:2]) - e_stop
+            if not e_at(tm) < 0:
+                continue
+            i = min(max(int(np.searchsorted(sol.t, tm)) - 1, 0), len(sol.t) - 2)
+            ta = sol.t[i]
+            if e_at(ta) > 0:
+                return brentq(e_at, ta, tm, xtol=1e-15, rtol=4 * np.finfo(float).eps)
+        return None
+
     def run(fun, t0, t1, s, events=(), check=None):
         """One segment; check(sol) -> a max_step to run it again with (a missed kink), or None."""
-        evs = ([e_event] if e_event else []) + [escape, *events]
+        evs = ([e_event] if e_event else []) + [escape, *events] + ([radial] if e_event else [])
         max_step = math.inf
         while True:
             sol = solve_ivp(fun, (t0, t1), s, method="DOP853", rtol=rtol, atol=atol, dense_output=True, events=evs,
@@ -179,7 +199,10 @@ def reference(tl, law, s0, *, p_nominal, k, inputs, conditions, p_truth, seed=0,
                 break
             ref.retries += 1
             assert ref.retries <= 100, "the saturation pattern keeps breaking"
-        ref.add(sol, t0, float(sol.t[-1]), sol.t_events[0] if e_event else None)
+        crossings = list(sol.t_events[0]) if e_event else []
+        if e_event and (dip := dips(sol)) is not None:
+            crossings = sorted([*crossings, dip])
+        ref.add(sol, t0, float(sol.t[-1]), crossings if e_event else None)
         escaped = len(sol.t_events[1 if e_event else 0]) > 0
         return sol, escaped
 
@@ -271,7 +294,8 @@ def reference(tl, law, s0, *, p_nominal, k, inputs, conditions, p_truth, seed=0,
                 return ref
             t = float(sol.t[-1])
             if events and sol.status == 1 and t < b:       # a saturation kink: flip that force's pattern, go on
-                fired = [ev for ev, te in zip(events, sol.t_events[-len(events):], strict=True) if len(te)]
+                kinks = sol.t_events[2:2 + len(events)] if e_event else sol.t_events[1:1 + len(events)]
+                fired = [ev for ev, te in zip(events, kinks, strict=True) if len(te)]
                 pat = pat.copy()
                 for ev in fired:
                     i, side = ev.flip
@@ -404,11 +428,18 @@ def test_the_reference_arrival_is_the_rk4_cs_to_its_interpolation(tl):
 
 # ------------------------------------------------------------------ the adaptive C's acceptance
 # Where the closed loop amplifies an integration error, no solver at rtol 1e-10 can meet 1e-8 m, and neither can
-# the reference at 1e-12: the sampled paper and corrected laws under `all` (10 Hz, noise, limits) grow a 1e-11
-# integration error to 2.9e-6 m within 5 s (measured, reference at rtol 1e-11 against 1e-13; 1e-12 against 1e-13:
-# 3.2e-7 m). So every case measures that amplification, SPREAD = the reference at LOOSE against the reference at
-# RTOL over the rows compared, and the bound is max(BOUND, SLACK * SPREAD): a solver 10 times looser than LOOSE
-# with 10 times its error constant. On the well-conditioned cases SPREAD is 1e-13..3e-10 m and the bound is BOUND.
+# the reference at 1e-12: sampled at 10 Hz under `all` (noise, limits), the paper and corrected laws grow the
+# difference between DOP853 at rtol 1e-11 and at 1e-12 to 2.2e-6 and 3.2e-6 m (measured; 1e-12 against 1e-13:
+# 2.2e-7 and 3.2e-7 m), most of it within the first 5 s. So every case measures that amplification, SPREAD = the
+# reference at LOOSE against the reference at RTOL over the 0.1 s rows, and the bound is max(BOUND, SLACK * SPREAD):
+# a solver 10 times looser than LOOSE with 10 times its error constant. Measured SPREAD (seed 1, index 0):
+#   paper:     ideal 2.4e-11, saturation 2.5e-9, current 4.3e-12, mismatch 2.2e-13, noise 1.4e-10, all 2.2e-6
+#   corrected: ideal 2.4e-11, saturation 2.5e-9, current 1.4e-12, mismatch 1.7e-13, noise 1.4e-10, all 3.2e-6
+#   cartesian: ideal 4.8e-11, saturation 3.1e-10, current 7.5e-12, mismatch 1.9e-12, noise 2.0e-10, all 9.8e-11
+# so the bound is BOUND but for saturation (paper, corrected: 2.5e-7 m; cartesian 3.1e-8), noise (1.4e-8..2.0e-8)
+# and the paper's and corrected's `all` (2.2e-4, 3.2e-4 m). For scale, today's RK4 at the campaign's dt = 1e-3
+# is off the reference by 9.4e-3 m (paper, saturation), 1.2e-3 (cartesian, saturation), 8.3e-4 (paper, all),
+# 12.7 m (paper, noise: its 0.3 s of a diverging loop), 4.5e-7 (cartesian, all), 8.1e-8 (paper, mismatch).
 LOOSE = (1e-11, 1e-13)
 SLACK = 100.0
 
@@ -514,3 +545,16 @@ def test_the_adaptive_cs_arrival_is_the_references_event(tl, case, method):
     msg = f"{case} {method}: C t_arrival {m['t_arrival']!r}, reference {ref.t_cross!r}"
     print(msg)
     assert m["arrived"] == 1 and abs(m["t_arrival"] - ref.t_cross) <= 1e-9, msg
+
+
+def test_the_reference_sees_an_arrival_inside_one_step(tl):
+    """Section 4's Cartesian run passes by the target (y through 0 at 16.39 s, x = -1.3e-11 m) with e below 1e-9 m
+    for a fraction of a millisecond: the reference's crossing comes from e's minimum (`radial`), as no step end of
+    DOP853 falls inside the dip; today's RK4 C at dt = 1e-4, whose step ends do, arrives 2.2e-9 s from it."""
+    law = "cartesian"
+    s, cond, p_truth = campaign_case(law, "ideal")
+    S, m, ref = run_both(tl, law, s, cond, p_truth, t_final=T_FINAL, dt=1e-4, e_stop=1e-9, seed=SEED, index=INDEX)
+    assert m["arrived"] == 1 and ref.t_cross is not None
+    gap = abs(m["t_arrival"] - ref.t_cross)
+    print(f"rk4 t_arrival {m['t_arrival']!r}, reference {ref.t_cross!r}: {gap:.3g} s")
+    assert gap <= 1e-7
