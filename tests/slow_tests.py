@@ -37,7 +37,7 @@ SLOW = {
     "test_c_hardening.py": "ASan/UBSan builds and clang builds of the library (~1.5 min)",
     "test_c_adaptive.py::test_final_state_and_arrival_against_scipy": "scipy references at 1e-12",
     "test_truth_reference.py::test_the_adaptive_c_is_the_reference_on_the_whole_campaign_grid":
-        "DOP853 references at rtol 1e-12 and 1e-11 of the campaign's laws and conditions over 60 s (~70 s)",
+        "DOP853 references at rtol 1e-12 and 1e-11 of the campaign's laws and conditions over 60 s (~60 s)",
     "test_c_adaptive_inline.py": "inline builds against CasADi's kernels, bit for bit",
     "test_c_inline_kernels.py": "inline builds under gcc and clang",
     "test_bluerov2_runs.py": "the BlueROV2 Heavy's C, strict under both compilers, and its runs",

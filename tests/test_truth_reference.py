@@ -3,9 +3,9 @@ SciPy's DOP853 at rtol 1e-12 of the truth closed loop, with the C loop's semanti
 
 The right-hand side is the CasADi files' (generated/casadi/truth_plant.casadi and truth_tau_<law>.casadi),
 never the C truth kernel: each SX function's instruction list is written out once as straight-line Python
-(`_python_of`, checked against CasADi's own evaluation and tests/test_truth_plant.py's hand-typed plant),
-which costs a tenth of a CasADi call per evaluation. The reference restarts the integration wherever the
-C's right-hand side is not smooth:
+(`_python_of`, checked against CasADi's own evaluation and tests/test_truth_plant.py's hand-typed plant):
+10 us for the plant and the law, where a CasADi call from Python costs 80-400 us. The reference restarts the
+integration wherever the C's right-hand side is not smooth:
 
 - sampled control (f_c > 0): at every control instant t_j = j n_c dt (measure s(t_j) + noise_j, command,
   delay, rate limit, saturation, then hold the applied force over [t_j, t_j+1));
@@ -13,10 +13,18 @@ C's right-hand side is not smooth:
   (its values tl.current(n) at the grid points, its rate the slope of the interval);
 - continuous control with noise: at every point of the dt grid (the step's noise draw is held over it);
 - continuous control with saturation: at every crossing of a force's raw command through its limit, found
-  by a terminal solve_ivp event, with the saturation pattern frozen within each segment.
+  by a terminal solve_ivp event, with the saturation pattern frozen within each segment; each segment's dense
+  output is then read at 1/4, 1/2 and 3/4 of every step, and a pattern broken there (a limit crossed and
+  crossed back within one step, which no sign change at the step ends shows) runs the segment again with a
+  smaller max_step.
 
-The reference is validated against today's C (fixed-step RK4 at dt = 1e-4); the acceptance tests of the
-adaptive C (method="dop853" | "dopri5") compare its sample rows with it to 1e-8 m.
+The arrival (the first e = e_stop) is an event on the dense output, and also looked for at each minimum of e,
+where a vehicle passing by the target dips below e_stop inside one step.
+
+The reference is validated against today's C (fixed-step RK4, dt = 1e-4 or finer); the acceptance tests of the
+adaptive C (method="dop853" | "dopri5", its default tolerances) compare its sample rows with it to 1e-8 m, or,
+where the closed loop amplifies integration errors beyond that, to 100 times the reference's own spread
+(SPREAD below); today they fail at TruthLib.simulate's unknown `method`.
 """
 import math
 from functools import cache
