@@ -220,21 +220,24 @@ static int switch_in(seg *sg, P_(real) dense[8][TA_NX], int m, double h, double 
   return 1;
 }
 
-/* A dip below e_stop inside the step whose ends are above it, on the dense output: looked for only
- * when the ends' distances minus e_stop are within what the step's speeds can cover. Returns 1 with
- * the bracket [lo, hi] of the first such point; *e_low receives the smallest e the scan saw. */
-static int dip_in(const seg *sg, P_(real) dense[8][TA_NX], int m, double h, const P_(real) *x,
-                  const P_(real) *x_new, double e_stop, double *lo, double *hi, double *e_low) {
-  P_(real) y[TA_NX];
-  /* twice the ends' |(u, v)| and the water's speed over the segment (a kinematic-current model's
-   * position moves with it too): the step's ground speed, with room for its change inside the step */
+/* 1 when the step's ends are close enough to e_stop for a dip between them: the ground speed |R nu|
+ * is |(u, v)| (plus the water's, for a kinematic-current model), so e changes by at most the speed
+ * times the step; twice the ends' speeds leave room for its change inside the step. */
+static int near_stop(const seg *sg, double h, const P_(real) *x, const P_(real) *x_new, double e_stop) {
   double drift = hypot(sg->vc0[0], sg->vc0[1]) + hypot(sg->vcd[0], sg->vcd[1]) * (sg->opt->t_final - sg->t0);
   double speed = hypot((double)x[3], (double)x[4]) + hypot((double)x_new[3], (double)x_new[4]) + 2 * drift;
-  double e0 = distance_(x), e1 = distance_(x_new), e, prev = 0;
+  return fmin(distance_(x), distance_(x_new)) - e_stop <= h * speed;
+}
+
+/* A dip below e_stop inside the step whose ends are above it, on the dense output (looked for when
+ * near_stop). Returns 1 with the bracket [lo, hi] of the first such point; *e_low receives the
+ * smallest e the scan saw. */
+static int dip_in(P_(real) dense[8][TA_NX], int m, const P_(real) *x, const P_(real) *x_new, double e_stop,
+                  double *lo, double *hi, double *e_low) {
+  P_(real) y[TA_NX];
+  double e, prev = 0;
   int i;
-  *e_low = fmin(e0, e1);
-  /* the ground speed |R nu| is |(u, v)|: e changes by at most the speed times the step */
-  if (!(fmin(e0, e1) - e_stop <= h * speed)) return 0;
+  *e_low = fmin(distance_(x), distance_(x_new));
   for (i = 1; i < TA_SCAN; ++i) {
     P_(i_dense_at)(dense, m, (double)i / TA_SCAN, y);
     e = distance_(y);
@@ -485,11 +488,10 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
       /* the arrival, at the step's end or at a dip inside it, on the dense output */
       lo = 0;
       hi = 1;
-      if (!(e < opt->e_stop)) {
-        if (!have_dense && !mm) mm = ta_dense(&sg, dp8, t_old, hh, x_old, x, kk, dense);
-        else if (switched) mm = ta_dense(&sg, dp8, t_old, hh, x_old, x, kk, dense);
+      if (!(e < opt->e_stop) && near_stop(&sg, hh, x_old, x, opt->e_stop)) {
+        if (!mm || switched) mm = ta_dense(&sg, dp8, t_old, hh, x_old, x, kk, dense);
         have_dense = 1;
-        if (dip_in(&sg, dense, mm, hh, x_old, x, opt->e_stop, &lo, &hi, &e_low)) e = 0;
+        if (dip_in(dense, mm, x_old, x, opt->e_stop, &lo, &hi, &e_low)) e = 0;
         if (e_low < m->e_min) m->e_min = e_low;
       }
       if (e < opt->e_stop) {
@@ -515,7 +517,7 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
         if (tj > t) break;
         if (tj == t) memcpy(y, x, sizeof y);
         else {
-          if (!have_dense) mm = ta_dense(&sg, dp8, t_old, hh, x_old, x_new, kk, dense);
+          if (!have_dense && (!mm || switched)) mm = ta_dense(&sg, dp8, t_old, hh, x_old, x_new, kk, dense);
           have_dense = 1;
           P_(i_dense_at)(dense, mm, (tj - t_old) / hh, y);
         }
