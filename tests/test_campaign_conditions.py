@@ -101,7 +101,8 @@ def test_rows_against_truth_single_runs(root, tmp_path):
         _, _, _, m = truth.lib().simulate(law, s0, p_nominal=p, k=[1, 1, 3, 2, 1], inputs=None,
                                           conditions=_expected(cond), p_truth=np.array(p) * (1 + d), seed=1,
                                           index=i, t_final=6.0, dt=1e-3, e_stop=0.05, sample_dt=6.0,
-                                          check_every=scn.check_every, check_rtol=scn.check_rtol)
+                                          check_every=scn.check_every, check_rtol=scn.check_rtol,
+                                          method=scn.method, rtol=scn.rtol, atol=scn.atol_value)
         for col in ("t_end", "e_end", "e_min", "peak_tau_u", "peak_tau_r", "energy", "tv_tau_v", "sat_time_tau_u"):
             assert r[col] == pytest.approx(m[col], rel=1e-12, abs=1e-12), (law, cond, i, col)
         assert r["arrived"] == bool(m["arrived"]) and r["n_held"] == m["n_held"]

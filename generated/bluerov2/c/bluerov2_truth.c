@@ -718,7 +718,7 @@ static int clip_of(double raw, double mx) {
 static int ta_rhs(seg *sg, double t, const P_(real) *x, P_(real) *f, P_(real) tau[MP_(NTAU)], int *left) {
   loop *lp = sg->lp;
   P_(real) meas[MP_(NS)], vc[2], vd[2];
-  int i;
+  int i, clipped[MP_(NTAU)];
   ++sg->n_rhs;
   if (sg->sampled) memcpy(tau, sg->held, sizeof(P_(real)) * MP_(NTAU));
   else {
@@ -728,6 +728,9 @@ static int ta_rhs(seg *sg, double t, const P_(real) *x, P_(real) *f, P_(real) ta
       tau[i] = sg->pattern[i] > 0 ? (P_(real))lp->tr->tau_max[i]
              : sg->pattern[i] < 0 ? (P_(real))-lp->tr->tau_max[i] : lp->cmd[i];
     }
+    /* a stage's state is off the path: its force may overshoot the limit before the step is cut at
+     * the switch, and no actuator applies more than its limit */
+    if (*left) saturate(lp->tr, tau, clipped);
   }
   vc[0] = (P_(real))(sg->vc0[0] + sg->vcd[0] * (t - sg->t0));
   vc[1] = (P_(real))(sg->vc0[1] + sg->vcd[1] * (t - sg->t0));
