@@ -285,8 +285,9 @@ def test_header_codes():
 
 
 def test_every_error_code_is_produced(lib):
-    # STIFF: test_stiff_corrected_section4; the adaptive run ends: tests/test_c_adaptive.py
-    produced = {code for code, _, _ in cases(lib)} | {"ERR_STIFF", "ERR_UNDERFLOW", "ERR_MAX_STEPS_RUN"}
+    # STIFF: test_stiff_corrected_section4; the adaptive run ends: tests/test_c_adaptive.py; RUNAWAY:
+    # tests/test_truth_reference.py's diverging loop
+    produced = {code for code, _, _ in cases(lib)} | {"ERR_STIFF", "ERR_UNDERFLOW", "ERR_MAX_STEPS_RUN", "ERR_RUNAWAY"}
     # issue 11's codes are the truth API's: tests/test_truth_hardening.py produces each of them
     truth = {name.removeprefix(MP) for name in (MANIFEST["c"].get("truth") or {}).get("status", {}).values()}
     assert produced == {n for n in CODES if n != "OK"} - truth

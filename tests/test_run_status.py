@@ -94,7 +94,8 @@ def test_c_defined_messages_are_spec_json_s(folder):
     by_name = {s["name"]: s for s in c["status"]}
     macro = c["prefix"].upper()
     defined = [m for m in RunStatus if m.c_name]
-    assert {m.c_name for m in defined} == {"ERR_STIFF", "ERR_NONFINITE_RESULT", "ERR_UNDERFLOW", "ERR_MAX_STEPS_RUN"}
+    assert {m.c_name for m in defined} == {"ERR_STIFF", "ERR_NONFINITE_RESULT", "ERR_UNDERFLOW", "ERR_MAX_STEPS_RUN",
+                                              "ERR_RUNAWAY"}
     for m in defined:
         entry = by_name[macro + m.c_name]
         assert m.message(c) == entry["message"]

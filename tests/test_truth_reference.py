@@ -579,3 +579,22 @@ def test_the_reference_sees_an_arrival_inside_one_step(tl):
     gap = abs(m["t_arrival"] - ref.t_cross)
     print(f"rk4 t_arrival {m['t_arrival']!r}, reference {ref.t_cross!r}: {gap:.3g} s")
     assert gap <= 1e-7
+
+
+def test_a_diverging_loop_runs_away_within_its_step_budget(tl):
+    """The `noise` condition's loop (10 Hz, no force limits, Section 4's start) diverges: the reference's speed
+    passes 100 m/s within 0.3 s. The adaptive C follows it until its budget of TRUTH_STEP_BUDGET attempts per
+    simulated second is spent, and ends ERR_RUNAWAY there, long before t_final, its state the diverged one."""
+    law = "cartesian"
+    ref, _ = campaign_reference(law, "noise")
+    assert math.hypot(*ref.at(0.3)[3:5]) > 100.0
+    s, cond, p_truth = campaign_case(law, "noise")
+    t_final = 10.0
+    _, _, res, m = tl.simulate(law, s.s0, p_nominal=s.p, k=s.k, inputs=s.input_values, conditions=cond,
+                               p_truth=p_truth, seed=SEED, index=INDEX, t_final=t_final, dt=DT, e_stop=1e-6,
+                               sample_dt=0.1, check_every=0, method="dop853")
+    budget = float(tl.lib.reg.c["constants"]["TRUTH_STEP_BUDGET"])
+    assert m["status"] == tl.lib.codes["ERR_RUNAWAY"], m["status"]
+    assert m["t_end"] < 0.5 * t_final
+    assert res.n_steps + res.n_rejected == pytest.approx(budget * t_final, rel=1e-3)
+    assert max(m["abs_u_end"], m["abs_v_end"]) > 100.0 or m["abs_r_end"] > 100.0

@@ -21,11 +21,12 @@ static const int SINGULAR[AUVPOLAR_NLAWS] = { 1, 1, 0 };
 /* The truth plant's adaptive steppers (derivations/c/runtime/truth_adaptive.c): the tableaus, the
  * PI controller and the stiffness test of derivations/c/tableaus.py, as the ideal plant's. Row
  * DP5_STAGES of TA_DP5_A and row DP8_STAGES of TA_DP8_A are the weights b (the FSAL stage at c = 1);
- * TA_DP8_A's rows 13-15 are the dense output's 3 more stages. */
+ * TA_DP8_A's rows 13-15 are the dense output's 3 more stages. Both are 16 x 16 (DOPRI5's padded with
+ * 0), so a stepper reads either through one row pointer. */
 #define TA_DP5_STAGES 6
 #define TA_DP8_STAGES 12
-static const double TA_DP5_C[7] = {0.0, 0.2, 0.3, 0.8, 0.8888888888888888, 1.0, 1.0};
-static const double TA_DP5_A[7][7] = {
+static const double TA_DP5_C[16] = {0.0, 0.2, 0.3, 0.8, 0.8888888888888888, 1.0, 1.0};
+static const double TA_DP5_A[16][16] = {
   {0},
   {0.2},
   {0.075, 0.225},
@@ -756,8 +757,9 @@ static int pattern_at(seg *sg, const P_(real) *x, int pattern[MP_(NTAU)]) {
   return rc;
 }
 
-static double a_(int dp8, int i, int j) { return dp8 ? TA_DP8_A[i][j] : TA_DP5_A[i][j]; }
-static double c_(int dp8, int i) { return dp8 ? TA_DP8_C[i] : TA_DP5_C[i]; }
+/* the pair's tableau: its 16 x 16 a (row ns: b) and its nodes c */
+static const double (*a_of(int dp8))[16] { return dp8 ? TA_DP8_A : TA_DP5_A; }
+static const double *c_of(int dp8) { return dp8 ? TA_DP8_C : TA_DP5_C; }
 
 /* One step of the pair from (t, x) of length h, k[0] = f(x) given: k holds the stages and, after
  * the last, f(x_new); st_tau the applied forces of each (row 0 given). Returns the error norm
@@ -765,6 +767,7 @@ static double c_(int dp8, int i) { return dp8 ? TA_DP8_C[i] : TA_DP5_C[i]; }
 static double ta_step(seg *sg, int dp8, double t, double h, const P_(real) *x, P_(real) k[16][TA_NX],
                       P_(real) st_tau[16][MP_(NTAU)], P_(real) x_new[TA_NX], double *h_lambda, int *left) {
   const int ns = dp8 ? TA_DP8_STAGES : TA_DP5_STAGES, w = width_(sg->lp);
+  const double (*A)[16] = a_of(dp8), *C = c_of(dp8);
   P_(real) y[TA_NX];
   double acc, v5[TA_NX], v3[TA_NX], num = 0, den = 0, d, n5, n3;
   int i, j, c;
@@ -773,14 +776,14 @@ static double ta_step(seg *sg, int dp8, double t, double h, const P_(real) *x, P
   for (i = 1; i < ns; ++i) {
     for (c = 0; c < w; ++c) {
       acc = 0;
-      for (j = 0; j < i; ++j) acc += a_(dp8, i, j) * (double)k[j][c];
+      for (j = 0; j < i; ++j) acc += A[i][j] * (double)k[j][c];
       y[c] = (P_(real))((double)x[c] + h * acc);
     }
-    if (ta_rhs(sg, t + c_(dp8, i) * h, y, k[i], st_tau[i], left)) return INFINITY;
+    if (ta_rhs(sg, t + C[i] * h, y, k[i], st_tau[i], left)) return INFINITY;
   }
   for (c = 0; c < w; ++c) {
     acc = 0;
-    for (j = 0; j < ns; ++j) acc += a_(dp8, ns, j) * (double)k[j][c];
+    for (j = 0; j < ns; ++j) acc += A[ns][j] * (double)k[j][c];
     x_new[c] = (P_(real))((double)x[c] + h * acc);
   }
   if (!all_finite_(x_new, w) || ta_rhs(sg, t + h, x_new, k[ns], st_tau[ns], left)) return INFINITY;
@@ -911,12 +914,13 @@ static int dip_in(P_(real) dense[8][TA_NX], int m, const P_(real) *x, const P_(r
  * quadrature of the integral, as if it were a state), in double. */
 static double step_energy(int dp8, double h, P_(real) st_tau[16][MP_(NTAU)]) {
   const int ns = dp8 ? TA_DP8_STAGES : TA_DP5_STAGES;
+  const double *b = a_of(dp8)[ns];
   double sum = 0, q;
   int i, j;
   for (j = 0; j < ns; ++j)
     for (i = 0; i < MP_(NTAU); ++i) {
       q = (double)st_tau[j][i];
-      sum += a_(dp8, ns, j) * (q * q);
+      sum += b[j] * (q * q);
     }
   return h * sum;
 }

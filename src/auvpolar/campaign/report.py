@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import atomic
+from ..result import RunStatus
 from . import store
 
 NAME = "CAMPAIGN.md"
@@ -28,7 +29,9 @@ def _peak_columns(schema):
 def table(out):
     schema = store.dataset(out).schema
     peaks = _peak_columns(schema)
-    cols = store.columns_by_group(out, ["arrived", "t_arrival", "stiff_fired", "n_held", *peaks])
+    cols = store.columns_by_group(out, ["arrived", "t_arrival", "stiff_fired", "n_held", "status", *peaks])
+    # the status column holds the C status's name, lower case, without ERR_ (campaign/chunk.py)
+    runaway = RunStatus.RUNAWAY.c_name.removeprefix("ERR_").lower()
     rows = {}
     for key, c in cols.items():
         arrived = c["arrived"].astype(bool)
@@ -36,6 +39,7 @@ def table(out):
         rows[key] = {"n": int(arrived.size), "success": float(arrived.mean()),
                      MEDIAN_ARRIVAL: float(np.median(t)) if t.size else math.nan,
                      "stiff": float(c["stiff_fired"].astype(bool).mean()), "held": float((c["n_held"] > 0).mean()),
+                     "ran_away": float((np.asarray(c["status"]) == runaway).mean()),
                      "peak_tau": {p.removeprefix("peak_"): float(np.median(c[p])) for p in peaks}}
     return rows
 
@@ -49,14 +53,16 @@ def markdown(out, rows):
     rec = store.read_record(out)
     peak_names = list(next(iter(rows.values()))["peak_tau"]) if rows else []     # the schema's order
     head = ["law", "condition", "n", "success", MEDIAN_ARRIVAL_HEADING, *[f"median peak \\|{p}\\|" for p in peak_names],
-            "stiff stop", "tau held"]
+            "stiff stop", "ran away", "tau held"]
     lines = [f"# Campaign {rec['spec_hash'][:12]}", "",
              f"{cfg.samples} trajectories per law and condition, seed {cfg.seed}, scenario {cfg.source}; "
              f"drawn: {', '.join(v.text() for v in cfg.vary) or 'nothing'}; mismatch |delta| <= {cfg.mismatch:g}. "
              f"Success: the true e fell below e_stop = {cfg.scn().e_stop:g} m within t_final = "
              f"{cfg.scn().t_final:g} s. Median arrival: over the runs that arrived only. Median peak |tau|: the "
              f"median over the trajectories of each one's peak "
-             f"applied force. Stiff stop: the RK4 step-doubling watch stopped the run. Tau held: the measured e fell "
+             f"applied force. Stiff stop: the stiffness check stopped the run (RK4: its step-doubling watch; the "
+             f"adaptive methods: Hairer's test). Ran away: an adaptive run used up its step budget (a diverging "
+             f"loop). Tau held: the measured e fell "
              f"below E_MIN at some update, so the controller held its last tau (truth plant). Versions: "
              + ", ".join(f"{k} {v}" for k, v in rec["versions"].items()), "",
              "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
@@ -68,7 +74,8 @@ def markdown(out, rows):
             lines.append("| " + " | ".join([law, cond, str(r["n"]), f"{100 * r['success']:.1f} %",
                                             _fmt(r[MEDIAN_ARRIVAL]),
                                             *[_fmt(r["peak_tau"].get(p)) for p in peak_names],
-                                            f"{100 * r['stiff']:.1f} %", f"{100 * r['held']:.1f} %"]) + " |")
+                                            f"{100 * r['stiff']:.1f} %", f"{100 * r['ran_away']:.1f} %",
+                                            f"{100 * r['held']:.1f} %"]) + " |")
     return "\n".join(lines) + "\n"
 
 
