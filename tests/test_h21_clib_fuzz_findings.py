@@ -113,9 +113,10 @@ def finite_metrics(met):
     return all(math.isfinite(v) for v in metric_values(met, skip=() if met.arrived else ("t_arrival",)))
 
 
-def test_truth_run_refuses_an_adaptive_method(lib):
-    """truth_check accepted dopri5 (its checks were check_run's) and truth_simulate returned OK with
-    n_steps 0 and one row: the truth plant runs RK4 alone, so every other method is refused, nothing written."""
+def test_truth_run_refuses_rodas4_and_runs_the_explicit_pairs(lib):
+    """truth_check once accepted dopri5 (its checks were check_run's) and truth_simulate returned OK with
+    n_steps 0 and one row. The explicit pairs and auto now run the truth plant (steps taken, rows written);
+    rodas4, for which the truth plant has no Jacobian, is refused with nothing written."""
     tr = Truth(lib)
     spec = lib.law("corrected")
     for method in lib.methods:
@@ -127,11 +128,14 @@ def test_truth_run_refuses_an_adaptive_method(lib):
         o = tr.options()
         rc = tr.check(spec.index, lib.ptr(lib.arr(S0, 6)), lib.ptr(lib.arr(P, 6)), lib.ptr(lib.arr(K, 5)), None,
                       ctypes.byref(o), ctypes.byref(opt))
-        assert rc == lib.codes["ERR_TRUTH_METHOD"], (method, rc)
-        rc, samples, ctl, _, _ = tr.simulate("corrected", S0, P, K, o, opt)
-        assert rc == lib.codes["ERR_TRUTH_METHOD"], (method, rc)
-        assert (samples == SENTINEL).all() and (ctl == SENTINEL).all()
-    assert "rk4" in lib.messages[lib.codes["ERR_TRUTH_METHOD"]]["message"]
+        rc_run, samples, ctl, _, _ = tr.simulate("corrected", S0, P, K, o, opt)
+        if method == "rodas4":
+            assert rc == rc_run == lib.codes["ERR_TRUTH_METHOD"], (method, rc, rc_run)
+            assert (samples == SENTINEL).all() and (ctl == SENTINEL).all()
+        else:
+            assert rc == 0 and rc_run in lib.run_ends, (method, rc, rc_run)
+            assert (samples[:, 0] != SENTINEL).sum() > 1, method       # rows beyond the start
+    assert "rodas4" in lib.messages[lib.codes["ERR_TRUTH_METHOD"]]["message"]
 
 
 def test_rk4_batch_honours_max_steps(lib):

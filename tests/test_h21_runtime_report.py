@@ -21,7 +21,8 @@ def report(tmp_path, *args):
     (("--backend", "c", "--rtol", "1e-9", "--atol", "1e-13"),
      r"c backend's auto \(it ran dop853\), rtol = 1e-09, atol = 1e-13"),
     (("--backend", "c", "--method", "rk4", "--dt", "0.002"), r"c backend's rk4 at the fixed step dt = 0.002 s"),
-    (("--backend", "c", "--set", "tau_u_max=5"), r"truth plant, RK4 at the fixed step dt = 0.001 s"),
+    (("--backend", "c", "--set", "tau_u_max=5"), r"truth plant, auto \(it ran dop853\), rtol = 1e-10, atol = 1e-12"),
+    (("--backend", "c", "--method", "rk4", "--set", "tau_u_max=5"), r"truth plant, RK4 at the fixed step dt = 0.001 s"),
 ])
 def test_report_names_the_integrator(tmp_path, args, want):
     line = report(tmp_path, *args)

@@ -372,10 +372,11 @@ def result(scn, law):
     clean = {k: (None if isinstance(v, float) and not math.isfinite(v) else v.item() if hasattr(v, "item") else v)
              for k, v in metrics.items()}
     rk4 = scn.method == "rk4"
-    stats = {"method": scn.method, "dt": scn.dt, "n_steps": res.n_steps, "check_every": scn.check_every,
-             "check_rtol": scn.check_rtol, "error_estimate": res.error_estimate,
+    stats = {"method": "truth plant, RK4" if rk4 else f"truth plant, {scn.method}", "dt": scn.dt,
+             "n_steps": res.n_steps, "check_every": scn.check_every, "check_rtol": scn.check_rtol,
+             "error_estimate": res.error_estimate,
              **({} if rk4 else {"rtol": scn.rtol, "atol": scn.atol_value, "n_rejected": res.n_rejected,
-                                "n_rhs": res.n_rhs}),
+                                "n_rhs": res.n_rhs, "method_used": lib().lib.methods[res.method_used]}),
              "arrival_resolution": "linear in the step" if rk4 else "bisected on the dense output to 2.5e-13 s",
              "truth": {"settings": dict(scn.truth), "metrics": clean,
                        "units": {c: METRIC_UNITS[c] for c in clean}}}
