@@ -359,20 +359,24 @@ TRUTH_METRICS = (
     ("status", "int", None, "status", "-", "the run's status: OK, ERR_STIFF, ERR_NONFINITE_RESULT or "
                                           "ERR_MAX_STEPS_RUN"),
     ("arrived", "int", None, "arrived", "-", "1 when the TRUE e fell below e_stop"),
-    ("t_arrival", "double", None, "t_arrival", "s", "first time the true e < e_stop, linear in the step (NaN: never)"),
+    ("t_arrival", "double", None, "t_arrival", "s", "first time the true e < e_stop: rk4, linear in the step; the "
+                                                    "adaptive methods, on the dense output (NaN: never)"),
     ("t_end", "double", None, "t_end", "s", "time reached"),
     ("e_end", "double", None, "e_end", "m", "true e at t_end"),
-    ("e_min", "double", None, "e_min", "m", "smallest true e at a step's end"),
+    ("e_min", "double", None, "e_min", "m", "smallest true e at a step's end (adaptive: and inside "
+                                            "a step near e_stop)"),
     ("abs_phi_end", "double", None, "abs_phi_end", "rad", "final |phi| = |wrap(psi - theta)|"),
     ("abs_nu_end", "double", "velocities", "abs_{}_end", "{}", "final |velocity|"),
     ("peak", "double", "forces", "peak_{}", "{}", "peak |applied tau| (after saturation)"),
     ("sat_time", "double", "forces", "sat_time_{}", "s", "time the applied tau spent at its limit"),
     ("energy", "double", None, "energy", "N^2 s", "integral of |applied tau|^2 dt (torque^2 in N^2 m^2 s)"),
     ("tv", "double", "forces", "tv_{}", "{}", "total variation of the applied tau over its updates"),
-    ("stiff_fired", "int", None, "stiff_fired", "-", "1 when the step-doubling check stopped the run"),
-    ("error_estimate", "double", None, "error_estimate", "-", "largest step-doubling estimate / check_rtol"),
-    ("n_steps", "long", None, "n_steps", "-", "RK4 steps taken"),
-    ("n_updates", "long", None, "n_updates", "-", "controller updates (continuous: RK4 stages)"),
+    ("stiff_fired", "int", None, "stiff_fired", "-", "1 when the stiffness check stopped the run (rk4: step-doubling; "
+                                                  "adaptive: Hairer's test)"),
+    ("error_estimate", "double", None, "error_estimate", "-", "rk4: largest step-doubling estimate / "
+                                                             "check_rtol (adaptive: 0)"),
+    ("n_steps", "long", None, "n_steps", "-", "steps taken (adaptive: accepted ones)"),
+    ("n_updates", "long", None, "n_updates", "-", "controller updates (continuous: law evaluations)"),
     ("n_held", "long", None, "n_held", "-", "updates whose measured e < E_MIN: the last command held"),
 )
 

@@ -260,11 +260,11 @@ def integrator_line(summaries):
     from each summary's solver block (RunResult.stats)."""
     def one(s):
         st, cfg = s.get("solver", {}), s["settings"]
-        method = st.get("method") or st.get("integrator")    # none: the truth plant (RK4 at dt, any method)
+        method = st.get("method") or st.get("integrator")    # a truth run's: "truth plant, <method>"
         if s["backend"] == "casadi":
             return (f"CVODES (BDF, Newton on the exact Jacobian), rtol = {_g(st.get('rtol', cfg['rtol']))}, "
                     f"atol = {_g(st.get('atol', cfg['atol']))} (the floor under rtol times each state's scale)")
-        if "rtol" not in st:       # a fixed step: rk4, or the truth plant's RK4
+        if "rtol" not in st:       # a fixed step: rk4, or the truth plant's RK4 at dt
             return (f"{method or 'truth plant, RK4'} at the fixed step dt = {_g(st.get('dt', cfg['dt']))} s "
                     f"(step-doubling check "
                     f"every {st.get('check_every', cfg['check_every'])} steps, check_rtol = "
