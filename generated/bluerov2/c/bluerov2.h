@@ -389,26 +389,28 @@ typedef struct {
 typedef struct {
   int status;  /* the run's status: OK, ERR_STIFF, ERR_NONFINITE_RESULT or ERR_MAX_STEPS_RUN */
   int arrived;  /* 1 when the TRUE e fell below e_stop */
-  double t_arrival;  /* first time the true e < e_stop, linear in the step (NaN: never) */
+  double t_arrival;  /* first time the true e < e_stop: rk4, linear in the step; the adaptive methods, on the dense output (NaN: never) */
   double t_end;  /* time reached */
   double e_end;  /* true e at t_end */
-  double e_min;  /* smallest true e at a step's end */
+  double e_min;  /* smallest true e at a step's end (adaptive: and inside a step near e_stop) */
   double abs_phi_end;  /* final |phi| = |wrap(psi - theta)| */
   double abs_nu_end[3];  /* final |velocity| */
   double peak[3];  /* peak |applied tau| (after saturation) */
   double sat_time[3];  /* time the applied tau spent at its limit */
   double energy;  /* integral of |applied tau|^2 dt (torque^2 in N^2 m^2 s) */
   double tv[3];  /* total variation of the applied tau over its updates */
-  int stiff_fired;  /* 1 when the step-doubling check stopped the run */
-  double error_estimate;  /* largest step-doubling estimate / check_rtol */
-  long n_steps;  /* RK4 steps taken */
-  long n_updates;  /* controller updates (continuous: RK4 stages) */
+  int stiff_fired;  /* 1 when the stiffness check stopped the run (rk4: step-doubling; adaptive: Hairer's test) */
+  double error_estimate;  /* rk4: largest step-doubling estimate / check_rtol (adaptive: 0) */
+  long n_steps;  /* steps taken (adaptive: accepted ones) */
+  long n_updates;  /* controller updates (continuous: law evaluations) */
   long n_held;  /* updates whose measured e < E_MIN: the last command held */
 } bluerov2_truth_metrics;
 
 /* The checks of a truth run's arguments, as a status naming the field (nothing run). The truth
- * plant steps with RK4 alone: opt->method must be BLUEROV2_METHOD_RK4 (BLUEROV2_ERR_TRUTH_METHOD
- * otherwise; the adaptive methods run the ideal plant of bluerov2_simulate). */
+ * plant steps with RK4 at dt, or with DOPRI5, DOP853 or AUTO between the breaks of the dt grid
+ * (docs/truth-plant.md); BLUEROV2_METHOD_RODAS4 is refused (BLUEROV2_ERR_TRUTH_METHOD: the truth
+ * plant has no Jacobian). An adaptive run that takes more than BLUEROV2_TRUTH_STEP_BUDGET attempts per
+ * simulated second (max_steps 0) ends BLUEROV2_ERR_RUNAWAY. */
 int bluerov2_truth_check(int law, const bluerov2_real s0[BLUEROV2_NS], const bluerov2_real p_nominal[BLUEROV2_NP],
     const bluerov2_real *k, const bluerov2_real *in, const bluerov2_truth_options *truth, const bluerov2_sim_options *opt);
 
