@@ -64,9 +64,11 @@ def test_the_pid_builds_strictly_and_runs_on_the_truth_plant(pid, tmp_path):
     assert not any("CONTROLLER_STATES" in n for n in names)
 
 
-def test_sampled_pid_is_the_hand_written_sampled_controller(pid):
+@pytest.mark.parametrize("method", ["rk4", "dop853", "dopri5"])
+def test_sampled_pid_is_the_hand_written_sampled_controller(pid, method):
     """f_c = 10 Hz, no noise, no current, no limits: every 0.1 s sample of x = (s, xi) against the
-    reference (the plant by DOP853 between samples with tau held; the controller's update by hand)."""
+    reference (the plant by DOP853 between samples with tau held; the controller's update by hand), for
+    the truth plant's RK4 at dt and its adaptive pairs between the samples."""
     with paths.using(pid):
         tl = truth.lib()
         spec, p, k, inputs = _defaults(tl.lib, "pid")
@@ -74,7 +76,7 @@ def test_sampled_pid_is_the_hand_written_sampled_controller(pid):
         cond = truth.Conditions.from_settings({"f_c": 1 / T_C})
         samples, controls, res, met = tl.simulate("pid", X0_PID, p_nominal=p, k=k, inputs=inputs, conditions=cond,
                                                   p_truth=p, t_final=20.0, dt=DT, e_stop=0.0, sample_dt=T_C,
-                                                  check_every=0)
+                                                  check_every=0, method=method, atol=1e-11)   # e_stop 0: atol given
     assert res.status == 0 and samples.shape == (201, 10) and met["n_updates"] == 200
     tau_f = ca.Function.load(str(pid / "casadi" / "tau_pid.casadi"))
     xc_dot_f = ca.Function.load(str(pid / "casadi" / "xc_dot_pid.casadi"))
@@ -96,28 +98,35 @@ def test_sampled_pid_is_the_hand_written_sampled_controller(pid):
         assert np.abs(controls[j + 1, 1:4] - tau).max() < 1e-8      # tau_k applied over the period
         worst = max(worst, np.abs(samples[j + 1, 1:] - np.concatenate([s, xc])).max())
         peak = max(peak, np.abs(xc).max())
-    print(f"sampled pid: worst |x_C - x_ref| = {worst:.3g}, peak |xi| = {peak:.3g}")
+    print(f"sampled pid, {method}: worst |x_C - x_ref| = {worst:.3g}, peak |xi| = {peak:.3g}")
     assert worst < 1e-8, worst
     assert peak > 0.1          # the integral did act
 
 
-def test_continuous_pid_is_the_ideal_c_run(pid):
-    """f_c = 0 and nothing else set: the truth loop's RK4 on x = (s, x_c) is the ideal C's rk4 at
-    the same dt (the law's arithmetic differs only in CasADi's operation order)."""
+# the truth loop against the ideal C at the same method: RK4 at the same dt differs only in CasADi's operation
+# order; DOP853 (the truth plant's own stepper against the ideal's inline one, each at rtol 1e-12) by the two
+# runs' errors, measured 1.0e-12
+CONTINUOUS_TOL = {"rk4": 1e-10, "dop853": 1e-9}
+
+
+@pytest.mark.parametrize("method", sorted(CONTINUOUS_TOL))
+def test_continuous_pid_is_the_ideal_c_run(pid, method):
+    """f_c = 0 and nothing else set: the truth loop on x = (s, x_c) is the ideal C's run at the same method."""
+    tol = dict(rtol=1e-12, atol=1e-12) if method != "rk4" else {}
     with paths.using(pid):
         tl = truth.lib()
         lib = clib.load()
         _, p, k, inputs = _defaults(lib, "pid")
         samples, _, res, _ = tl.simulate("pid", X0_PID, p_nominal=p, k=k, inputs=inputs,
                                          conditions=truth.Conditions.ideal(), p_truth=p, t_final=20.0, dt=DT,
-                                         e_stop=0.0, sample_dt=0.1, check_every=10)
+                                         e_stop=0.0, sample_dt=0.1, check_every=10, method=method, **tol)
         ideal = lib.simulate("pid", X0_PID, p, k, inputs, t_final=20.0, dt=DT, e_stop=0.0, sample_dt=0.1,
-                             check_every=10, method="rk4")
+                             check_every=10, method=method, **tol)
     assert res.status == 0 and ideal.status == 0
     assert ideal.samples.shape == samples.shape == (201, 10)
     err = np.abs(ideal.samples - samples).max()
-    assert err < 1e-10, err
-    print(f"continuous pid: truth - ideal C = {err:.3g}")
+    print(f"continuous pid, {method}: truth - ideal C = {err:.3g}")
+    assert err < CONTINUOUS_TOL[method], err
     assert np.abs(samples[:, 7:]).max() > 0.1          # xi moved and was compared
 
 

@@ -974,7 +974,7 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
   seg sg;
   P_(real) x[TA_NX], x_new[TA_NX], x_old[TA_NX], kk[16][TA_NX], st_tau[16][MP_(NTAU)], dense[8][TA_NX];
   P_(real) applied[MP_(NTAU)], pending[MP_(NTAU)], prev[MP_(NTAU)], meas[MP_(NS)], y[TA_NX];
-  P_(real) row_tau[MP_(NTAU)], row_meas[MP_(NS)];
+  P_(real) row_tau[MP_(NTAU)], row_meas[MP_(NS)], x_start[TA_NX];
   int sat[MP_(NTAU)], next_pattern[MP_(NTAU)], i, mm, dp8, left, switched, status = MP_(OK), arrived = 0, stiff = 0;
   int first = 1, have_dense, noise_on = 0, gm_on, gridded, last, stiff_hits = 0, calm_hits = 0, order, rejected = 0;
   double b[2], b1[2], t = 0, t_old, t_end_seg, h = opt->h0, hh, err, err_old = TA_ERR_OLD_MIN, fac, alpha;
@@ -999,6 +999,7 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
   m->t_arrival = NAN;
   memset(x, 0, sizeof x);
   memcpy(x, s0, sizeof x[0] * MP_(NS));
+  memcpy(x_start, x, sizeof x_start);
   memset(applied, 0, sizeof applied);
   memset(pending, 0, sizeof pending);
   memset(prev, 0, sizeof prev);
@@ -1052,9 +1053,9 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
       for (i = 0; i < MP_(NS); ++i) meas[i] = (P_(real))((double)x[i] + lp.noise[i]);
       memcpy(applied, st_tau[0], sizeof applied);
     }
-    if (n == 0) {
+    if (n == 0) {     /* the start row, with the first forces (and x_c before its first update) */
       rw->n_rows = 0;
-      put_row(rw, 0.0, x, applied, meas);
+      put_row(rw, 0.0, x_start, applied, meas);
     }
     if (!(h > 0)) h = ta_initial_step(&sg, order, t, x, kk[0], t_end_seg - t);
     /* the steps of the segment: bounded by max_steps attempts in all */
@@ -1160,8 +1161,10 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
       /* rows at the sampling instants of the step, from its dense output */
       for (j = rw->last_instant + 1; rw->samples && j <= sched.n_instants; ++j) {
         tj = fmin((double)j * opt->sample_dt, opt->t_final);
-        if (tj > t) break;
-        if (tj == t) memcpy(y, x, sizeof y);
+        /* an instant within SAMPLE_TOL dt after the step's end is at it (j sample_dt and n dt round
+         * apart): its row is the step's end, before the next hold's update, as the RK4 loop's */
+        if (tj > t && !(tj - t <= SAMPLE_TOL * opt->dt)) break;
+        if (tj >= t) { memcpy(y, x, sizeof y); tj = t; }
         else {
           if (!have_dense && (!mm || switched)) mm = ta_dense(&sg, dp8, t_old, hh, x_old, x_new, kk, dense);
           have_dense = 1;
