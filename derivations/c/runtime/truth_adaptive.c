@@ -564,31 +564,13 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
     t = t_end_seg;
   }
   if (rw->n_rows > 0 && rw->t_last_row != t) put_row(rw, t, x, applied, meas);
-  m->status = status;
-  m->arrived = arrived;
-  m->t_end = t;
-  m->e_end = distance_(x);
-  m->abs_phi_end = abs_phi_of(x);
-  for (i = 0; i < MP_(NS) - 3; ++i) m->abs_nu_end[i] = fabs((double)x[3 + i]);
-  m->stiff_fired = stiff;
-  m->error_estimate = 0;
-  m->n_steps = accepted;
-  m->n_updates = lp.n_updates;
-  m->n_held = lp.n_held;
+  end_run(&lp, x, status, arrived, stiff, t, accepted, 0, rw, m, res);
   if (res) {
-    memset(res, 0, sizeof *res);
-    res->status = status;
-    res->arrived = arrived;
-    res->t_end = t;
-    res->e_end = m->e_end;
-    res->n_steps = accepted;
-    res->n_samples = rw->n_rows;
     res->n_rejected = rejected_count;
     res->n_rhs = sg.n_rhs;
     res->t_arrival = arrived ? m->t_arrival : -1;
     res->method_used = dp8 ? MP_(METHOD_DOP853) : MP_(METHOD_DOPRI5);
     res->t_switch = -1;
     res->h_last = h;
-    res->finished = 1;
   }
 }
