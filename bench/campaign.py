@@ -1,14 +1,24 @@
-"""Campaign throughput (issue 11): `auvpolar campaign` on a LocalCluster against the bare C batch on
-the same cores, and the client's peak RSS per N (docs/campaigns.md, "Throughput").
+"""Campaign throughput (issue 11): `auvpolar campaign` on a LocalCluster and on a `dask scheduler` with
+`dask worker`s against the bare C batch on the same cores, the bare batch per truth-plant method with
+each method's error, and the client's peak RSS per N (docs/campaigns.md, "Throughput").
 
     .venv/bin/python -m bench.campaign                       # 10^5 x 30 s, condition all
     .venv/bin/python -m bench.campaign --samples 2000 --rss 500,1000,2000    # a quick look
+    .venv/bin/python -m bench.campaign --samples 400 --rss '' --methods auto,rk4 --cluster local
+
+Per method (--methods; rk4-fine is rk4 at dt = 1e-4): the bare batch with --set method=M, and the
+error of the first --accuracy-samples trajectories, each run to t_final (e_stop 1e-6, atol 5e-11: the
+campaign's default atol at its e_stop 0.05), as the max over them of |(x, y)| at t_final against the
+truth plant's own DOP853 at rtol 1e-13, atol 1e-15 (tight) on the same draws, seed and index.
+--to-end runs every trajectory of the bare batches and the campaigns to t_final the same way.
 """
 import argparse
 import json
 import multiprocessing as mp
 import os
 import shutil
+import signal
+import socket
 import subprocess
 import sys
 import time
@@ -17,6 +27,15 @@ from pathlib import Path
 import numpy as np
 
 VARY = ["e0=log:0.1:100", "theta0=uniform:-pi:pi"]
+# to t_final: no arrival stop; atol = 1e-9 * 0.05, the default at the campaign's e_stop (<= e_stop / 1000)
+TO_END = ["e_stop=1e-6", "atol=5e-11"]
+# the truth plant's reference for the errors (tight; rtol 1e-13 is above the C's RTOL_MIN), after TO_END;
+# its own spread: against the same at rtol 1e-12
+REF = ["method=dop853", "rtol=1e-13", "atol=1e-15"]
+REF_LOOSER = ["method=dop853", "rtol=1e-12", "atol=1e-15"]
+# a --methods name -> its --set; rk4-fine is the RK4 at comparable accuracy
+METHODS = {"rk4": ["method=rk4"], "rk4-fine": ["method=rk4", "dt=1e-4"], "dopri5": ["method=dopri5"],
+           "dop853": ["method=dop853"], "auto": ["method=auto"]}
 
 
 def _cfg(args, samples):
@@ -44,12 +63,86 @@ def _bare_share(job):
     return time.perf_counter() - t0
 
 
-def bare(args, samples, cores):
-    bounds = np.linspace(0, samples, cores + 1).astype(int)
+def bare(args, samples, cores, count=None):
+    """The bare C batch over trajectories [0, count) of the campaign of `samples` (count None: all)."""
+    bounds = np.linspace(0, samples if count is None else count, cores + 1).astype(int)
     t0 = time.perf_counter()
     with mp.get_context("spawn").Pool(cores) as pool:
         inner = pool.map(_bare_share, [(args, samples, lo, hi) for lo, hi in zip(bounds[:-1], bounds[1:], strict=True)])
     return {"wall_s": time.perf_counter() - t0, "compute_s": max(inner)}
+
+
+def _with_set(args, extra):
+    return argparse.Namespace(**{**vars(args), "set": [*args.set, *extra]})
+
+
+def _final_xy(args, extra, index):
+    """(x, y) at t_final of trajectories `index` (NaN where a run stopped before it), each a single
+    truth run to t_final (TO_END, then extra: the method and dt, or the reference), as chunk.simulate
+    rebuilds a campaign row."""
+    from auvpolar import registry, truth
+    from auvpolar.campaign import chunk, config
+    cfg = _cfg(_with_set(args, [*TO_END, *extra]), max(int(index.max()) + 1, 1))
+    scn = cfg.scn().with_law(args.law)
+    spec = registry.load().law(args.law)
+    drawn, s0 = chunk.inputs(cfg, scn, args.condition, index)
+    x0 = chunk.x0_of(spec, s0)
+    out = np.full((len(index), 2), np.nan)
+    for i, ix in enumerate(index):
+        deltas = [drawn[n][i] for n in config.delta_names()]
+        samples, _, res, met = truth.lib().simulate(
+            args.law, x0[i], p_nominal=scn.p, k=[scn.gains[g] for g in spec.gain_names],
+            inputs=[scn.inputs[n] for n in spec.input_names], conditions=chunk.conditions(scn, args.condition),
+            p_truth=truth.p_truth_of(scn.p, deltas), seed=cfg.seed, index=int(ix), t_final=scn.t_final, dt=scn.dt,
+            e_stop=scn.e_stop, sample_dt=scn.t_final, check_every=scn.check_every, check_rtol=scn.check_rtol,
+            method=scn.method, rtol=scn.rtol, atol=scn.atol_value)
+        if abs(samples[-1, 0] - scn.t_final) <= 1e-9 * scn.t_final:     # a run stopped early has no error here
+            out[i] = samples[-1, 1:3]
+    return out, scn.dt
+
+
+def _errors(xy, ref):
+    err = np.hypot(*(xy - ref).T)
+    ok = np.isfinite(err)
+    if not ok.any():
+        return {"max_error_m": None, "median_error_m": None, "worst_index": None, "reached_t_final": 0}
+    return {"max_error_m": float(err[ok].max()), "median_error_m": float(np.median(err[ok])),
+            "worst_index": int(np.flatnonzero(ok)[np.argmax(err[ok])]), "reached_t_final": int(ok.sum())}
+
+
+def accuracy(args, extra, k, refs):
+    """|(x, y)| at t_final against the reference (REF at the same dt, computed once per dt into refs)
+    over trajectories 0..k-1: its max, median, the worst's index, and how many of the k reached t_final."""
+    index = np.arange(k, dtype=np.uint64)
+    xy, dt = _final_xy(args, extra, index)
+    if dt not in refs:
+        refs[dt] = _final_xy(args, [*(s for s in extra if s.startswith("dt=")), *REF], index)[0]
+    return _errors(xy, refs[dt])
+
+
+def reference_spread(args, k):
+    """The reference against itself at rtol 1e-12 (dt of the scenario): how far its errors are resolved."""
+    index = np.arange(k, dtype=np.uint64)
+    return _errors(_final_xy(args, REF_LOOSER, index)[0], _final_xy(args, REF, index)[0])
+
+
+def methods(args, cores):
+    """Per --methods name: the bare batch (all --samples, or the first --fine-max for rk4-fine) and its error."""
+    res, refs = {}, {}
+    for name in [m for m in args.methods.split(",") if m]:
+        extra = METHODS[name]
+        count = args.samples if name != "rk4-fine" else min(args.samples, args.fine_max)
+        row = {"set": extra, "measured_on": count}
+        if count:
+            row.update(bare(_with_set(args, extra), args.samples, cores, count))
+            row["trajectories_per_s"] = count / row["wall_s"]
+            row["trajectories_per_c_s"] = count * cores / row["compute_s"] if row["compute_s"] else None
+            row["wall_s_scaled"] = row["wall_s"] * args.samples / count
+        else:
+            row["skipped"] = "--fine-max 0"
+        row.update(accuracy(args, extra, args.accuracy_samples, refs))
+        res[name] = row
+    return res, (reference_spread(args, args.accuracy_samples) if res else None)
 
 
 def _hwm(pid):
@@ -61,12 +154,14 @@ def _hwm(pid):
         return 0
 
 
-def campaign(args, samples, cores, out):
-    """The command line into out (deleted after a success): its wall time and its client's peak RSS."""
+def campaign(args, samples, cores, out, scheduler=None):
+    """The command line into out (deleted after a success), on a LocalCluster of `cores` workers or on
+    the running `scheduler`: its wall time and its client's peak RSS."""
     shutil.rmtree(out, ignore_errors=True)
+    cluster = ["--scheduler", scheduler] if scheduler else ["--workers", str(cores)]
     cmd = [sys.executable, "-m", "auvpolar", "campaign", "--law", args.law, "--samples", str(samples),
            *sum((["--vary", v] for v in VARY), []), "--mismatch", "0.2", "--seed", "1", "--conditions",
-           args.condition, "--chunk", str(args.chunk), "--workers", str(cores), "--no-plots", "--no-progress",
+           args.condition, "--chunk", str(args.chunk), *cluster, "--no-plots", "--no-progress",
            "--out", str(out), *sum((["--set", s] for s in args.set), [])]
     if args.scenario:
         cmd += ["--scenario", args.scenario]
@@ -83,6 +178,71 @@ def campaign(args, samples, cores, out):
     return {"wall_s": wall, "client_peak_rss_bytes": peak}
 
 
+def _free_port():
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return sock.getsockname()[1]
+
+
+def _stop(proc):
+    """SIGTERM to the process group of proc (started in its own session), SIGKILL after 20 s."""
+    if proc.poll() is not None:
+        return
+    for sig, wait in ((signal.SIGTERM, 20), (signal.SIGKILL, 5)):
+        try:
+            os.killpg(proc.pid, sig)
+            proc.wait(wait)
+            return
+        except subprocess.TimeoutExpired:
+            continue
+        except ProcessLookupError:
+            return
+
+
+def on_scheduler(args, samples, cores, out):
+    """The campaign on a `dask scheduler` at 127.0.0.1 with `cores` `dask worker`s of one process and one
+    thread each (this environment, so this worktree's auvpolar), all stopped afterwards."""
+    dask = str(Path(sys.executable).with_name("dask"))
+    addr = f"tcp://127.0.0.1:{_free_port()}"
+    logs = out / "dask-logs"
+    logs.mkdir(parents=True, exist_ok=True)
+    procs = []
+
+    def start(name, cmd):
+        log = open(logs / f"{name}.log", "w")           # closed with its process, below
+        procs.append((subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, start_new_session=True), log))
+
+    t0 = time.perf_counter()
+    try:
+        start("scheduler", [dask, "scheduler", "--host", "127.0.0.1", "--port", addr.rsplit(":", 1)[1],
+                            "--no-dashboard"])
+        deadline = time.monotonic() + 60
+        while True:
+            if procs[0][0].poll() is not None:
+                raise SystemExit(f"dask scheduler exited ({procs[0][0].returncode}): see {logs / 'scheduler.log'}")
+            try:
+                socket.create_connection(("127.0.0.1", int(addr.rsplit(":", 1)[1])), timeout=1).close()
+                break
+            except OSError:
+                if time.monotonic() > deadline:
+                    raise SystemExit(f"dask scheduler not listening at {addr} after 60 s") from None
+                time.sleep(0.2)
+        for w in range(cores):
+            start(f"worker-{w}", [dask, "worker", addr, "--nworkers", "1", "--nthreads", "1", "--memory-limit", "0",
+                                  "--no-dashboard", "--local-directory", str(out / "dask-workers")])
+        from dask.distributed import Client
+        with Client(addr, timeout=30) as client:         # every worker in before the clock starts
+            client.wait_for_workers(cores, timeout=120)
+        startup = time.perf_counter() - t0
+        return {**campaign(args, samples, cores, out / "run-scheduler", scheduler=addr), "workers": cores,
+                "startup_s": startup}
+    finally:
+        for proc, log in reversed(procs):
+            _stop(proc)
+            log.close()
+        shutil.rmtree(out / "dask-workers", ignore_errors=True)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--samples", type=int, default=100_000)
@@ -94,25 +254,76 @@ def main(argv=None):
     ap.add_argument("--cores", type=int, default=os.cpu_count())
     ap.add_argument("--rss", default="1000,10000", help="further N for the client's peak RSS (besides --samples)")
     ap.add_argument("--out", default="out/bench-campaign")
+    ap.add_argument("--methods", default="rk4,rk4-fine,dopri5,dop853,auto",
+                    help=f"bare batch and error per method, of {', '.join(METHODS)} (rk4-fine: rk4 at dt = 1e-4); "
+                         "'' for none")
+    ap.add_argument("--accuracy-samples", type=int, default=20, help="trajectories 0..K-1 for each method's error")
+    ap.add_argument("--fine-max", type=int, default=4000,
+                    help="rk4-fine's bare batch runs on the first min(N, this) trajectories (0: skipped)")
+    ap.add_argument("--to-end", action="store_true",
+                    help="every trajectory to t_final: --set " + " --set ".join(TO_END))
+    ap.add_argument("--cluster", choices=("local", "scheduler", "both"), default="both")
     args = ap.parse_args(argv)
+    unknown = [m for m in args.methods.split(",") if m and m not in METHODS]
+    if unknown:
+        ap.error(f"--methods: unknown {', '.join(unknown)} (known: {', '.join(METHODS)})")
+    if args.to_end:
+        args.set = [*args.set, *TO_END]
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     res = {"samples": args.samples, "law": args.law, "condition": args.condition, "scenario": args.scenario,
-           "chunk": args.chunk, "cores": args.cores, "set": args.set}
+           "chunk": args.chunk, "cores": args.cores, "set": args.set, "to_end": args.to_end,
+           "accuracy": {"samples": args.accuracy_samples, "reference": REF, "runs": TO_END,
+                        "error": "max over the samples of |(x, y)| at t_final against the reference"}}
     res["bare"] = bare(args, args.samples, args.cores)
-    res["campaign"] = campaign(args, args.samples, args.cores, out / "run")
-    res["ratio_campaign_over_bare"] = res["campaign"]["wall_s"] / res["bare"]["wall_s"]
+    res["methods"], res["accuracy"]["reference_spread"] = methods(args, args.cores)
+    res["clusters"] = {}
+    if args.cluster in ("local", "both"):
+        res["campaign"] = res["clusters"]["local"] = campaign(args, args.samples, args.cores, out / "run")
+        res["ratio_campaign_over_bare"] = res["campaign"]["wall_s"] / res["bare"]["wall_s"]
+    if args.cluster in ("scheduler", "both"):
+        res["clusters"]["scheduler"] = on_scheduler(args, args.samples, args.cores, out)
+    for c in res["clusters"].values():
+        c["ratio_over_bare"] = c["wall_s"] / res["bare"]["wall_s"]
     res["rss"] = {}
-    for n in sorted({int(x) for x in args.rss.split(",") if x} - {args.samples}):
-        res["rss"][n] = campaign(args, n, args.cores, out / f"rss-{n}")["client_peak_rss_bytes"]
-    res["rss"][args.samples] = res["campaign"]["client_peak_rss_bytes"]
+    if "campaign" in res:
+        for n in sorted({int(x) for x in args.rss.split(",") if x} - {args.samples}):
+            res["rss"][n] = campaign(args, n, args.cores, out / f"rss-{n}")["client_peak_rss_bytes"]
+        res["rss"][args.samples] = res["campaign"]["client_peak_rss_bytes"]
     (out / "results.json").write_text(json.dumps(res, indent=2) + "\n")
-    print(f"{args.samples} trajectories x {args.law} x {args.condition} on {args.cores} cores:")
-    print(f"  bare C batch      {res['bare']['wall_s']:8.1f} s wall ({res['bare']['compute_s']:.1f} s in C per core)")
-    print(f"  campaign (Dask)   {res['campaign']['wall_s']:8.1f} s wall, ratio {res['ratio_campaign_over_bare']:.3f}")
-    for n, b in sorted(res["rss"].items()):
-        print(f"  client peak RSS at N = {n:>7}: {b / 2**20:7.1f} MiB")
+    report(res)
     print(f"wrote {out / 'results.json'}")
+
+
+def report(res):
+    n = res["samples"]
+    print(f"{n} trajectories x {res['law']} x {res['condition']} on {res['cores']} cores"
+          f"{' (to t_final)' if res['to_end'] else ''}:")
+    print(f"  bare C batch      {res['bare']['wall_s']:8.1f} s wall ({res['bare']['compute_s']:.1f} s in C per core)")
+    if res["methods"]:
+        acc = res["accuracy"]
+        print(f"  per method (bare batch; error: max |(x, y)| at t_final over trajectories 0..{acc['samples'] - 1} "
+              f"run to t_final, against {' '.join(acc['reference'])}):")
+        print(f"    {'method':<10} {'wall s':>9} {'on N':>7} {'traj/s':>9} {'C traj/s':>9} {'max error m':>12} "
+              f"{'median m':>9} {'at t_final':>10}")
+        for name, m in res["methods"].items():
+            wall = (f"{m['wall_s_scaled']:9.2f}" if "wall_s" in m else f"{'skipped':>9}")
+            rate = f"{m['trajectories_per_s']:9.0f}" if "wall_s" in m else f"{'':>9}"
+            c_rate = f"{m['trajectories_per_c_s']:9.0f}" if m.get("trajectories_per_c_s") else f"{'':>9}"
+            err = (f"{m['max_error_m']:12.2e} {m['median_error_m']:9.1e}" if m["max_error_m"] is not None
+                   else f"{'-':>12} {'-':>9}")
+            print(f"    {name:<10} {wall} {m['measured_on']:>7} {rate} {c_rate} {err} "
+                  f"{m['reached_t_final']:>4}/{acc['samples']}")
+        sp = acc["reference_spread"]
+        if sp["max_error_m"] is not None:
+            print(f"    (wall s scaled to N by count; C traj/s = N x cores / the slowest core's C time; the reference "
+                  f"against itself at rtol 1e-12: max {sp['max_error_m']:.2e} m, median {sp['median_error_m']:.1e} m)")
+    for name, c in res["clusters"].items():
+        print(f"  campaign, Dask {name:<9} {c['wall_s']:8.1f} s wall, ratio to bare {c['ratio_over_bare']:.3f}"
+              + (f" (scheduler and workers started in {c['startup_s']:.1f} s, off the clock)" if "startup_s" in c
+                 else " (the LocalCluster's start on the clock)"))
+    for k, b in sorted(res["rss"].items()):
+        print(f"  client peak RSS at N = {k:>7}: {b / 2**20:7.1f} MiB")
 
 
 if __name__ == "__main__":
