@@ -126,15 +126,20 @@ def reference_spread(args, k):
     return _errors(_final_xy(args, REF_LOOSER, index)[0], _final_xy(args, REF, index)[0])
 
 
-def methods(args, cores):
-    """Per --methods name: the bare batch (all --samples, or the first --fine-max for rk4-fine) and its error."""
+def methods(args, cores, base):
+    """Per --methods name: the bare batch (all --samples, or the first --fine-max for rk4-fine; `base`,
+    the bare batch of args.set, where that is the same scenario) and its error."""
     res, refs = {}, {}
+    same = _cfg(args, 1).scn().values()
     for name in [m for m in args.methods.split(",") if m]:
         extra = METHODS[name]
         count = args.samples if name != "rk4-fine" else min(args.samples, args.fine_max)
         row = {"set": extra, "measured_on": count}
-        if count:
+        if count == args.samples and _cfg(_with_set(args, extra), 1).scn().values() == same:
+            row.update(base, same_run_as="bare")
+        elif count:
             row.update(bare(_with_set(args, extra), args.samples, cores, count))
+        if count:
             row["trajectories_per_s"] = count / row["wall_s"]
             row["trajectories_per_c_s"] = count * cores / row["compute_s"] if row["compute_s"] else None
             row["wall_s_scaled"] = row["wall_s"] * args.samples / count
@@ -276,7 +281,7 @@ def main(argv=None):
            "accuracy": {"samples": args.accuracy_samples, "reference": REF, "runs": TO_END,
                         "error": "max over the samples of |(x, y)| at t_final against the reference"}}
     res["bare"] = bare(args, args.samples, args.cores)
-    res["methods"], res["accuracy"]["reference_spread"] = methods(args, args.cores)
+    res["methods"], res["accuracy"]["reference_spread"] = methods(args, args.cores, res["bare"])
     res["clusters"] = {}
     if args.cluster in ("local", "both"):
         res["campaign"] = res["clusters"]["local"] = campaign(args, args.samples, args.cores, out / "run")
