@@ -141,7 +141,7 @@ def methods(args, cores, base):
             row.update(bare(_with_set(args, extra), args.samples, cores, count))
         if count:
             row["trajectories_per_s"] = count / row["wall_s"]
-            row["trajectories_per_c_s"] = count * cores / row["compute_s"] if row["compute_s"] else None
+            row["trajectories_per_c_s"] = count / row["compute_s"] if row["compute_s"] else None
             row["wall_s_scaled"] = row["wall_s"] * args.samples / count
         else:
             row["skipped"] = "--fine-max 0"
@@ -321,7 +321,7 @@ def report(res):
                   f"{m['reached_t_final']:>4}/{acc['samples']}")
         sp = acc["reference_spread"]
         if sp["max_error_m"] is not None:
-            print(f"    (wall s scaled to N by count; C traj/s = N x cores / the slowest core's C time; the reference "
+            print(f"    (wall s scaled to N by count; C traj/s = N / the slowest core's time in C; the reference "
                   f"against itself at rtol 1e-12: max {sp['max_error_m']:.2e} m, median {sp['median_error_m']:.1e} m)")
     for name, c in res["clusters"].items():
         print(f"  campaign, Dask {name:<9} {c['wall_s']:8.1f} s wall, ratio to bare {c['ratio_over_bare']:.3f}"
