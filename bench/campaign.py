@@ -66,10 +66,11 @@ def _bare_share(job):
 def bare(args, samples, cores, count=None):
     """The bare C batch over trajectories [0, count) of the campaign of `samples` (count None: all)."""
     bounds = np.linspace(0, samples if count is None else count, cores + 1).astype(int)
+    load = os.getloadavg()[0]
     t0 = time.perf_counter()
     with mp.get_context("spawn").Pool(cores) as pool:
         inner = pool.map(_bare_share, [(args, samples, lo, hi) for lo, hi in zip(bounds[:-1], bounds[1:], strict=True)])
-    return {"wall_s": time.perf_counter() - t0, "compute_s": max(inner)}
+    return {"wall_s": time.perf_counter() - t0, "compute_s": max(inner), "load_1min": [load, os.getloadavg()[0]]}
 
 
 def _with_set(args, extra):
@@ -170,6 +171,7 @@ def campaign(args, samples, cores, out, scheduler=None):
            "--out", str(out), *sum((["--set", s] for s in args.set), [])]
     if args.scenario:
         cmd += ["--scenario", args.scenario]
+    load = os.getloadavg()[0]
     t0 = time.perf_counter()
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     peak = 0
@@ -180,7 +182,7 @@ def campaign(args, samples, cores, out, scheduler=None):
     if proc.returncode != 0:
         raise SystemExit(f"campaign failed ({proc.returncode}): {proc.stderr.read()}")
     shutil.rmtree(out, ignore_errors=True)
-    return {"wall_s": wall, "client_peak_rss_bytes": peak}
+    return {"wall_s": wall, "client_peak_rss_bytes": peak, "load_1min": [load, os.getloadavg()[0]]}
 
 
 def _free_port():
