@@ -312,15 +312,16 @@ def report(res):
         print(f"  per method (bare batch; error: max |(x, y)| at t_final over trajectories 0..{acc['samples'] - 1} "
               f"run to t_final, against {' '.join(acc['reference'])}):")
         print(f"    {'method':<10} {'wall s':>9} {'on N':>7} {'traj/s':>9} {'C traj/s':>9} {'max error m':>12} "
-              f"{'median m':>9} {'at t_final':>10}")
+              f"{'median m':>9} {'at t_final':>10}  load")
         for name, m in res["methods"].items():
             wall = (f"{m['wall_s_scaled']:9.2f}" if "wall_s" in m else f"{'skipped':>9}")
             rate = f"{m['trajectories_per_s']:9.0f}" if "wall_s" in m else f"{'':>9}"
             c_rate = f"{m['trajectories_per_c_s']:9.0f}" if m.get("trajectories_per_c_s") else f"{'':>9}"
             err = (f"{m['max_error_m']:12.2e} {m['median_error_m']:9.1e}" if m["max_error_m"] is not None
                    else f"{'-':>12} {'-':>9}")
+            load = "{:.1f} -> {:.1f}".format(*m["load_1min"]) if "load_1min" in m else ""
             print(f"    {name:<10} {wall} {m['measured_on']:>7} {rate} {c_rate} {err} "
-                  f"{m['reached_t_final']:>4}/{acc['samples']}")
+                  f"{m['reached_t_final']:>4}/{acc['samples']}  {load}")
         sp = acc["reference_spread"]
         if sp["max_error_m"] is not None:
             print(f"    (wall s scaled to N by count; C traj/s = N / the slowest core's time in C; the reference "
@@ -328,7 +329,8 @@ def report(res):
     for name, c in res["clusters"].items():
         print(f"  campaign, Dask {name:<9} {c['wall_s']:8.1f} s wall, ratio to bare {c['ratio_over_bare']:.3f}"
               + (f" (scheduler and workers started in {c['startup_s']:.1f} s, off the clock)" if "startup_s" in c
-                 else " (the LocalCluster's start on the clock)"))
+                 else " (the LocalCluster's start on the clock)")
+              + (", load {:.1f} -> {:.1f}".format(*c["load_1min"]) if "load_1min" in c else ""))
     for k, b in sorted(res["rss"].items()):
         print(f"  client peak RSS at N = {k:>7}: {b / 2**20:7.1f} MiB")
 
