@@ -407,6 +407,35 @@ static double abs_phi_of(const P_(real) s[MP_(NS)]) {
 #endif
 }
 
+/* The metrics and the result at the run's end, at state x and time t after `steps` steps (the RK4
+ * loop's and the adaptive one's: the latter adds its own fields to res). */
+static void end_run(const loop *lp, const P_(real) *x, int status, int arrived, int stiff, double t, long steps,
+                    double worst, const rows *rw, P_(truth_metrics) *m, P_(sim_result) *res) {
+  int i;
+  m->status = status;
+  m->arrived = arrived;
+  m->t_end = t;
+  m->e_end = distance_(x);
+  m->abs_phi_end = abs_phi_of(x);
+  for (i = 0; i < MP_(NS) - 3; ++i) m->abs_nu_end[i] = fabs((double)x[3 + i]);
+  m->stiff_fired = stiff;
+  m->error_estimate = worst;
+  m->n_steps = steps;
+  m->n_updates = lp->n_updates;
+  m->n_held = lp->n_held;
+  if (res) {
+    memset(res, 0, sizeof *res);
+    res->status = status;
+    res->arrived = arrived;
+    res->t_end = t;
+    res->e_end = m->e_end;
+    res->n_steps = steps;
+    res->n_samples = rw->n_rows;
+    res->error_estimate = worst;
+    res->finished = 1;
+  }
+}
+
 /* The run with an explicit pair (runtime/truth_adaptive.c, later in this file). */
 static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, const P_(real) *k,
                                const P_(real) *in, const P_(truth_options) *tr, const P_(sim_options) *opt,
@@ -547,29 +576,8 @@ static void run_truth(int law, const P_(real) s0[MP_(NS)], const P_(real) *p, co
     memcpy(meas, meas_prev, sizeof meas);
   }
   if (rw->n_rows > 0 && rw->t_last_row != t) put_row(rw, t, s, applied, meas);
-  m->status = status;
-  m->arrived = arrived;
-  m->t_end = t;
-  m->e_end = distance_(s);
-  m->abs_phi_end = abs_phi_of(s);
-  for (i = 0; i < MP_(NS) - 3; ++i) m->abs_nu_end[i] = fabs((double)s[3 + i]);
-  m->stiff_fired = stiff;
-  m->error_estimate = worst;
-  m->n_steps = n;
-  m->n_updates = lp.n_updates;
-  m->n_held = lp.n_held;
-  if (res) {
-    memset(res, 0, sizeof *res);
-    res->status = status;
-    res->arrived = arrived;
-    res->t_end = t;
-    res->e_end = m->e_end;
-    res->n_steps = n;
-    res->n_samples = rw->n_rows;
-    res->error_estimate = worst;
-    res->dt_needed = dt_needed;
-    res->finished = 1;
-  }
+  end_run(&lp, s, status, arrived, stiff, t, n, worst, rw, m, res);
+  if (res) res->dt_needed = dt_needed;
 }
 
 int P_(truth_simulate)(int law, const P_(real) s0[MP_(NS)], const P_(real) p_nominal[MP_(NP)],
@@ -1204,31 +1212,13 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
     t = t_end_seg;
   }
   if (rw->n_rows > 0 && rw->t_last_row != t) put_row(rw, t, x, applied, meas);
-  m->status = status;
-  m->arrived = arrived;
-  m->t_end = t;
-  m->e_end = distance_(x);
-  m->abs_phi_end = abs_phi_of(x);
-  for (i = 0; i < MP_(NS) - 3; ++i) m->abs_nu_end[i] = fabs((double)x[3 + i]);
-  m->stiff_fired = stiff;
-  m->error_estimate = 0;
-  m->n_steps = accepted;
-  m->n_updates = lp.n_updates;
-  m->n_held = lp.n_held;
+  end_run(&lp, x, status, arrived, stiff, t, accepted, 0, rw, m, res);
   if (res) {
-    memset(res, 0, sizeof *res);
-    res->status = status;
-    res->arrived = arrived;
-    res->t_end = t;
-    res->e_end = m->e_end;
-    res->n_steps = accepted;
-    res->n_samples = rw->n_rows;
     res->n_rejected = rejected_count;
     res->n_rhs = sg.n_rhs;
     res->t_arrival = arrived ? m->t_arrival : -1;
     res->method_used = dp8 ? MP_(METHOD_DOP853) : MP_(METHOD_DOPRI5);
     res->t_switch = -1;
     res->h_last = h;
-    res->finished = 1;
   }
 }
