@@ -33,7 +33,7 @@ NOT_A_STATUS = {
     ("campaign/chunk.py", "arrived"): (1, "the truth batch's boolean column"),
     ("campaign/figures.py", "arrived"): (5, "the campaign's boolean column"),
     ("campaign/report.py", "arrived"): (2, "the campaign's boolean column"),
-    ("campaign/report.py", "stiff"): (2, "the report row's share of stiff stops (the stiff_fired column)"),
+    ("campaign/report.py", "stiff"): (2, "the report row's share of stiff stops (the status column's RK4 stops)"),
     ("certified.py", "arrived"): (2, "the campaign's boolean column"),
     ("fmu/variables.py", "arrived"): (2, "the FMU's Boolean output variable and its causality name"),
     ("scenario/keyset.py", "horizon"): (1, "t_final's kind in the keys table"),

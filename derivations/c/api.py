@@ -371,8 +371,8 @@ TRUTH_METRICS = (
     ("sat_time", "double", "forces", "sat_time_{}", "s", "time the applied tau spent at its limit"),
     ("energy", "double", None, "energy", "N^2 s", "integral of |applied tau|^2 dt (torque^2 in N^2 m^2 s)"),
     ("tv", "double", "forces", "tv_{}", "{}", "total variation of the applied tau over its updates"),
-    ("stiff_fired", "int", None, "stiff_fired", "-", "1 when the stiffness check stopped the run (rk4: step-doubling; "
-                                                  "adaptive: Hairer's test)"),
+    ("stiff_fired", "int", None, "stiff_fired", "-", "1 when the stiffness check fired (rk4: step-doubling, it stopped "
+                                                  "the run; adaptive: Hairer's test, the run went on)"),
     ("error_estimate", "double", None, "error_estimate", "-", "rk4: largest step-doubling estimate / "
                                                              "check_rtol (adaptive: 0)"),
     ("n_steps", "long", None, "n_steps", "-", "steps taken (adaptive: accepted ones)"),

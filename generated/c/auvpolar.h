@@ -394,7 +394,7 @@ typedef struct {
   double sat_time[3];  /* time the applied tau spent at its limit */
   double energy;  /* integral of |applied tau|^2 dt (torque^2 in N^2 m^2 s) */
   double tv[3];  /* total variation of the applied tau over its updates */
-  int stiff_fired;  /* 1 when the stiffness check stopped the run (rk4: step-doubling; adaptive: Hairer's test) */
+  int stiff_fired;  /* 1 when the stiffness check fired (rk4: step-doubling, it stopped the run; adaptive: Hairer's test, the run went on) */
   double error_estimate;  /* rk4: largest step-doubling estimate / check_rtol (adaptive: 0) */
   long n_steps;  /* steps taken (adaptive: accepted ones) */
   long n_updates;  /* controller updates (continuous: law evaluations) */

@@ -275,8 +275,12 @@ class TruthLib:
         arrays = [lib.arr(p_nominal, lib.n_p), lib.arr(k, len(spec.gains))]
         in_ = lib.law_inputs(spec, inputs)
         opts = (self.Options * max(n, 1))()
-        for i in range(n):
-            opts[i] = self.options(conditions, p_truth[i], seed, int(index[i]))
+        if n:   # one struct filled and checked, then copied to every row with its p_truth and index (numpy)
+            rows = np.frombuffer(memoryview(opts).cast("B"), dtype=np.dtype(self.Options))
+            rows[:] = np.frombuffer(bytes(self.options(conditions, p_truth[0], seed, int(index[0]))),
+                                    dtype=rows.dtype)[0]
+            rows["p_truth"] = p_truth
+            rows["index"] = index.astype(np.uint64)
         mets = (self.Metrics * max(n, 1))()
         rc = self._batch(spec.index, n, s0.ctypes.data_as(_R), *(lib.ptr(a) for a in arrays), lib.ptr(in_), opts,
                          ctypes.byref(opt), mets)
@@ -351,11 +355,7 @@ def result(scn, law):
     samples, controls, res, metrics = trace(scn, law)
     t, s = samples[:, 0].copy(), samples[:, 1:].copy()
     status = RunStatus.from_c(res.status, lib().lib.c, res.arrived)
-    if status is RunStatus.STIFF and scn.method != "rk4":
-        message = (f"the truth run stopped at t = {res.t_end:.6g} s, e = {res.e_end:.3g} m: its {scn.method} steps "
-                   f"sat beyond the method's stability boundary (Hairer's stiffness test): the truth plant has no "
-                   f"implicit method; --method rk4 with a small enough dt steps through it")
-    elif status is RunStatus.STIFF:
+    if status is RunStatus.STIFF:     # RK4's watch (an adaptive truth run goes on when stiff)
         message = (f"the truth run stopped at t = {res.t_end:.6g} s, e = {res.e_end:.3g} m: the RK4 step dt = "
                    f"{scn.dt:g} s is too large for the dynamics there (step-doubling error "
                    f"{res.error_estimate:.3g} x check_rtol = {scn.check_rtol:g}; about dt <= {res.dt_needed:.3g} s)")

@@ -18,8 +18,8 @@
  * close enough to e_stop for its speed to reach it. Every loop is bounded by an integer: the
  * stages, the states, the segments (the dt grid's steps), max_steps attempts, the scans and the
  * bisections; the attempts, by max_steps or else by MP_(TRUTH_STEP_BUDGET) per simulated second (a run
- * that needs more has diverged: it ends MP_(ERR_RUNAWAY)). The truth plant has no implicit method: a run whose steps Hairer's stiffness test
- * finds beyond the stability boundary TA_STIFF_STEPS times in a row stops with MP_(ERR_STIFF). */
+ * that needs more has diverged: it ends MP_(ERR_RUNAWAY)). The truth plant has no implicit method: a run
+ * that Hairer's stiffness test finds stiff goes on with the pair (stiff_fired records it). */
 
 #if TRUTH_XC
 #define TA_NX MP_(NX_MAX)
@@ -468,10 +468,13 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
       }
       rejected = 0;
       ++accepted;
-      /* Hairer's stiffness test: TA_STIFF_STEPS in a row beyond the stability boundary stop the run */
+      /* Hairer's stiffness test (TA_STIFF_STEPS in a row beyond the stability boundary) counts the
+       * run as having turned stiff, and the pair goes on: its steps are then limited by stability,
+       * not accuracy, and stay accurate (the truth plant has no implicit method to switch to); a
+       * run that cannot afford them ends ERR_RUNAWAY at its budget */
       if (h_lambda > (dp8 ? TA_DP8_STIFF_RADIUS : TA_DP5_STIFF_RADIUS)) {
         calm_hits = 0;
-        if (++stiff_hits >= TA_STIFF_STEPS) { stiff = 1; status = MP_(ERR_STIFF); }
+        if (++stiff_hits >= TA_STIFF_STEPS) stiff = 1;
       } else if (++calm_hits >= TA_CALM_STEPS) stiff_hits = 0;
       /* the step's energy, saturation time and forces (continuous: its stages') */
       if (sg.sampled) {

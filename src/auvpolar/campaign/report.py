@@ -29,16 +29,17 @@ def _peak_columns(schema):
 def table(out):
     schema = store.dataset(out).schema
     peaks = _peak_columns(schema)
-    cols = store.columns_by_group(out, ["arrived", "t_arrival", "stiff_fired", "n_held", "status", *peaks])
+    cols = store.columns_by_group(out, ["arrived", "t_arrival", "n_held", "status", *peaks])
     # the status column holds the C status's name, lower case, without ERR_ (campaign/chunk.py)
-    runaway = RunStatus.RUNAWAY.c_name.removeprefix("ERR_").lower()
+    runaway, stiff = (m.c_name.removeprefix("ERR_").lower() for m in (RunStatus.RUNAWAY, RunStatus.STIFF))
     rows = {}
     for key, c in cols.items():
         arrived = c["arrived"].astype(bool)
         t = c["t_arrival"][arrived]
         rows[key] = {"n": int(arrived.size), "success": float(arrived.mean()),
                      MEDIAN_ARRIVAL: float(np.median(t)) if t.size else math.nan,
-                     "stiff": float(c["stiff_fired"].astype(bool).mean()), "held": float((c["n_held"] > 0).mean()),
+                     "stiff": float((np.asarray(c["status"]) == stiff).mean()),
+                     "held": float((c["n_held"] > 0).mean()),
                      "ran_away": float((np.asarray(c["status"]) == runaway).mean()),
                      "peak_tau": {p.removeprefix("peak_"): float(np.median(c[p])) for p in peaks}}
     return rows
@@ -60,9 +61,9 @@ def markdown(out, rows):
              f"Success: the true e fell below e_stop = {cfg.scn().e_stop:g} m within t_final = "
              f"{cfg.scn().t_final:g} s. Median arrival: over the runs that arrived only. Median peak |tau|: the "
              f"median over the trajectories of each one's peak "
-             f"applied force. Stiff stop: the stiffness check stopped the run (RK4: its step-doubling watch; the "
-             f"adaptive methods: Hairer's test). Ran away: an adaptive run used up its step budget (a diverging "
-             f"loop). Tau held: the measured e fell "
+             f"applied force. Stiff stop: RK4's step-doubling watch stopped the run (an adaptive run that turns "
+             f"stiff goes on; its stiff_fired column says so). Ran away: an adaptive run used up its step budget "
+             f"(a diverging loop). Tau held: the measured e fell "
              f"below E_MIN at some update, so the controller held its last tau (truth plant). Versions: "
              + ", ".join(f"{k} {v}" for k, v in rec["versions"].items()), "",
              "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
