@@ -1157,10 +1157,8 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
         have_dense = 1;
         t_a = P_(i_locate_in)(dense, mm, t_old, hh, lo, hi, opt->e_stop);
         if (t_a < t) {     /* the state at the arrival: one more step of the pair from the step's start */
-          P_(real) k2[16][TA_NX];
-          int ignored = 0;
-          memcpy(k2[0], kk[0], sizeof k2[0]);
-          err = ta_step(&sg, dp8, t_old, t_a - t_old, x_old, k2, st_tau, y, &unused_hl, &ignored);
+          int ignored = 0;     /* kk[0] is still f(x_old); the rows below read the dense output */
+          err = ta_step(&sg, dp8, t_old, t_a - t_old, x_old, kk, st_tau, y, &unused_hl, &ignored);
           if (!isfinite(err) || !all_finite_(y, width_(&lp))) P_(i_dense_at)(dense, mm, (t_a - t_old) / hh, y);
           memcpy(x, y, sizeof x);
           t = t_a;

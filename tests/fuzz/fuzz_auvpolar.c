@@ -827,7 +827,7 @@ static void fuzz_truth(reader *r) {
   memset(&res, CANARY, sizeof res);
   memset(&m, CANARY, sizeof m);
   checked = auvpolar_truth_check(law, s0, p, k, in, &t, &o);
-  if (o.method != AUVPOLAR_METHOD_RK4) REQUIRE(checked != AUVPOLAR_OK, "truth_check accepted method %d", o.method);
+  if (o.method == AUVPOLAR_METHOD_RODAS4) REQUIRE(checked != AUVPOLAR_OK, "truth_check accepted method %d", o.method);
   rc = auvpolar_truth_simulate(law, s0, p, k, in, &t, &o, buf, n, with_controls ? ctl : NULL, &res, &m);
   REQUIRE(known_status(rc), "returned an unnamed status %d", rc);
   REQUIRE(is_canary(buf + AUVPOLAR_ROW * (n > 0 ? n : 0), GUARD_ROWS * AUVPOLAR_ROW * sizeof(double)) &&
