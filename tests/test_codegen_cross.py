@@ -146,17 +146,19 @@ def test_arm_no_heap_no_static_state(build, arm_dir):
 @pytest.mark.parametrize("build", BUILDS)
 def test_arm_stack_frames_are_static_and_small(build, arm_dir):
     """Every frame is of a size known at compile time ('static', no VLA or alloca), the largest
-    under 2.5 KiB. Measured, double build: 472 bytes in auvpolar_k_rk4_step_corrected; the batch's
+    under 3 KiB. Measured, double build: 472 bytes in auvpolar_k_rk4_step_corrected; the batch's
     run_block with AUVPOLAR_BLOCK 2: 656 bytes; since issue 10 the run struct carries the adaptive
     methods' state (DOP853's 16 stages, RODAS4's Jacobian): auvpolar_simulate 2208 bytes, the
     batch's run_adaptive 2480 (float build: 1336 and 1608); the batch's lanes of the explicit pairs
-    (run_share, AUVPOLAR_BLOCK 2, the scalar loop's run struct kept out of its frame) 2512 (1624)."""
+    (run_share, AUVPOLAR_BLOCK 2, the scalar loop's run struct kept out of its frame) 2512 (1624); the
+    truth plant's adaptive run (run_truth_adaptive: DOP853's 16 stages, their forces and the dense
+    output of x, its stepper inlined) 2912."""
     frames = [f for _, _, su in _objects(build, arm_dir).values() for f in stack_frames(su)]
     assert frames
     dynamic = [f for f in frames if f[2] != "static"]
     assert not dynamic, dynamic
     worst = max(frames, key=lambda f: f[1])
-    assert worst[1] <= 2560, worst
+    assert worst[1] <= 3072, worst
 
 
 DOUBLE_MATH = re.compile(r"^(sin|cos|tan|atan2|atan|sqrt|ceil|floor|fabs|pow|exp|log|fmod|hypot|__aeabi_d\w*|"
