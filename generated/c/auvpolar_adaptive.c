@@ -188,17 +188,10 @@ static double rms(const double v[MP_(NS)], const double sc[MP_(NS)]) {
   return sqrt(sum / MP_(NS));
 }
 
-/* The sum of (v_i / sc_i)^2 over the states, sc the error weights between a and b (weights): the
- * truth plant's steppers (runtime/truth_adaptive.c) weigh their errors as this file's do. */
-double P_(i_error_sq)(const P_(sim_options) *opt, const P_(real) *a, const P_(real) *b, const double *v) {
-  double sc[MP_(NS)], sum = 0, q;
-  int i;
+/* The error weights between a and b (weights), for the truth plant's steppers
+ * (runtime/truth_adaptive.c), which weigh their errors as this file's do. */
+void P_(i_error_weights)(const P_(sim_options) *opt, const P_(real) *a, const P_(real) *b, double *sc) {
   weights(opt, a, b, sc);
-  for (i = 0; i < MP_(NS); ++i) {
-    q = v[i] / sc[i];
-    sum += q * q;
-  }
-  return sum;
 }
 
 static int order_of(int method) {
@@ -345,6 +338,11 @@ void P_(i_dense_at)(P_(real) dense[8][MP_(NS)], int m, double theta, P_(real) ou
   dense_at(dense, m, theta, out);
 }
 
+void P_(i_hermite)(const P_(real) s0[MP_(NS)], const P_(real) f0[MP_(NS)], const P_(real) s1[MP_(NS)],
+                   const P_(real) f1[MP_(NS)], double h, P_(real) dense[8][MP_(NS)]) {
+  hermite(s0, f0, s1, f1, h, dense);
+}
+
 static double locate(P_(real) dense[8][MP_(NS)], int m, double t0, double h, double e_stop) {
   return locate_in(dense, m, t0, h, 0, 1, e_stop);
 }
@@ -395,28 +393,54 @@ static int build_dense(P_(run) *run, int method) {
   return m;
 }
 
-/* Hairer's initial step (hinit of dopri5.f), from f(s0): one more evaluation. */
-static double initial_step(P_(run) *run, int order) {
-  P_(adaptive) *ad = &run->ad;
-  P_(real) y1[MP_(NS)], f1[MP_(NS)];
-  double sc[MP_(NS)], v[MP_(NS)], dnf, dny, der2, der12, h, h1, hmax = run->opt.t_final - run->t;
+/* Hairer's initial step (hinit of dopri5.f) from x and f0 = f(x), in two halves around the one
+ * evaluation f1 = f(y1) it needs, so that the ideal plant and the truth plant
+ * (runtime/truth_adaptive.c), whose right-hand sides differ, share it: i_hinit_trial returns the
+ * trial step h and y1 = x + h f0; i_hinit the step from f1 (NULL: its evaluation failed). */
+static void hinit_norms(const P_(sim_options) *opt, const P_(real) x[MP_(NS)], const P_(real) f0[MP_(NS)],
+                        double sc[MP_(NS)], double *dnf, double *dny) {
+  double v[MP_(NS)];
   int c;
-  weights(&run->opt, run->s, run->s, sc);
-  for (c = 0; c < MP_(NS); ++c) v[c] = (double)ad->f[c];
-  dnf = rms(v, sc);
-  for (c = 0; c < MP_(NS); ++c) v[c] = (double)run->s[c];
-  dny = rms(v, sc);
+  weights(opt, x, x, sc);
+  for (c = 0; c < MP_(NS); ++c) v[c] = (double)f0[c];
+  *dnf = rms(v, sc);
+  for (c = 0; c < MP_(NS); ++c) v[c] = (double)x[c];
+  *dny = rms(v, sc);
+}
+
+double P_(i_hinit_trial)(const P_(sim_options) *opt, const P_(real) x[MP_(NS)], const P_(real) f0[MP_(NS)],
+                         double hmax, P_(real) y1[MP_(NS)]) {
+  double sc[MP_(NS)], dnf, dny, h;
+  int c;
+  hinit_norms(opt, x, f0, sc, &dnf, &dny);
   h = (dnf <= 1e-5 || dny <= 1e-5) ? 1e-6 : 0.01 * dny / dnf;
   h = fmin(h, hmax);
-  for (c = 0; c < MP_(NS); ++c) y1[c] = (P_(real))((double)run->s[c] + h * (double)ad->f[c]);
-  ++run->res.n_rhs;
-  if (P_(i_rhs)(run->law, y1, run->p, run->k, run->in, f1)) return fmin(1e-6, hmax);
-  for (c = 0; c < MP_(NS); ++c) v[c] = ((double)f1[c] - (double)ad->f[c]) / h;
+  for (c = 0; c < MP_(NS); ++c) y1[c] = (P_(real))((double)x[c] + h * (double)f0[c]);
+  return h;
+}
+
+double P_(i_hinit)(const P_(sim_options) *opt, const P_(real) x[MP_(NS)], const P_(real) f0[MP_(NS)],
+                   const P_(real) *f1, double h, int order, double hmax) {
+  double sc[MP_(NS)], v[MP_(NS)], dnf, dny, der2, der12, h1;
+  int c;
+  if (!f1) return fmin(1e-6, hmax);
+  hinit_norms(opt, x, f0, sc, &dnf, &dny);
+  for (c = 0; c < MP_(NS); ++c) v[c] = ((double)f1[c] - (double)f0[c]) / h;
   der2 = rms(v, sc);
   der12 = fmax(der2, dnf);
   h1 = der12 <= 1e-15 ? fmax(1e-6, h * 1e-3) : pow(0.01 / der12, 1.0 / order);
   h = fmin(fmin(100 * h, h1), hmax);
   return isfinite(h) && h > 0 ? h : fmin(1e-6, hmax);
+}
+
+/* The ideal run's initial step: one more evaluation. */
+static double initial_step(P_(run) *run, int order) {
+  P_(adaptive) *ad = &run->ad;
+  P_(real) y1[MP_(NS)], f1[MP_(NS)];
+  double hmax = run->opt.t_final - run->t, h = P_(i_hinit_trial)(&run->opt, run->s, ad->f, hmax, y1);
+  ++run->res.n_rhs;
+  return P_(i_hinit)(&run->opt, run->s, ad->f, P_(i_rhs)(run->law, y1, run->p, run->k, run->in, f1) ? NULL : f1, h,
+                     order, hmax);
 }
 
 int P_(i_adaptive_start)(P_(run) *run) {

@@ -50,10 +50,18 @@ void auvpolar_i_put_sample(auvpolar_run *run, double t, const auvpolar_real s[AU
 void auvpolar_i_dopri5_arrival(int law, const auvpolar_real *p, const auvpolar_real *k, const auvpolar_real *in,
     const auvpolar_sim_options *opt, auvpolar_real stages[7][AUVPOLAR_NS], const auvpolar_real s_old[AUVPOLAR_NS],
     auvpolar_real s[AUVPOLAR_NS], double t_old, double h, double *t);
-/* The adaptive files' error weights, dense output and arrival bisection, for the truth plant's own
- * steppers (derivations/c/runtime/truth_adaptive.c): arrays AUVPOLAR_NS wide. */
-double auvpolar_i_error_sq(const auvpolar_sim_options *opt, const auvpolar_real *a, const auvpolar_real *b, const double *v);
+/* The adaptive files' error weights, dense output (its cubic Hermite terms, its evaluation) and
+ * arrival bisection, for the truth plant's own steppers (derivations/c/runtime/truth_adaptive.c):
+ * arrays AUVPOLAR_NS wide. */
+void auvpolar_i_error_weights(const auvpolar_sim_options *opt, const auvpolar_real *a, const auvpolar_real *b, double *sc);
+void auvpolar_i_hermite(const auvpolar_real s0[AUVPOLAR_NS], const auvpolar_real f0[AUVPOLAR_NS], const auvpolar_real s1[AUVPOLAR_NS],
+    const auvpolar_real f1[AUVPOLAR_NS], double h, auvpolar_real dense[8][AUVPOLAR_NS]);
 void auvpolar_i_dense_at(auvpolar_real dense[8][AUVPOLAR_NS], int m, double theta, auvpolar_real out[AUVPOLAR_NS]);
+/* Hairer's initial step, shared with the truth plant: adaptive.c */
+double auvpolar_i_hinit_trial(const auvpolar_sim_options *opt, const auvpolar_real x[AUVPOLAR_NS], const auvpolar_real f0[AUVPOLAR_NS],
+    double hmax, auvpolar_real y1[AUVPOLAR_NS]);
+double auvpolar_i_hinit(const auvpolar_sim_options *opt, const auvpolar_real x[AUVPOLAR_NS], const auvpolar_real f0[AUVPOLAR_NS],
+    const auvpolar_real *f1, double h, int order, double hmax);
 double auvpolar_i_locate_in(auvpolar_real dense[8][AUVPOLAR_NS], int m, double t0, double h, double lo, double hi,
     double e_stop);
 #endif

@@ -50,10 +50,18 @@ void bluerov2_i_put_sample(bluerov2_run *run, double t, const bluerov2_real s[BL
 void bluerov2_i_dopri5_arrival(int law, const bluerov2_real *p, const bluerov2_real *k, const bluerov2_real *in,
     const bluerov2_sim_options *opt, bluerov2_real stages[7][BLUEROV2_NS], const bluerov2_real s_old[BLUEROV2_NS],
     bluerov2_real s[BLUEROV2_NS], double t_old, double h, double *t);
-/* The adaptive files' error weights, dense output and arrival bisection, for the truth plant's own
- * steppers (derivations/c/runtime/truth_adaptive.c): arrays BLUEROV2_NS wide. */
-double bluerov2_i_error_sq(const bluerov2_sim_options *opt, const bluerov2_real *a, const bluerov2_real *b, const double *v);
+/* The adaptive files' error weights, dense output (its cubic Hermite terms, its evaluation) and
+ * arrival bisection, for the truth plant's own steppers (derivations/c/runtime/truth_adaptive.c):
+ * arrays BLUEROV2_NS wide. */
+void bluerov2_i_error_weights(const bluerov2_sim_options *opt, const bluerov2_real *a, const bluerov2_real *b, double *sc);
+void bluerov2_i_hermite(const bluerov2_real s0[BLUEROV2_NS], const bluerov2_real f0[BLUEROV2_NS], const bluerov2_real s1[BLUEROV2_NS],
+    const bluerov2_real f1[BLUEROV2_NS], double h, bluerov2_real dense[8][BLUEROV2_NS]);
 void bluerov2_i_dense_at(bluerov2_real dense[8][BLUEROV2_NS], int m, double theta, bluerov2_real out[BLUEROV2_NS]);
+/* Hairer's initial step, shared with the truth plant: adaptive.c */
+double bluerov2_i_hinit_trial(const bluerov2_sim_options *opt, const bluerov2_real x[BLUEROV2_NS], const bluerov2_real f0[BLUEROV2_NS],
+    double hmax, bluerov2_real y1[BLUEROV2_NS]);
+double bluerov2_i_hinit(const bluerov2_sim_options *opt, const bluerov2_real x[BLUEROV2_NS], const bluerov2_real f0[BLUEROV2_NS],
+    const bluerov2_real *f1, double h, int order, double hmax);
 double bluerov2_i_locate_in(bluerov2_real dense[8][BLUEROV2_NS], int m, double t0, double h, double lo, double hi,
     double e_stop);
 #endif

@@ -749,20 +749,38 @@ static int ta_rhs(seg *sg, double t, const P_(real) *x, P_(real) *f, P_(real) ta
   return MP_(OK);
 }
 
-/* The clip pattern of the law's forces at x (continuous control): the law evaluated once more,
- * its updates and held count and last command kept. */
-static int pattern_at(seg *sg, const P_(real) *x, int pattern[MP_(NTAU)]) {
-  loop *lp = sg->lp;
-  P_(real) meas[MP_(NS)], kept[MP_(NTAU)];
+/* The law at x once more, aside (continuous control): cmd receives its force (or the held one),
+ * meas the measured state; the loop's updates, held count and last command are kept. */
+static int command_aside(loop *lp, const P_(real) *x, P_(real) meas[MP_(NS)], P_(real) cmd[MP_(NTAU)]) {
+  P_(real) kept[MP_(NTAU)];
   long kept_updates = lp->n_updates, kept_held = lp->n_held;
-  int i, rc;
+  int rc;
   memcpy(kept, lp->cmd, sizeof kept);
   rc = command(lp, x, meas);
-  for (i = 0; i < MP_(NTAU) && !rc; ++i) pattern[i] = clip_of((double)lp->cmd[i], lp->tr->tau_max[i]);
+  memcpy(cmd, lp->cmd, sizeof kept);
   memcpy(lp->cmd, kept, sizeof kept);
   lp->n_updates = kept_updates;
   lp->n_held = kept_held;
   return rc;
+}
+
+/* The clip pattern of the law's forces at x (continuous control). */
+static int pattern_at(seg *sg, const P_(real) *x, int pattern[MP_(NTAU)]) {
+  P_(real) meas[MP_(NS)], cmd[MP_(NTAU)];
+  int i, rc = command_aside(sg->lp, x, meas, cmd);
+  for (i = 0; i < MP_(NTAU) && !rc; ++i) pattern[i] = clip_of((double)cmd[i], sg->lp->tr->tau_max[i]);
+  return rc;
+}
+
+/* sum_i (v_i / sc_i)^2 over the states */
+static double sq_over(const double v[TA_NX], const double sc[TA_NX]) {
+  double sum = 0, q;
+  int i;
+  for (i = 0; i < TA_NX; ++i) {
+    q = v[i] / sc[i];
+    sum += q * q;
+  }
+  return sum;
 }
 
 /* the pair's tableau: its 16 x 16 a (row ns: b) and its nodes c */
@@ -777,7 +795,7 @@ static double ta_step(seg *sg, int dp8, double t, double h, const P_(real) *x, P
   const int ns = dp8 ? TA_DP8_STAGES : TA_DP5_STAGES, w = width_(sg->lp);
   const double (*A)[16] = a_of(dp8), *C = c_of(dp8);
   P_(real) y[TA_NX];
-  double acc, v5[TA_NX], v3[TA_NX], num = 0, den = 0, d, n5, n3;
+  double acc, v5[TA_NX], v3[TA_NX], sc[TA_NX], num = 0, den = 0, d, n5, n3;
   int i, j, c;
   memset(y, 0, sizeof y);
   memset(x_new, 0, sizeof(P_(real)) * TA_NX);
@@ -811,10 +829,11 @@ static double ta_step(seg *sg, int dp8, double t, double h, const P_(real) *x, P
         v3[c] += TA_DP8_E3[j] * (double)k[j][c];
       } else v5[c] += h * TA_DP5_E[j] * (double)k[j][c];
     }
-  n5 = P_(i_error_sq)(sg->opt, x, x_new, v5);
+  P_(i_error_weights)(sg->opt, x, x_new, sc);
+  n5 = sq_over(v5, sc);
   if (!dp8) d = sqrt(n5 / TA_NX);
   else {
-    n3 = P_(i_error_sq)(sg->opt, x, x_new, v3);
+    n3 = sq_over(v3, sc);
     d = n5 == 0 && n3 == 0 ? 0 : fabs(h) * n5 / sqrt((n5 + 0.01 * n3) * TA_NX);
   }
   return isfinite(d) ? d : INFINITY;
@@ -826,16 +845,10 @@ static int ta_dense(seg *sg, int dp8, double t, double h, const P_(real) *x, con
                     P_(real) k[16][TA_NX], P_(real) dense[8][TA_NX]) {
   const int ns = dp8 ? TA_DP8_STAGES : TA_DP5_STAGES;
   P_(real) y[TA_NX], scratch[MP_(NTAU)];
-  double d, acc;
+  double acc;
   int c, i, j, m = dp8 ? 7 : 4, ignored = 0;
   memset(y, 0, sizeof y);
-  for (c = 0; c < TA_NX; ++c) {
-    d = (double)x_new[c] - (double)x[c];
-    dense[0][c] = x[c];
-    dense[1][c] = (P_(real))d;
-    dense[2][c] = (P_(real))(h * (double)k[0][c] - d);
-    dense[3][c] = (P_(real))(2 * d - h * ((double)k[0][c] + (double)k[ns][c]));
-  }
+  P_(i_hermite)(x, k[0], x_new, k[ns], h, dense);
   if (!dp8) {
     for (c = 0; c < TA_NX; ++c) {
       acc = 0;
@@ -893,21 +906,20 @@ static int switch_in(seg *sg, P_(real) dense[8][TA_NX], int m, double h, double 
 /* 1 when the step's ends are close enough to e_stop for a dip between them: the ground speed |R nu|
  * is |(u, v)| (plus the water's, for a kinematic-current model), so e changes by at most the speed
  * times the step; twice the ends' speeds leave room for its change inside the step. */
-static int near_stop(const seg *sg, double h, const P_(real) *x, const P_(real) *x_new, double e_stop) {
+static int near_stop(const seg *sg, double h, const P_(real) *x, const P_(real) *x_new, double e_low,
+                     double e_stop) {
   double drift = hypot(sg->vc0[0], sg->vc0[1]) + hypot(sg->vcd[0], sg->vcd[1]) * (sg->opt->t_final - sg->t0);
   double speed = hypot((double)x[3], (double)x[4]) + hypot((double)x_new[3], (double)x_new[4]) + 2 * drift;
-  return fmin(distance_(x), distance_(x_new)) - e_stop <= h * speed;
+  return e_low - e_stop <= h * speed;
 }
 
 /* A dip below e_stop inside the step whose ends are above it, on the dense output (looked for when
- * near_stop). Returns 1 with the bracket [lo, hi] of the first such point; *e_low receives the
- * smallest e the scan saw. */
-static int dip_in(P_(real) dense[8][TA_NX], int m, const P_(real) *x, const P_(real) *x_new, double e_stop,
-                  double *lo, double *hi, double *e_low) {
+ * near_stop). Returns 1 with the bracket [lo, hi] of the first such point; *e_low, the smaller end's
+ * e on entry, receives the smallest e the scan saw. */
+static int dip_in(P_(real) dense[8][TA_NX], int m, double e_stop, double *lo, double *hi, double *e_low) {
   P_(real) y[TA_NX];
   double e, prev = 0;
   int i;
-  *e_low = fmin(distance_(x), distance_(x_new));
   for (i = 1; i < TA_SCAN; ++i) {
     P_(i_dense_at)(dense, m, (double)i / TA_SCAN, y);
     e = distance_(y);
@@ -933,43 +945,19 @@ static double step_energy(int dp8, double h, P_(real) st_tau[16][MP_(NTAU)]) {
   return h * sum;
 }
 
-/* Hairer's initial step (hinit of dopri5.f) from f(x) = f0: one more evaluation. */
+/* Hairer's initial step (the adaptive C's i_hinit) from f(x) = f0: one more evaluation. */
 static double ta_initial_step(seg *sg, int order, double t, const P_(real) *x, const P_(real) *f0, double hmax) {
   P_(real) y1[TA_NX], f1[TA_NX], scratch[MP_(NTAU)];
-  double v[TA_NX], dnf, dny, der2, h, h1;
-  int c, w = width_(sg->lp), ignored = 0;
-  memset(v, 0, sizeof v);
-  memset(y1, 0, sizeof y1);
-  for (c = 0; c < w; ++c) v[c] = (double)f0[c];
-  dnf = sqrt(P_(i_error_sq)(sg->opt, x, x, v) / TA_NX);
-  for (c = 0; c < w; ++c) v[c] = (double)x[c];
-  dny = sqrt(P_(i_error_sq)(sg->opt, x, x, v) / TA_NX);
-  h = (dnf <= 1e-5 || dny <= 1e-5) ? 1e-6 : 0.01 * dny / dnf;
-  h = fmin(h, hmax);
-  for (c = 0; c < w; ++c) y1[c] = (P_(real))((double)x[c] + h * (double)f0[c]);
-  if (ta_rhs(sg, t + h, y1, f1, scratch, &ignored)) return fmin(1e-6, hmax);
-  for (c = 0; c < w; ++c) v[c] = ((double)f1[c] - (double)f0[c]) / h;
-  der2 = sqrt(P_(i_error_sq)(sg->opt, x, x, v) / TA_NX);
-  der2 = fmax(der2, dnf);
-  h1 = der2 <= 1e-15 ? fmax(1e-6, h * 1e-3) : pow(0.01 / der2, 1.0 / order);
-  h = fmin(fmin(100 * h, h1), hmax);
-  return isfinite(h) && h > 0 ? h : fmin(1e-6, hmax);
+  int ignored = 0;
+  double h = P_(i_hinit_trial)(sg->opt, x, f0, hmax, y1);
+  return P_(i_hinit)(sg->opt, x, f0, ta_rhs(sg, t + h, y1, f1, scratch, &ignored) ? NULL : f1, h, order, hmax);
 }
 
-/* The applied forces and measured state at x for a row (continuous control): the law once more,
- * clipped, its counts kept. */
+/* The applied forces and measured state at x for a row (continuous control): the law aside, clipped. */
 static void row_forces(seg *sg, const P_(real) *x, P_(real) tau[MP_(NTAU)], P_(real) meas[MP_(NS)]) {
-  loop *lp = sg->lp;
-  P_(real) kept[MP_(NTAU)];
-  long kept_updates = lp->n_updates, kept_held = lp->n_held;
   int sat[MP_(NTAU)];
-  memcpy(kept, lp->cmd, sizeof kept);
-  if (command(lp, x, meas)) memset(meas, 0, sizeof(P_(real)) * MP_(NS));
-  memcpy(tau, lp->cmd, sizeof kept);
-  saturate(lp->tr, tau, sat);
-  memcpy(lp->cmd, kept, sizeof kept);
-  lp->n_updates = kept_updates;
-  lp->n_held = kept_held;
+  if (command_aside(sg->lp, x, meas, tau)) memset(meas, 0, sizeof(P_(real)) * MP_(NS));
+  saturate(sg->lp->tr, tau, sat);
 }
 
 /* The run, on checked arguments, with opt->method one of the explicit pairs or AUTO. */
@@ -977,16 +965,17 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
                                const P_(real) *in, const P_(truth_options) *tr, const P_(sim_options) *opt,
                                rows *rw, P_(sim_result) *res, P_(truth_metrics) *m) {
   P_(sim_options) grid_opt = *opt;
-  P_(schedule) grid, sched;
+  P_(schedule) grid;
   loop lp;
   seg sg;
   P_(real) x[TA_NX], x_new[TA_NX], x_old[TA_NX], kk[16][TA_NX], st_tau[16][MP_(NTAU)], dense[8][TA_NX];
   P_(real) applied[MP_(NTAU)], pending[MP_(NTAU)], prev[MP_(NTAU)], meas[MP_(NS)], y[TA_NX];
   P_(real) row_tau[MP_(NTAU)], row_meas[MP_(NS)], x_start[TA_NX];
-  int sat[MP_(NTAU)], next_pattern[MP_(NTAU)], i, mm, dp8, left, switched, status = MP_(OK), arrived = 0, stiff = 0;
-  int first = 1, have_dense, noise_on = 0, gm_on, gridded, last, stiff_hits = 0, calm_hits = 0, order, rejected = 0;
+  int sat[MP_(NTAU)], next_pattern[MP_(NTAU)], i, mm, dp8, ns, left, switched, status = MP_(OK), arrived = 0;
+  int stiff = 0, first = 1, dense_ok, noise_on = 0, gm_on, gridded, last, stiff_hits = 0, calm_hits = 0, order;
+  int rejected = 0;
   double b[2], b1[2], t = 0, t_old, t_end_seg, h = opt->h0, hh, err, err_old = TA_ERR_OLD_MIN, fac, alpha;
-  double h_lambda, lo, hi, e, e_low, t_a, tj, h_n, unused_hl;
+  double h_lambda, lo, hi, e, e_old, e_low, t_a, tj, h_n, unused_hl;
   /* max_steps, else the budget per simulated second (t_final <= MAX_STEPS dt, so it fits a long) */
   const double budget = fmin(ceil(MP_(TRUTH_STEP_BUDGET) * fmax(opt->t_final, 1.0)), MP_(MAX_STEPS));
   const long limit = opt->max_steps > 0 ? opt->max_steps : (long)budget;
@@ -994,7 +983,6 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
   grid_opt.method = MP_(METHOD_RK4);
   grid_opt.check_every = 0;
   P_(schedule_of)(&grid_opt, &grid);     /* checked in truth_check */
-  P_(schedule_of)(opt, &sched);
   memset(&lp, 0, sizeof lp);
   lp.law = law; lp.p = p; lp.k = k; lp.in = in; lp.tr = tr;
   lp.n_c = period_steps(tr, opt);
@@ -1019,6 +1007,7 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
   stride = gridded ? 1 : sg.sampled ? lp.n_c : grid.n_steps;
   dp8 = opt->method == MP_(METHOD_DOP853) ||
         (opt->method == MP_(METHOD_AUTO) && opt->rtol <= TA_AUTO_HIGH_ORDER_RTOL);
+  ns = dp8 ? TA_DP8_STAGES : TA_DP5_STAGES;     /* k[ns], st_tau[ns]: f and the forces at the step's end */
   order = dp8 ? TA_DP8_ORDER : TA_DP5_ORDER;
   alpha = 1.0 / order - 0.75 * TA_PI_BETA;
   current_start(tr, b);
@@ -1082,11 +1071,12 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
         ++rejected_count;
         continue;
       }
-      have_dense = 0;
-      mm = 0;
+      /* dense holds the accepted step's dense output once dense_ok (built when first needed) */
+      dense_ok = 0;
       switched = 0;
       if (!sg.sampled && left) {     /* a force may have crossed its limit: find where, end the step there */
         mm = ta_dense(&sg, dp8, t, hh, x, x_new, kk, dense);
+        dense_ok = 1;
         if (switch_in(&sg, dense, mm, hh, &lo, &hi, next_pattern)) {
           if (lo > 0) {
             ++attempts;
@@ -1098,6 +1088,7 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
             }
             hh *= lo;
             last = 0;
+            dense_ok = 0;     /* the dense output was the whole step's */
           } else {    /* at the step's start (the pattern was found there): switch, step again */
             memcpy(sg.pattern, next_pattern, sizeof sg.pattern);
             left = 0;
@@ -1129,7 +1120,7 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
         for (i = 0; i < MP_(NTAU); ++i) m->energy += hh * (double)applied[i] * (double)applied[i];
       } else {
         m->energy += step_energy(dp8, hh, st_tau);
-        for (j = 0; j <= (dp8 ? TA_DP8_STAGES : TA_DP5_STAGES); ++j)
+        for (j = 0; j <= ns; ++j)
           for (i = 0; i < MP_(NTAU); ++i)
             if (fabs((double)st_tau[j][i]) > m->peak[i]) m->peak[i] = fabs((double)st_tau[j][i]);
       }
@@ -1140,21 +1131,23 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
       memcpy(x_old, x, sizeof x_old);
       memcpy(x, x_new, sizeof x);
       t = last ? t_end_seg : t_old + hh;
+      e_old = e;
       e = distance_(x);
       if (!isfinite(e)) { status = MP_(ERR_NONFINITE_RESULT); break; }
       if (e < m->e_min) m->e_min = e;
       /* the arrival, at the step's end or at a dip inside it, on the dense output */
       lo = 0;
       hi = 1;
-      if (!(e < opt->e_stop) && near_stop(&sg, hh, x_old, x, opt->e_stop)) {
-        if (!mm || switched) mm = ta_dense(&sg, dp8, t_old, hh, x_old, x, kk, dense);
-        have_dense = 1;
-        if (dip_in(dense, mm, x_old, x, opt->e_stop, &lo, &hi, &e_low)) e = 0;
+      e_low = fmin(e_old, e);
+      if (!(e < opt->e_stop) && near_stop(&sg, hh, x_old, x, e_low, opt->e_stop)) {
+        if (!dense_ok) mm = ta_dense(&sg, dp8, t_old, hh, x_old, x, kk, dense);
+        dense_ok = 1;
+        if (dip_in(dense, mm, opt->e_stop, &lo, &hi, &e_low)) e = 0;
         if (e_low < m->e_min) m->e_min = e_low;
       }
       if (e < opt->e_stop) {
-        if (!have_dense || switched) mm = ta_dense(&sg, dp8, t_old, hh, x_old, x, kk, dense);
-        have_dense = 1;
+        if (!dense_ok) mm = ta_dense(&sg, dp8, t_old, hh, x_old, x, kk, dense);
+        dense_ok = 1;
         t_a = P_(i_locate_in)(dense, mm, t_old, hh, lo, hi, opt->e_stop);
         if (t_a < t) {     /* the state at the arrival: one more step of the pair from the step's start */
           int ignored = 0;     /* kk[0] is still f(x_old); the rows below read the dense output */
@@ -1167,16 +1160,15 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
         m->t_arrival = t;
         if (distance_(x) < m->e_min) m->e_min = distance_(x);
       }
-      /* rows at the sampling instants of the step, from its dense output */
-      for (j = rw->last_instant + 1; rw->samples && j <= sched.n_instants; ++j) {
+      /* rows at the sampling instants of the step, from its dense output; an instant within
+       * SAMPLE_TOL dt after the step's end is at it (instant_of, as the RK4 loop's: j sample_dt and
+       * n dt round apart), its row the step's end, before the next hold's update */
+      for (j = rw->last_instant + 1; rw->samples && j <= instant_of(rw, t); ++j) {
         tj = fmin((double)j * opt->sample_dt, opt->t_final);
-        /* an instant within SAMPLE_TOL dt after the step's end is at it (j sample_dt and n dt round
-         * apart): its row is the step's end, before the next hold's update, as the RK4 loop's */
-        if (tj > t && !(tj - t <= SAMPLE_TOL * opt->dt)) break;
         if (tj >= t) { memcpy(y, x, sizeof y); tj = t; }
         else {
-          if (!have_dense && (!mm || switched)) mm = ta_dense(&sg, dp8, t_old, hh, x_old, x_new, kk, dense);
-          have_dense = 1;
+          if (!dense_ok) mm = ta_dense(&sg, dp8, t_old, hh, x_old, x_new, kk, dense);
+          dense_ok = 1;
           P_(i_dense_at)(dense, mm, (tj - t_old) / hh, y);
         }
         if (sg.sampled) put_row(rw, tj, y, applied, meas);
@@ -1190,9 +1182,9 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
       /* continuous control: the forces at the step's end, and the pattern after a switch */
       if (!sg.sampled) {
         for (i = 0; i < MP_(NTAU) && !first; ++i)
-          m->tv[i] += fabs((double)st_tau[dp8 ? TA_DP8_STAGES : TA_DP5_STAGES][i] - (double)applied[i]);
+          m->tv[i] += fabs((double)st_tau[ns][i] - (double)applied[i]);
         first = 0;
-        memcpy(applied, st_tau[dp8 ? TA_DP8_STAGES : TA_DP5_STAGES], sizeof applied);
+        memcpy(applied, st_tau[ns], sizeof applied);
         for (i = 0; i < MP_(NS); ++i) meas[i] = (P_(real))((double)x[i] + lp.noise[i]);
         if (switched) {
           memcpy(sg.pattern, next_pattern, sizeof sg.pattern);
@@ -1203,8 +1195,8 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
           continue;
         }
       }
-      memcpy(kk[0], kk[dp8 ? TA_DP8_STAGES : TA_DP5_STAGES], sizeof kk[0]);    /* FSAL */
-      memcpy(st_tau[0], st_tau[dp8 ? TA_DP8_STAGES : TA_DP5_STAGES], sizeof st_tau[0]);
+      memcpy(kk[0], kk[ns], sizeof kk[0]);    /* FSAL */
+      memcpy(st_tau[0], st_tau[ns], sizeof st_tau[0]);
     }
     if (status || arrived) break;
     b[0] = b1[0];
