@@ -328,6 +328,13 @@ def deltas_of(settings, reg=None):
     return np.array([float(settings.get(key, 0.0)) for _, key in keyed])
 
 
+def integration(scn):
+    """The integrator settings a truth run of `scn` takes (TruthLib.simulate and batch, run_batch):
+    t_final, dt, e_stop, the RK4 watch, the method and its tolerances."""
+    return dict(t_final=scn.t_final, dt=scn.dt, e_stop=scn.e_stop, check_every=scn.check_every,
+                check_rtol=scn.check_rtol, method=scn.method, rtol=scn.rtol, atol=scn.atol_value)
+
+
 def trace(scn, law=None):
     """One trajectory of a scenario on the truth plant: (samples, controls, SimResult, metrics).
     The scenario's [plant], [current], [noise], [control] tables and [run] seed give the truth;
@@ -338,9 +345,7 @@ def trace(scn, law=None):
     x0 = np.asarray(registry.load().law(law).x0(scn.s0), dtype=float)   # (s0, x_c0)
     return lib().simulate(law, x0, p_nominal=scn.p, k=scn.k, inputs=scn.input_values,
                           conditions=Conditions.from_settings(settings), p_truth=p_truth_of(scn.p, deltas_of(settings)),
-                          seed=int(settings.get("seed", 0)), index=0, t_final=scn.t_final, dt=scn.dt,
-                          e_stop=scn.e_stop, sample_dt=scn.sample_dt, check_every=scn.check_every,
-                          check_rtol=scn.check_rtol, method=scn.method, rtol=scn.rtol, atol=scn.atol_value)
+                          seed=int(settings.get("seed", 0)), index=0, sample_dt=scn.sample_dt, **integration(scn))
 
 
 def run(scn, law=None):

@@ -97,9 +97,8 @@ def compute(cfg, scn, law, condition, s0, drawn, index):
     spec = registry.load().law(law)
     out = truth.run_batch(law, x0_of(spec, s0), p_nominal=scn.p, k=[scn.gains[g] for g in spec.gain_names],
                           inputs=[scn.inputs[n] for n in spec.input_names], conditions=conditions(scn, condition),
-                          p_truth=truth.p_truth_of(scn.p, deltas), seed=cfg.seed, index=index, t_final=scn.t_final,
-                          dt=scn.dt, e_stop=scn.e_stop, check_every=scn.check_every, check_rtol=scn.check_rtol,
-                          method=scn.method, rtol=scn.rtol, atol=scn.atol_value)
+                          p_truth=truth.p_truth_of(scn.p, deltas), seed=cfg.seed, index=index,
+                          **truth.integration(scn))
     names = {v: k.removeprefix("ERR_").lower() for k, v in clib.status().items()}
     out["status"] = np.array([names.get(int(c), str(int(c))) for c in out["status"]], dtype=object)
     for flag in ("arrived", "stiff_fired"):
@@ -136,9 +135,7 @@ def simulate(cfg, scn, law, condition, index):
     return truth.lib().simulate(law, x0_of(spec, s0)[0], p_nominal=scn.p, k=[scn.gains[g] for g in spec.gain_names],
                                 inputs=[scn.inputs[n] for n in spec.input_names],
                                 conditions=conditions(scn, condition), p_truth=truth.p_truth_of(scn.p, deltas),
-                                seed=cfg.seed, index=int(index), t_final=scn.t_final, dt=scn.dt, e_stop=scn.e_stop,
-                                sample_dt=scn.sample_dt, check_every=scn.check_every, check_rtol=scn.check_rtol,
-                                method=scn.method, rtol=scn.rtol, atol=scn.atol_value)
+                                seed=cfg.seed, index=int(index), sample_dt=scn.sample_dt, **truth.integration(scn))
 
 
 class DigestMismatch(RuntimeError):
