@@ -79,24 +79,14 @@ def _with_set(args, extra):
 
 def _final_xy(args, extra, index):
     """(x, y) at t_final of trajectories `index` (NaN where a run stopped before it), each a single
-    truth run to t_final (TO_END, then extra: the method and dt, or the reference), as chunk.simulate
-    rebuilds a campaign row."""
-    from auvpolar import registry, truth
-    from auvpolar.campaign import chunk, config
+    truth run to t_final (TO_END, then extra: the method and dt, or the reference): chunk.simulate, the
+    campaign's own re-run of a row."""
+    from auvpolar.campaign import chunk
     cfg = _cfg(_with_set(args, [*TO_END, *extra]), max(int(index.max()) + 1, 1))
     scn = cfg.scn().with_law(args.law)
-    spec = registry.load().law(args.law)
-    drawn, s0 = chunk.inputs(cfg, scn, args.condition, index)
-    x0 = chunk.x0_of(spec, s0)
     out = np.full((len(index), 2), np.nan)
     for i, ix in enumerate(index):
-        deltas = [drawn[n][i] for n in config.delta_names()]
-        samples, _, res, met = truth.lib().simulate(
-            args.law, x0[i], p_nominal=scn.p, k=[scn.gains[g] for g in spec.gain_names],
-            inputs=[scn.inputs[n] for n in spec.input_names], conditions=chunk.conditions(scn, args.condition),
-            p_truth=truth.p_truth_of(scn.p, deltas), seed=cfg.seed, index=int(ix), t_final=scn.t_final, dt=scn.dt,
-            e_stop=scn.e_stop, sample_dt=scn.t_final, check_every=scn.check_every, check_rtol=scn.check_rtol,
-            method=scn.method, rtol=scn.rtol, atol=scn.atol_value)
+        samples, *_ = chunk.simulate(cfg, scn, args.law, args.condition, int(ix))
         if abs(samples[-1, 0] - scn.t_final) <= 1e-9 * scn.t_final:     # a run stopped early has no error here
             out[i] = samples[-1, 1:3]
     return out, scn.dt
