@@ -344,16 +344,16 @@ static int rk4(loop *lp, const P_(real) x[MP_(NS)], double h, const double vc0[2
 /* 1 when the law's forces cross a saturation limit inside an RK4 step of continuous control, seen
  * as a change of the clip pattern (-1, 0, +1 per force) between its stages and its halves' (stage_tau):
  * the step-doubling estimate then measures the kink, not the step's error, and is not used. */
+static int at_limit(double applied, double mx) {
+  return applied >= mx ? 1 : applied <= -mx ? -1 : 0;
+}
+
 static int kinked(const P_(truth_options) *tr, P_(real) stage_tau[3][4][MP_(NTAU)]) {
-  int st, i, a, b;
-  for (i = 0; i < MP_(NTAU); ++i) {
-    a = (double)stage_tau[0][0][i] >= tr->tau_max[i] ? 1 : (double)stage_tau[0][0][i] <= -tr->tau_max[i] ? -1 : 0;
-    for (st = 1; st < 12; ++st) {
-      double v = (double)stage_tau[st / 4][st % 4][i];
-      b = v >= tr->tau_max[i] ? 1 : v <= -tr->tau_max[i] ? -1 : 0;
-      if (b != a) return 1;
-    }
-  }
+  int st, i;
+  for (i = 0; i < MP_(NTAU); ++i)
+    for (st = 1; st < 12; ++st)
+      if (at_limit((double)stage_tau[st / 4][st % 4][i], tr->tau_max[i]) !=
+          at_limit((double)stage_tau[0][0][i], tr->tau_max[i])) return 1;
   return 0;
 }
 
