@@ -13,6 +13,7 @@
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
+#include <string.h>
 #include "fmu_core.h"
 #include "fmu_model.h"
 
@@ -227,9 +228,19 @@ static long whole_steps(double h, double dt) {
   return n;
 }
 
+/* the clip patterns' width: one per limit, and one unused entry when there is none (no empty array) */
+#define FMU_NPAT (FMU_NSAT > 0 ? FMU_NSAT : 1)
+
+/* -1, 0 or +1: the applied force at its lower limit, inside, or at its upper limit (the truth
+ * plant's at_limit, derivations/c/runtime/truth.c). */
+static int at_limit(double applied, double limit) {
+  return applied >= limit ? 1 : applied <= -limit ? -1 : 0;
+}
+
 /* One RK4 step of the law in every stage with the applied force saturated: the truth plant's
- * continuous control (f_c = 0) with nothing but saturation, its arithmetic term for term. */
-static int saturated_rk4(const fmu_core *m, double *s, double h) {
+ * continuous control (f_c = 0) with nothing but saturation, its arithmetic term for term. The
+ * stages' clip patterns go to pattern when it is given. */
+static int saturated_rk4(const fmu_core *m, double *s, double h, int pattern[4][FMU_NPAT]) {
   static const double C[4] = {0.0, 0.5, 0.5, 1.0};
   double kk[4][FMU_NS], xs[FMU_NS], tau[FMU_NTAU];
   const double *p = m->r + FMU_VR_P, *k = m->r + FMU_VR_K, *in = m->r + FMU_VR_IN;
@@ -239,6 +250,8 @@ static int saturated_rk4(const fmu_core *m, double *s, double h) {
     rc = fmu_tau(xs, p, k, in, tau);
     if (rc != 0) return rc;
     saturate(m, tau);
+    if (pattern)
+      for (i = 0; i < FMU_NSAT; ++i) pattern[st][i] = at_limit(tau[i], m->r[FMU_VR_TAU_MAX + i]);
     rc = fmu_plant(xs, tau, p, kk[st]);
     if (rc != 0) return rc;
   }
@@ -250,12 +263,25 @@ static int saturated_rk4(const fmu_core *m, double *s, double h) {
 }
 
 /* One step: the library's RK4 of the closed loop (auvpolar_rk4_step, the c backend's ideal plant),
- * or the saturated one when a limit is set (the c backend's truth plant). */
-static int step(const fmu_core *m, double *s, double h) {
+ * or the saturated one when a limit is set (the c backend's truth plant). pattern, when given, gets
+ * the stages' clip patterns (all 0 without a limit). */
+static int step(const fmu_core *m, double *s, double h, int pattern[4][FMU_NPAT]) {
   int i;
   for (i = 0; i < FMU_NSAT; ++i)
-    if (isfinite(m->r[FMU_VR_TAU_MAX + i])) return saturated_rk4(m, s, h);
+    if (isfinite(m->r[FMU_VR_TAU_MAX + i])) return saturated_rk4(m, s, h, pattern);
+  if (pattern) memset(pattern, 0, 4 * sizeof pattern[0]);
   return fmu_step(s, m->r + FMU_VR_P, m->r + FMU_VR_K, m->r + FMU_VR_IN, h);
+}
+
+/* 1 when a force crosses its limit inside the checked step: the clip pattern of one of the 12
+ * stages (the step's 4 and its halves' 8) differs from the first's. The step-doubling estimate then
+ * measures the kink, not the step's error, and the step is accepted, as the truth plant's kinked. */
+static int kinked(int pattern[3][4][FMU_NPAT]) {
+  int st, i;
+  for (i = 0; i < FMU_NSAT; ++i)
+    for (st = 1; st < 12; ++st)
+      if (pattern[st / 4][st % 4][i] != pattern[0][0][i]) return 1;
+  return 0;
 }
 
 /* The c backend's accuracy check (auvpolar_run_advance): one step against two half steps every
@@ -270,11 +296,12 @@ static int doubling_check(fmu_core *m, double t, double h) {
   int i;
   for (i = 0; i < FMU_NS; ++i) full[i] = two[i] = m->r[FMU_VR_S + i];
 #endif
-  if (step(m, full, h) || step(m, two, h / 2) || step(m, two, h / 2))
+  int pattern[3][4][FMU_NPAT];
+  if (step(m, full, h, pattern[0]) || step(m, two, h / 2, pattern[1]) || step(m, two, h / 2, pattern[2]))
     err = INFINITY;
   else
     err = fmu_doubling_norm(full, two, m->r[FMU_VR_CHECK_RTOL]);
-  if (err <= 1.0) return 0;
+  if (err <= 1.0 || (isfinite(err) && kinked(pattern))) return 0;
   fmu_core_say(m, FMU_FAIL, "dt = %g s is too large for the dynamics at t = %.9g s, e = %g m: step-doubling error %g x "
                "check_rtol; use a smaller dt", m->r[FMU_VR_DT], t, fmu_distance(m->r + FMU_VR_S), err);
   m->state = FMU_ST_ERROR;
@@ -306,7 +333,7 @@ static int integrate(fmu_core *m, double t0, double h) {
     if (m->i[FMU_VI_CHECK_EVERY] > 0 && m->n_steps % m->i[FMU_VI_CHECK_EVERY] == 0 &&
         doubling_check(m, t0 + (double)i * dt, h_i))
       return 1;
-    rc = step(m, s, h_i);
+    rc = step(m, s, h_i, NULL);
     if (rc != 0) return fail(m, "RK4 step: %s (%s)", fmu_strerror(rc), "state, inputs, parameters, gains or dt");
     ++m->n_steps;
   }
