@@ -979,6 +979,7 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
   /* max_steps, else the budget per simulated second (t_final <= MAX_STEPS dt, so it fits a long) */
   const double budget = fmin(ceil(MP_(TRUTH_STEP_BUDGET) * fmax(opt->t_final, 1.0)), MP_(MAX_STEPS));
   const long limit = opt->max_steps > 0 ? opt->max_steps : (long)budget;
+  const int out_of_attempts = opt->max_steps > 0 ? MP_(ERR_MAX_STEPS_RUN) : MP_(ERR_RUNAWAY);
   long n = 0, n_end, stride, attempts = 0, accepted = 0, rejected_count = 0, j;
   grid_opt.method = MP_(METHOD_RK4);
   grid_opt.check_every = 0;
@@ -1057,7 +1058,7 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
     if (!(h > 0)) h = ta_initial_step(&sg, order, t, x, kk[0], t_end_seg - t);
     /* the steps of the segment: bounded by max_steps attempts in all */
     while (t < t_end_seg) {
-      if (attempts >= limit) { status = opt->max_steps > 0 ? MP_(ERR_MAX_STEPS_RUN) : MP_(ERR_RUNAWAY); break; }
+      if (attempts >= limit) { status = out_of_attempts; break; }
       hh = h;
       last = t + 1.01 * hh >= t_end_seg;     /* never a sliver before the break */
       if (last) hh = t_end_seg - t;
@@ -1078,7 +1079,8 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
         mm = ta_dense(&sg, dp8, t, hh, x, x_new, kk, dense);
         dense_ok = 1;
         if (switch_in(&sg, dense, mm, hh, &lo, &hi, next_pattern)) {
-          if (lo > 0) {
+          if (lo > 0) {     /* the retaken step is an attempt of its own, within the limit too */
+            if (attempts >= limit) { status = out_of_attempts; break; }
             ++attempts;
             left = 0;
             err = ta_step(&sg, dp8, t, lo * hh, x, kk, st_tau, x_new, &unused_hl, &left);
