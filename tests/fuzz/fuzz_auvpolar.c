@@ -252,7 +252,7 @@ static int known_status(int rc) {
 /* The statuses a run ends with (the result and the samples are written); anything else is an error. */
 static int run_status(int rc) {
   return rc == AUVPOLAR_OK || rc == AUVPOLAR_ERR_STIFF || rc == AUVPOLAR_ERR_NONFINITE_RESULT ||
-         rc == AUVPOLAR_ERR_UNDERFLOW || rc == AUVPOLAR_ERR_MAX_STEPS_RUN;
+         rc == AUVPOLAR_ERR_UNDERFLOW || rc == AUVPOLAR_ERR_MAX_STEPS_RUN || rc == AUVPOLAR_ERR_RUNAWAY;
 }
 
 /* An output call: canary-filled out, then on error untouched, on OK finite. */
@@ -800,7 +800,7 @@ static int metrics_finite(const auvpolar_truth_metrics *m) {
   return 1;
 }
 
-/* auvpolar_truth_simulate: RK4 only, max_steps honoured, rows and control rows finite, OK metrics
+/* auvpolar_truth_simulate: every method but rodas4 (refused), max_steps honoured, rows and control rows finite, OK metrics
  * finite, abs_phi_end the |phi| of auvpolar_to_polar at the last row. */
 static void fuzz_truth(reader *r) {
   auvpolar_real s0[AUVPOLAR_NS], p[AUVPOLAR_NP], k[AUVPOLAR_NK_MAX], in[AUVPOLAR_NIN_MAX + 1], last[AUVPOLAR_NS], pol[3];
@@ -847,8 +847,13 @@ static void fuzz_truth(reader *r) {
   REQUIRE(res.t_end == buf[AUVPOLAR_ROW * (res.n_samples - 1)] && m.t_end == res.t_end && m.n_steps == res.n_steps,
           "t_end %.17g/%.17g, last row at %.17g", res.t_end, m.t_end, buf[AUVPOLAR_ROW * (res.n_samples - 1)]);
   if (o.max_steps > 0) REQUIRE(m.n_steps <= o.max_steps, "%ld steps, max_steps %ld", m.n_steps, o.max_steps);
-  if (rc == AUVPOLAR_ERR_MAX_STEPS_RUN) REQUIRE(m.n_steps == o.max_steps, "stopped at %ld of max_steps %ld", m.n_steps,
-                                                o.max_steps);
+  /* RK4 stops at exactly max_steps steps; an adaptive run at max_steps attempts, which are its accepted
+   * and rejected steps and the steps retaken at a saturation switch */
+  if (rc == AUVPOLAR_ERR_MAX_STEPS_RUN && o.method == AUVPOLAR_METHOD_RK4)
+    REQUIRE(m.n_steps == o.max_steps, "stopped at %ld of max_steps %ld", m.n_steps, o.max_steps);
+  if (o.method != AUVPOLAR_METHOD_RK4 && o.max_steps > 0)
+    REQUIRE(res.n_steps + res.n_rejected <= o.max_steps, "%ld + %ld attempts, max_steps %ld", res.n_steps,
+            res.n_rejected, o.max_steps);
   if (rc == AUVPOLAR_OK) REQUIRE(metrics_finite(&m), "OK with a metric not finite (energy %g, abs_phi_end %g)",
                                  m.energy, m.abs_phi_end);
   for (i = 0; i < AUVPOLAR_NS; ++i) last[i] = (auvpolar_real)buf[AUVPOLAR_ROW * (res.n_samples - 1) + 1 + i];
