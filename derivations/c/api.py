@@ -378,6 +378,13 @@ TRUTH_METRICS = (
     ("n_steps", "long", None, "n_steps", "-", "steps taken (adaptive: accepted ones)"),
     ("n_updates", "long", None, "n_updates", "-", "controller updates (continuous: law evaluations)"),
     ("n_held", "long", None, "n_held", "-", "updates whose measured e < E_MIN: the last command held"),
+    ("t_left", "double", None, "t_left", "s", "hold_radius > 0: first time after the arrival the true e > "
+                                             "hold_radius (rk4: linear in the step; adaptive: on the dense "
+                                             "output); NaN: it never left, or no hold was measured"),
+    ("e_hold_max", "double", None, "e_hold_max", "m", "hold_radius > 0: the largest true e after the arrival, the "
+                                                     "worst excursion (at step ends; adaptive: and inside a step "
+                                                     "that comes within reach of hold_radius); NaN: no arrival, or "
+                                                     "no hold was measured"),
 )
 
 TRUTH_STATUS = (
@@ -393,6 +400,7 @@ TRUTH_STATUS = (
     ("DELAY", "delay: must be 0 or 1, and 1 only with f_c > 0", "delay"),
     ("TRUTH_METHOD", "method: the truth plant steps with rk4, dopri5, dop853 or auto (it has no Jacobian for "
                      "rodas4)", "method"),
+    ("HOLD_RADIUS", "hold_radius: must be 0 (the run ends at the arrival) or finite and >= e_stop", "hold_radius"),
 )
 
 

@@ -119,6 +119,8 @@ static int check_truth(const P_(real) s0[MP_(NS)], const P_(truth_options) *tr, 
   }
   if (tr->delay != 0 && tr->delay != 1) return MP_(ERR_DELAY);
   if (tr->delay == 1 && !(tr->f_c > 0)) return MP_(ERR_DELAY);
+  if (tr->hold_radius != 0 && !(isfinite(tr->hold_radius) && tr->hold_radius >= opt->e_stop))
+    return MP_(ERR_HOLD_RADIUS);
   return MP_(OK);
 }
 
@@ -381,6 +383,21 @@ static double abs_phi_of(const P_(real) s[MP_(NS)]) {
 #endif
 }
 
+/* Station keeping (hold_radius > 0): the run goes on after the arrival at t_a, e_end the true e at
+ * the end of the step it happened in; the worst excursion starts at e_stop (e at t_a), or at e itself
+ * for a start inside e_stop. */
+static void hold_start(P_(truth_metrics) *m, double t_a, double e_stop, double e_end) {
+  m->e_hold_max = t_a > 0 ? fmax(e_stop, e_end) : e_end;
+}
+
+/* After the arrival, a step from t - h (true e = e_prev) to t (e): the worst excursion at its end,
+ * and the first time e rose above the hold radius, linear in the step (the RK4 loop's). */
+static void hold_step_linear(P_(truth_metrics) *m, double radius, double t, double h, double e_prev, double e) {
+  if (e > m->e_hold_max) m->e_hold_max = e;
+  if (isnan(m->t_left) && e > radius)
+    m->t_left = e_prev > radius ? t - h : t - h + h * (radius - e_prev) / (e - e_prev);
+}
+
 /* The metrics and the result at the run's end, at state x and time t after `steps` steps (the RK4
  * loop's and the adaptive one's: the latter adds its own fields to res). */
 static void end_run(const loop *lp, const P_(real) *x, int status, int arrived, int stiff, double t, long steps,
@@ -437,6 +454,7 @@ static void run_truth(int law, const P_(real) s0[MP_(NS)], const P_(real) *p, co
   P_(real) applied[MP_(NTAU)], pending[MP_(NTAU)], prev[MP_(NTAU)], stage_tau[4][MP_(NTAU)];
   int stage_sat[4][MP_(NTAU)], sat[MP_(NTAU)], i, st, status = MP_(OK), arrived = 0, stiff = 0, first = 1;
   int pending_step = 0;   /* applied and meas hold a step that is not accepted (yet) */
+  const int hold = tr->hold_radius > 0;   /* station keeping: the run goes on after the arrival */
   double b[2], b1[2], vc0[2], vcd[2], vmid[2], h, t = 0, e, e_prev = 0, e_step, err, worst = 0, dt_needed = 0;
   long n = 0, j;
   P_(schedule_of)(opt, &sched);
@@ -445,6 +463,8 @@ static void run_truth(int law, const P_(real) s0[MP_(NS)], const P_(real) *p, co
   lp.n_c = period_steps(tr, opt);
   memset(m, 0, sizeof *m);
   m->t_arrival = NAN;
+  m->t_left = NAN;
+  m->e_hold_max = NAN;
 #if TRUTH_XC
   lp.nx = NX_[law];
   lp.nxc = NXC_[law];
@@ -463,9 +483,13 @@ static void run_truth(int law, const P_(real) s0[MP_(NS)], const P_(real) *p, co
   rw->n_rows = 0;
   rw->last_instant = 0;
   put_row(rw, 0.0, s, applied, meas);   /* its control part is rewritten by the first step */
-  if (e < opt->e_stop) { arrived = 1; m->t_arrival = 0; }
+  if (e < opt->e_stop) {
+    arrived = 1;
+    m->t_arrival = 0;
+    if (hold) hold_start(m, 0, opt->e_stop, e);
+  }
   /* bounded by the schedule's integer step count */
-  while (!arrived && n < sched.n_steps) {
+  while (!(arrived && !hold) && n < sched.n_steps) {
     if (opt->max_steps > 0 && n >= opt->max_steps) { status = MP_(ERR_MAX_STEPS_RUN); break; }   /* as P_(simulate) */
     h = n < sched.n_full ? opt->dt : opt->t_final - (double)sched.n_full * opt->dt;
     current_next(tr, n + 1, h, b, b1);
@@ -573,9 +597,11 @@ static void run_truth(int law, const P_(real) s0[MP_(NS)], const P_(real) *p, co
       put_row(rw, t, s, applied, meas);
       rw->last_instant = j;
     }
-    if (e < opt->e_stop) {   /* linear in the step between the last two true distances */
+    if (arrived) hold_step_linear(m, tr->hold_radius, t, h, e_prev, e);
+    else if (e < opt->e_stop) {   /* linear in the step between the last two true distances */
       arrived = 1;
       m->t_arrival = t - h + h * (e_prev - opt->e_stop) / (e_prev - e);
+      if (hold) hold_start(m, m->t_arrival, opt->e_stop, e);
     }
   }
   if (pending_step) {     /* the last row's tau and measured state are those of the last accepted step */

@@ -15,7 +15,9 @@
  *
  * The arrival is located on the dense output as the ideal runs locate it, and a dip below e_stop
  * inside a step (both ends above it) is looked for on the dense output whenever the step's ends are
- * close enough to e_stop for its speed to reach it. Every loop is bounded by an integer: the
+ * close enough to e_stop for its speed to reach it. With a hold radius (station keeping) the run goes
+ * on after the arrival, and a step that comes within reach of the radius is scanned the same way for
+ * the first time e rose above it (t_left) and its worst excursion. Every loop is bounded by an integer: the
  * stages, the states, the segments (the dt grid's steps), max_steps attempts, the scans and the
  * bisections; the attempts, by max_steps or else by MP_(TRUTH_STEP_BUDGET) per simulated second (a run
  * that needs more has diverged: it ends MP_(ERR_RUNAWAY)). The truth plant has no implicit method: a run
@@ -238,14 +240,61 @@ static int switch_in(seg *sg, P_(real) dense[8][TA_NX], int m, double h, double 
   return 1;
 }
 
-/* 1 when the step's ends are close enough to e_stop for a dip between them: the ground speed |R nu|
- * is |(u, v)| (plus the water's, for a kinematic-current model), so e changes by at most the speed
- * times the step; twice the ends' speeds leave room for its change inside the step. */
-static int near_stop(const seg *sg, double h, const P_(real) *x, const P_(real) *x_new, double e_low,
-                     double e_stop) {
+/* 1 when e can change by `gap` inside the step (a dip from the nearer end to e_stop, a rise to the
+ * hold radius): the ground speed |R nu| is |(u, v)| (plus the water's, for a kinematic-current
+ * model), so e changes by at most the speed times the step; twice the ends' speeds leave room for
+ * its change inside the step. */
+static int within_reach(const seg *sg, double h, const P_(real) *x, const P_(real) *x_new, double gap) {
   double drift = hypot(sg->vc0[0], sg->vc0[1]) + hypot(sg->vcd[0], sg->vcd[1]) * (sg->opt->t_final - sg->t0);
   double speed = hypot((double)x[3], (double)x[4]) + hypot((double)x_new[3], (double)x_new[4]) + 2 * drift;
-  return e_low - e_stop <= h * speed;
+  return gap <= h * speed;
+}
+
+/* Station keeping, after the arrival (at theta0 of the step, 0 for a step that starts after it): the
+ * part [theta0, 1] of the step from t0 to t0 + h on its dense output, e_end at its end. A scan of
+ * TA_SCAN points finds the largest e, refined by golden-section search between the scan's
+ * neighbours (the worst excursion), and the first point above the radius, whose bracket is bisected
+ * for the instant e left it (t_left, once); both to TA_LOCATION_TOL. */
+static double e_on(P_(real) dense[8][TA_NX], int m, double theta) {
+  P_(real) y[TA_NX];
+  P_(i_dense_at)(dense, m, theta, y);
+  return distance_(y);
+}
+
+static void hold_scan(P_(real) dense[8][TA_NX], int m, double theta0, double t0, double h, double e_end,
+                      double radius, P_(truth_metrics) *mt) {
+  const double g = 0.3819660112501051;     /* the golden section, 2 - phi */
+  double a = theta0, b = 1, th[TA_SCAN + 1], e[TA_SCAN + 1], lo, hi, c, d, ec, ed, mid;
+  int i, it, top = 0, out = -1;
+  for (i = 0; i <= TA_SCAN; ++i) {
+    th[i] = theta0 + (1 - theta0) * (double)i / TA_SCAN;
+    e[i] = i == TA_SCAN ? e_end : e_on(dense, m, th[i]);
+    if (e[i] > e[top]) top = i;
+    if (out < 0 && i > 0 && e[i] > radius) out = i;
+  }
+  if (e[top] > mt->e_hold_max) mt->e_hold_max = e[top];
+  if (top > 0 && top < TA_SCAN) {     /* an interior maximum: golden section on [th[top-1], th[top+1]] */
+    lo = th[top - 1];
+    hi = th[top + 1];
+    c = hi - g * (hi - lo);
+    d = lo + g * (hi - lo);
+    ec = e_on(dense, m, c);
+    ed = e_on(dense, m, d);
+    for (it = 0; it < TA_LOCATION_ITERATIONS && (hi - lo) * h > TA_LOCATION_TOL; ++it) {
+      if (ec > ed) { lo = d; d = c; ed = ec; c = hi - g * (hi - lo); ec = e_on(dense, m, c); }
+      else { hi = c; c = d; ec = ed; d = lo + g * (hi - lo); ed = e_on(dense, m, d); }
+    }
+    if (fmax(ec, ed) > mt->e_hold_max) mt->e_hold_max = fmax(ec, ed);
+  }
+  if (out < 0 || !isnan(mt->t_left)) return;
+  a = th[out - 1];
+  b = th[out];
+  for (it = 0; it < TA_LOCATION_ITERATIONS && (b - a) * h > TA_LOCATION_TOL; ++it) {
+    mid = 0.5 * (a + b);
+    if (e_on(dense, m, mid) > radius) b = mid;
+    else a = mid;
+  }
+  mt->t_left = t0 + b * h;
 }
 
 /* A dip below e_stop inside the step whose ends are above it, on the dense output (looked for when
@@ -309,9 +358,10 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
 #if TRUTH_XC
   P_(real) xc_next[MP_(NX_MAX) - MP_(NS)];
 #endif
-  int sat[MP_(NTAU)], next_pattern[MP_(NTAU)], i, mm, dp8, ns, left, switched, status = MP_(OK), arrived = 0;
+  int sat[MP_(NTAU)], next_pattern[MP_(NTAU)], i, mm = 0, dp8, ns, left, switched, status = MP_(OK), arrived = 0;
   int stiff = 0, first = 1, dense_ok, noise_on = 0, gm_on, gridded, last, stiff_hits = 0, calm_hits = 0, order;
-  int rejected = 0;
+  int rejected = 0, dipped;
+  const int hold = tr->hold_radius > 0;   /* station keeping: the run goes on after the arrival */
   double b[2], b1[2], t = 0, t_old, t_end_seg, h = opt->h0, hh, err, err_old = TA_ERR_OLD_MIN, fac, alpha;
   double h_lambda, lo, hi, e, e_old, e_low, t_a, tj, h_n, unused_hl;
   /* max_steps, else the budget per simulated second (t_final <= MAX_STEPS dt, so it fits a long) */
@@ -332,6 +382,8 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
   sg.held = applied;
   memset(m, 0, sizeof *m);
   m->t_arrival = NAN;
+  m->t_left = NAN;
+  m->e_hold_max = NAN;
   memset(x, 0, sizeof x);
 #if TRUTH_XC
   lp.nx = NX_[law];
@@ -363,9 +415,13 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
   rw->n_rows = 0;
   rw->last_instant = 0;
   put_row(rw, 0.0, x, applied, meas);   /* its control part is rewritten once the first forces are known */
-  if (e < opt->e_stop) { arrived = 1; m->t_arrival = 0; }
+  if (e < opt->e_stop) {
+    arrived = 1;
+    m->t_arrival = 0;
+    if (hold) hold_start(m, 0, opt->e_stop, e);
+  }
   /* the segments: bounded by the dt grid's integer step count */
-  while (!arrived && status == MP_(OK) && n < grid.n_steps) {
+  while (!(arrived && !hold) && status == MP_(OK) && n < grid.n_steps) {
     n_end = n + stride < grid.n_steps ? n + stride : grid.n_steps;
     t_end_seg = n_end <= grid.n_full ? (double)n_end * opt->dt : opt->t_final;
     if (gm_on) {     /* the current's slope over this dt step, drawn as the RK4 loop draws it */
@@ -489,29 +545,44 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
       e = distance_(x);
       if (!isfinite(e)) { status = MP_(ERR_NONFINITE_RESULT); break; }
       if (e < m->e_min) m->e_min = e;
+      /* after the arrival (station keeping): the hold, on the dense output near the radius */
+      if (arrived) {     /* e may pass the worst so far (within the radius until it leaves) inside the step */
+        if (within_reach(&sg, hh, x_old, x, m->e_hold_max - fmax(e_old, e))) {
+          if (!dense_ok) mm = ta_dense(&sg, dp8, t_old, hh, x_old, x, kk, dense);
+          dense_ok = 1;
+          hold_scan(dense, mm, 0, t_old, hh, e, tr->hold_radius, m);
+        } else if (e > m->e_hold_max) m->e_hold_max = e;
+      }
       /* the arrival, at the step's end or at a dip inside it, on the dense output */
       lo = 0;
       hi = 1;
+      dipped = 0;
       e_low = fmin(e_old, e);
-      if (!(e < opt->e_stop) && near_stop(&sg, hh, x_old, x, e_low, opt->e_stop)) {
+      if (!arrived && !(e < opt->e_stop) && within_reach(&sg, hh, x_old, x, e_low - opt->e_stop)) {
         if (!dense_ok) mm = ta_dense(&sg, dp8, t_old, hh, x_old, x, kk, dense);
         dense_ok = 1;
-        if (dip_in(dense, mm, opt->e_stop, &lo, &hi, &e_low)) e = 0;
+        dipped = dip_in(dense, mm, opt->e_stop, &lo, &hi, &e_low);
         if (e_low < m->e_min) m->e_min = e_low;
       }
-      if (e < opt->e_stop) {
+      if (!arrived && (dipped || e < opt->e_stop)) {
         if (!dense_ok) mm = ta_dense(&sg, dp8, t_old, hh, x_old, x, kk, dense);
         dense_ok = 1;
         t_a = P_(i_locate_in)(dense, mm, t_old, hh, lo, hi, opt->e_stop);
-        if (t_a < t) {     /* the state at the arrival: one more step of the pair from the step's start */
-          int ignored = 0;     /* kk[0] is still f(x_old); the rows below read the dense output */
-          err = ta_step(&sg, dp8, t_old, t_a - t_old, x_old, kk, st_tau, y, &unused_hl, &ignored);
-          if (!isfinite(err) || !all_finite_(y, width_(&lp))) P_(i_dense_at)(dense, mm, (t_a - t_old) / hh, y);
-          memcpy(x, y, sizeof x);
-          t = t_a;
+        if (hold) {     /* the run goes on from the step's end; the rest of the step is the hold's */
+          m->t_arrival = t_a;
+          hold_start(m, t_a, opt->e_stop, e);
+          if (t_a < t) hold_scan(dense, mm, (t_a - t_old) / hh, t_old, hh, e, tr->hold_radius, m);
+        } else {
+          if (t_a < t) {     /* the state at the arrival: one more step of the pair from the step's start */
+            int ignored = 0;     /* kk[0] is still f(x_old); the rows below read the dense output */
+            err = ta_step(&sg, dp8, t_old, t_a - t_old, x_old, kk, st_tau, y, &unused_hl, &ignored);
+            if (!isfinite(err) || !all_finite_(y, width_(&lp))) P_(i_dense_at)(dense, mm, (t_a - t_old) / hh, y);
+            memcpy(x, y, sizeof x);
+            t = t_a;
+          }
+          m->t_arrival = t;
         }
         arrived = 1;
-        m->t_arrival = t;
         if (distance_(x) < m->e_min) m->e_min = distance_(x);
       }
       /* rows at the sampling instants of the step, from its dense output; an instant within
@@ -532,7 +603,7 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
         }
         rw->last_instant = j;
       }
-      if (arrived || status) break;
+      if (status || (arrived && !hold)) break;
       /* continuous control: the forces at the step's end, and the pattern after a switch */
       if (!sg.sampled) {
         for (i = 0; i < MP_(NTAU) && !first; ++i)
@@ -552,7 +623,7 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
       memcpy(kk[0], kk[ns], sizeof kk[0]);    /* FSAL */
       memcpy(st_tau[0], st_tau[ns], sizeof st_tau[0]);
     }
-    if (status || arrived) break;
+    if (status || (arrived && !hold)) break;
     b[0] = b1[0];
     b[1] = b1[1];
     n = n_end;
