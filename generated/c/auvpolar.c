@@ -163,6 +163,7 @@ const char *auvpolar_strerror(int status) {
     case AUVPOLAR_ERR_F_C: return "f_c: must be 0 (continuous) or > 0 with 1/(f_c dt) a whole number >= 1 of RK4 steps";
     case AUVPOLAR_ERR_DELAY: return "delay: must be 0 or 1, and 1 only with f_c > 0";
     case AUVPOLAR_ERR_TRUTH_METHOD: return "method: the truth plant steps with rk4, dopri5, dop853 or auto (it has no Jacobian for rodas4)";
+    case AUVPOLAR_ERR_HOLD_RADIUS: return "hold_radius: must be 0 (the run ends at the arrival) or finite and >= e_stop";
     default: return "unknown status";
   }
 }

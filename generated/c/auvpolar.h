@@ -140,7 +140,8 @@ enum auvpolar_status {
   AUVPOLAR_ERR_NOISE_SIGMA = 34,  /* noise_sigma: every entry must be finite and >= 0 */
   AUVPOLAR_ERR_F_C = 35,  /* f_c: must be 0 (continuous) or > 0 with 1/(f_c dt) a whole number >= 1 of RK4 steps */
   AUVPOLAR_ERR_DELAY = 36,  /* delay: must be 0 or 1, and 1 only with f_c > 0 */
-  AUVPOLAR_ERR_TRUTH_METHOD = 37   /* method: the truth plant steps with rk4, dopri5, dop853 or auto (it has no Jacobian for rodas4) */
+  AUVPOLAR_ERR_TRUTH_METHOD = 37,  /* method: the truth plant steps with rk4, dopri5, dop853 or auto (it has no Jacobian for rodas4) */
+  AUVPOLAR_ERR_HOLD_RADIUS = 38   /* hold_radius: must be 0 (the run ends at the arrival) or finite and >= e_stop */
 };
 
 enum auvpolar_law {
@@ -378,6 +379,8 @@ typedef struct {
   double noise_sigma[AUVPOLAR_NS];      /* standard deviation of the measurement noise per state, >= 0 */
   double f_c;                        /* Hz, >= 0: controller rate (0: continuous) */
   int delay;                         /* 0 or 1 sample (1 needs f_c > 0) */
+  double hold_radius;                /* m, >= 0: 0 ends the run at the arrival (first passage); > 0 runs it on to
+                                      * t_final and measures the hold within this radius (t_left, e_hold_max) */
   unsigned long long seed, index;    /* the generator's key (64 bits used): a trajectory is a function of them */
 } auvpolar_truth_options;
 
@@ -399,6 +402,8 @@ typedef struct {
   long n_steps;  /* steps taken (adaptive: accepted ones) */
   long n_updates;  /* controller updates (continuous: law evaluations) */
   long n_held;  /* updates whose measured e < E_MIN: the last command held */
+  double t_left;  /* hold_radius > 0: first time after the arrival the true e > hold_radius (rk4: linear in the step; adaptive: on the dense output); NaN: it never left, or no hold was measured */
+  double e_hold_max;  /* hold_radius > 0: the largest true e after the arrival, the worst excursion (at step ends; adaptive: and inside a step that comes within reach of hold_radius); NaN: no arrival, or no hold was measured */
 } auvpolar_truth_metrics;
 
 /* The checks of a truth run's arguments, as a status naming the field (nothing run). The truth

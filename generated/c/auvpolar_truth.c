@@ -221,6 +221,8 @@ static int check_truth(const P_(real) s0[MP_(NS)], const P_(truth_options) *tr, 
   }
   if (tr->delay != 0 && tr->delay != 1) return MP_(ERR_DELAY);
   if (tr->delay == 1 && !(tr->f_c > 0)) return MP_(ERR_DELAY);
+  if (tr->hold_radius != 0 && !(isfinite(tr->hold_radius) && tr->hold_radius >= opt->e_stop))
+    return MP_(ERR_HOLD_RADIUS);
   return MP_(OK);
 }
 
@@ -407,6 +409,21 @@ static double abs_phi_of(const P_(real) s[MP_(NS)]) {
 #endif
 }
 
+/* Station keeping (hold_radius > 0): the run goes on after the arrival at t_a, e_end the true e at
+ * the end of the step it happened in; the worst excursion starts at e_stop (e at t_a), or at e itself
+ * for a start inside e_stop. */
+static void hold_start(P_(truth_metrics) *m, double t_a, double e_stop, double e_end) {
+  m->e_hold_max = t_a > 0 ? fmax(e_stop, e_end) : e_end;
+}
+
+/* After the arrival, a step from t - h (true e = e_prev) to t (e): the worst excursion at its end,
+ * and the first time e rose above the hold radius, linear in the step (the RK4 loop's). */
+static void hold_step_linear(P_(truth_metrics) *m, double radius, double t, double h, double e_prev, double e) {
+  if (e > m->e_hold_max) m->e_hold_max = e;
+  if (isnan(m->t_left) && e > radius)
+    m->t_left = e_prev > radius ? t - h : t - h + h * (radius - e_prev) / (e - e_prev);
+}
+
 /* The metrics and the result at the run's end, at state x and time t after `steps` steps (the RK4
  * loop's and the adaptive one's: the latter adds its own fields to res). */
 static void end_run(const loop *lp, const P_(real) *x, int status, int arrived, int stiff, double t, long steps,
@@ -451,6 +468,7 @@ static void run_truth(int law, const P_(real) s0[MP_(NS)], const P_(real) *p, co
   P_(real) applied[MP_(NTAU)], pending[MP_(NTAU)], prev[MP_(NTAU)], stage_tau[4][MP_(NTAU)];
   int stage_sat[4][MP_(NTAU)], sat[MP_(NTAU)], i, st, status = MP_(OK), arrived = 0, stiff = 0, first = 1;
   int pending_step = 0;   /* applied and meas hold a step that is not accepted (yet) */
+  const int hold = tr->hold_radius > 0;   /* station keeping: the run goes on after the arrival */
   double b[2], b1[2], vc0[2], vcd[2], vmid[2], h, t = 0, e, e_prev = 0, e_step, err, worst = 0, dt_needed = 0;
   long n = 0, j;
   P_(schedule_of)(opt, &sched);
@@ -459,6 +477,8 @@ static void run_truth(int law, const P_(real) s0[MP_(NS)], const P_(real) *p, co
   lp.n_c = period_steps(tr, opt);
   memset(m, 0, sizeof *m);
   m->t_arrival = NAN;
+  m->t_left = NAN;
+  m->e_hold_max = NAN;
   memcpy(s, s0, sizeof s);
   memset(applied, 0, sizeof applied);
   memset(pending, 0, sizeof pending);
@@ -470,9 +490,13 @@ static void run_truth(int law, const P_(real) s0[MP_(NS)], const P_(real) *p, co
   rw->n_rows = 0;
   rw->last_instant = 0;
   put_row(rw, 0.0, s, applied, meas);   /* its control part is rewritten by the first step */
-  if (e < opt->e_stop) { arrived = 1; m->t_arrival = 0; }
+  if (e < opt->e_stop) {
+    arrived = 1;
+    m->t_arrival = 0;
+    if (hold) hold_start(m, 0, opt->e_stop, e);
+  }
   /* bounded by the schedule's integer step count */
-  while (!arrived && n < sched.n_steps) {
+  while (!(arrived && !hold) && n < sched.n_steps) {
     if (opt->max_steps > 0 && n >= opt->max_steps) { status = MP_(ERR_MAX_STEPS_RUN); break; }   /* as P_(simulate) */
     h = n < sched.n_full ? opt->dt : opt->t_final - (double)sched.n_full * opt->dt;
     current_next(tr, n + 1, h, b, b1);
@@ -566,9 +590,11 @@ static void run_truth(int law, const P_(real) s0[MP_(NS)], const P_(real) *p, co
       put_row(rw, t, s, applied, meas);
       rw->last_instant = j;
     }
-    if (e < opt->e_stop) {   /* linear in the step between the last two true distances */
+    if (arrived) hold_step_linear(m, tr->hold_radius, t, h, e_prev, e);
+    else if (e < opt->e_stop) {   /* linear in the step between the last two true distances */
       arrived = 1;
       m->t_arrival = t - h + h * (e_prev - opt->e_stop) / (e_prev - e);
+      if (hold) hold_start(m, m->t_arrival, opt->e_stop, e);
     }
   }
   if (pending_step) {     /* the last row's tau and measured state are those of the last accepted step */
@@ -692,7 +718,9 @@ unsigned long P_(truth_metrics_size)(void) {
  *
  * The arrival is located on the dense output as the ideal runs locate it, and a dip below e_stop
  * inside a step (both ends above it) is looked for on the dense output whenever the step's ends are
- * close enough to e_stop for its speed to reach it. Every loop is bounded by an integer: the
+ * close enough to e_stop for its speed to reach it. With a hold radius (station keeping) the run goes
+ * on after the arrival, and a step that comes within reach of the radius is scanned the same way for
+ * the first time e rose above it (t_left) and its worst excursion. Every loop is bounded by an integer: the
  * stages, the states, the segments (the dt grid's steps), max_steps attempts, the scans and the
  * bisections; the attempts, by max_steps or else by MP_(TRUTH_STEP_BUDGET) per simulated second (a run
  * that needs more has diverged: it ends MP_(ERR_RUNAWAY)). The truth plant has no implicit method: a run
@@ -903,14 +931,61 @@ static int switch_in(seg *sg, P_(real) dense[8][TA_NX], int m, double h, double 
   return 1;
 }
 
-/* 1 when the step's ends are close enough to e_stop for a dip between them: the ground speed |R nu|
- * is |(u, v)| (plus the water's, for a kinematic-current model), so e changes by at most the speed
- * times the step; twice the ends' speeds leave room for its change inside the step. */
-static int near_stop(const seg *sg, double h, const P_(real) *x, const P_(real) *x_new, double e_low,
-                     double e_stop) {
+/* 1 when e can change by `gap` inside the step (a dip from the nearer end to e_stop, a rise to the
+ * hold radius): the ground speed |R nu| is |(u, v)| (plus the water's, for a kinematic-current
+ * model), so e changes by at most the speed times the step; twice the ends' speeds leave room for
+ * its change inside the step. */
+static int within_reach(const seg *sg, double h, const P_(real) *x, const P_(real) *x_new, double gap) {
   double drift = hypot(sg->vc0[0], sg->vc0[1]) + hypot(sg->vcd[0], sg->vcd[1]) * (sg->opt->t_final - sg->t0);
   double speed = hypot((double)x[3], (double)x[4]) + hypot((double)x_new[3], (double)x_new[4]) + 2 * drift;
-  return e_low - e_stop <= h * speed;
+  return gap <= h * speed;
+}
+
+/* Station keeping, after the arrival (at theta0 of the step, 0 for a step that starts after it): the
+ * part [theta0, 1] of the step from t0 to t0 + h on its dense output, e_end at its end. A scan of
+ * TA_SCAN points finds the largest e, refined by golden-section search between the scan's
+ * neighbours (the worst excursion), and the first point above the radius, whose bracket is bisected
+ * for the instant e left it (t_left, once); both to TA_LOCATION_TOL. */
+static double e_on(P_(real) dense[8][TA_NX], int m, double theta) {
+  P_(real) y[TA_NX];
+  P_(i_dense_at)(dense, m, theta, y);
+  return distance_(y);
+}
+
+static void hold_scan(P_(real) dense[8][TA_NX], int m, double theta0, double t0, double h, double e_end,
+                      double radius, P_(truth_metrics) *mt) {
+  const double g = 0.3819660112501051;     /* the golden section, 2 - phi */
+  double a = theta0, b = 1, th[TA_SCAN + 1], e[TA_SCAN + 1], lo, hi, c, d, ec, ed, mid;
+  int i, it, top = 0, out = -1;
+  for (i = 0; i <= TA_SCAN; ++i) {
+    th[i] = theta0 + (1 - theta0) * (double)i / TA_SCAN;
+    e[i] = i == TA_SCAN ? e_end : e_on(dense, m, th[i]);
+    if (e[i] > e[top]) top = i;
+    if (out < 0 && i > 0 && e[i] > radius) out = i;
+  }
+  if (e[top] > mt->e_hold_max) mt->e_hold_max = e[top];
+  if (top > 0 && top < TA_SCAN) {     /* an interior maximum: golden section on [th[top-1], th[top+1]] */
+    lo = th[top - 1];
+    hi = th[top + 1];
+    c = hi - g * (hi - lo);
+    d = lo + g * (hi - lo);
+    ec = e_on(dense, m, c);
+    ed = e_on(dense, m, d);
+    for (it = 0; it < TA_LOCATION_ITERATIONS && (hi - lo) * h > TA_LOCATION_TOL; ++it) {
+      if (ec > ed) { lo = d; d = c; ed = ec; c = hi - g * (hi - lo); ec = e_on(dense, m, c); }
+      else { hi = c; c = d; ec = ed; d = lo + g * (hi - lo); ed = e_on(dense, m, d); }
+    }
+    if (fmax(ec, ed) > mt->e_hold_max) mt->e_hold_max = fmax(ec, ed);
+  }
+  if (out < 0 || !isnan(mt->t_left)) return;
+  a = th[out - 1];
+  b = th[out];
+  for (it = 0; it < TA_LOCATION_ITERATIONS && (b - a) * h > TA_LOCATION_TOL; ++it) {
+    mid = 0.5 * (a + b);
+    if (e_on(dense, m, mid) > radius) b = mid;
+    else a = mid;
+  }
+  mt->t_left = t0 + b * h;
 }
 
 /* A dip below e_stop inside the step whose ends are above it, on the dense output (looked for when
@@ -971,9 +1046,10 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
   P_(real) x[TA_NX], x_new[TA_NX], x_old[TA_NX], kk[16][TA_NX], st_tau[16][MP_(NTAU)], dense[8][TA_NX];
   P_(real) applied[MP_(NTAU)], pending[MP_(NTAU)], prev[MP_(NTAU)], meas[MP_(NS)], y[TA_NX];
   P_(real) row_tau[MP_(NTAU)], row_meas[MP_(NS)], x_start[TA_NX];
-  int sat[MP_(NTAU)], next_pattern[MP_(NTAU)], i, mm, dp8, ns, left, switched, status = MP_(OK), arrived = 0;
+  int sat[MP_(NTAU)], next_pattern[MP_(NTAU)], i, mm = 0, dp8, ns, left, switched, status = MP_(OK), arrived = 0;
   int stiff = 0, first = 1, dense_ok, noise_on = 0, gm_on, gridded, last, stiff_hits = 0, calm_hits = 0, order;
-  int rejected = 0;
+  int rejected = 0, dipped;
+  const int hold = tr->hold_radius > 0;   /* station keeping: the run goes on after the arrival */
   double b[2], b1[2], t = 0, t_old, t_end_seg, h = opt->h0, hh, err, err_old = TA_ERR_OLD_MIN, fac, alpha;
   double h_lambda, lo, hi, e, e_old, e_low, t_a, tj, h_n, unused_hl;
   /* max_steps, else the budget per simulated second (t_final <= MAX_STEPS dt, so it fits a long) */
@@ -994,6 +1070,8 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
   sg.held = applied;
   memset(m, 0, sizeof *m);
   m->t_arrival = NAN;
+  m->t_left = NAN;
+  m->e_hold_max = NAN;
   memset(x, 0, sizeof x);
   memcpy(x, s0, sizeof x[0] * MP_(NS));
   memcpy(x_start, x, sizeof x_start);
@@ -1019,9 +1097,13 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
   rw->n_rows = 0;
   rw->last_instant = 0;
   put_row(rw, 0.0, x, applied, meas);   /* its control part is rewritten once the first forces are known */
-  if (e < opt->e_stop) { arrived = 1; m->t_arrival = 0; }
+  if (e < opt->e_stop) {
+    arrived = 1;
+    m->t_arrival = 0;
+    if (hold) hold_start(m, 0, opt->e_stop, e);
+  }
   /* the segments: bounded by the dt grid's integer step count */
-  while (!arrived && status == MP_(OK) && n < grid.n_steps) {
+  while (!(arrived && !hold) && status == MP_(OK) && n < grid.n_steps) {
     n_end = n + stride < grid.n_steps ? n + stride : grid.n_steps;
     t_end_seg = n_end <= grid.n_full ? (double)n_end * opt->dt : opt->t_final;
     if (gm_on) {     /* the current's slope over this dt step, drawn as the RK4 loop draws it */
@@ -1137,29 +1219,44 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
       e = distance_(x);
       if (!isfinite(e)) { status = MP_(ERR_NONFINITE_RESULT); break; }
       if (e < m->e_min) m->e_min = e;
+      /* after the arrival (station keeping): the hold, on the dense output near the radius */
+      if (arrived) {     /* e may pass the worst so far (within the radius until it leaves) inside the step */
+        if (within_reach(&sg, hh, x_old, x, m->e_hold_max - fmax(e_old, e))) {
+          if (!dense_ok) mm = ta_dense(&sg, dp8, t_old, hh, x_old, x, kk, dense);
+          dense_ok = 1;
+          hold_scan(dense, mm, 0, t_old, hh, e, tr->hold_radius, m);
+        } else if (e > m->e_hold_max) m->e_hold_max = e;
+      }
       /* the arrival, at the step's end or at a dip inside it, on the dense output */
       lo = 0;
       hi = 1;
+      dipped = 0;
       e_low = fmin(e_old, e);
-      if (!(e < opt->e_stop) && near_stop(&sg, hh, x_old, x, e_low, opt->e_stop)) {
+      if (!arrived && !(e < opt->e_stop) && within_reach(&sg, hh, x_old, x, e_low - opt->e_stop)) {
         if (!dense_ok) mm = ta_dense(&sg, dp8, t_old, hh, x_old, x, kk, dense);
         dense_ok = 1;
-        if (dip_in(dense, mm, opt->e_stop, &lo, &hi, &e_low)) e = 0;
+        dipped = dip_in(dense, mm, opt->e_stop, &lo, &hi, &e_low);
         if (e_low < m->e_min) m->e_min = e_low;
       }
-      if (e < opt->e_stop) {
+      if (!arrived && (dipped || e < opt->e_stop)) {
         if (!dense_ok) mm = ta_dense(&sg, dp8, t_old, hh, x_old, x, kk, dense);
         dense_ok = 1;
         t_a = P_(i_locate_in)(dense, mm, t_old, hh, lo, hi, opt->e_stop);
-        if (t_a < t) {     /* the state at the arrival: one more step of the pair from the step's start */
-          int ignored = 0;     /* kk[0] is still f(x_old); the rows below read the dense output */
-          err = ta_step(&sg, dp8, t_old, t_a - t_old, x_old, kk, st_tau, y, &unused_hl, &ignored);
-          if (!isfinite(err) || !all_finite_(y, width_(&lp))) P_(i_dense_at)(dense, mm, (t_a - t_old) / hh, y);
-          memcpy(x, y, sizeof x);
-          t = t_a;
+        if (hold) {     /* the run goes on from the step's end; the rest of the step is the hold's */
+          m->t_arrival = t_a;
+          hold_start(m, t_a, opt->e_stop, e);
+          if (t_a < t) hold_scan(dense, mm, (t_a - t_old) / hh, t_old, hh, e, tr->hold_radius, m);
+        } else {
+          if (t_a < t) {     /* the state at the arrival: one more step of the pair from the step's start */
+            int ignored = 0;     /* kk[0] is still f(x_old); the rows below read the dense output */
+            err = ta_step(&sg, dp8, t_old, t_a - t_old, x_old, kk, st_tau, y, &unused_hl, &ignored);
+            if (!isfinite(err) || !all_finite_(y, width_(&lp))) P_(i_dense_at)(dense, mm, (t_a - t_old) / hh, y);
+            memcpy(x, y, sizeof x);
+            t = t_a;
+          }
+          m->t_arrival = t;
         }
         arrived = 1;
-        m->t_arrival = t;
         if (distance_(x) < m->e_min) m->e_min = distance_(x);
       }
       /* rows at the sampling instants of the step, from its dense output; an instant within
@@ -1180,7 +1277,7 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
         }
         rw->last_instant = j;
       }
-      if (arrived || status) break;
+      if (status || (arrived && !hold)) break;
       /* continuous control: the forces at the step's end, and the pattern after a switch */
       if (!sg.sampled) {
         for (i = 0; i < MP_(NTAU) && !first; ++i)
@@ -1200,7 +1297,7 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
       memcpy(kk[0], kk[ns], sizeof kk[0]);    /* FSAL */
       memcpy(st_tau[0], st_tau[ns], sizeof st_tau[0]);
     }
-    if (status || arrived) break;
+    if (status || (arrived && !hold)) break;
     b[0] = b1[0];
     b[1] = b1[1];
     n = n_end;
