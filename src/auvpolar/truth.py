@@ -61,7 +61,7 @@ def _options_type(n_s, n_p, n_tau, real=ctypes.c_double):
                     ("p_truth", real * n_p), ("vc_x", ctypes.c_double), ("vc_y", ctypes.c_double),
                     ("gm_tau", ctypes.c_double), ("gm_sigma", ctypes.c_double),
                     ("noise_sigma", ctypes.c_double * n_s), ("f_c", ctypes.c_double), ("delay", ctypes.c_int),
-                    ("seed", ctypes.c_ulonglong), ("index", ctypes.c_ulonglong)]
+                    ("hold_radius", ctypes.c_double), ("seed", ctypes.c_ulonglong), ("index", ctypes.c_ulonglong)]
     return TruthOptions
 
 
@@ -167,7 +167,8 @@ class TruthLib:
                 raise ValueError(f"p_truth: row {i}: {d.name} = {col[i]!r} must be finite and {d.constraint} "
                                  f"(the model's constraint; with a mismatch delta_{d.name} > -1)")
 
-    def options(self, conditions, p_truth, seed, index):
+    def options(self, conditions, p_truth, seed, index, hold_radius=0.0):
+        """The C struct; hold_radius > 0 runs on after the arrival and measures the hold (0: first passage)."""
         o = self.Options()
         o.tau_max[:] = [float(x) for x in conditions.tau_max]
         o.tau_rate_max[:] = [float(x) for x in conditions.tau_rate_max]
@@ -176,6 +177,7 @@ class TruthLib:
         o.gm_tau, o.gm_sigma = float(conditions.current_tau), float(conditions.current_sigma)
         o.noise_sigma[:] = [float(x) for x in conditions.noise_sigma]
         o.f_c, o.delay = float(conditions.f_c), int(conditions.delay)
+        o.hold_radius = float(hold_radius)
         o.seed, o.index = _uint64("seed", seed), _uint64("index", index)
         return o
 
@@ -219,11 +221,13 @@ class TruthLib:
         return rc, out
 
     def simulate(self, law, s0, *, p_nominal, k, inputs, conditions, p_truth, seed=0, index=0, t_final, dt,
-                 e_stop, sample_dt, check_every=10, check_rtol=1e-6, method="rk4", rtol=1e-10, atol=None):
+                 e_stop, sample_dt, check_every=10, check_rtol=1e-6, method="rk4", rtol=1e-10, atol=None,
+                 hold_radius=0.0):
         """One trajectory: (samples (t, x_true) rows, controls (t, tau applied, measured s) rows,
         SimResult, {column: value}); s0 is the law's x0 (n_x(law) wide: s0, then x_c0). method: rk4 at
         dt (check_every, check_rtol its step-doubling watch), or dopri5, dop853, auto at rtol, atol
-        (None: 1e-9 e_stop) between the dt grid's breaks (docs/truth-plant.md)."""
+        (None: 1e-9 e_stop) between the dt grid's breaks (docs/truth-plant.md). hold_radius > 0: the
+        run goes on after the arrival to t_final, and t_left, e_hold_max measure the hold."""
         lib = self.lib
         spec = lib.law(law)
         n_x = lib.n_x(spec)
@@ -231,7 +235,7 @@ class TruthLib:
         arrays = [lib.arr(s0, n_x), lib.arr(p_nominal, lib.n_p), lib.arr(k, len(spec.gains))]
         in_ = lib.law_inputs(spec, inputs)
         self.check_p_truth(lib.arr(p_truth, lib.n_p))
-        o = self.options(conditions, lib.arr(p_truth, lib.n_p), seed, index)
+        o = self.options(conditions, lib.arr(p_truth, lib.n_p), seed, index, hold_radius)
         rows = max(int(lib._c_max_samples(ctypes.byref(opt))), 1)
         samples = np.zeros((rows, 1 + n_x))
         controls = np.zeros((rows, 1 + lib.n_tau + lib.n_s))
@@ -252,7 +256,7 @@ class TruthLib:
         return ValueError(f"{self.lib.prefix}truth_{where}: {why} ({self.lib.strerror(rc)}, status {rc})")
 
     def batch(self, law, s0, *, p_nominal, k, inputs, conditions, p_truth, seed, index, t_final, dt, e_stop,
-              check_every=10, check_rtol=1e-6, method="rk4", rtol=1e-10, atol=None):
+              check_every=10, check_rtol=1e-6, method="rk4", rtol=1e-10, atol=None, hold_radius=0.0):
         lib = self.lib
         spec = lib.law(law)
         s0 = np.ascontiguousarray(s0, dtype=np.float64)
@@ -277,7 +281,7 @@ class TruthLib:
         opts = (self.Options * max(n, 1))()
         if n:   # one struct filled and checked, then copied to every row with its p_truth and index (numpy)
             rows = np.frombuffer(memoryview(opts).cast("B"), dtype=np.dtype(self.Options))
-            rows[:] = np.frombuffer(bytes(self.options(conditions, p_truth[0], seed, int(index[0]))),
+            rows[:] = np.frombuffer(bytes(self.options(conditions, p_truth[0], seed, int(index[0]), hold_radius)),
                                     dtype=rows.dtype)[0]
             rows["p_truth"] = p_truth
             rows["index"] = index.astype(np.uint64)
@@ -307,14 +311,15 @@ def lib():
 
 
 def run_batch(law, s0, *, p_nominal, k, inputs, conditions, p_truth, seed, index, t_final, dt, e_stop,
-              check_every=10, check_rtol=1e-6, method="rk4", rtol=1e-10, atol=None):
+              check_every=10, check_rtol=1e-6, method="rk4", rtol=1e-10, atol=None, hold_radius=0.0):
     """N trajectories through <prefix>truth_batch: {column: (N,) array} for METRIC_COLUMNS. s0 is
     (N, NS), or (N, n_x(law)) for a law with controller states (x0 = (s0, x_c0) per row), p_truth
     (N, NP) (the truth plant's parameters of each), index (N,) uint64: with seed, the key of each
-    trajectory's noise and current. ValueError naming the field for bad input."""
+    trajectory's noise and current. hold_radius > 0: station keeping, each run goes on after its
+    arrival (t_left, e_hold_max). ValueError naming the field for bad input."""
     return lib().batch(law, s0, p_nominal=p_nominal, k=k, inputs=inputs, conditions=conditions, p_truth=p_truth,
                        seed=seed, index=index, t_final=t_final, dt=dt, e_stop=e_stop, check_every=check_every,
-                       check_rtol=check_rtol, method=method, rtol=rtol, atol=atol)
+                       check_rtol=check_rtol, method=method, rtol=rtol, atol=atol, hold_radius=hold_radius)
 
 
 def p_truth_of(p_nominal, delta):

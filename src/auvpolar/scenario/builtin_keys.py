@@ -4,7 +4,7 @@ auvpolar.scenario builds its keys from it, and derivations/reserved.py loads thi
 (derivations never import the runtime) to refuse a spec name that would clash with a key."""
 
 # Run settings and their defaults; None means "derived" (law: the spec's first law; atol: see
-# Scenario.atol_value).
+# Scenario.atol_value; hold_radius: Scenario.hold_radius_value).
 RUN_DEFAULTS = {
     # backend None: scenario.default_backend(), c when a C compiler is found, else casadi
     "law": None, "backend": None, "t_final": 30.0, "dt": 1e-3, "e_stop": 1e-3,
@@ -12,6 +12,9 @@ RUN_DEFAULTS = {
     # the c backend's integrator (spec.json's "c"."methods"); auto measured fastest at equal accuracy
     # (docs/integrators.md); the casadi backend always runs CVODES
     "method": "auto",
+    # station keeping, as a campaign judges it: arrive within e_stop, then stay within hold_radius
+    # (2 e_stop when not given) for the rest of the run, at least hold_time seconds
+    "hold_radius": None, "hold_time": 0.0,
 }
 # the polar start [initial]; the Cartesian one is initial_key(state) of each state of the model
 POLAR_KEYS = ("e0", "phi0", "theta0")

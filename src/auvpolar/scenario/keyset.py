@@ -188,6 +188,10 @@ def _build_keys(reg: registry.Registry) -> Keys:
                                                  "error weights, rtol times each state's scale (e for a position)"),
         "check_every": Key("steps", "count", text=f"an integer >= 0 and <= {int(max_steps)} (0: no stiffness check)"),
         "check_rtol": Key("-", "tolerance", POSITIVE),
+        "hold_radius": Key("m", "radius", POSITIVE, ">= e_stop (default 2 e_stop): a campaign's station keeping "
+                                                   "radius, held from the arrival to the end of the run"),
+        "hold_time": Key("s", "duration", Range(0.0, math.inf, True), ">= 0 and < t_final: the least time a "
+                                                                   "campaign's run must hold station after arriving"),
         **{d.name: _declared(d, "input") for d in reg.inputs},
         **{k: Key(LIMIT_UNITS[k], "threshold", POSITIVE) for k in LIMIT_KEYS},
         "timeout": Key("s", "seconds per z3 decision", Range(0.0, CERTIFY_TIMEOUT_MAX, False, True),
@@ -225,6 +229,8 @@ def default(key: str, ks: Keys | None = None) -> str:
     d = ks.defaults.get(key)
     if key == "atol":
         return "1e-9 e_stop"
+    if key == "hold_radius":
+        return "2 e_stop"
     if key == "backend":
         return "c (casadi without a C compiler)"
     if isinstance(d, tuple):

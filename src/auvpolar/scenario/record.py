@@ -27,6 +27,8 @@ class Scenario:
     check_every: int
     check_rtol: float
     limits: dict[str, float]
+    hold_radius: float | None = None   # None: 2 e_stop (hold_radius_value)
+    hold_time: float = float(RUN_DEFAULTS["hold_time"])
     source: str = "Section 4 of the paper"
     overrides: tuple[str, ...] = field(default=())
     method: str = str(RUN_DEFAULTS["method"])   # the c backend's integrator
@@ -80,6 +82,11 @@ class Scenario:
         given, or 1e-9 e_stop, far below the states near the target."""
         return self.atol if self.atol is not None else 1e-9 * self.e_stop
 
+    @property
+    def hold_radius_value(self) -> float:
+        """A campaign's station-keeping radius: given, or 2 e_stop."""
+        return self.hold_radius if self.hold_radius is not None else 2 * self.e_stop
+
     def with_law(self, law: str) -> "Scenario":
         return replace(self, laws=(law,))
 
@@ -90,7 +97,8 @@ class Scenario:
                 "s0": self.s0, "e0": self.e0, "backend": self.backend, "t_final": self.t_final,
                 "dt": self.dt, "e_stop": self.e_stop, "sample_dt": self.sample_dt, "rtol": self.rtol,
                 "atol": self.atol_value, "method": self.method, **self.inputs, "check_every": self.check_every,
-                "check_rtol": self.check_rtol, "limits": dict(self.limits),
+                "check_rtol": self.check_rtol, "hold_radius": self.hold_radius_value, "hold_time": self.hold_time,
+                "limits": dict(self.limits),
                 # JSON has no inf: a limit that is not there is written "inf"
                 "truth": {k: "inf" if v == math.inf else v for k, v in self.truth.items()},
                 "certify": dict(self.certify)}
@@ -101,8 +109,10 @@ class Scenario:
                "law": ",".join(self.laws),
                "backend": self.backend, "t_final": self.t_final, "dt": self.dt, "e_stop": self.e_stop,
                "sample_dt": self.sample_dt, "rtol": self.rtol, "check_every": self.check_every,
-               "check_rtol": self.check_rtol, "method": self.method}
+               "check_rtol": self.check_rtol, "method": self.method, "hold_time": self.hold_time}
         if self.atol is not None:
             out["atol"] = self.atol
+        if self.hold_radius is not None:
+            out["hold_radius"] = self.hold_radius
         out.update(self.truth)
         return out

@@ -147,6 +147,14 @@ def validate(values: Mapping[str, Any], source: str = "Section 4 of the paper",
     if "atol" in num and not num["atol"] <= 1e-3 * num["e_stop"]:
         raise ScenarioError("atol", f"must be in (0, e_stop / 1000 = {1e-3 * num['e_stop']:g}] to sit far below the "
                             f"states near the target, got {num['atol']!r}")
+    if "hold_radius" in num and not num["hold_radius"] >= num["e_stop"]:
+        raise ScenarioError("hold_radius",
+                            f"hold_radius must be at least e_stop = {num['e_stop']!r} m (station keeping starts at the "
+                            f"arrival within e_stop), got {num['hold_radius']!r}")
+    if not num["hold_time"] < num["t_final"]:
+        raise ScenarioError("hold_time",
+                            f"hold_time must be less than t_final = {num['t_final']!r} s (the run holds after it "
+                            f"arrives), got {num['hold_time']!r}")
     ce = _check_every(v["check_every"], ks)
     laws = _laws(v["law"], ks)
     if not isinstance(v["backend"], str) or v["backend"] not in BACKENDS:
@@ -174,7 +182,7 @@ def validate(values: Mapping[str, Any], source: str = "Section 4 of the paper",
                    atol=num.get("atol"), check_every=ce, check_rtol=num["check_rtol"],
                    limits={k: num[k] for k in LIMIT_KEYS}, source=source, overrides=tuple(overrides),
                    certify={k: num[k] for k in CERTIFY_DEFAULTS}, truth=truth,
-                   method=v["method"])
+                   method=v["method"], hold_radius=num.get("hold_radius"), hold_time=num["hold_time"])
     if not scn.e0 > scn.e_stop:
         key = "e0" if frame == "polar" else ks.cartesian[0]
         raise ScenarioError(key, f"the initial distance e0 = {scn.e0!r} m must exceed e_stop = {scn.e_stop!r} m")
