@@ -80,7 +80,8 @@ certify: $(STAMP)
 # on its scenario; out/campaign/*/CAMPAIGN.md. --resume: a re-run continues, or only redraws the report.
 CAMPAIGN := $(PY) -m auvpolar campaign --law paper,corrected,cartesian --mismatch 0.2 --seed 1 --resume --no-progress
 BLUEROV2_TRUTH := --set current_x=0.2 --set sigma_x=0.01 --set sigma_y=0.01 --set sigma_psi=0.01 \
-	--set sigma_u=0.01 --set sigma_v=0.01 --set sigma_r=0.01 --set f_c=10 --set e_stop=0.05 --set t_final=60
+	--set sigma_u=0.01 --set sigma_v=0.01 --set sigma_r=0.01 --set f_c=10 --set e_stop=0.05 --set t_final=60 \
+	--set hold_time=10
 campaign: verify
 	$(CAMPAIGN) --scenario scenarios/campaign-section4.toml --samples 600 --vary 'e0=log:0.1:100' \
 		--vary 'theta0=uniform:-pi:pi' --out out/campaign/section4

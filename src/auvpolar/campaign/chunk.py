@@ -98,12 +98,25 @@ def compute(cfg, scn, law, condition, s0, drawn, index):
     out = truth.run_batch(law, x0_of(spec, s0), p_nominal=scn.p, k=[scn.gains[g] for g in spec.gain_names],
                           inputs=[scn.inputs[n] for n in spec.input_names], conditions=conditions(scn, condition),
                           p_truth=truth.p_truth_of(scn.p, deltas), seed=cfg.seed, index=index,
-                          **truth.integration(scn))
+                          hold_radius=scn.hold_radius_value, **truth.integration(scn))
     names = {v: k.removeprefix("ERR_").lower() for k, v in clib.status().items()}
     out["status"] = np.array([names.get(int(c), str(int(c))) for c in out["status"]], dtype=object)
     for flag in ("arrived", "stiff_fired"):
         out[flag] = out[flag].astype(bool)
+    out.update(station_keeping(out, scn))
     return out
+
+
+def station_keeping(metrics, scn):
+    """The campaign's success, from the hold's metrics of runs made with hold_radius (columns):
+    held_for (s), the time from the arrival until the true e first rose above the hold radius, or
+    the run's end (NaN: it never arrived); station_kept, arrived, never left, ran to t_final (no
+    early stop) and held_for >= hold_time."""
+    arrived = np.asarray(metrics["arrived"], dtype=bool)
+    t_left, t_end = np.asarray(metrics["t_left"], dtype=float), np.asarray(metrics["t_end"], dtype=float)
+    held_for = np.where(arrived, np.where(np.isnan(t_left), t_end, t_left) - metrics["t_arrival"], np.nan)
+    kept = arrived & np.isnan(t_left) & (t_end == scn.t_final) & (held_for >= scn.hold_time)
+    return {"held_for": held_for, "station_kept": kept}
 
 
 def x0_of(spec, s0):
@@ -135,7 +148,8 @@ def simulate(cfg, scn, law, condition, index):
     return truth.lib().simulate(law, x0_of(spec, s0)[0], p_nominal=scn.p, k=[scn.gains[g] for g in spec.gain_names],
                                 inputs=[scn.inputs[n] for n in spec.input_names],
                                 conditions=conditions(scn, condition), p_truth=truth.p_truth_of(scn.p, deltas),
-                                seed=cfg.seed, index=int(index), sample_dt=scn.sample_dt, **truth.integration(scn))
+                                seed=cfg.seed, index=int(index), sample_dt=scn.sample_dt,
+                                hold_radius=scn.hold_radius_value, **truth.integration(scn))
 
 
 class DigestMismatch(RuntimeError):

@@ -37,10 +37,10 @@ def _edges(log, lim, values):
 def success_map(out, path):
     cfg = store.load_config(out)
     (kx, logx, limx), (ky, logy, limy) = _axes(cfg)
-    cols = store.columns_by_group(out, [kx, ky, "arrived"])
+    cols = store.columns_by_group(out, [kx, ky, "station_kept"])
     fig, axes = plt.subplots(len(cfg.conditions), len(cfg.laws), squeeze=False, constrained_layout=True,
                              figsize=(3.6 * len(cfg.laws), 2.9 * len(cfg.conditions) + 0.5))
-    fig.suptitle("success rate over the drawn starts")
+    fig.suptitle("success rate (station kept) over the drawn starts")
     mesh = None
     for j, law in enumerate(cfg.laws):
         for i, cond in enumerate(cfg.conditions):
@@ -52,7 +52,7 @@ def success_map(out, path):
                 continue
             ex, ey = _edges(logx, limx, c[kx]), _edges(logy, limy, c[ky])
             n, _, _ = np.histogram2d(c[kx], c[ky], bins=[ex, ey])
-            s, _, _ = np.histogram2d(c[kx], c[ky], bins=[ex, ey], weights=c["arrived"].astype(float))
+            s, _, _ = np.histogram2d(c[kx], c[ky], bins=[ex, ey], weights=c["station_kept"].astype(float))
             with np.errstate(invalid="ignore", divide="ignore"):
                 rate = np.where(n > 0, s / n, np.nan)
             mesh = ax.pcolormesh(ex, ey, rate.T, vmin=0, vmax=1, cmap="viridis")

@@ -1,6 +1,6 @@
 """CAMPAIGN.md and the figures of a campaign folder, read back from its Parquet chunks.
 
-    report.table(out)       # {(law, condition): {"n", "success", MEDIAN_ARRIVAL, "peak_tau", ...}}
+    report.table(out)       # {(law, condition): {"n", "success", "first_passage", MEDIAN_ARRIVAL, ...}}
     report.write(out)       # CAMPAIGN.md (+ the figures of figures.py)
 
 Only the columns a figure needs are read, chunk by chunk, so the report never holds whole rows.
@@ -20,6 +20,9 @@ NAME = "CAMPAIGN.md"
 # rows and CAMPAIGN.md's column heading, both saying so
 MEDIAN_ARRIVAL = "median_arrival_of_arrived"
 MEDIAN_ARRIVAL_HEADING = "median arrival of the arrived (s)"
+# the worst excursion after the arrival (e_hold_max), its median over the runs that kept station
+MEDIAN_EXCURSION = "median_excursion_of_kept"
+MEDIAN_EXCURSION_HEADING = "median worst excursion of the kept (m)"
 
 
 def _peak_columns(schema):
@@ -29,15 +32,19 @@ def _peak_columns(schema):
 def table(out):
     schema = store.dataset(out).schema
     peaks = _peak_columns(schema)
-    cols = store.columns_by_group(out, ["arrived", "t_arrival", "n_held", "status", *peaks])
+    cols = store.columns_by_group(out, ["arrived", "station_kept", "t_arrival", "e_hold_max", "n_held", "status",
+                                        *peaks])
     # the status column holds the C status's name, lower case, without ERR_ (campaign/chunk.py)
     runaway, stiff = (m.c_name.removeprefix("ERR_").lower() for m in (RunStatus.RUNAWAY, RunStatus.STIFF))
     rows = {}
     for key, c in cols.items():
         arrived = c["arrived"].astype(bool)
+        kept = c["station_kept"].astype(bool)
         t = c["t_arrival"][arrived]
-        rows[key] = {"n": int(arrived.size), "success": float(arrived.mean()),
+        excursion = c["e_hold_max"][kept]
+        rows[key] = {"n": int(arrived.size), "success": float(kept.mean()), "first_passage": float(arrived.mean()),
                      MEDIAN_ARRIVAL: float(np.median(t)) if t.size else math.nan,
+                     MEDIAN_EXCURSION: float(np.median(excursion)) if excursion.size else math.nan,
                      "stiff": float((np.asarray(c["status"]) == stiff).mean()),
                      "held": float((c["n_held"] > 0).mean()),
                      "ran_away": float((np.asarray(c["status"]) == runaway).mean()),
@@ -51,17 +58,21 @@ def _fmt(x, spec=".3g"):
 
 def markdown(out, rows):
     cfg = store.load_config(out)
+    scn = cfg.scn()
     rec = store.read_record(out)
     peak_names = list(next(iter(rows.values()))["peak_tau"]) if rows else []     # the schema's order
-    head = ["law", "condition", "n", "success", MEDIAN_ARRIVAL_HEADING, *[f"median peak \\|{p}\\|" for p in peak_names],
-            "stiff stop", "ran away", "tau held"]
+    head = ["law", "condition", "n", "success (station kept)", "first passage", MEDIAN_ARRIVAL_HEADING,
+            MEDIAN_EXCURSION_HEADING, *[f"median peak \\|{p}\\|" for p in peak_names], "stiff stop", "ran away",
+            "tau held"]
     lines = [f"# Campaign {rec['spec_hash'][:12]}", "",
              f"{cfg.samples} trajectories per law and condition, seed {cfg.seed}, scenario {cfg.source}; "
              f"drawn: {', '.join(v.text() for v in cfg.vary) or 'nothing'}; mismatch |delta| <= {cfg.mismatch:g}. "
-             f"Success: the true e fell below e_stop = {cfg.scn().e_stop:g} m within t_final = "
-             f"{cfg.scn().t_final:g} s. Median arrival: over the runs that arrived only. Median peak |tau|: the "
-             f"median over the trajectories of each one's peak "
-             f"applied force. Stiff stop: RK4's step-doubling watch stopped the run (an adaptive run that turns "
+             f"Success (station keeping): the true e fell below e_stop = {scn.e_stop:g} m, then stayed within "
+             f"the hold radius {scn.hold_radius_value:g} m to t_final = {scn.t_final:g} s, for at least "
+             f"hold_time = {scn.hold_time:g} s. First passage: the true e fell below e_stop at some time, whatever "
+             f"came after. Median arrival: over the runs that arrived only. Worst excursion: the largest true "
+             f"e after the arrival. Median peak |tau|: over the whole run, the hold included, the median over "
+             f"the trajectories of each one's peak applied force. Stiff stop: RK4's step-doubling watch stopped the run (an adaptive run that turns "
              f"stiff goes on; its stiff_fired column says so). Ran away: an adaptive run used up its step budget "
              f"(a diverging loop). Tau held: the measured e fell "
              f"below E_MIN at some update, so the controller held its last tau (truth plant). Versions: "
@@ -73,7 +84,8 @@ def markdown(out, rows):
             if r is None:
                 continue
             lines.append("| " + " | ".join([law, cond, str(r["n"]), f"{100 * r['success']:.1f} %",
-                                            _fmt(r[MEDIAN_ARRIVAL]),
+                                            f"{100 * r['first_passage']:.1f} %", _fmt(r[MEDIAN_ARRIVAL]),
+                                            _fmt(r[MEDIAN_EXCURSION]),
                                             *[_fmt(r["peak_tau"].get(p)) for p in peak_names],
                                             f"{100 * r['stiff']:.1f} %", f"{100 * r['ran_away']:.1f} %",
                                             f"{100 * r['held']:.1f} %"]) + " |")

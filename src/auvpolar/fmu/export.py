@@ -81,6 +81,7 @@ WHY = {
     "integration": (None, _INTEGRATES_NOTHING),
     "limits": ("judges the end of a `simulate` run (summary.json); an FMU reports no verdict",) * 2,
     "certify": ("the z3 budget of `make certify`; an FMU has none",) * 2,
+    "hold": ("judges a campaign's station keeping (the hold after the arrival); an FMU reports no verdict",) * 2,
     "tau_rate_max": ("a rate limit acts on sampled control (f_c > 0), which the FMU does not run", _PLANT_OF_MASTER),
     "p_truth": ("a truth plant apart from the law's parameters: the closed-loop FMU's plant is the model at the "
                 "parameters the law uses (set those instead)", _PLANT_OF_MASTER),
@@ -131,6 +132,7 @@ def refusals(reg, kind, scn, law=None):
     why_of = {**{k: "tolerance" for k in ("rtol", "atol")},
               **{k: "integration" for k in ("dt", "e_stop", "check_every", "check_rtol")},
               **{k: "limits" for k in ks.tables["limits"]}, **{k: "certify" for k in ks.tables["certify"]},
+              **{k: "hold" for k in ("hold_radius", "hold_time")},
               **{k: v for k, v in truth_kind.items() if v},
               **{st["key"]: "saturation" for st in saturation_settings(reg)}}
     values = scn.values()
