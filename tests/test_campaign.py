@@ -92,9 +92,13 @@ def test_rows_match_direct_single_runs(tmp_path):
         one = lib.simulate(r["law"], s0, scn.p, [scn.gains[g] for g in spec.gain_names], None, t_final=scn.t_final,
                            dt=scn.dt, e_stop=scn.e_stop, sample_dt=scn.t_final, check_every=scn.check_every,
                            check_rtol=scn.check_rtol, method=scn.method, rtol=scn.rtol, atol=scn.atol_value)
-        assert r["t_end"] == pytest.approx(one.t_end, abs=1e-9)
-        assert r["e_end"] == pytest.approx(one.e_end, rel=1e-9, abs=1e-12)
         assert r["arrived"] == one.arrived
+        if one.arrived:     # station keeping: the campaign's run goes on after the arrival, the single one stops
+            assert r["t_arrival"] == pytest.approx(one.t_arrival, abs=1e-9)
+            assert r["t_end"] == scn.t_final or r["status"] != "ok"
+        else:
+            assert r["t_end"] == pytest.approx(one.t_end, abs=1e-9)
+            assert r["e_end"] == pytest.approx(one.e_end, rel=1e-9, abs=1e-12)
         assert r["status"] == {v: k.removeprefix("ERR_").lower() for k, v in clib.status().items()}[one.status]
         assert r["delta_m_u"] == 0.0             # the deltas apply only under mismatch
 

@@ -30,8 +30,8 @@ FOLDERS = [ROOT / "generated", ROOT / "generated" / "bluerov2"]
 # (module, string): (how many times, why it is not a run status). A new status literal anywhere, or one
 # of these used once more, changes a count and fails.
 NOT_A_STATUS = {
-    ("campaign/chunk.py", "arrived"): (1, "the truth batch's boolean column"),
-    ("campaign/figures.py", "arrived"): (5, "the campaign's boolean column"),
+    ("campaign/chunk.py", "arrived"): (2, "the truth batch's boolean column, and station_keeping's input"),
+    ("campaign/figures.py", "arrived"): (3, "the campaign's boolean column"),
     ("campaign/report.py", "arrived"): (2, "the campaign's boolean column"),
     ("campaign/report.py", "stiff"): (2, "the report row's share of stiff stops (the status column's RK4 stops)"),
     ("certified.py", "arrived"): (2, "the campaign's boolean column"),

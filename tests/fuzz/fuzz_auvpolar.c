@@ -782,6 +782,7 @@ static void truth_args(reader *r, auvpolar_truth_options *t) {
   reals_d(r, t->noise_sigma, AUVPOLAR_NS, "noise_sigma");
   t->f_c = real_d(r, "f_c");
   t->delay = int_arg(r, "delay");
+  t->hold_radius = real_d(r, "hold_radius");
   t->seed = (unsigned)int_arg(r, "seed");
   t->index = u8(r);
 }
@@ -860,6 +861,18 @@ static void fuzz_truth(reader *r) {
   if (auvpolar_to_polar(last, pol) == AUVPOLAR_OK)
     REQUIRE(m.abs_phi_end == fabs((double)pol[2]) && m.abs_phi_end <= (double)(auvpolar_real)PI, "abs_phi_end %.17g, |phi| of the last row %.17g",
             m.abs_phi_end, fabs((double)pol[2]));
+  /* station keeping: a run with a hold radius goes on after its arrival; the hold's metrics are
+   * there exactly when it arrived, t_left after the arrival and no later than the end */
+  if (t.hold_radius > 0 && rc == AUVPOLAR_OK) REQUIRE(res.t_end == o.t_final, "held run ended at %.17g", res.t_end);
+  if (t.hold_radius > 0 && m.arrived) {
+    REQUIRE(m.e_hold_max >= 0 && (isnan(m.t_left) || (m.t_left >= m.t_arrival && m.t_left <= m.t_end &&
+                                                     m.e_hold_max > t.hold_radius)),
+            "hold: e_hold_max %.17g, t_left %.17g, t_arrival %.17g, t_end %.17g", m.e_hold_max, m.t_left,
+            m.t_arrival, m.t_end);
+  } else {
+    REQUIRE(isnan(m.e_hold_max) && isnan(m.t_left), "no hold, yet e_hold_max %.17g, t_left %.17g", m.e_hold_max,
+            m.t_left);
+  }
 done:
   free(buf);
   free(ctl);

@@ -89,10 +89,10 @@ def batch_limited(law, rows, p, k, psi_d, opts, max_steps):
 
 
 def conditions(p_truth, tau_max=math.inf, tau_rate_max=math.inf, vc=(0.0, 0.0), gm_tau=0.0, gm_sigma=0.0,
-               noise_sigma=(0.0,) * 6, f_c=0.0, delay=0, seed=0, index=0):
+               noise_sigma=(0.0,) * 6, f_c=0.0, delay=0, hold_radius=0.0, seed=0, index=0):
     """<prefix>truth_options in the harness's truth_args order."""
     return (reals([tau_max] * 3) + reals([tau_rate_max] * 3) + reals(p_truth) + reals([*vc, gm_tau, gm_sigma])
-            + reals(noise_sigma) + real(f_c) + integer(delay) + integer(seed) + bytes([index]))
+            + reals(noise_sigma) + real(f_c) + integer(delay) + real(hold_radius) + integer(seed) + bytes([index]))
 
 
 def truth_run(law, s0, p, k, psi_d, opts, cond, controls=True):
@@ -149,6 +149,11 @@ def issue21(p, k, s0):
                                                       noise_sigma=(0.01,) * 6, f_c=50.0, delay=1, seed=7, index=3)),
         "section4-dopri5": simulate_adaptive("corrected", s0, p, k, 0.0, adaptive_options(
             10.0, 10.0, 1e-3, 0.1, 0, "dopri5")),
+        # station keeping: the run goes on after the arrival and measures the hold
+        **{f"truth-hold-{method}": truth_run("cartesian", [-0.05, 0.02, 0.3, 0.0, 0.0, 0.0], p, k, 0.0,
+                                             adaptive_options(8.0, 1e-3, 1e-3, 0.05, 10, method),
+                                             conditions(p, tau_max=60.0, hold_radius=2e-3))
+           for method in ("rk4", "dop853")},
     }
 
 
