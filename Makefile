@@ -11,7 +11,7 @@ install: $(STAMP)
 $(STAMP): pyproject.toml
 	python3 -m venv .venv
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[derive,plot,dev,certify,control,pandas,fmu,campaign]'
+	$(PY) -m pip install --quiet -e '.[derive,plot,dev,certify,control,pandas,fmu,campaign,tune]'
 	touch $(STAMP)
 
 # the two specs derive side by side (2 cores: make derive stays near the time of the larger one)

@@ -510,7 +510,46 @@ def add_campaign(sub):
     p.set_defaults(func=cmd_campaign)
 
 
-COMMANDS = [add_derive, add_verify, add_simulate, add_sweep, add_keys, add_export_fmu, add_campaign]
+def cmd_tune(args):
+    from .tune import command
+    return command.main(args)
+
+
+def add_tune(sub):
+    """`auvpolar tune` (src/auvpolar/tune/): a law's gains searched against a campaign objective."""
+    from .campaign.config import CONDITIONS, VARY_FORM
+    p = sub.add_parser("tune", help="search a law's gains against a campaign objective (Optuna, campaigns on Dask)",
+                       description="Search the gains of --law, each log-uniform in its range, with Optuna's TPE "
+                                   "sampler: every trial a campaign (success = station kept) on the draws of "
+                                   "--seed; the best gains then run on the draws of --test-seed. Score: the worst "
+                                   "condition's success, then the median arrival, then the median energy. Writes "
+                                   "DIR/TUNE.md, DIR/trials.csv and DIR/tuned.toml. Exit 0: done; 1: no trial "
+                                   "completed or a campaign failed; 2: bad input, nothing written; 130: "
+                                   "interrupted (the trials kept: the same command continues).")
+    _generated_option(p)
+    _scenario_options(p, "t_final=30")
+    p.add_argument("--law", required=True, help=f"the law to tune, one of {_law_list()}")
+    p.add_argument("--gains", help="comma-separated gains to tune (default: all of the law's gains)")
+    p.add_argument("--range", action="append", default=[], metavar="NAME=LO:HI",
+                   help="a tuned gain's range, 0 < LO < HI, searched on a log scale (repeatable; default: the "
+                        "scenario's value / 10 to its value x 10)")
+    p.add_argument("--samples", required=True, metavar="N", help="starts per condition in each trial's campaign")
+    p.add_argument("--vary", action="append", default=[], metavar=VARY_FORM,
+                   help="a start key drawn at random per trajectory (repeatable), as campaign's --vary")
+    p.add_argument("--mismatch", default="0.2", metavar="M", help="|M| < 1, as campaign's (default 0.2)")
+    p.add_argument("--conditions", default=",".join(CONDITIONS),
+                   help=f"comma-separated, of {', '.join(CONDITIONS)} (default: all of them)")
+    p.add_argument("--trials", required=True, metavar="K", help="trials in all (a re-run continues to K)")
+    p.add_argument("--seed", default="1", help="integer >= 0: the training draws and the sampler's seed (default 1)")
+    p.add_argument("--test-seed", dest="test_seed", help="integer >= 0, not --seed: the report's draws (default "
+                                                         "--seed + 1)")
+    p.add_argument("--chunk", default="250", metavar="N", help="trajectories per Dask task (default 250)")
+    p.add_argument("--workers", metavar="K", help="LocalCluster worker processes (default: the cores)")
+    p.add_argument("--out", required=True, metavar="DIR", help="the tune's folder")
+    p.set_defaults(func=cmd_tune)
+
+
+COMMANDS = [add_derive, add_verify, add_simulate, add_sweep, add_keys, add_export_fmu, add_campaign, add_tune]
 
 
 DESCRIPTION = ("Bring a model and its control laws in one spec file: derive proofs, CasADi and C code from it, "
