@@ -75,6 +75,8 @@ SLOW = {
     "test_cli_simulate.py::test_runtime_never_imports_sympy": "every command in a child process",
     "test_campaign_cluster.py": "a Dask scheduler and workers, killed and resumed",
     "test_campaign.py::test_unreachable_scheduler_within_10_s": "waits out a 10 s connect timeout",
+    "test_tune.py::test_a_tune_scores_its_trials_from_their_rows_resumes_and_refuses_another":
+        "eight small campaigns on a LocalCluster (~20 s)",
     # controller states: each derives an example spec (10-25 s) or runs it (3-7 s)
     "test_controller_states.py::test_the_current_estimate_is_proved_against_the_current_it_cannot_see":
         "derives examples/adaptive_current.py (~15 s)",
