@@ -72,10 +72,10 @@ def markdown(out, rows):
              f"hold_time = {scn.hold_time:g} s. First passage: the true e fell below e_stop at some time, whatever "
              f"came after. Median arrival: over the runs that arrived only. Worst excursion: the largest true "
              f"e after the arrival. Median peak |tau|: over the whole run, the hold included, the median over "
-             f"the trajectories of each one's peak applied force. Stiff stop: RK4's step-doubling watch stopped the run (an adaptive run that turns "
-             f"stiff goes on; its stiff_fired column says so). Ran away: an adaptive run used up its step budget "
-             f"(a diverging loop). Tau held: the measured e fell "
-             f"below E_MIN at some update, so the controller held its last tau (truth plant). Versions: "
+             f"the trajectories of each one's peak applied force. Stiff stop: RK4's step-doubling watch stopped "
+             f"the run (an adaptive run that turns stiff goes on; its stiff_fired column says so). Ran away: an "
+             f"adaptive run used up its step budget (a diverging loop). Tau held: the measured e fell below "
+             f"E_MIN at some update, so the controller held its last tau (truth plant). Versions: "
              + ", ".join(f"{k} {v}" for k, v in rec["versions"].items()), "",
              "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for law in cfg.laws:

@@ -28,7 +28,7 @@ class Scenario:
     check_rtol: float
     limits: dict[str, float]
     hold_radius: float | None = None   # None: 2 e_stop (hold_radius_value)
-    hold_time: float = float(RUN_DEFAULTS["hold_time"])
+    hold_time: float = float(str(RUN_DEFAULTS["hold_time"]))
     source: str = "Section 4 of the paper"
     overrides: tuple[str, ...] = field(default=())
     method: str = str(RUN_DEFAULTS["method"])   # the c backend's integrator
