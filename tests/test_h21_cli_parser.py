@@ -10,7 +10,7 @@ from auvpolar import cli
 
 ROOT = Path(__file__).resolve().parents[1]
 # written here, not read from cli.COMMANDS: the help must list what a user can type
-COMMAND_NAMES = ["derive", "verify", "simulate", "sweep", "keys", "export-fmu", "campaign"]
+COMMAND_NAMES = ["derive", "verify", "simulate", "sweep", "keys", "export-fmu", "campaign", "tune"]
 
 
 def fail(argv, capsys):
