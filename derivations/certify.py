@@ -79,7 +79,9 @@ def markdown(doc):
     lines = ["# Certificates (z3)", "",
              f"Solver: {doc['solver']} {doc['version']}; timeout per decision {doc['timeout_seconds']} s. "
              "`unsat` is a proof over a relaxation that contains every true state; a `sat` counts only "
-             "after the 50-digit check with the true sin and cos. Details: docs/certificates.md.", "",
+             "after the 50-digit check with the true sin and cos. Where V and tau are quadratic, the levels of "
+             "roa-saturation are decided by the S-lemma (exact rational certificates), with z3 beside it. "
+             "Details: docs/certificates.md.", "",
              "Relaxation of an angle a with S = sin a, C = cos a:", ""]
     lines += [f"- {f}" for f in doc["relaxation"]]
     lines += ["", "| obligation | verdict | result | time |", "| --- | --- | --- | --- |"]
@@ -101,8 +103,13 @@ def _summary(ob):
             return f"V-dot = {ob['at_scenario']['values']['0']} > 0 at {_point(w)}{extra} (symbolic gains: {sym})"
         return f"at the scenario: {ob['at_scenario']['verdict']}, symbolic gains: {sym}"
     if "c_star" in ob:
-        return ob.get("message") or (f"c* = {ob['c_star']} (not certified at {ob.get('not_certified_at')}: "
+        text = ob.get("message") or (f"c* = {ob['c_star']} (not certified at {ob.get('not_certified_at')}: "
                                      f"{ob.get('not_certified_verdict')})")
+        if "z3" in ob:
+            z = ob["z3"]
+            text = (f"{ob['method']}: {text}; z3: c* = {z['c_star']} (not certified at "
+                    f"{z.get('not_certified_at')}: {z.get('not_certified_verdict')})")
+        return text
     if "family" in ob:
         return f"tau unbounded as e -> 0: e*tau -> ({', '.join(ob['family']['coefficient_of_1_over_e'])})"
     return ob.get("probe_verdict", "")
@@ -140,8 +147,11 @@ def _details(ob):
         if ob.get("initial_set"):
             i = ob["initial_set"]
             out += ["", f"Certified starts at rest, heading 0: {i['set']}, semi-axes {i['semi_axes']} (m)."]
-        last = ob["steps"][-1]["decisions"][-1]
-        out += ["", "The last formula decided (SMT-LIB):", "", "```", last["smtlib"].strip(), "```"]
+        if ob.get("method", "z3") == "z3":
+            last = ob["steps"][-1]["decisions"][-1]
+            out += ["", "The last formula decided (SMT-LIB):", "", "```", last["smtlib"].strip(), "```"]
+        else:
+            out += _slemma_details(ob)
     if "family" in ob:
         f = ob["family"]
         out += [f"At the probe level c = {ob['probe_level']} z3 finds a validated state asking for more than the "
@@ -150,6 +160,40 @@ def _details(ob):
                 f"V on the family is {f['v_on_family']} whatever {f['distance']} is, at {f['fixed']}.", "",
                 "| e | tau | e * tau |", "| --- | --- | --- |"]
         out += [f"| {r['e']} | {', '.join(r['tau'])} | {', '.join(r['e_times_tau'])} |" for r in f["family"]]
+    return out
+
+
+def _approx(rational):
+    from fractions import Fraction
+    return f"{float(Fraction(rational)):.12g}"
+
+
+def _slemma_details(ob):
+    """The S-lemma's certificate at c*, the witness at the level above, and z3's bisection beside it."""
+    out = ["", f"Levels decided by the {ob['method']} (derivations/certify_slemma.py), bisection to a relative "
+           f"{ob['rel_tol']}, {_fmt_s(ob['seconds'])}."]
+    proved = [s for s in ob["steps"] if s["verdict"] == "unsat" and s["level"] == ob["c_star"]]
+    if proved:
+        out += ["", f"Certificate at c* = {ob['c_star']}: for each component and sign a multiplier lambda with "
+                "L_i - s tau_i - lambda (c* - V) a positive definite quadratic form (exact LDL^T):", "",
+                "| component | sign | lambda | smallest pivot |", "| --- | --- | --- | --- |"]
+        out += [f"| {ob['forces'][d['component']]} | {d['sign']:+d} | {d['lambda']} | {_approx(d['smallest_pivot'])} |"
+                for d in proved[-1]["decisions"]]
+    above = [s for s in ob["steps"] if s["level"] == ob.get("not_certified_at")]
+    wit = [d for s in above for d in s["decisions"] if d.get("witness")]
+    if wit:
+        d = wit[0]
+        out += ["", f"At c = {ob['not_certified_at']}: V = {d['values']['0']}, {ob['forces'][d['component']]} = "
+                f"{d['values']['1']} at "
+                f"{_point({k: _approx(x) for k, x in d['witness'].items()})} (to 12 digits; certificates.json "
+                "has the exact rationals, checked exactly)."]
+    if "z3" in ob:
+        z = ob["z3"]
+        out += ["", f"z3 on the same levels: c* = {z['c_star']} ({_fmt_s(z['seconds'])}).", "",
+                "| level c | verdict | time |", "| --- | --- | --- |"]
+        out += [f"| {s['level']} | {s['verdict']} | {_fmt_s(s['seconds'])} |" for s in z["steps"]]
+        last = z["steps"][-1]["decisions"][-1]
+        out += ["", "The last formula z3 decided (SMT-LIB):", "", "```", last["smtlib"].strip(), "```"]
     return out
 
 

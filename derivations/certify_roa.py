@@ -2,7 +2,9 @@
 the actuator limits |tau_i| <= L_i. There the saturation is never active, V-dot <= 0 holds, and
 the set is invariant, so every start inside it converges without hitting a limit.
 
-Each level is decided by z3 (derivations.certify_smt) in the law's coordinates and errors z, where
+Each level is decided, when V and tau are quadratic polynomials (the Cartesian law), by the S-lemma
+(derivations.certify_slemma: an exact rational certificate, not conservative), with z3's bisection
+beside it under "z3"; otherwise by z3 (derivations.certify_smt) alone. Both work in the law's coordinates and errors z, where
 V is a diagonal quadratic form for the laws here: its terms bound every variable (|w| <= sqrt(c/a_w)),
 bounds z3 is given as extra facts (implied, so sound). Bisection on c: the lower end is proved,
 the upper end has a validated state that asks for too much, or z3 gave up there (unknown, never
@@ -19,12 +21,14 @@ import sympy as sp
 
 from .algebra import canonical
 from .backstepping import nu_to_z
+from . import certify_slemma
 from .certify_smt import TIMEOUT, Atom, Question, decide
 from .certify_vdot import scenario_values, wrapped_angles
 from .obligations import DIGITS
 
 LEVEL_REL_TOL = sp.Rational(1, 50)   # bisection on c stops at (hi - lo) <= LEVEL_REL_TOL * hi
 FIRST_LEVEL = sp.Integer(1)
+SLEMMA_REL_TOL = sp.Rational(1, 1000)   # the same bisection by the S-lemma: its decisions take milliseconds
 MAX_DOUBLINGS = 30
 MAX_HALVINGS = 30                    # no level proved down to FIRST_LEVEL / 2**MAX_HALVINGS: c* is reported as 0
 FAMILY_EXPONENTS = range(1, 9)       # the witness family's distances e = 10^-k
@@ -91,15 +95,22 @@ def decide_level(v, tau, level, limits, wrapped, timeout, stop_on_unknown=True):
     return "unknown" if any(d["verdict"] == "unknown" for d in decisions) else "unsat", decisions
 
 
-def largest_level(v, tau, limits, wrapped, timeout=TIMEOUT, keep_smtlib=True):
-    """c* by bisection: (c*, the smallest level not certified, its verdict, steps)."""
+def largest_level(v, tau, limits, wrapped, timeout=TIMEOUT, keep_smtlib=True, *, decider=None,
+                  rel_tol=LEVEL_REL_TOL):
+    """c* by bisection: (c*, the smallest level not certified, its verdict, steps). Each level is
+    decided by z3 (decide_level), or by `decider(v, tau, level, limits, wrapped)` with the same
+    answer, (verdict, decisions): certify_slemma.decide_level."""
     steps = []
 
     def ask(level):
-        verdict, decisions = decide_level(v, tau, level, limits, wrapped, timeout)
+        if decider is None:
+            verdict, decisions = decide_level(v, tau, level, limits, wrapped, timeout)
+        else:
+            verdict, decisions = decider(v, tau, level, limits, wrapped)
         if not keep_smtlib:
             for d in decisions:
-                d["smtlib"] = f"{len(d['smtlib'])} characters"
+                if "smtlib" in d:
+                    d["smtlib"] = f"{len(d['smtlib'])} characters"
         steps.append({"level": str(level), "verdict": verdict,
                       "seconds": round(sum(d["seconds"] for d in decisions), 4), "decisions": decisions})
         return verdict
@@ -117,7 +128,7 @@ def largest_level(v, tau, limits, wrapped, timeout=TIMEOUT, keep_smtlib=True):
         return {"verdict": "unbounded", "c_star": str(lo), "steps": steps}
     smallest = FIRST_LEVEL / 2**MAX_HALVINGS
     # with lo = 0 the relative tolerance is never met: the search stops at the smallest level instead
-    while hi - lo > LEVEL_REL_TOL * hi and (lo > 0 or hi > smallest):
+    while hi - lo > rel_tol * hi and (lo > 0 or hi > smallest):
         mid = sp.nsimplify(sp.Float((lo + hi) / 2, 6), rational=True)
         verdict = ask(mid)
         if verdict == "unsat":
@@ -202,7 +213,18 @@ def unbounded_family(ctx, derived, values, witness_state):
             "v_on_family": None if v_at is None else mpmath.nstr(v_at, 12), "family": rows}
 
 
-def certify(ctx, derived, limits, timeout=TIMEOUT, probe_level=sp.Rational(1, 10**6)):
+def _consistent(slemma, z3_res):
+    """Two sound methods cannot disagree: a level z3 proved is below every level where the S-lemma
+    has an exactly checked witness, and the other way round."""
+    for a, b in ((slemma, z3_res), (z3_res, slemma)):
+        proved = [sp.Rational(s["level"]) for s in a["steps"] if s["verdict"] == "unsat"]
+        refuted = [sp.Rational(s["level"]) for s in b["steps"] if s["verdict"] == "sat"]
+        if proved and refuted and max(proved) >= min(refuted):
+            raise RuntimeError(f"certificates disagree: level {max(proved)} proved, {min(refuted)} has a witness")
+
+
+def certify(ctx, derived, limits, timeout=TIMEOUT, probe_level=sp.Rational(1, 10**6), with_slemma=True,
+            with_z3=True):
     law = derived.spec
     values = scenario_values(ctx)
     t0 = time.perf_counter()
@@ -226,9 +248,27 @@ def certify(ctx, derived, limits, timeout=TIMEOUT, probe_level=sp.Rational(1, 10
             record["verdict"] = "fails"
         else:
             record["verdict"] = "unknown"
+    elif with_slemma and certify_slemma.applies(v, tau):
+        # V and tau quadratic: the S-lemma decides each level exactly (certify_slemma), z3 beside it
+        t1 = time.perf_counter()
+        res = largest_level(v, tau, limits, wrapped, decider=certify_slemma.decide_level, rel_tol=SLEMMA_REL_TOL)
+        res["seconds"] = round(time.perf_counter() - t1, 3)
+        record.update(res)
+        record.update({"method": certify_slemma.METHOD, "claim": "largest c with |tau_i| <= L_i on {V <= c}",
+                       "rel_tol": str(SLEMMA_REL_TOL)})
+        if with_z3:
+            t1 = time.perf_counter()
+            z = largest_level(v, tau, limits, wrapped, timeout)
+            z["seconds"] = round(time.perf_counter() - t1, 3)
+            record["z3"] = z
+            _consistent(res, z)
+        record["verdict"] = "holds" if res["verdict"] == "certified" else res["verdict"]
+        if res["verdict"] == "certified":
+            record["initial_set"] = initial_set(ctx, derived, values, res["c_star"])
     else:
         res = largest_level(v, tau, limits, wrapped, timeout)
         record.update(res)
+        record["method"] = "z3"
         record["claim"] = "largest c with |tau_i| <= L_i on {V <= c}"
         record["verdict"] = "holds" if res["verdict"] == "certified" else res["verdict"]
         if res["verdict"] == "certified":
