@@ -171,7 +171,7 @@ def _approx(rational):
 def _slemma_details(ob):
     """The S-lemma's certificate at c*, the witness at the level above, and z3's bisection beside it."""
     out = ["", f"Levels decided by the {ob['method']} (derivations/certify_slemma.py), bisection to a relative "
-           f"{ob['rel_tol']}, {_fmt_s(ob['seconds'])}."]
+           f"{ob['rel_tol']}, {_fmt_s(ob['method_seconds'])}."]
     proved = [s for s in ob["steps"] if s["verdict"] == "unsat" and s["level"] == ob["c_star"]]
     if proved:
         out += ["", f"Certificate at c* = {ob['c_star']}: for each component and sign a multiplier lambda with "
@@ -189,7 +189,8 @@ def _slemma_details(ob):
                 "has the exact rationals, checked exactly)."]
     if "z3" in ob:
         z = ob["z3"]
-        out += ["", f"z3 on the same levels: c* = {z['c_star']} ({_fmt_s(z['seconds'])}).", "",
+        out += ["", f"z3, the same question by its own bisection (relative step {certify_roa.LEVEL_REL_TOL}): "
+                f"c* = {z['c_star']} ({_fmt_s(z['seconds'])}).", "",
                 "| level c | verdict | time |", "| --- | --- | --- |"]
         out += [f"| {s['level']} | {s['verdict']} | {_fmt_s(s['seconds'])} |" for s in z["steps"]]
         last = z["steps"][-1]["decisions"][-1]

@@ -252,7 +252,7 @@ def certify(ctx, derived, limits, timeout=TIMEOUT, probe_level=sp.Rational(1, 10
         # V and tau quadratic: the S-lemma decides each level exactly (certify_slemma), z3 beside it
         t1 = time.perf_counter()
         res = largest_level(v, tau, limits, wrapped, decider=certify_slemma.decide_level, rel_tol=SLEMMA_REL_TOL)
-        res["seconds"] = round(time.perf_counter() - t1, 3)
+        res["method_seconds"] = round(time.perf_counter() - t1, 3)     # "seconds" is the whole record's
         record.update(res)
         record.update({"method": certify_slemma.METHOD, "claim": "largest c with |tau_i| <= L_i on {V <= c}",
                        "rel_tol": str(SLEMMA_REL_TOL)})
