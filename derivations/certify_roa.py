@@ -4,11 +4,11 @@ the set is invariant, so every start inside it converges without hitting a limit
 
 Each level is decided, when V and tau are quadratic polynomials (the Cartesian law), by the S-lemma
 (derivations.certify_slemma: an exact rational certificate, not conservative), with z3's bisection
-beside it under "z3"; otherwise by z3 (derivations.certify_smt) alone. Both work in the law's coordinates and errors z, where
-V is a diagonal quadratic form for the laws here: its terms bound every variable (|w| <= sqrt(c/a_w)),
-bounds z3 is given as extra facts (implied, so sound). Bisection on c: the lower end is proved,
-the upper end has a validated state that asks for too much, or z3 gave up there (unknown, never
-counted as certified).
+beside it under "z3"; otherwise by z3 (derivations.certify_smt) alone. Both work in the law's
+coordinates and errors z, where V is a diagonal quadratic form for the laws here: its terms bound
+every variable (|w| <= sqrt(c/a_w)), bounds z3 is given as extra facts (implied, so sound).
+Bisection on c: the lower end is proved, the upper end has a validated state that asks for too
+much, or the method gave up there (unknown, never counted as certified).
 
 A law singular at e = 0 is refused: V does not contain e at fixed (angle, z), while the coefficient
 of 1/e in tau does not vanish, so every level set holds states with tau as large as one likes.
@@ -19,9 +19,9 @@ import time
 import mpmath
 import sympy as sp
 
+from . import certify_slemma
 from .algebra import canonical
 from .backstepping import nu_to_z
-from . import certify_slemma
 from .certify_smt import TIMEOUT, Atom, Question, decide
 from .certify_vdot import scenario_values, wrapped_angles
 from .obligations import DIGITS

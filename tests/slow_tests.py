@@ -65,8 +65,8 @@ SLOW = {
     "test_h21_tests_toolchains.py": "whole test files re-run in child pytest sessions without clang",
     # processes, clusters, solvers
     "test_certify.py": "z3 level searches",
-    "test_certify_slemma.py::test_cartesian_level_below_the_true_one_and_close": ("builds Section 4's context, the "
-                                                                               "S-lemma's bisection and an SLSQP search (~30 s)"),
+    "test_certify_slemma.py::test_cartesian_level_below_the_true_one_and_close":
+        "builds Section 4's context, the S-lemma's bisection and an SLSQP search (~30 s)",
     "test_campaign.py::test_same_rows_for_any_workers_and_chunking": "LocalClusters of 1 and 2 workers",
     "test_campaign_conditions.py::test_rows_against_truth_single_runs": "a campaign and its rows run one by one",
     "test_h21_campaign_lock.py": "two campaigns at once on one folder, a killed one",

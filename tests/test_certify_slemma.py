@@ -103,11 +103,13 @@ def _violation(v, tau, limits, level, seed=7, starts=40):
             u = rng.normal(size=len(gens))
             x0 = u / np.sqrt(np.dot(a, u * u) / float(level))
             for s in (1, -1):
-                r = minimize(lambda z: -s * ft(*z), x0, jac=lambda z: -s * np.array(gt(*z)), method="SLSQP",
+                r = minimize(lambda z, s=s, ft=ft: -s * ft(*z), x0, method="SLSQP",
+                             jac=lambda z, s=s, gt=gt: -s * np.array(gt(*z)),
                              constraints=[{"type": "ineq", "fun": lambda z: float(level) - np.dot(a, z * z),
                                            "jac": lambda z: -2 * a * z}], options={"ftol": 1e-14, "maxiter": 300})
                 zs = r.x * (1 - 1e-9) / max(1.0, np.sqrt(fv(*r.x) / float(level)))
-                state = {g: sp.Rational(Fraction(float(z)).limit_denominator(10**12)) for g, z in zip(gens, zs)}
+                state = {g: sp.Rational(Fraction(float(z)).limit_denominator(10**12))
+                         for g, z in zip(gens, zs, strict=True)}
                 if v.xreplace(state) <= level and abs(t.xreplace(state)) > lim:
                     return i, state
     return None
