@@ -138,3 +138,13 @@ def test_cartesian_level_below_the_true_one_and_close(cartesian):
     assert c_star >= (1 - certify_roa.SLEMMA_REL_TOL) * c_plane
     # the certified starts at rest grew with c*
     assert rec["initial_set"]["level"] == rec["c_star"]
+
+
+def test_the_two_methods_must_agree():
+    step = lambda level, verdict: {"level": level, "verdict": verdict}
+    slemma = {"steps": [step("1", "unsat"), step("2", "sat")]}
+    certify_roa._consistent(slemma, {"steps": [step("1/2", "unsat"), step("1", "unknown")]})
+    with pytest.raises(RuntimeError, match="disagree"):       # z3 proving a level the S-lemma refuted
+        certify_roa._consistent(slemma, {"steps": [step("2", "unsat")]})
+    with pytest.raises(RuntimeError, match="disagree"):       # a z3 witness below a level the S-lemma proved
+        certify_roa._consistent(slemma, {"steps": [step("1/2", "sat")]})
