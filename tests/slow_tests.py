@@ -77,6 +77,7 @@ SLOW = {
     "test_cli_simulate.py::test_runtime_never_imports_sympy": "every command in a child process",
     "test_campaign_cluster.py": "a Dask scheduler and workers, killed and resumed",
     "test_campaign.py::test_unreachable_scheduler_within_10_s": "waits out a 10 s connect timeout",
+    "test_campaign_robustness.py::test_a_sweep_tabulates_each_values_rows": "six small campaigns, twice",
     "test_tune.py::test_a_tune_scores_its_trials_from_their_rows_resumes_and_refuses_another":
         "eight small campaigns on a LocalCluster (~20 s)",
     # controller states: each derives an example spec (10-25 s) or runs it (3-7 s)

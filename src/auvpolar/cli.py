@@ -505,6 +505,10 @@ def add_campaign(sub):
                    help=f"with --scheduler: how long to wait for its first worker, in (0, {MAX_WAIT:g}] "
                         f"(default {WORKER_TIMEOUT:g})")
     p.add_argument("--resume", action="store_true", help="continue the campaign DIR holds (same arguments)")
+    p.add_argument("--sweep", action="append", default=[], metavar="NAME=START:STOP:COUNT",
+                   help="instead of the conditions: one campaign per value of the current's speed (current, m/s "
+                        "along x) or of the mismatch (mismatch, |delta|), every law on the same draws, then "
+                        "DIR/ROBUSTNESS.md and robustness_NAME.png (repeatable)")
     p.add_argument("--no-plots", dest="plots", action="store_false", help="skip the PNG figures")
     p.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
     p.set_defaults(func=cmd_campaign)

@@ -33,6 +33,8 @@ def main(args):
     if missing:
         return _error(f"campaign needs {', '.join(missing)}: {HINT}")
     from . import store
+    if args.sweep:
+        return _sweeps(args)
     held = None
     try:
         held, code = _checked(args)
@@ -143,4 +145,50 @@ def _run(args, held):
     written = report.write(out, plots=args.plots)
     print(f"wrote {n_rows} rows in {n_chunks} chunks to {out / store.CHUNKS}; "
           + ", ".join(str(out / w) for w in written))
+    return EXIT_OK
+
+
+def _sweeps(args):
+    """--sweep: one campaign per value of each sweep (robustness.py), then ROBUSTNESS.md and figures."""
+    from .. import clib
+    from . import config, engine, robustness, store
+    try:
+        if args.resume or args.scheduler is not None or args.conditions != ",".join(config.CONDITIONS):
+            raise config.CampaignError("--sweep", "sets the condition of each value itself (current or mismatch), "
+                                       "on a LocalCluster, resuming the finished values: leave out --conditions, "
+                                       "--scheduler and --resume")
+        sweeps = [robustness.parse(t) for t in args.sweep]
+        if len({s.name for s in sweeps}) != len(sweeps):
+            raise config.CampaignError("--sweep", "sweeps one disturbance twice")
+        planned = [(s, robustness.configs(s, _absolute(args.scenario), args.overrides, laws=args.law,
+                                          samples=args.samples, vary=args.vary, seed=args.seed, chunk=args.chunk))
+                   for s in sweeps]
+        from . import chunk
+        for _, cfgs in planned:
+            for _, cfg in cfgs:
+                chunk.check_conditions(cfg)
+        workers = config._integer("--workers", args.workers, 1, 4096) if args.workers is not None else os.cpu_count()
+        out = _absolute(args.out)
+        if out.exists() and not out.is_dir():
+            raise config.CampaignError("--out", f"{out} exists and is not a folder")
+    except (config.CampaignError, scenario.ScenarioError) as exc:
+        return _error(exc)
+    try:
+        clib.load()
+    except (RuntimeError, OSError) as exc:
+        return _error(f"the generated C could not be built: {exc}", EXIT_FAILED)
+    client = engine.connect(None, workers)
+    try:
+        done = []
+        for sweep, cfgs in planned:
+            done.append((sweep, robustness.run(client, sweep, cfgs, out, paths.generated_dir())))
+    except KeyboardInterrupt:
+        return _error(f"interrupted; the finished values are kept in {out} (the same command continues)",
+                      EXIT_INTERRUPTED)
+    except (store.FolderError, OSError) as exc:
+        return _error(f"--out: {exc}")
+    finally:
+        engine.close(client)
+    written = robustness.write(out, done, planned[0][1][0][1].samples, plots=args.plots)
+    print("wrote " + ", ".join(str(out / w) for w in written))
     return EXIT_OK
