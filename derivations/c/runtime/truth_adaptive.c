@@ -354,7 +354,7 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
   seg sg;
   P_(real) x[TA_NX], x_new[TA_NX], x_old[TA_NX], kk[16][TA_NX], st_tau[16][MP_(NTAU)], dense[8][TA_NX];
   P_(real) applied[MP_(NTAU)], pending[MP_(NTAU)], prev[MP_(NTAU)], meas[MP_(NS)], y[TA_NX];
-  P_(real) row_tau[MP_(NTAU)], row_meas[MP_(NS)], x_start[TA_NX];
+  P_(real) row_tau[MP_(NTAU)], row_meas[MP_(NS)], x_start[TA_NX], meas_kept[MP_(NS)];
 #if TRUTH_XC
   P_(real) xc_next[MP_(NX_MAX) - MP_(NS)];
 #endif
@@ -436,13 +436,17 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
     if (sg.sampled && n % lp.n_c == 0) {     /* a controller update, as the RK4 loop's */
       memcpy(prev, applied, sizeof prev);
 #if TRUTH_XC
+      memcpy(meas_kept, meas, sizeof meas_kept);
       if (control_update(&lp, opt, n / lp.n_c, x, meas, applied, pending, prev, sat, m, &first, xc_next)) {
+        memcpy(meas, meas_kept, sizeof meas);   /* the last row: the last update's measured state */
         status = MP_(ERR_NONFINITE_RESULT);
         break;
       }
       memcpy(x + MP_(NS), xc_next, sizeof xc_next[0] * (size_t)lp.nxc);   /* x_c,k+1, held until the next */
 #else
+      memcpy(meas_kept, meas, sizeof meas_kept);
       if (control_update(&lp, opt, n / lp.n_c, x, meas, applied, pending, prev, sat, m, &first, NULL)) {
+        memcpy(meas, meas_kept, sizeof meas);   /* the last row: the last update's measured state */
         status = MP_(ERR_NONFINITE_RESULT);
         break;
       }
