@@ -1045,7 +1045,7 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
   seg sg;
   P_(real) x[TA_NX], x_new[TA_NX], x_old[TA_NX], kk[16][TA_NX], st_tau[16][MP_(NTAU)], dense[8][TA_NX];
   P_(real) applied[MP_(NTAU)], pending[MP_(NTAU)], prev[MP_(NTAU)], meas[MP_(NS)], y[TA_NX];
-  P_(real) row_tau[MP_(NTAU)], row_meas[MP_(NS)], x_start[TA_NX];
+  P_(real) row_tau[MP_(NTAU)], row_meas[MP_(NS)], x_start[TA_NX], meas_kept[MP_(NS)];
   int sat[MP_(NTAU)], next_pattern[MP_(NTAU)], i, mm = 0, dp8, ns, left, switched, status = MP_(OK), arrived = 0;
   int stiff = 0, first = 1, dense_ok, noise_on = 0, gm_on, gridded, last, stiff_hits = 0, calm_hits = 0, order;
   int rejected = 0, dipped;
@@ -1117,7 +1117,9 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
     sg.vc0[1] = tr->vc_y + b[1];
     if (sg.sampled && n % lp.n_c == 0) {     /* a controller update, as the RK4 loop's */
       memcpy(prev, applied, sizeof prev);
+      memcpy(meas_kept, meas, sizeof meas_kept);
       if (control_update(&lp, opt, n / lp.n_c, x, meas, applied, pending, prev, sat, m, &first, NULL)) {
+        memcpy(meas, meas_kept, sizeof meas);   /* the last row: the last update's measured state */
         status = MP_(ERR_NONFINITE_RESULT);
         break;
       }
