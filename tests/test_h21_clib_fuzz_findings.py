@@ -109,8 +109,10 @@ def metric_values(met, skip=()):
 
 
 def finite_metrics(met):
-    """Every metric finite (t_arrival is NaN by definition when the run did not arrive)."""
-    return all(math.isfinite(v) for v in metric_values(met, skip=() if met.arrived else ("t_arrival",)))
+    """Every metric finite (t_arrival is NaN by definition when the run did not arrive; t_left and
+    e_hold_max without a hold radius, as these runs have none)."""
+    hold = ("t_left", "e_hold_max")
+    return all(math.isfinite(v) for v in metric_values(met, skip=hold if met.arrived else ("t_arrival", *hold)))
 
 
 def test_truth_run_refuses_rodas4_and_runs_the_explicit_pairs(lib):

@@ -135,6 +135,11 @@ def issue21(p, k, s0):
         "truth-float-energy": truth_run("cartesian", s0, p, k, 0.0, adaptive_options(4.0, 2.0, 1e-3, 2.0, 0), ideal),
         "truth-mixed-control-row": truth_run("corrected", s0, p, k, 0.0, ordinary,
                                              conditions(p, noise_sigma=(0, 0, DBL_MAX, 0, 0, 0), f_c=1000.0)),
+        # the same with an adaptive method: the update that measures psi = -inf left its measurement in
+        # the last control row (the project's own fuzz target found it in CI)
+        "truth-mixed-control-row-adaptive": truth_run(
+            "corrected", s0, p, k, 0.0, adaptive_options(1.0, 1e-3, 1e-3, 0.01, 10, "dopri5"),
+            conditions(p, noise_sigma=(0, 0, DBL_MAX, 0, 0, 0), f_c=1000.0)),
         # the truth plant's derivative overflows at s0 (a subnormal m_r of the water): the run's result,
         # not a check's refusal (the project's own fuzz target found it)
         "truth-plant-overflows-at-the-start": truth_run(
