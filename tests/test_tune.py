@@ -98,12 +98,14 @@ def test_a_tune_scores_its_trials_from_their_rows_resumes_and_refuses_another(tm
     assert tuned.gains["k3"] == 3.0                                            # not tuned: the scenario's
     md = (out / report.NAME).read_text()
     assert "trained on seed 1, reported on seed 2" in md and "Test:" in md
-    test = json.loads((out / "test" / "campaign.json").read_text())
+    test = json.loads((out / "test" / f"{int(best['number']):04d}" / "campaign.json").read_text())
     assert test["seed"] == 2
     # resumed: the same command to four trials keeps the three and adds one
     assert cli.main(_argv(out, 4)) == 0
     again = list(csv.DictReader((out / report.TRIALS).open()))
     assert len(again) == 4 and again[:3] == rows
+    best = min(again, key=lambda r: float(r["loss"]))          # its test campaign, whichever trial it is
+    assert (out / "test" / f"{int(best['number']):04d}" / "campaign.json").is_file()
     # another configuration in the same folder: refused, nothing changed
     capsys.readouterr()
     assert cli.main(_argv(out, 4, "--seed", "5")) == 2

@@ -4,7 +4,7 @@ TPE sampler, the campaigns on Dask as the inner loop; train on one seed's draws,
     DIR/tune.json          the configuration (its identity: a re-run with the same one continues)
     DIR/study.journal      Optuna's journal: every trial, appended as it ends (resumable)
     DIR/trials/NNNN/       trial NNNN's campaign (the train seed's draws)
-    DIR/test/              the best gains' campaign on the test seed's draws
+    DIR/test/NNNN/         the best trial NNNN's gains on the test seed's draws
     DIR/TUNE.md, DIR/trials.csv, DIR/tuned.toml   the report, every trial, the tuned scenario
 
 Exit status: 0 done; 1 every trial failed or a campaign failed; 2 bad input, nothing written;
@@ -84,7 +84,7 @@ def main(args):
     missing = [m for m in NEEDS if importlib.util.find_spec(m) is None]
     if missing:
         return _error(f"tune needs {', '.join(missing)}: {HINT}")
-    from ..campaign import config, engine
+    from ..campaign import config, engine, store
     try:
         setup, identity, rng, law, trials, scn = _settings(args)
         out = Path(os.path.abspath(args.out))
@@ -143,10 +143,16 @@ def main(args):
         if not complete:
             return _error("no trial completed (every point broke the law's conditions?)", EXIT_FAILED)
         best = study.best_trial
-        test = objective.evaluate(client, setup, dict(best.params), out / "test", identity["test_seed"], generated)
+        test = objective.evaluate(client, setup, dict(best.params), out / "test" / f"{best.number:04d}",
+                                  identity["test_seed"], generated)
     except KeyboardInterrupt:
         return _error("interrupted; the finished trials are kept (run the same command again to continue)",
                       EXIT_INTERRUPTED)
+    except (store.FolderError, OSError) as exc:
+        return _error(f"a trial's campaign folder: {exc}", EXIT_FAILED)
+    except Exception as exc:             # a campaign's task failed: the finished trials stay in the journal
+        return _error(f"a trial's campaign failed: {type(exc).__name__}: {exc}; the finished trials are kept",
+                      EXIT_FAILED)
     finally:
         engine.close(client)
     written = report.write(out, study, setup, rng, law, identity, scn, test=test)
