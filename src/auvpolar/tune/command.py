@@ -45,7 +45,7 @@ def _int(flag, value, lo, hi):
 
 
 def _settings(args):
-    """Every check of the arguments (nothing written): (Setup, tune.json's dict, Ranges, law)."""
+    """Every check of the arguments (nothing written): (Setup, tune.json's dict, GainRanges, law, trials, scenario)."""
     from ..campaign import chunk, config
     try:
         reg = registry.load()

@@ -27,7 +27,7 @@ DECADE = 10.0        # the default range: the scenario's value / DECADE to its v
 
 
 @dataclass(frozen=True)
-class Range:
+class GainRange:
     name: str
     lo: float
     hi: float
@@ -37,7 +37,7 @@ class Range:
 
 
 def ranges(law, scn, texts=(), names=None):
-    """The Range of each tuned gain, in the law's order: `names` (default: all of the law's gains),
+    """The GainRange of each tuned gain, in the law's order: `names` (default: all of the law's gains),
     each at a decade either side of the scenario's value unless `texts` ("NAME=LO:HI") give it."""
     gains = list(law.gain_names)
     chosen = list(gains if not names else names)
@@ -68,7 +68,7 @@ def ranges(law, scn, texts=(), names=None):
             continue
         value = scn.gains[name]
         lo, hi = given.get(name, (value / DECADE, value * DECADE))
-        out.append(Range(name, lo, hi))
+        out.append(GainRange(name, lo, hi))
     return tuple(out)
 
 
