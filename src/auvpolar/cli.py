@@ -467,6 +467,19 @@ def add_export_fmu(sub):
     p.set_defaults(func=cmd_export_fmu)
 
 
+def _draw_options(p):
+    """--vary, --mismatch and --conditions: what a campaign draws and under which conditions (campaign, tune)."""
+    from .campaign.config import CONDITIONS, DISTRIBUTIONS, SWEEP_VARY, VARY_FORM
+    p.add_argument("--vary", action="append", default=[], metavar=VARY_FORM,
+                   help="a start key drawn at random per trajectory (repeatable); DIST "
+                        + ", ".join(DISTRIBUTIONS.values()) + f" (sweep's --vary, {SWEEP_VARY}, steps evenly instead)")
+    p.add_argument("--mismatch", default="0.2", metavar="M",
+                   help="|M| < 1: each parameter's truth = nominal (1 + delta), delta drawn in [-|M|, |M|] "
+                        "(default 0.2)")
+    p.add_argument("--conditions", default=",".join(CONDITIONS),
+                   help=f"comma-separated, of {', '.join(CONDITIONS)} (default: all of them)")
+
+
 def cmd_campaign(args):
     from .campaign import command
     return command.main(args)
@@ -474,7 +487,7 @@ def cmd_campaign(args):
 
 def add_campaign(sub):
     """`auvpolar campaign` (src/auvpolar/campaign/): many trajectories on Dask, Parquet rows per chunk."""
-    from .campaign.config import CONDITIONS, DISTRIBUTIONS, MAX_WAIT, SWEEP_VARY, VARY_FORM, WORKER_TIMEOUT
+    from .campaign.config import MAX_WAIT, WORKER_TIMEOUT
     p = sub.add_parser("campaign", help="many trajectories x laws x plant conditions on Dask, to Parquet",
                        description="Run SAMPLES trajectories per law and condition, their starts drawn by --vary from "
                                    "(--seed, trajectory index), one Dask task per chunk, each chunk written to "
@@ -486,16 +499,9 @@ def add_campaign(sub):
     _scenario_options(p, "t_final=10")
     p.add_argument("--law", help=f"{_law_list()}, comma-separated (default: the spec's first)")
     p.add_argument("--samples", required=True, metavar="N", help="trajectories per law and condition")
-    p.add_argument("--vary", action="append", default=[], metavar=VARY_FORM,
-                   help="a start key drawn at random per trajectory (repeatable); DIST "
-                        + ", ".join(DISTRIBUTIONS.values()) + f" (sweep's --vary, {SWEEP_VARY}, steps evenly instead)")
-    p.add_argument("--mismatch", default="0.2", metavar="M",
-                   help="|M| < 1: each parameter's truth = nominal (1 + delta), delta drawn in [-|M|, |M|] "
-                        "(default 0.2)")
+    _draw_options(p)
     p.add_argument("--seed", help="integer >= 0: the draws, the noise and the current (default: the scenario's "
                                    "seed, else 0)")
-    p.add_argument("--conditions", default=",".join(CONDITIONS),
-                   help=f"comma-separated, of {', '.join(CONDITIONS)} (default: all of them)")
     p.add_argument("--chunk", default="250", metavar="N", help="trajectories per task (default 250)")
     p.add_argument("--out", required=True, metavar="DIR", help="the campaign's folder")
     p.add_argument("--scheduler", metavar="ADDRESS", help="tcp://HOST:PORT of a running `dask scheduler` "
@@ -521,7 +527,6 @@ def cmd_tune(args):
 
 def add_tune(sub):
     """`auvpolar tune` (src/auvpolar/tune/): a law's gains searched against a campaign objective."""
-    from .campaign.config import CONDITIONS, VARY_FORM
     p = sub.add_parser("tune", help="search a law's gains against a campaign objective (Optuna, campaigns on Dask)",
                        description="Search the gains of --law, each log-uniform in its range, with Optuna's TPE "
                                    "sampler: every trial a campaign (success = station kept) on the draws of "
@@ -538,11 +543,7 @@ def add_tune(sub):
                    help="a tuned gain's range, 0 < LO < HI, searched on a log scale (repeatable; default: the "
                         "scenario's value / 10 to its value x 10)")
     p.add_argument("--samples", required=True, metavar="N", help="starts per condition in each trial's campaign")
-    p.add_argument("--vary", action="append", default=[], metavar=VARY_FORM,
-                   help="a start key drawn at random per trajectory (repeatable), as campaign's --vary")
-    p.add_argument("--mismatch", default="0.2", metavar="M", help="|M| < 1, as campaign's (default 0.2)")
-    p.add_argument("--conditions", default=",".join(CONDITIONS),
-                   help=f"comma-separated, of {', '.join(CONDITIONS)} (default: all of them)")
+    _draw_options(p)
     p.add_argument("--trials", required=True, metavar="K", help="trials in all (a re-run continues to K)")
     p.add_argument("--seed", default="1", help="integer >= 0: the training draws and the sampler's seed (default 1)")
     p.add_argument("--test-seed", dest="test_seed", help="integer >= 0, not --seed: the report's draws (default "

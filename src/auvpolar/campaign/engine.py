@@ -189,3 +189,16 @@ def run(client, cfg, out, generated=None, progress=True, on_chunk=None):
                 client.cancel(list(in_flight))
             raise
     return n_chunks, n_rows
+
+
+def run_in(client, cfg, out, generated):
+    """The campaign `cfg` in folder `out` under its lock, continuing (or only reading back) the same
+    campaign there; a different one raises store.FolderError. For the commands that run campaigns
+    of their own (campaign --sweep, tune)."""
+    lock = store.lock(out)
+    try:
+        store.check(out, cfg, True)
+        store.create(out, cfg)
+        return run(client, cfg, out, generated, progress=False)
+    finally:
+        lock.release()

@@ -72,13 +72,7 @@ def run(client, sweep, cfgs, out, generated):
     rows = {}
     for value, cfg in cfgs:
         folder = Path(out) / sweep.folder(value)
-        lock = store.lock(folder)
-        try:
-            store.check(folder, cfg, True)
-            store.create(folder, cfg)
-            engine.run(client, cfg, folder, generated, progress=False)
-        finally:
-            lock.release()
+        engine.run_in(client, cfg, folder, generated)
         cols = store.columns_by_group(folder, ["station_kept", "arrived", "e_hold_max"])
         for (law, _), c in cols.items():
             kept = c["station_kept"].astype(bool)

@@ -52,15 +52,8 @@ def config_of(setup, gains, seed):
 def evaluate(client, setup, gains, out, seed, generated):
     """The campaign of `gains` with the draws of `seed` in folder `out` (a finished one is read back,
     not run again), as {condition: Stats}."""
-    from ..campaign import engine, store
-    cfg = config_of(setup, gains, seed)
-    lock = store.lock(out)
-    try:
-        store.check(out, cfg, True)
-        store.create(out, cfg)
-        engine.run(client, cfg, out, generated, progress=False)
-    finally:
-        lock.release()
+    from ..campaign import engine
+    engine.run_in(client, config_of(setup, gains, seed), out, generated)
     return stats_of(out, setup.t_final)
 
 
