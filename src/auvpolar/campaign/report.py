@@ -74,7 +74,8 @@ def markdown(out, rows):
              f"e after the arrival. Median peak |tau|: over the whole run, the hold included, the median over "
              f"the trajectories of each one's peak applied force. Stiff stop: RK4's step-doubling watch stopped "
              f"the run (an adaptive run that turns stiff goes on; its stiff_fired column says so). Ran away: an "
-             f"adaptive run used up its step budget (a diverging loop). Tau held: the measured e fell below "
+             f"adaptive run used up its step budget: a diverging loop, or one that stiffens without bound as e "
+             f"shrinks (a 1/e term near the target). Tau held: the measured e fell below "
              f"E_MIN at some update, so the controller held its last tau (truth plant). Versions: "
              + ", ".join(f"{k} {v}" for k, v in rec["versions"].items()), "",
              "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
