@@ -298,7 +298,7 @@ static void hold_scan(P_(real) dense[8][TA_NX], int m, double theta0, double t0,
 }
 
 /* A dip below e_stop inside the step whose ends are above it, on the dense output (looked for when
- * near_stop). Returns 1 with the bracket [lo, hi] of the first such point; *e_low, the smaller end's
+ * within_reach of e_stop). Returns 1 with the bracket [lo, hi] of the first such point; *e_low, the smaller end's
  * e on entry, receives the smallest e the scan saw. */
 static int dip_in(P_(real) dense[8][TA_NX], int m, double e_stop, double *lo, double *hi, double *e_low) {
   P_(real) y[TA_NX];
