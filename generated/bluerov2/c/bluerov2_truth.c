@@ -416,12 +416,17 @@ static void hold_start(P_(truth_metrics) *m, double t_a, double e_stop, double e
   m->e_hold_max = t_a > 0 ? fmax(e_stop, e_end) : e_end;
 }
 
+/* The instant the true e crossed `level` in the RK4 step from t - h (e = e_prev) to t (e), linear
+ * in the step: the arrival (falling through e_stop) and the exit (rising through the hold radius). */
+static double linear_crossing(double t, double h, double e_prev, double e, double level) {
+  return t - h + h * (e_prev - level) / (e_prev - e);
+}
+
 /* After the arrival, a step from t - h (true e = e_prev) to t (e): the worst excursion at its end,
- * and the first time e rose above the hold radius, linear in the step (the RK4 loop's). */
+ * and the first time e rose above the hold radius (the RK4 loop's). */
 static void hold_step_linear(P_(truth_metrics) *m, double radius, double t, double h, double e_prev, double e) {
   if (e > m->e_hold_max) m->e_hold_max = e;
-  if (isnan(m->t_left) && e > radius)
-    m->t_left = e_prev > radius ? t - h : t - h + h * (radius - e_prev) / (e - e_prev);
+  if (isnan(m->t_left) && e > radius) m->t_left = e_prev > radius ? t - h : linear_crossing(t, h, e_prev, e, radius);
 }
 
 /* The metrics and the result at the run's end, at state x and time t after `steps` steps (the RK4
@@ -593,7 +598,7 @@ static void run_truth(int law, const P_(real) s0[MP_(NS)], const P_(real) *p, co
     if (arrived) hold_step_linear(m, tr->hold_radius, t, h, e_prev, e);
     else if (e < opt->e_stop) {   /* linear in the step between the last two true distances */
       arrived = 1;
-      m->t_arrival = t - h + h * (e_prev - opt->e_stop) / (e_prev - e);
+      m->t_arrival = linear_crossing(t, h, e_prev, e, opt->e_stop);
       if (hold) hold_start(m, m->t_arrival, opt->e_stop, e);
     }
   }
@@ -989,7 +994,7 @@ static void hold_scan(P_(real) dense[8][TA_NX], int m, double theta0, double t0,
 }
 
 /* A dip below e_stop inside the step whose ends are above it, on the dense output (looked for when
- * near_stop). Returns 1 with the bracket [lo, hi] of the first such point; *e_low, the smaller end's
+ * within_reach of e_stop). Returns 1 with the bracket [lo, hi] of the first such point; *e_low, the smaller end's
  * e on entry, receives the smallest e the scan saw. */
 static int dip_in(P_(real) dense[8][TA_NX], int m, double e_stop, double *lo, double *hi, double *e_low) {
   P_(real) y[TA_NX];
