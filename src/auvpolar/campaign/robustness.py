@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import atomic
-from . import config, engine, store
+from . import config, engine, report
 
 SWEEPS = {"current": ("current_x", "current", "m/s", "mean water speed along x"),
           "mismatch": (None, "mismatch", "-", "mismatch |delta| of every parameter")}
@@ -73,12 +73,8 @@ def run(client, sweep, cfgs, out, generated):
     for value, cfg in cfgs:
         folder = Path(out) / sweep.folder(value)
         engine.run_in(client, cfg, folder, generated)
-        cols = store.columns_by_group(folder, ["station_kept", "arrived", "e_hold_max"])
-        for (law, _), c in cols.items():
-            kept = c["station_kept"].astype(bool)
-            worst = c["e_hold_max"][kept]
-            rows.setdefault(law, []).append((value, float(kept.mean()), float(c["arrived"].astype(bool).mean()),
-                                             float(np.median(worst)) if worst.size else math.nan))
+        for (law, _), r in report.table(folder).items():     # CAMPAIGN.md's own rates and medians
+            rows.setdefault(law, []).append((value, r["success"], r["first_passage"], r[report.MEDIAN_EXCURSION]))
     return rows
 
 
