@@ -33,7 +33,6 @@ NOT_A_STATUS = {
     ("campaign/chunk.py", "arrived"): (2, "the truth batch's boolean column, and station_keeping's input"),
     ("campaign/figures.py", "arrived"): (3, "the campaign's boolean column"),
     ("campaign/report.py", "arrived"): (2, "the campaign's boolean column"),
-    ("campaign/robustness.py", "arrived"): (2, "the campaign's boolean column"),
     ("tune/objective.py", "arrived"): (2, "the campaign's boolean column"),
     ("campaign/report.py", "stiff"): (2, "the report row's share of stiff stops (the status column's RK4 stops)"),
     ("certified.py", "arrived"): (2, "the campaign's boolean column"),
