@@ -30,7 +30,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from . import atomic, manifest, paths, proofs, registry, scenario
+from . import atomic, figure_options, logs, manifest, paths, proofs, registry, scenario
 from .result import EXIT_INTERRUPTED, EXIT_OK, EXIT_STOPPED, EXIT_USAGE, RunStatus
 
 DERIVE_HINT = "pip install 'auvpolar[derive]'"
@@ -163,7 +163,11 @@ def _common(p, multi_law=True):
     p.add_argument("--atol", help="their absolute tolerance, the floor under rtol times each state's scale "
                                    "(e for a position) (default 1e-9 e_stop)")
     p.add_argument("--out", default="out", metavar="DIR", help="output folder (default out/)")
-    p.add_argument("--no-plots", dest="plots", action="store_false", help="skip the PNG figures")
+    p.add_argument("--no-plots", dest="plots", action="store_false", help="skip the figures")
+    figure_options.add_options(p)
+    if multi_law:         # simulate: several laws' figures
+        p.add_argument("--panels", action="store_true",
+                       help="draw the figures with one column of axes per law (default: the laws overlaid)")
     p.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
 
 
@@ -219,10 +223,6 @@ def _argv(args):
     return ["auvpolar", *args.argv]
 
 
-def _complete(entries):
-    return {c: e for c, e in entries.items() if e.get("complete")}
-
-
 def _write_json(path, obj):
     atomic.write_text(path, json.dumps(obj, indent=2, allow_nan=False) + "\n")
 
@@ -259,18 +259,25 @@ def _sweep_plan(args, scn):
 
 
 def cmd_simulate(args):
+    try:                    # before _start: a bad --log writes nothing
+        log_formats = logs.parse(args.log, always=("csv",))     # the CSV is simulate's own output
+        logs.need_mcap(log_formats)
+    except logs.LogOptionError as exc:
+        return _usage_error("simulate", exc)
     started = _start(args, "simulate", "figures")
     if isinstance(started, int):
         return started
     scn, out, _ = started
-    from . import report, simulation, summary
+    from . import html, report, simulation, summary
     several = len(scn.laws) > 1
     csv_of = {law: f"trajectory_{law}.csv" if several else "trajectory.csv" for law in scn.laws}
     json_of = {law: f"summary_{law}.json" if several else "summary.json" for law in scn.laws}
-    planned = [*csv_of.values(), *(json_of.values() if several else []), "summary.json", report.NAME]
+    page = html.planned("auvpolar simulate")       # None without the report extra (one warning)
+    planned = [*csv_of.values(), *(json_of.values() if several else []), "summary.json", report.NAME,
+               *(f for c in csv_of.values() for f in logs.planned(c, log_formats)), *([page] if page else [])]
     if args.plots:
         from . import figures as figs
-        planned += list(figs.FIGURES)
+        planned += figs.planned(args.formats)
     manifest.begin(out, "simulate", planned)
     summaries, runs, written, status = [], [], [], EXIT_OK
     for law in scn.laws:
@@ -280,6 +287,7 @@ def cmd_simulate(args):
         summ = summary.summarize(res, cols, one)
         simulation.write_csv(out / csv_of[law], cols)
         written.append(csv_of[law])
+        written += logs.write_run(out, csv_of[law], cols, res, log_formats)
         if several:
             _write_json(out / json_of[law], summary.jsonable(summ))
         summaries.append(summ)
@@ -300,12 +308,16 @@ def cmd_simulate(args):
     _write_json(out / "summary.json", index)
     figures = []
     if args.plots and status != EXIT_INTERRUPTED:
-        figures = figs.run_figures(runs, out)
+        figures = figs.run_figures(runs, out, formats=args.formats, style=args.figure_style,
+                                   limits=figs.thrust_limits(scn), panels=args.panels)
     summary_files = [json_of[law] for law in laws_run]
     entry = {"argv": _argv(args), "laws": laws_run, "settings": scn.settings(), "summaries": summary_files,
              "figures": figures, "files": [*written, *(summary_files if several else []), "summary.json", *figures,
-                                           report.NAME]}
-    report.write(out, {**_complete(manifest.read(out)), "simulate": entry})
+                                           report.NAME, *([page] if page else [])]}
+    entries = {**manifest.complete(out), "simulate": entry}    # what both reports are drawn from
+    report.write(out, entries)
+    if page:
+        html.write_run(out, entries)
     manifest.finish(out, "simulate", entry)
     print(f"wrote {out / 'summary.json'}, {out / report.NAME}" + (f" and {len(figures)} figures" if figures else ""))
     return status
@@ -316,22 +328,31 @@ def cmd_sweep(args):
     if isinstance(started, int):
         return started
     scn, out, (key, values, scns) = started
-    from . import report, sweep
+    from . import html, report, sweep
     law = scn.laws[0]
     stem = f"sweep_{key}_{law}"
-    csv_name, png_name = f"{stem}.csv", (f"{stem}.png" if args.plots else None)
-    manifest.begin(out, "sweep", [csv_name] + ([png_name] if png_name else []))
+    csv_name = f"{stem}.csv"
+    plot_names = [f"{stem}.{f}" for f in args.formats] if args.plots else []
+    page = html.planned("auvpolar sweep")
+    manifest.begin(out, "sweep", [csv_name, *plot_names] + ([page] if page else []))
     rows = sweep.run(scn, law, key, values, progress=args.progress, scns=scns)
     interrupted = any(r["status"] is RunStatus.INTERRUPTED for r in rows)
     sweep.write_csv(rows, out / csv_name)
     written = [csv_name]
-    if png_name and not interrupted:
+    if plot_names and not interrupted:
         from . import figures
-        figures.sweep_plot(rows, key, law, out / png_name, reference=sweep.reference(scn, law, key))
-        written.append(png_name)
+        written += figures.sweep_plot(rows, key, law, out / stem, reference=sweep.reference(scn, law, key),
+                                      formats=args.formats, style=args.figure_style)
+    plots = [p for p in plot_names if p in written]
     entry = {"argv": _argv(args), "law": law, "key": key, "values": values[:len(rows)], "settings": scn.settings(),
-             "csv": csv_name, "plot": png_name if png_name in written else None, "files": written}
-    entries = _complete(manifest.read(out))
+             "csv": csv_name, "plot": plots[0] if plots else None, "plots": plots, "files": written}
+    entries = manifest.complete(out)
+    if page:                         # as REPORT.md below: a run entry's files may be gone, the sweep is not
+        try:
+            html.write_run(out, {**entries, "sweep": entry})
+            written.append(page)
+        except (OSError, ValueError, KeyError) as exc:
+            print(f"auvpolar sweep: warning: {out / page} not written: {exc}", file=sys.stderr)
     manifest.finish(out, "sweep", entry)
     if "simulate" in entries:        # the report is built from the manifest: keep it in step with it
         try:
@@ -395,7 +416,13 @@ def add_simulate(sub):
                                    f"{EXIT_INTERRUPTED}: interrupted, the samples so far written.",
                        epilog=_keys_epilog(), formatter_class=argparse.RawDescriptionHelpFormatter)
     _common(p)
+    p.add_argument("--log", default="csv", metavar="FORMATS", help=LOG_HELP)
     p.set_defaults(func=cmd_simulate)
+
+
+LOG_HELP = ("comma-separated, of csv, mcap (default csv): csv is trajectory*.csv and its units, "
+            "trajectory*.units.json (always written); mcap adds trajectory*.mcap for Foxglove Studio and "
+            f"PlotJuggler (the {logs.EXTRA} extra; docs/logs.md)")
 
 
 def add_sweep(sub):
@@ -511,13 +538,20 @@ def add_campaign(sub):
                    help=f"with --scheduler: how long to wait for its first worker, in (0, {MAX_WAIT:g}] "
                         f"(default {WORKER_TIMEOUT:g})")
     p.add_argument("--resume", action="store_true", help="continue the campaign DIR holds (same arguments)")
+    p.add_argument("--log", metavar="FORMATS", help=CAMPAIGN_LOG_HELP)
     p.add_argument("--sweep", action="append", default=[], metavar="NAME=START:STOP:COUNT",
                    help="instead of the conditions: one campaign per value of the current's speed (current, m/s "
                         "along x) or of the mismatch (mismatch, |delta|), every law on the same draws, then "
                         "DIR/ROBUSTNESS.md and robustness_NAME.png (repeatable)")
-    p.add_argument("--no-plots", dest="plots", action="store_false", help="skip the PNG figures")
+    p.add_argument("--no-plots", dest="plots", action="store_false", help="skip the figures")
+    figure_options.add_options(p)
     p.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
     p.set_defaults(func=cmd_campaign)
+
+
+CAMPAIGN_LOG_HELP = ("comma-separated, of csv, mcap: after the campaign, re-run its first trajectories of every law "
+                     "and condition one by one and write each to DIR/logs/ as CSV (with its units) or MCAP (the "
+                     f"{logs.EXTRA} extra; docs/logs.md) (default: none)")
 
 
 def cmd_tune(args):

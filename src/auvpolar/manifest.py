@@ -94,6 +94,11 @@ def begin(out, command, planned):
     _write(out, entries)
 
 
+def complete(out):
+    """The entries of out/manifest.json whose run finished (what a report may be drawn from)."""
+    return {c: e for c, e in read(out).items() if e.get("complete")}
+
+
 def finish(out, command, entry):
     """Remove the files of `command`'s earlier run that `entry["files"]` does not list, then record entry."""
     out = Path(out)

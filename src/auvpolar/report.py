@@ -19,8 +19,12 @@ GENERIC_CLAIMS = ({"text": "e -> 0", "limit": "e"}, {"text": "phi -> 0", "limit"
                   {"text": "u -> 0", "limit": "u"}, {"text": "v -> 0", "limit": "v"}, {"text": "r -> 0", "limit": "r"},
                   {"text": "tau -> 0", "limit": "tau"}, {"text": "V_dot < 0 along the motion", "limit": "V_dot"},
                   {"text": "reaches the target", "limit": "arrival"})
-FIG_TITLES = {"fig3_e.png": "Figure 3: e", "fig4_phi.png": "Figure 4: phi", "fig5_velocities.png": "Figure 5: u, v, r",
-              "fig6_forces.png": "Figure 6: tau", "fig7_path.png": "Figure 7: path"}
+# figure stem: (title, the paper's figure it redraws); the number is the caption's, never the figure's title
+FIG_TITLES = {"fig3_e": ("distance to the target e(t)", "Figure 3"),
+              "fig4_phi": ("heading to the line of sight phi(t)", "Figure 4"),
+              "fig5_velocities": ("velocities", "Figure 5"), "fig6_forces": ("forces and torque", "Figure 6"),
+              "fig7_path": ("path in the plane", "Figure 7")}
+SHOWN = (".png", ".svg")      # what a Markdown viewer shows inline; a PDF is linked
 
 
 def _g(x, fmt=".3g"):
@@ -168,18 +172,36 @@ def condition_section(summaries):
     return lines
 
 
-def figure_section(figures):
-    lines = ["## Figures (the paper's Figures 3-7, the laws side by side)", ""]
-    for name in figures:
-        lines += [f"### {FIG_TITLES.get(name, name)}", "", f"![{name}]({name})", ""]
+def figure_lines(names):
+    """One figure written in several formats: the first PNG or SVG inline, every other file a link."""
+    shown = next((n for n in names if n.endswith(SHOWN)), None)
+    lines = [f"![{shown}]({shown})", ""] if shown else []
+    others = [n for n in names if n != shown]
+    if others:
+        lines += [("Also as " if shown else "As ") + ", ".join(f"[{n}]({n})" for n in others) + ".", ""]
     return lines
 
 
-def _flat(d, prefix=""):
+def figure_section(figures):
+    """The figures of the manifest's list, grouped by stem (one figure, its formats), in its order."""
+    lines = ["## Figures (the paper's Figures 3-7, the laws overlaid)", ""]
+    stems = {}
+    for name in figures:
+        stems.setdefault(Path(name).stem, []).append(name)
+    for stem, names in stems.items():
+        title, paper = FIG_TITLES.get(stem, (stem, None))
+        lines += [f"### {title}", ""] + figure_lines(names)
+        if paper:
+            lines += [f"The paper's {paper}.", ""]
+    return lines
+
+
+def flatten(d, prefix=""):
+    """{"a": {"b": 1}} -> {"a.b": 1}"""
     out = {}
     for k, v in d.items():
         if isinstance(v, dict):
-            out.update(_flat(v, f"{prefix}{k}."))
+            out.update(flatten(v, f"{prefix}{k}."))
         else:
             out[prefix + k] = v
     return out
@@ -187,7 +209,7 @@ def _flat(d, prefix=""):
 
 def settings_differences(a, b):
     """The settings (dotted keys) in which two runs differ; how they were given (source, overrides) aside."""
-    fa, fb = _flat(a), _flat(b)
+    fa, fb = flatten(a), flatten(b)
     skip = ("source", "overrides")
     return [k for k in sorted(set(fa) | set(fb)) if k not in skip and fa.get(k) != fb.get(k)]
 
@@ -208,8 +230,9 @@ def sweep_section(out_dir, entry, run_settings):
     for r in rows:
         lines.append(f"| {float(r['value']):.4g} | {r['status']} | {_fmt_csv(r['e_end'])} | {_fmt_csv(r['phi_end'])} | "
                      f"{_fmt_csv(r['e_rate'])} | {_fmt_csv(r['phi_rate'])} | {r['all_limits_met']} |")
-    if entry.get("plot"):
-        lines += ["", f"![{entry['plot']}]({entry['plot']})"]
+    plots = entry.get("plots") or ([entry["plot"]] if entry.get("plot") else [])
+    if plots:
+        lines += [""] + figure_lines(plots)
     return lines + [""]
 
 

@@ -1,93 +1,136 @@
-"""The campaign's figures (Agg backend), from the Parquet chunks.
+"""The campaign's figures, from the Parquet chunks (plain matplotlib Figures: no pyplot, no backend).
 
-success_map.png: the success rate over the grid of the first two drawn start keys (a log axis for a
+success_map: station keeping over the grid of the first two drawn start keys (a log axis for a
 log-uniform key; the start's x0, y0 when fewer than two are drawn), one panel per law and condition.
-arrival_times.png: the distribution of arrival times, per law, one curve per condition.
-envelopes.png: median and 5-95 % of e(t), |phi|(t) and |tau|(t) over the first ENVELOPE_RUNS
-trajectories of each law and condition (their starts are random draws), re-run through truth's single
-run for their samples; a run that ended (arrived, stopped) holds its last value to t_final.
+The bins follow the sample count N (grid.py: about PER_BIN starts per bin); a bin no start fell in
+is hatched grey ("no start").
+arrival_times: the arrival times, per law, one curve per condition (sqrt(N) bins, 5 to 40).
+envelopes: median and 5-95 % of e(t), |phi|(t) (the laws whose target is the line of sight) and each
+|tau_i|(t) over the first ENVELOPE_RUNS trajectories of each law and condition (random draws), re-run
+through truth's single run for their samples; a run that ended (arrived) holds its last value to
+t_final. A diverged run (it ended otherwise than at the target or the horizon, or a state turned
+non-finite, or e grew beyond DIVERGED_FACTOR times its start's) is counted in the legend and left out.
+
+    figs = figures.make(out, style="paper")     # {stem: Figure}
+    names = figures.write(out, formats=("png", "pdf"), style="paper")
 """
-import matplotlib
+import math
+import warnings
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib import rc_context
+from matplotlib.colors import Normalize
+from matplotlib.patches import Patch, Rectangle
 
-from ..figures import _save
-from . import chunk, store
+from .. import figures as base
+from .. import registry, scenario
+from ..result import RunStatus
+from . import chunk, grid, store
 
-SUCCESS_MAP, ARRIVALS, ENVELOPES = "success_map.png", "arrival_times.png", "envelopes.png"
-BINS = 12
+SUCCESS_MAP, ARRIVALS, ENVELOPES = "success_map", "arrival_times", "envelopes"
+STEMS = (SUCCESS_MAP, ARRIVALS, ENVELOPES)
 ENVELOPE_RUNS = 20
 ENVELOPE_POINTS = 300
+DIVERGED_FACTOR = 1e3      # e beyond 1000 e0: a blow-up the run status did not stop (a drift of 100 e0 is drawn)
 
 
-def _axes(cfg):
-    """The two start columns of the map and whether each is log-scaled."""
-    if len(cfg.vary) >= 2:
-        return [(v.key, v.dist == "log", (v.lo, v.hi)) for v in cfg.vary[:2]]
-    return [("start_x", False, None), ("start_y", False, None)]
+def arrival_bins(n):
+    return int(min(40, max(5, round(math.sqrt(n)))))
 
 
-def _edges(log, lim, values):
-    lo, hi = lim if lim else (float(np.min(values)), float(np.max(values)) + 1e-12)
-    return np.geomspace(lo, hi, BINS + 1) if log else np.linspace(lo, hi, BINS + 1)
+def _unit(key):
+    """A start key's unit (scenario keys, or the state's for start_<state>)."""
+    if key.startswith("start_"):
+        units = {d.name: d.unit for d in registry.load().states}
+        return units.get(key.removeprefix("start_"), "-")
+    try:
+        return scenario.keys().keys[key].unit or "-"
+    except KeyError:
+        return "-"
 
 
-def success_map(out, path):
+def _label(key):
+    name = key.replace("start_", "start ") if key.startswith("start_") else key
+    return f"{name} ({_unit(key)})"
+
+
+def make_success_map(out, style=base.DEFAULT_STYLE):
     cfg = store.load_config(out)
-    (kx, logx, limx), (ky, logy, limy) = _axes(cfg)
+    (kx, logx, limx), (ky, logy, limy) = grid.map_axes(cfg)
     cols = store.columns_by_group(out, [kx, ky, "station_kept"])
-    fig, axes = plt.subplots(len(cfg.conditions), len(cfg.laws), squeeze=False, constrained_layout=True,
-                             figsize=(3.6 * len(cfg.laws), 2.9 * len(cfg.conditions) + 0.5))
-    fig.suptitle("success rate (station kept) over the drawn starts")
-    mesh = None
-    for j, law in enumerate(cfg.laws):
-        for i, cond in enumerate(cfg.conditions):
-            ax = axes[i, j]
-            c = cols.get((law, cond))
-            ax.set_title(f"{law}, {cond}", fontsize=9)
-            if c is None:
-                ax.set_axis_off()
-                continue
-            ex, ey = _edges(logx, limx, c[kx]), _edges(logy, limy, c[ky])
-            n, _, _ = np.histogram2d(c[kx], c[ky], bins=[ex, ey])
-            s, _, _ = np.histogram2d(c[kx], c[ky], bins=[ex, ey], weights=c["station_kept"].astype(float))
-            with np.errstate(invalid="ignore", divide="ignore"):
-                rate = np.where(n > 0, s / n, np.nan)
-            mesh = ax.pcolormesh(ex, ey, rate.T, vmin=0, vmax=1, cmap="viridis")
-            if logx:
-                ax.set_xscale("log")
-            if logy:
-                ax.set_yscale("log")
-            ax.set_xlabel(kx)
-            ax.set_ylabel(ky)
-    if mesh is not None:
-        fig.colorbar(mesh, ax=axes, shrink=0.6, label="success rate")
-    _save(fig, path)
+    bins = grid.bins_per_axis(cfg.samples)
+    st = base.STYLE[style]
+    with rc_context(st.rc):
+        fig, axes = base.new_figure(style, len(cfg.conditions), len(cfg.laws),
+                                    f"station kept over the drawn starts ({bins} x {bins} bins, "
+                                    f"{cfg.samples} starts per panel)", sharex=False)
+        fig.set_size_inches(fig.get_size_inches()[0], (st.row + 0.35) * len(cfg.conditions) + 0.8)
+        norm = Normalize(0, 100)
+        mesh = None
+        for j, law in enumerate(cfg.laws):
+            for i, cond in enumerate(cfg.conditions):
+                ax = axes[i, j]
+                c = cols.get((law, cond))
+                if c is None:
+                    ax.set_axis_off()
+                    continue
+                kept = c["station_kept"].astype(float)
+                ax.set_title(f"{law}, {cond}: {int(kept.sum())} of {kept.size} kept", fontsize="small")
+                ex, ey = grid.edges(logx, limx, c[kx], bins), grid.edges(logy, limy, c[ky], bins)
+                n, _, _ = np.histogram2d(c[kx], c[ky], bins=[ex, ey])
+                s, _, _ = np.histogram2d(c[kx], c[ky], bins=[ex, ey], weights=kept)
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    rate = np.ma.masked_invalid(np.where(n > 0, 100 * s / n, np.nan))
+                # the hatched grey under the mesh shows through the bins without a start (masked)
+                ax.add_patch(Rectangle((0, 0), 1, 1, transform=ax.transAxes, zorder=0, **base.EMPTY_STYLE))
+                mesh = ax.pcolormesh(ex, ey, rate.T, norm=norm, cmap="viridis", zorder=1)
+                filled = rate.compressed()
+                if filled.size and np.all(filled == filled[0]):    # one colour everywhere: say which
+                    ax.text(0.5, 0.5, f"{filled[0]:.0f} % in every bin", transform=ax.transAxes, ha="center",
+                            va="center", fontsize="small", zorder=3,
+                            bbox={"facecolor": "white", "alpha": 0.85, "lw": 0, "pad": 1.5})
+                if logx:
+                    ax.set_xscale("log")
+                if logy:
+                    ax.set_yscale("log")
+                ax.set_xlim(ex[0], ex[-1])
+                ax.set_ylim(ey[0], ey[-1])
+                ax.set_xlabel(_label(kx))
+                ax.set_ylabel(_label(ky))
+        if mesh is not None:
+            fig.colorbar(mesh, ax=axes, shrink=0.6, label="station kept (% of the bin's starts)")
+        fig.legend(handles=[Patch(**base.EMPTY_STYLE, label="no start")], loc="outside lower center")
+    return fig
 
 
-def arrival_times(out, path):
+def _width(style, i):
+    """The first condition drawn widest (and below the others): an identical curve on top leaves it visible."""
+    return base.STYLE[style].rc.get("lines.linewidth", 1.2) * (2.0 if i == 0 else 1.0)
+
+
+def make_arrival_times(out, style=base.DEFAULT_STYLE):
     cfg = store.load_config(out)
     cols = store.columns_by_group(out, ["arrived", "t_arrival"])
     t_final = cfg.scn().t_final
-    edges = np.linspace(0, t_final, 41)
-    fig, axes = plt.subplots(1, len(cfg.laws), squeeze=False, constrained_layout=True,
-                             figsize=(4.2 * len(cfg.laws), 3.2))
-    fig.suptitle("arrival times (the fraction of all starts per bin)")
-    for j, law in enumerate(cfg.laws):
-        ax = axes[0, j]
-        for cond in cfg.conditions:
-            c = cols.get((law, cond))
-            if c is None:
-                continue
-            t = c["t_arrival"][c["arrived"].astype(bool)]
-            h, _ = np.histogram(t, bins=edges)
-            ax.step(edges[:-1], h / max(1, c["arrived"].size), where="post", label=cond)
-        ax.set_title(law)
-        ax.set_xlabel("t arrival (s)")
-        ax.legend(fontsize=7)
-    _save(fig, path)
+    edges = np.linspace(0, t_final, arrival_bins(cfg.samples) + 1)
+    width = edges[1] - edges[0]
+    with rc_context(base.STYLE[style].rc):
+        fig, axes = base.new_figure(style, 1, len(cfg.laws), "arrival times", sharex=False)
+        for j, law in enumerate(cfg.laws):
+            ax = axes[0, j]
+            for ci, cond in enumerate(cfg.conditions):
+                c = cols.get((law, cond))
+                if c is None:
+                    continue
+                arrived = c["arrived"].astype(bool)
+                h, _ = np.histogram(c["t_arrival"][arrived], bins=edges)
+                ax.stairs(100 * h / max(1, arrived.size), edges, label=f"{cond} ({int(arrived.sum())} arrived)",
+                          lw=_width(style, ci), zorder=2 + ci, **base.look(ci))
+            ax.set_title(law)
+            ax.set_xlabel("arrival time (s)")
+            ax.set_ylabel(f"arrivals per {width:.3g} s bin (% of starts)")
+            ax.legend()
+    return fig
 
 
 def _wrap(a):
@@ -95,46 +138,101 @@ def _wrap(a):
 
 
 def traces(cfg, law, condition, runs, grid):
-    """(runs, len(grid)) arrays of e, |phi| and |tau| of the first `runs` trajectories, held after their end."""
+    """({name: (runs, len(grid)) array}, diverged (runs,) bool) of the first `runs` trajectories, held
+    after their end: e, |phi| and |tau_i| per force (the applied force)."""
+    reg = registry.load()
     scn = cfg.scn().with_law(law)
-    e, phi, tau = (np.empty((runs, grid.size)) for _ in range(3))
+    forces = [f"|{d.name}|" for d in reg.forces]
+    out = {name: np.empty((runs, grid.size)) for name in ("e", "|phi|", *forces)}
+    diverged = np.zeros(runs, dtype=bool)
     for i in range(runs):
-        samples, controls, _, _ = chunk.simulate(cfg, scn, law, condition, i)
+        samples, controls, _, metrics = chunk.simulate(cfg, scn, law, condition, i)
         t, x, y, psi = samples[:, 0], samples[:, 1], samples[:, 2], samples[:, 3]
-        e[i] = np.interp(grid, t, np.hypot(x, y))
-        phi[i] = np.interp(grid, t, np.abs(_wrap(psi - np.arctan2(-y, -x))))
-        n_tau = controls.shape[1] - 1 - (samples.shape[1] - 1)
-        tau[i] = np.interp(grid, controls[:, 0], np.linalg.norm(controls[:, 1:1 + n_tau], axis=1))
-    return {"e": e, "|phi|": phi, "|tau|": tau}
+        e = np.hypot(x, y)
+        status = RunStatus.from_c(int(metrics["status"]), reg.c, bool(metrics["arrived"]))
+        diverged[i] = (not status.ok or not np.all(np.isfinite(samples)) or not np.all(np.isfinite(controls))
+                       or np.max(e) > DIVERGED_FACTOR * e[0])
+        out["e"][i] = np.interp(grid, t, e)
+        out["|phi|"][i] = np.interp(grid, t, np.abs(_wrap(psi - np.arctan2(-y, -x))))
+        for k, name in enumerate(forces):
+            out[name][i] = np.interp(grid, controls[:, 0], np.abs(controls[:, 1 + k]))
+    return out, diverged
 
 
-def envelopes(out, path, runs=ENVELOPE_RUNS):
+def _limits(cfg, cond):
+    """{|force|: its limit} under the condition (the scenario's [plant] limits when it saturates)."""
+    lim = chunk.conditions(cfg.scn(), cond).tau_max
+    return {f"|{d.name}|": v for d, v in zip(registry.load().forces, lim, strict=True) if math.isfinite(v)}
+
+
+def make_envelopes(out, runs=ENVELOPE_RUNS, style=base.DEFAULT_STYLE):
     cfg = store.load_config(out)
+    reg = registry.load()
     runs = min(runs, cfg.samples)
     grid = np.linspace(0, cfg.scn().t_final, ENVELOPE_POINTS)
-    names = ("e", "|phi|", "|tau|")
-    fig, axes = plt.subplots(len(names), len(cfg.laws), squeeze=False, constrained_layout=True, sharex=True,
-                             figsize=(4.2 * len(cfg.laws), 2.6 * len(names) + 0.6))
-    fig.suptitle(f"median and 5-95 % of {runs} trajectories per law and condition")
-    for j, law in enumerate(cfg.laws):
-        for cond in cfg.conditions:
-            tr = traces(cfg, law, cond, runs, grid)
-            for i, name in enumerate(names):
-                lo, med, hi = np.percentile(tr[name], [5, 50, 95], axis=0)
-                line, = axes[i, j].plot(grid, med, lw=1.1, label=cond)
-                axes[i, j].fill_between(grid, lo, hi, color=line.get_color(), alpha=0.15, lw=0)
-        for i, name in enumerate(names):
-            axes[i, j].set_yscale("log")
-            axes[i, j].set_ylabel(name)
-        axes[0, j].set_title(law)
-        axes[-1, j].set_xlabel("t (s)")
-        axes[0, j].legend(fontsize=7)
-    _save(fig, path)
+    sight = base.line_of_sight_laws(reg)
+    rows = [("e", "e (m)")] + ([("|phi|", "|phi| (rad)")] if sight & set(cfg.laws) else [])
+    rows += [(f"|{d.name}|", f"|{d.name}| ({d.unit})") for d in reg.forces]
+    diverged_all = 0
+    with rc_context(base.STYLE[style].rc):
+        fig, axes = base.new_figure(style, len(rows), len(cfg.laws), None)
+        for j, law in enumerate(cfg.laws):
+            limits = {}
+            for ci, cond in enumerate(cfg.conditions):
+                tr, div = traces(cfg, law, cond, runs, grid)
+                diverged_all += int(div.sum())
+                label = cond + (f" ({int(div.sum())} diverged, not drawn)" if div.any() else "")
+                for name, lim in _limits(cfg, cond).items():
+                    limits[name] = lim
+                for i, (name, _) in enumerate(rows):
+                    if name == "|phi|" and law not in sight:
+                        continue
+                    kept = base.positive(tr[name][~div])
+                    if not kept.shape[0]:
+                        continue
+                    with warnings.catch_warnings():   # an all-NaN column (|phi| = 0 there): NaN, not drawn
+                        warnings.simplefilter("ignore", RuntimeWarning)
+                        lo, med, hi = np.nanpercentile(kept, [5, 50, 95], axis=0)
+                    ax = axes[i, j]
+                    ax.plot(grid, med, label=label if i == 0 else None, zorder=3, lw=_width(style, ci), **base.look(ci))
+                    # hatched, not filled: overlapping bands stay apart (and in greyscale)
+                    ax.fill_between(grid, lo, hi, facecolor="none", edgecolor=base.color(ci),
+                                    hatch=base.HATCHES[ci % len(base.HATCHES)], lw=0, alpha=0.45, zorder=2)
+            for i, (name, label) in enumerate(rows):
+                ax = axes[i, j]
+                if name == "|phi|" and law not in sight:
+                    ax.set_axis_off()
+                    ax.text(0.5, 0.5, "phi not drawn:\nthe target of this law\nis not the line of sight",
+                            transform=ax.transAxes, ha="center", va="center", fontsize="small", color="0.3")
+                    continue
+                ax.set_yscale("log")
+                base.log_ticks(ax)
+                ax.set_ylabel(label)
+                if name in limits:
+                    ax.axhline(limits[name], **base.LIMIT_STYLE, zorder=1,
+                               label="thrust limit (saturating conditions)")
+                    ax.legend(loc="lower left")
+            axes[0, j].set_title(law)
+            axes[-1, j].set_xlabel("t (s)")
+            if axes[0, j].get_legend_handles_labels()[0]:
+                axes[0, j].legend(loc="best")
+        if base.STYLE[style].titles:
+            fig.suptitle(f"median and 5-95 % of {runs} trajectories per law and condition"
+                         + (f"; {diverged_all} diverged, not drawn" if diverged_all else ""))
+    return fig
 
 
-def write(out):
-    """Every figure into the folder `out`; returns their file names."""
-    success_map(out, out / SUCCESS_MAP)
-    arrival_times(out, out / ARRIVALS)
-    envelopes(out, out / ENVELOPES)
-    return [SUCCESS_MAP, ARRIVALS, ENVELOPES]
+def make(out, style=base.DEFAULT_STYLE):
+    """{stem: Figure} of the campaign folder `out`, in STEMS order."""
+    base.check_style(style)
+    return {SUCCESS_MAP: make_success_map(out, style), ARRIVALS: make_arrival_times(out, style),
+            ENVELOPES: make_envelopes(out, style=style)}
+
+
+def write(out, formats=base.DEFAULT_FORMATS, style=base.DEFAULT_STYLE):
+    """Every figure into the folder `out`, in every format; returns their file names."""
+    names = []
+    for stem, fig in make(out, style).items():
+        names += base.save(fig, out / stem, formats, style)
+    return names
+

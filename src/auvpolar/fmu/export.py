@@ -294,6 +294,10 @@ def build(law_id, kind, out, scn, cc=None, fmi="2"):
     api = APIS[fmi]
     law = reg.law(law_id)
     c = _c_block(reg, law)
+    starts_at = [d.name for d in law.controller_states if d.initial_from is not None]
+    if starts_at:       # the FMU's x_c0 are fixed parameters of their own, not the start's state
+        raise FmuError(f"law: {law.id}'s controller states {', '.join(starts_at)} start at the vehicle's measured "
+                       "start, which an FMU's fixed x_c0 parameters cannot follow: not exported")
     if kind not in KINDS:
         raise FmuError(f"kind: must be one of {', '.join(KINDS)}, got {kind!r}")
     scn = scenario.check(scn)        # the rules of the command line, however scn was built

@@ -1,0 +1,66 @@
+"""What the certify check reads and decides, without writing anything: the certified record of
+certificates.json, the campaigns over its set's box, each start's outcome and the count inside the
+certified ellipse. certified.py (`python -m auvpolar.certified`) runs it and writes the figure and
+report.html, whose campaign pages read it too (so neither imports the other's writer)."""
+import sys
+from pathlib import Path
+
+CERTIFICATES, FIGURE = "certificates.json", "certified_set.png"
+SAMPLES = 300      # starts of each campaign
+# folder -> the box its starts cover, in certified semi-axes: pi/4 of the first one's starts are inside
+# the certified set; the second reaches where the limits bind (out to 10 m and more, at Section 4's gains)
+CAMPAIGNS = {"certified-campaign-near": 1.0, "certified-campaign-wide": 12.0}
+SEED = 13
+CONDITION = "saturation"
+OUTCOMES = {"arrived, never saturated": ("tab:green", "o"), "arrived, saturated on the way": ("tab:orange", "s"),
+            "did not arrive": ("tab:red", "x")}
+
+
+def certified(doc):
+    """The roa-saturation record with a certified set of starts, or None."""
+    return next((o for o in doc["obligations"] if o["id"].startswith("roa-") and o.get("initial_set")), None)
+
+
+def campaign_argv(doc, ob, folder, span, samples=SAMPLES):
+    """`auvpolar campaign` over starts at rest, heading 0, in the box of span x the semi-axes."""
+    axes, (px, py) = ob["initial_set"]["semi_axes"], ob["initial_set"]["positions"]
+    rest = [f"--set={k}=0" for k in ("psi0", "u0", "v0", "r0")]
+    return [sys.executable, "-m", "auvpolar", "campaign", "--scenario", doc["scenario"], "--law", ob["law"],
+            "--conditions", CONDITION, f"--set={px}0={axes[px] / 2!r}", f"--set={py}0={axes[py] / 2!r}", *rest,
+            "--samples", str(samples), "--vary", f"{px}0=uniform:{-span * axes[px]!r}:{span * axes[px]!r}",
+            "--vary", f"{py}0=uniform:{-span * axes[py]!r}:{span * axes[py]!r}", "--seed", str(SEED),
+            "--out", str(folder), "--resume", "--no-progress", "--no-plots"]
+
+
+def outcomes(ob, rows):
+    """({outcome: [(x0, y0), ...]}, the rows inside the certified ellipse that break its claim)."""
+    axes, (px, py) = ob["initial_set"]["semi_axes"], ob["initial_set"]["positions"]
+    forces = ob["forces"]
+    marks = {k: [] for k in OUTCOMES}
+    broken = []
+    for r in rows:
+        saturated = any(r[f"sat_time_{f}"] > 0 for f in forces)
+        key = ("arrived, saturated on the way" if saturated else "arrived, never saturated") if r["arrived"] \
+            else "did not arrive"
+        marks[key].append((r[f"{px}0"], r[f"{py}0"]))
+        inside = (r[f"{px}0"] / axes[px])**2 + (r[f"{py}0"] / axes[py])**2 <= 1
+        if inside and key != "arrived, never saturated":
+            broken.append({"index": int(r["index"]), px + "0": r[f"{px}0"], py + "0": r[f"{py}0"], "outcome": key})
+    return marks, broken
+
+
+def inside_count(ob, rows):
+    axes, (px, py) = ob["initial_set"]["semi_axes"], ob["initial_set"]["positions"]
+    return sum((r[f"{px}0"] / axes[px])**2 + (r[f"{py}0"] / axes[py])**2 <= 1 for r in rows)
+
+
+def read_rows(folder, ob):
+    import pyarrow.parquet as pq
+
+    from .campaign import layout
+    axes_keys = [f"{p}0" for p in ob["initial_set"]["positions"]]
+    cols = ["index", "arrived", *axes_keys, *(f"sat_time_{f}" for f in ob["forces"])]
+    rows = []
+    for path in sorted((Path(folder) / layout.CHUNKS).glob("*.parquet")):
+        rows += pq.read_table(path, columns=cols).to_pylist()
+    return rows
