@@ -801,7 +801,7 @@ static int metrics_finite(const auvpolar_truth_metrics *m) {
   return 1;
 }
 
-/* auvpolar_truth_simulate: every method but rodas4 (refused), max_steps honoured, rows and control rows finite, OK metrics
+/* auvpolar_truth_simulate: every method but rodas4 (refused), max_steps honoured (an adaptive run's capped at ATTEMPT_CAP), rows and control rows finite, OK metrics
  * finite, abs_phi_end the |phi| of auvpolar_to_polar at the last row. */
 static void fuzz_truth(reader *r) {
   auvpolar_real s0[AUVPOLAR_NS], p[AUVPOLAR_NP], k[AUVPOLAR_NK_MAX], in[AUVPOLAR_NIN_MAX + 1], last[AUVPOLAR_NS], pol[3];
@@ -817,6 +817,7 @@ static void fuzz_truth(reader *r) {
   truth_args(r, &t);
   with_controls = u8(r) & 1;
   cap_work(&o, STEP_CAP);
+  cap_attempts(&o);
   n = auvpolar_max_samples(&o);
   if (n > ROW_CAP) return;
   alloc = (n > 0 ? n : 0) + GUARD_ROWS;
@@ -862,16 +863,21 @@ static void fuzz_truth(reader *r) {
     REQUIRE(m.abs_phi_end == fabs((double)pol[2]) && m.abs_phi_end <= (double)(auvpolar_real)PI, "abs_phi_end %.17g, |phi| of the last row %.17g",
             m.abs_phi_end, fabs((double)pol[2]));
   /* station keeping: a run with a hold radius goes on after its arrival; the hold's metrics are
-   * there exactly when it arrived, t_left after the arrival and no later than the end */
+   * there exactly when it arrived, t_left after the arrival and no later than the end, the final hold
+   * (t_settled) from the arrival when it never left, else NaN or in [t_arrival, t_end] */
   if (t.hold_radius > 0 && rc == AUVPOLAR_OK) REQUIRE(res.t_end == o.t_final, "held run ended at %.17g", res.t_end);
   if (t.hold_radius > 0 && m.arrived) {
     REQUIRE(m.e_hold_max >= 0 && (isnan(m.t_left) || (m.t_left >= m.t_arrival && m.t_left <= m.t_end &&
                                                      m.e_hold_max > t.hold_radius)),
             "hold: e_hold_max %.17g, t_left %.17g, t_arrival %.17g, t_end %.17g", m.e_hold_max, m.t_left,
             m.t_arrival, m.t_end);
+    REQUIRE(isnan(m.t_left) ? m.t_settled == m.t_arrival
+                            : isnan(m.t_settled) || (m.t_settled >= m.t_arrival && m.t_settled <= m.t_end),
+            "final hold: t_settled %.17g, t_left %.17g, t_arrival %.17g, t_end %.17g", m.t_settled, m.t_left,
+            m.t_arrival, m.t_end);
   } else {
-    REQUIRE(isnan(m.e_hold_max) && isnan(m.t_left), "no hold, yet e_hold_max %.17g, t_left %.17g", m.e_hold_max,
-            m.t_left);
+    REQUIRE(isnan(m.e_hold_max) && isnan(m.t_left) && isnan(m.t_settled),
+            "no hold, yet e_hold_max %.17g, t_left %.17g, t_settled %.17g", m.e_hold_max, m.t_left, m.t_settled);
   }
 done:
   free(buf);

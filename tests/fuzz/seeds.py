@@ -154,6 +154,22 @@ def issue21(p, k, s0):
                                                       noise_sigma=(0.01,) * 6, f_c=50.0, delay=1, seed=7, index=3)),
         "section4-dopri5": simulate_adaptive("corrected", s0, p, k, 0.0, adaptive_options(
             10.0, 10.0, 1e-3, 0.1, 0, "dopri5")),
+        # found by the project's own fuzz target in CI: a diverging truth run under auto with max_steps
+        # 536871056 takes its half a billion tiny steps (minutes); the harness now caps the attempts of
+        # truth runs at ATTEMPT_CAP as it does for the ideal adaptive runs. The fuzzer's raw bytes: the
+        # divergence depends on its odd parameters
+        "truth-adaptive-max-steps-above-cap": bytes.fromhex(
+            "1100020000000000490000c000e5fb840590a655c00066732d3852c1d03f000000000000000840000000000000003f00"
+            "f0000000000000004200992a1895d409f23f002063ee5a423efe3f00ebe2361ac05bc03f0083c0caa145b6a33f009be6"
+            "1da7e848be3f00d200de02098a9f00000000003f0000f03f00000000000000f03f000000000000000840000000000000"
+            "00004000000000000000f03f00000000000000000000000000000023104000000800000000004000fca9f1d24d62503f"
+            "0000000000000000400000000000008dedb5756e6b6e6f776e207374617475733e0095d626e80b2e113e000000000000"
+            "000000009000002000000000000000f07f00000000000000f07f00000000000000f05f00000000000000f07f00000000"
+            "000000f07f00000000000000f07f00992a1895d409f23f002063ee5a423efe3f00ebe2361ac05bc03f0083c0caa145b6"
+            "a33f009be61da7e8e7be3f00d200de02098a9f3f00000000000000000000000000000000000000000000000300000000"
+            "0000000000000000000000000000000000000000001a00000000000000000000e03f009c750088bce4377e0000000000"
+            "0000000000000000000000000000000000000000000000000000000000000000000000000000000000000001"
+        ),
         # station keeping: the run goes on after the arrival and measures the hold
         **{f"truth-hold-{method}": truth_run("cartesian", [-0.05, 0.02, 0.3, 0.0, 0.0, 0.0], p, k, 0.0,
                                              adaptive_options(8.0, 1e-3, 1e-3, 0.05, 10, method),
