@@ -64,10 +64,11 @@ def test_to_xarray_has_units_on_every_variable(api_run):
 def test_plot_returns_the_papers_figures_of_this_run(api_run, tmp_path):
     pytest.importorskip("matplotlib")
     figs = api_run.plot(out=tmp_path)
-    assert list(figs) == ["fig3_e.png", "fig4_phi.png", "fig5_velocities.png", "fig6_forces.png", "fig7_path.png"]
-    e_line = figs["fig3_e.png"].axes[0].get_lines()[0]
+    # the cartesian law's target is a heading, not the line of sight: no fig4_phi (docs/figures.md)
+    assert list(figs) == ["fig3_e", "fig5_velocities", "fig6_forces", "fig7_path"]
+    e_line = figs["fig3_e"].axes[0].get_lines()[0]
     assert np.array_equal(e_line.get_xdata(), api_run.t) and np.array_equal(e_line.get_ydata(), api_run.columns["e"])
-    assert all((tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for name in figs)
+    assert all((tmp_path / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for name in figs)
 
 
 def test_bad_override_is_the_clis_error(root, tmp_path):

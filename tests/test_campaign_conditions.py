@@ -105,13 +105,17 @@ def test_rows_against_truth_single_runs(root, tmp_path):
                                           method=scn.method, rtol=scn.rtol, atol=scn.atol_value,
                                           hold_radius=2 * 0.05)      # station keeping: 2 e_stop
         for col in ("t_end", "e_end", "e_min", "peak_tau_u", "peak_tau_r", "energy", "tv_tau_v", "sat_time_tau_u",
-                    "t_left", "e_hold_max"):
+                    "t_left", "e_hold_max", "t_settled"):
             assert r[col] == pytest.approx(m[col], rel=1e-12, abs=1e-12, nan_ok=True), (law, cond, i, col)
         assert r["arrived"] == bool(m["arrived"]) and r["n_held"] == m["n_held"]
-        # station kept: arrived, never left 0.1 m, ran to t_final = 6 s, and held at least the scenario's hold_time
-        kept = (bool(m["arrived"]) and math.isnan(m["t_left"]) and m["t_end"] == 6.0
-                and 6.0 - m["t_arrival"] >= scn.hold_time)
+        # station kept: arrived, ran to t_final = 6 s, and the final hold (from the last entry below
+        # e_stop, never out of 0.1 m after it) lasted the scenario's hold_time; the first arrival's hold beside it
+        kept = (bool(m["arrived"]) and not math.isnan(m["t_settled"]) and m["t_end"] == 6.0
+                and 6.0 - m["t_settled"] >= scn.hold_time)
         assert r["station_kept"] == kept, (law, cond, i)
+        first = (bool(m["arrived"]) and math.isnan(m["t_left"]) and m["t_end"] == 6.0
+                 and 6.0 - m["t_arrival"] >= scn.hold_time)
+        assert r["kept_from_first_arrival"] == first, (law, cond, i)
     # paired: one index, one start, in every law and condition
     for i in range(6):
         starts = {tuple(by_key[(law, cond, i)][f"start_{s}"] for s in "x y psi u v r".split())
@@ -124,23 +128,26 @@ def test_rows_against_truth_single_runs(root, tmp_path):
 
     # the report: CAMPAIGN.md's rates and medians against the rows, computed here
     written = report.write(out)
-    assert set(written) == {report.NAME, figures.SUCCESS_MAP, figures.ARRIVALS, figures.ENVELOPES}
+    assert set(written) == {report.NAME, *(f"{s}.png" for s in figures.STEMS)}
+    assert figures.STEMS == (figures.SUCCESS_MAP, figures.ARRIVALS, figures.ENVELOPES)
     md = (out / report.NAME).read_text()
     for law in cfg.laws:
         for cond in cfg.conditions:
             sel = [r for r in by_key.values() if r["law"] == law and r["condition"] == cond]
             rate = 100 * sum(r["arrived"] for r in sel) / len(sel)
             kept = 100 * sum(r["station_kept"] for r in sel) / len(sel)
+            first = 100 * sum(r["kept_from_first_arrival"] for r in sel) / len(sel)
             line = next(ln for ln in md.splitlines() if ln.startswith(f"| {law} | {cond} |"))
             cells = [c.strip() for c in line.strip("|").split("|")]
-            assert cells[2] == "6" and cells[3] == f"{kept:.1f} %" and cells[4] == f"{rate:.1f} %"
+            assert cells[2] == "6" and cells[3] == f"{kept:.1f} %" and cells[4] == f"{first:.1f} %"
+            assert cells[5] == f"{rate:.1f} %"
             t = sorted(r["t_arrival"] for r in sel if r["arrived"])
             if t:
-                assert cells[5] == format(float(np.median(t)), ".3g")
+                assert cells[6] == format(float(np.median(t)), ".3g")
             else:
-                assert cells[5] == "-"
+                assert cells[6] == "-"
             worst = [r["e_hold_max"] for r in sel if r["station_kept"]]
-            assert cells[6] == (format(float(np.median(worst)), ".3g") if worst else "-")
+            assert cells[7] == (format(float(np.median(worst)), ".3g") if worst else "-")
             peak = float(np.median([r["peak_tau_u"] for r in sel]))
-            assert cells[7] == format(peak, ".3g")
+            assert cells[8] == format(peak, ".3g")
     assert re.search(r"median peak \\\|tau_u\\\|", md)

@@ -109,9 +109,9 @@ def metric_values(met, skip=()):
 
 
 def finite_metrics(met):
-    """Every metric finite (t_arrival is NaN by definition when the run did not arrive; t_left and
-    e_hold_max without a hold radius, as these runs have none)."""
-    hold = ("t_left", "e_hold_max")
+    """Every metric finite (t_arrival is NaN by definition when the run did not arrive; t_left,
+    e_hold_max and t_settled without a hold radius, as these runs have none)."""
+    hold = ("t_left", "e_hold_max", "t_settled")
     return all(math.isfinite(v) for v in metric_values(met, skip=hold if met.arrived else ("t_arrival", *hold)))
 
 

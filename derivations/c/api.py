@@ -385,6 +385,11 @@ TRUTH_METRICS = (
                                                      "worst excursion (at step ends; adaptive: and inside a step "
                                                      "that comes within reach of hold_radius); NaN: no arrival, or "
                                                      "no hold was measured"),
+    ("t_settled", "double", None, "t_settled", "s", "hold_radius > 0: the start of the final hold, the last time "
+                                                    "the true e fell below e_stop after which it never rose above "
+                                                    "hold_radius (t_arrival when it never left; rk4: linear in the "
+                                                    "step; adaptive: on the dense output); NaN: it ended the hold "
+                                                    "outside the radius, or no hold was measured"),
 )
 
 TRUTH_STATUS = (

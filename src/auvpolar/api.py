@@ -5,7 +5,7 @@
                                                       # (CVODES without a compiler)
     res.summary.arrival_time, res.summary.limits["e"].met
     df = res.to_pandas()                              # the 15 CSV columns, t as the index; units in df.attrs
-    figs = res.plot()                                 # the paper's Figures 3-7 of this run
+    figs = res.plot()                                 # the paper's Figures 3-7 of this run (stem -> Figure)
 
 A run is `scenario.load`/`scenario.check` then `simulation.run`, `simulation.derived` and
 `summary.summarize`: the same calls `auvpolar simulate` makes, so a bad value raises the same
@@ -28,8 +28,9 @@ __all__ = ["Result", "simulate", "column_units", "ScenarioError"]
 ScenarioError = scenario.ScenarioError
 
 
-def column_units(reg: registry.Registry | None = None) -> dict[str, str]:
-    """Column name -> unit of the samples CSV (simulation.columns), from the registry.
+def column_units(reg: registry.Registry | None = None, law: str | None = None) -> dict[str, str]:
+    """Column name -> unit of the samples CSV (simulation.columns), from the registry; with `law`,
+    its controller states' columns too (the CSV of that law's run; `trajectory*.units.json`).
 
     V and V_dot are the law's Lyapunov function and its derivative: their unit depends on the law
     ("mixed" here, "mixed/s").
@@ -44,8 +45,9 @@ def column_units(reg: registry.Registry | None = None) -> dict[str, str]:
              for c in chart.get("coordinates", ())}
     named = {"t": "s", **{d.name: d.unit for d in reg.states},
              **{name: polar.get(name, "rad" if name != "e" else "m") for name in _sim.POLAR},
-             **{d.name: d.unit for d in reg.forces}, "V": "mixed", "V_dot": "mixed/s"}
-    return {c: named[c] for c in _sim.columns(reg)}
+             **{d.name: d.unit for d in reg.forces}, "V": "mixed", "V_dot": "mixed/s",
+             **({d.name: d.unit for d in reg.law(law).controller_states} if law is not None else {})}
+    return {c: named[c] for c in _sim.columns(reg, law)}
 
 
 @dataclass(frozen=True)
@@ -131,25 +133,30 @@ class Result:
                         attrs={"law": self.law, "backend": self.backend, "status": self.status})
         return ds
 
-    def plot(self, out: str | os.PathLike[str] | None = None) -> dict[str, Any]:   # matplotlib Figures
-        """The paper's Figures 3-7 for this run (figures.py): {file name: matplotlib Figure}.
-        With `out` (a folder), the PNGs are also written there. Needs the `plot` extra.
+    def plot(self, out: str | os.PathLike[str] | None = None, formats: str | tuple[str, ...] = "png",
+             style: str = "screen", panels: bool = False) -> dict[str, Any]:   # matplotlib Figures
+        """The paper's Figures 3-7 for this run (figures.py, docs/figures.md): {stem: matplotlib Figure},
+        the scenario's thrust limits drawn. With `out` (a folder), each is also written there in every
+        format of `formats` ("png", "svg", "pdf" or a comma list); `style` "screen" or "paper"; `panels`
+        a column of axes per law. Needs the `plot` extra.
 
         Examples
         --------
         >>> figs = auvpolar.simulate(law="paper", t_final=1.0).plot()      # doctest: +SKIP
-        >>> sorted(figs)[0]                                                  # doctest: +SKIP
-        'fig3_e.png'
+        >>> list(figs)[0]                                                    # doctest: +SKIP
+        'fig3_e'
         """
         extras.need("matplotlib", "plot")
         from . import figures
+        fmts = figures.parse_formats(formats)
         with paths.using(self.generated):
-            figs = figures.make_figures([(self.law, self.columns)])
+            figs = figures.make_figures([(self.law, self.columns)], limits=figures.thrust_limits(self.scenario),
+                                        style=style, panels=panels)
         if out is not None:
             out = Path(out)
             out.mkdir(parents=True, exist_ok=True)
             for name, fig in figs.items():
-                figures._save(fig, out / name)
+                figures.save(fig, out / name, fmts, style)
         return figs
 
 
@@ -221,5 +228,5 @@ def simulate(scenario_or_path: str | os.PathLike[str] | scenario.Scenario | None
         cols = _sim.derived(res, scn)
         summ = _summary.summarize(res, cols, scn)
         return Result(scenario=scn, law=res.law, backend=res.backend, run=res, columns=cols,
-                      units=column_units(), summary=summ, generated=gen)
+                      units=column_units(law=res.law), summary=summ, generated=gen)
 

@@ -385,9 +385,10 @@ static double abs_phi_of(const P_(real) s[MP_(NS)]) {
 
 /* Station keeping (hold_radius > 0): the run goes on after the arrival at t_a, e_end the true e at
  * the end of the step it happened in; the worst excursion starts at e_stop (e at t_a), or at e itself
- * for a start inside e_stop. */
+ * for a start inside e_stop. The final hold starts there too (t_settled), until e leaves the radius. */
 static void hold_start(P_(truth_metrics) *m, double t_a, double e_stop, double e_end) {
   m->e_hold_max = t_a > 0 ? fmax(e_stop, e_end) : e_end;
+  m->t_settled = t_a;
 }
 
 /* The instant the true e crossed `level` in the RK4 step from t - h (e = e_prev) to t (e), linear
@@ -397,10 +398,18 @@ static double linear_crossing(double t, double h, double e_prev, double e, doubl
 }
 
 /* After the arrival, a step from t - h (true e = e_prev) to t (e): the worst excursion at its end,
- * and the first time e rose above the hold radius (the RK4 loop's). */
-static void hold_step_linear(P_(truth_metrics) *m, double radius, double t, double h, double e_prev, double e) {
+ * the first time e rose above the hold radius, and the final hold: lost when e is above the radius,
+ * started again when e falls below e_stop (a vehicle that flew through the target at speed and came
+ * back). The RK4 loop's, at the step ends. */
+static void hold_step_linear(P_(truth_metrics) *m, double radius, double e_stop, double t, double h, double e_prev,
+                             double e) {
   if (e > m->e_hold_max) m->e_hold_max = e;
-  if (isnan(m->t_left) && e > radius) m->t_left = e_prev > radius ? t - h : linear_crossing(t, h, e_prev, e, radius);
+  if (e > radius) {
+    if (isnan(m->t_left)) m->t_left = e_prev > radius ? t - h : linear_crossing(t, h, e_prev, e, radius);
+    m->t_settled = NAN;
+  } else if (isnan(m->t_settled) && e < e_stop) {
+    m->t_settled = e_prev < e_stop ? t - h : linear_crossing(t, h, e_prev, e, e_stop);
+  }
 }
 
 /* The metrics and the result at the run's end, at state x and time t after `steps` steps (the RK4
@@ -470,6 +479,7 @@ static void run_truth(int law, const P_(real) s0[MP_(NS)], const P_(real) *p, co
   m->t_arrival = NAN;
   m->t_left = NAN;
   m->e_hold_max = NAN;
+  m->t_settled = NAN;
 #if TRUTH_XC
   lp.nx = NX_[law];
   lp.nxc = NXC_[law];
@@ -602,7 +612,7 @@ static void run_truth(int law, const P_(real) s0[MP_(NS)], const P_(real) *p, co
       put_row(rw, t, s, applied, meas);
       rw->last_instant = j;
     }
-    if (arrived) hold_step_linear(m, tr->hold_radius, t, h, e_prev, e);
+    if (arrived) hold_step_linear(m, tr->hold_radius, opt->e_stop, t, h, e_prev, e);
     else if (e < opt->e_stop) {   /* linear in the step between the last two true distances */
       arrived = 1;
       m->t_arrival = linear_crossing(t, h, e_prev, e, opt->e_stop);

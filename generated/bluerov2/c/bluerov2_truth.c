@@ -411,9 +411,10 @@ static double abs_phi_of(const P_(real) s[MP_(NS)]) {
 
 /* Station keeping (hold_radius > 0): the run goes on after the arrival at t_a, e_end the true e at
  * the end of the step it happened in; the worst excursion starts at e_stop (e at t_a), or at e itself
- * for a start inside e_stop. */
+ * for a start inside e_stop. The final hold starts there too (t_settled), until e leaves the radius. */
 static void hold_start(P_(truth_metrics) *m, double t_a, double e_stop, double e_end) {
   m->e_hold_max = t_a > 0 ? fmax(e_stop, e_end) : e_end;
+  m->t_settled = t_a;
 }
 
 /* The instant the true e crossed `level` in the RK4 step from t - h (e = e_prev) to t (e), linear
@@ -423,10 +424,18 @@ static double linear_crossing(double t, double h, double e_prev, double e, doubl
 }
 
 /* After the arrival, a step from t - h (true e = e_prev) to t (e): the worst excursion at its end,
- * and the first time e rose above the hold radius (the RK4 loop's). */
-static void hold_step_linear(P_(truth_metrics) *m, double radius, double t, double h, double e_prev, double e) {
+ * the first time e rose above the hold radius, and the final hold: lost when e is above the radius,
+ * started again when e falls below e_stop (a vehicle that flew through the target at speed and came
+ * back). The RK4 loop's, at the step ends. */
+static void hold_step_linear(P_(truth_metrics) *m, double radius, double e_stop, double t, double h, double e_prev,
+                             double e) {
   if (e > m->e_hold_max) m->e_hold_max = e;
-  if (isnan(m->t_left) && e > radius) m->t_left = e_prev > radius ? t - h : linear_crossing(t, h, e_prev, e, radius);
+  if (e > radius) {
+    if (isnan(m->t_left)) m->t_left = e_prev > radius ? t - h : linear_crossing(t, h, e_prev, e, radius);
+    m->t_settled = NAN;
+  } else if (isnan(m->t_settled) && e < e_stop) {
+    m->t_settled = e_prev < e_stop ? t - h : linear_crossing(t, h, e_prev, e, e_stop);
+  }
 }
 
 /* The metrics and the result at the run's end, at state x and time t after `steps` steps (the RK4
@@ -484,6 +493,7 @@ static void run_truth(int law, const P_(real) s0[MP_(NS)], const P_(real) *p, co
   m->t_arrival = NAN;
   m->t_left = NAN;
   m->e_hold_max = NAN;
+  m->t_settled = NAN;
   memcpy(s, s0, sizeof s);
   memset(applied, 0, sizeof applied);
   memset(pending, 0, sizeof pending);
@@ -595,7 +605,7 @@ static void run_truth(int law, const P_(real) s0[MP_(NS)], const P_(real) *p, co
       put_row(rw, t, s, applied, meas);
       rw->last_instant = j;
     }
-    if (arrived) hold_step_linear(m, tr->hold_radius, t, h, e_prev, e);
+    if (arrived) hold_step_linear(m, tr->hold_radius, opt->e_stop, t, h, e_prev, e);
     else if (e < opt->e_stop) {   /* linear in the step between the last two true distances */
       arrived = 1;
       m->t_arrival = linear_crossing(t, h, e_prev, e, opt->e_stop);
@@ -950,17 +960,18 @@ static int within_reach(const seg *sg, double h, const P_(real) *x, const P_(rea
  * part [theta0, 1] of the step from t0 to t0 + h on its dense output, e_end at its end. A scan of
  * TA_SCAN points finds the largest e, refined by golden-section search between the scan's
  * neighbours (the worst excursion), and the first point above the radius, whose bracket is bisected
- * for the instant e left it (t_left, once); both to TA_LOCATION_TOL. */
+ * for the instant e left it (t_left, once); both to TA_LOCATION_TOL. hold_scan returns the largest e
+ * it saw in the part. */
 static double e_on(P_(real) dense[8][TA_NX], int m, double theta) {
   P_(real) y[TA_NX];
   P_(i_dense_at)(dense, m, theta, y);
   return distance_(y);
 }
 
-static void hold_scan(P_(real) dense[8][TA_NX], int m, double theta0, double t0, double h, double e_end,
-                      double radius, P_(truth_metrics) *mt) {
+static double hold_scan(P_(real) dense[8][TA_NX], int m, double theta0, double t0, double h, double e_end,
+                        double radius, P_(truth_metrics) *mt) {
   const double g = 0.3819660112501051;     /* the golden section, 2 - phi */
-  double a = theta0, b = 1, th[TA_SCAN + 1], e[TA_SCAN + 1], lo, hi, c, d, ec, ed, mid;
+  double a = theta0, b = 1, th[TA_SCAN + 1], e[TA_SCAN + 1], lo, hi, c, d, ec, ed, mid, top_e;
   int i, it, top = 0, out = -1;
   for (i = 0; i <= TA_SCAN; ++i) {
     th[i] = theta0 + (1 - theta0) * (double)i / TA_SCAN;
@@ -968,7 +979,8 @@ static void hold_scan(P_(real) dense[8][TA_NX], int m, double theta0, double t0,
     if (e[i] > e[top]) top = i;
     if (out < 0 && i > 0 && e[i] > radius) out = i;
   }
-  if (e[top] > mt->e_hold_max) mt->e_hold_max = e[top];
+  top_e = e[top];
+  if (top_e > mt->e_hold_max) mt->e_hold_max = top_e;
   if (top > 0 && top < TA_SCAN) {     /* an interior maximum: golden section on [th[top-1], th[top+1]] */
     lo = th[top - 1];
     hi = th[top + 1];
@@ -980,9 +992,10 @@ static void hold_scan(P_(real) dense[8][TA_NX], int m, double theta0, double t0,
       if (ec > ed) { lo = d; d = c; ed = ec; c = hi - g * (hi - lo); ec = e_on(dense, m, c); }
       else { hi = c; c = d; ec = ed; d = lo + g * (hi - lo); ed = e_on(dense, m, d); }
     }
-    if (fmax(ec, ed) > mt->e_hold_max) mt->e_hold_max = fmax(ec, ed);
+    top_e = fmax(top_e, fmax(ec, ed));
+    if (top_e > mt->e_hold_max) mt->e_hold_max = top_e;
   }
-  if (out < 0 || !isnan(mt->t_left)) return;
+  if (out < 0 || !isnan(mt->t_left)) return top_e;
   a = th[out - 1];
   b = th[out];
   for (it = 0; it < TA_LOCATION_ITERATIONS && (b - a) * h > TA_LOCATION_TOL; ++it) {
@@ -991,6 +1004,7 @@ static void hold_scan(P_(real) dense[8][TA_NX], int m, double theta0, double t0,
     else a = mid;
   }
   mt->t_left = t0 + b * h;
+  return top_e;
 }
 
 /* A dip below e_stop inside the step whose ends are above it, on the dense output (looked for when
@@ -1077,6 +1091,7 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
   m->t_arrival = NAN;
   m->t_left = NAN;
   m->e_hold_max = NAN;
+  m->t_settled = NAN;
   memset(x, 0, sizeof x);
   memcpy(x, s0, sizeof x[0] * MP_(NS));
   memcpy(x_start, x, sizeof x_start);
@@ -1227,12 +1242,29 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
       if (!isfinite(e)) { status = MP_(ERR_NONFINITE_RESULT); break; }
       if (e < m->e_min) m->e_min = e;
       /* after the arrival (station keeping): the hold, on the dense output near the radius */
-      if (arrived) {     /* e may pass the worst so far (within the radius until it leaves) inside the step */
-        if (within_reach(&sg, hh, x_old, x, m->e_hold_max - fmax(e_old, e))) {
+      if (arrived) {     /* e may pass the worst so far, or leave the radius of the final hold, inside the step */
+        double top_e = fmax(e_old, e), watch = m->e_hold_max;
+        if (!isnan(m->t_settled)) watch = fmin(watch, tr->hold_radius);
+        if (within_reach(&sg, hh, x_old, x, watch - top_e)) {
           if (!dense_ok) mm = ta_dense(&sg, dp8, t_old, hh, x_old, x, kk, dense);
           dense_ok = 1;
-          hold_scan(dense, mm, 0, t_old, hh, e, tr->hold_radius, m);
+          top_e = fmax(top_e, hold_scan(dense, mm, 0, t_old, hh, e, tr->hold_radius, m));
         } else if (e > m->e_hold_max) m->e_hold_max = e;
+        if (top_e > tr->hold_radius) m->t_settled = NAN;
+        else if (isnan(m->t_settled)) {    /* it left: a new arrival starts the final hold again */
+          double a_in = 0, b_in = 1, low = fmin(e_old, e);
+          int in = e < opt->e_stop;
+          if (!in && within_reach(&sg, hh, x_old, x, low - opt->e_stop)) {
+            if (!dense_ok) mm = ta_dense(&sg, dp8, t_old, hh, x_old, x, kk, dense);
+            dense_ok = 1;
+            in = dip_in(dense, mm, opt->e_stop, &a_in, &b_in, &low);
+          }
+          if (in) {
+            if (!dense_ok) mm = ta_dense(&sg, dp8, t_old, hh, x_old, x, kk, dense);
+            dense_ok = 1;
+            m->t_settled = P_(i_locate_in)(dense, mm, t_old, hh, a_in, b_in, opt->e_stop);
+          }
+        }
       }
       /* the arrival, at the step's end or at a dip inside it, on the dense output */
       lo = 0;
@@ -1252,7 +1284,8 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
         if (hold) {     /* the run goes on from the step's end; the rest of the step is the hold's */
           m->t_arrival = t_a;
           hold_start(m, t_a, opt->e_stop, e);
-          if (t_a < t) hold_scan(dense, mm, (t_a - t_old) / hh, t_old, hh, e, tr->hold_radius, m);
+          if (t_a < t && hold_scan(dense, mm, (t_a - t_old) / hh, t_old, hh, e, tr->hold_radius, m) > tr->hold_radius)
+            m->t_settled = NAN;
         } else {
           if (t_a < t) {     /* the state at the arrival: one more step of the pair from the step's start */
             int ignored = 0;     /* kk[0] is still f(x_old); the rows below read the dense output */

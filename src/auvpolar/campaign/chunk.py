@@ -109,21 +109,25 @@ def compute(cfg, scn, law, condition, s0, drawn, index):
 
 def station_keeping(metrics, scn):
     """The campaign's success, from the hold's metrics of runs made with hold_radius (columns):
-    held_for (s), the time from the arrival until the true e first rose above the hold radius, or
-    the run's end (NaN: it never arrived); station_kept, arrived, never left, ran to t_final (no
-    early stop) and held_for >= hold_time."""
+    held_for (s), the final hold's length, from t_settled (the last time the true e fell below
+    e_stop, after which it never rose above the hold radius) to the run's end (NaN: no final hold);
+    station_kept: arrived, ran to t_final (no early stop) and held_for >= hold_time. A run that flew
+    through the target at speed and came back holds from its return. kept_from_first_arrival: the
+    hold from the first arrival, never lost, for hold_time (the criterion before the final hold)."""
     arrived = np.asarray(metrics["arrived"], dtype=bool)
     t_left, t_end = np.asarray(metrics["t_left"], dtype=float), np.asarray(metrics["t_end"], dtype=float)
-    held_for = np.where(arrived, np.where(np.isnan(t_left), t_end, t_left) - metrics["t_arrival"], np.nan)
-    kept = arrived & np.isnan(t_left) & (t_end == scn.t_final) & (held_for >= scn.hold_time)
-    return {"held_for": held_for, "station_kept": kept}
+    t_settled = np.asarray(metrics["t_settled"], dtype=float)
+    ran = arrived & (t_end == scn.t_final)
+    held_for = np.where(arrived & ~np.isnan(t_settled), t_end - t_settled, np.nan)
+    kept = ran & ~np.isnan(t_settled) & (held_for >= scn.hold_time)
+    first = ran & np.isnan(t_left) & (t_end - np.asarray(metrics["t_arrival"], dtype=float) >= scn.hold_time)
+    return {"held_for": held_for, "station_kept": kept, "kept_from_first_arrival": first}
 
 
 def x0_of(spec, s0):
     """The rows of x0 = (s0, x_c0): each draw's start, then the law's initial controller states (none
     for a law without them)."""
-    s0 = np.asarray(s0, dtype=float)
-    return np.hstack([s0, np.tile(np.asarray(spec.xc0, dtype=float), (s0.shape[0], 1))])
+    return spec.x0_rows(s0)
 
 
 def inputs(cfg, scn, condition, index):

@@ -32,6 +32,14 @@ def main(args):
     missing = [m for m in ("dask", "distributed", "pyarrow") if importlib.util.find_spec(m) is None]
     if missing:
         return _error(f"campaign needs {', '.join(missing)}: {HINT}")
+    from .. import logs
+    try:
+        log_formats = logs.parse(args.log) if args.log is not None else ()
+        logs.need_mcap(log_formats)
+        if log_formats and args.sweep:
+            raise logs.LogOptionError("logs one campaign's trajectories: leave it out with --sweep")
+    except logs.LogOptionError as exc:
+        return _error(exc)
     from . import store
     if args.sweep:
         return _sweeps(args)
@@ -40,7 +48,7 @@ def main(args):
         held, code = _checked(args)
         if held is None:
             return code
-        return _run(args, held)
+        return _run(args, held, log_formats)
     except KeyboardInterrupt:
         kept = held is not None and (held.out / store.RECORD).exists()
         return _error("interrupted; " + ("the finished chunks are kept (run again with --resume to continue)"
@@ -107,7 +115,7 @@ def _checked(args):
     return _Checked(lock, cfg, mode, out, scheduler, workers, worker_timeout), None
 
 
-def _run(args, held):
+def _run(args, held, log_formats=()):
     from .. import clib
     from . import engine, store
     cfg, mode, out, scheduler = held.cfg, held.mode, held.out, held.scheduler
@@ -141,10 +149,15 @@ def _run(args, held):
                           EXIT_FAILED)
     finally:
         engine.close(client)
-    from . import report
-    written = report.write(out, plots=args.plots)
+    from . import report, trajectories
+    written = report.write(out, plots=args.plots, formats=args.formats, style=args.figure_style)
+    logged = trajectories.write(out, cfg, log_formats)
+    from .. import html
+    if html.planned("auvpolar campaign"):            # without the report extra: one warning, no page
+        written.append(html.write_campaign(out).name)
     print(f"wrote {n_rows} rows in {n_chunks} chunks to {out / store.CHUNKS}; "
-          + ", ".join(str(out / w) for w in written))
+          + ", ".join(str(out / w) for w in written)
+          + (f"; {len(logged)} log files in {out / trajectories.FOLDER}" if logged else ""))
     return EXIT_OK
 
 
@@ -189,6 +202,7 @@ def _sweeps(args):
         return _error(f"--out: {exc}")
     finally:
         engine.close(client)
-    written = robustness.write(out, done, planned[0][1][0][1].samples, plots=args.plots)
+    written = robustness.write(out, done, planned[0][1][0][1].samples, plots=args.plots, formats=args.formats,
+                               style=args.figure_style)
     print("wrote " + ", ".join(str(out / w) for w in written))
     return EXIT_OK

@@ -11,11 +11,10 @@ scenario values raise scenario.ScenarioError naming the key. Nothing here touche
 import hashlib
 import json
 import math
-import platform
 from dataclasses import asdict, dataclass
-from importlib import metadata
 
 from .. import paths, registry, scenario
+from .. import versions as package_versions
 
 # The plant conditions of issue 11, (a)-(f): which truth-plant terms each switches on.
 CONDITIONS = {
@@ -103,14 +102,7 @@ def delta_names():
 
 
 def versions():
-    out = {}
-    for name in VERSIONED:
-        try:
-            out[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            out[name] = None
-    out["python"] = platform.python_version()
-    return out
+    return package_versions.of(VERSIONED)
 
 
 def parse_vary(text, scn):

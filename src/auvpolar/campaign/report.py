@@ -1,6 +1,6 @@
 """CAMPAIGN.md and the figures of a campaign folder, read back from its Parquet chunks.
 
-    report.table(out)       # {(law, condition): {"n", "success", "first_passage", MEDIAN_ARRIVAL, ...}}
+    report.table(out)       # {(law, condition): {"n", "success", "kept_first", "first_passage", MEDIAN_ARRIVAL, ...}}
     report.write(out)       # CAMPAIGN.md (+ the figures of figures.py)
 
 Only the columns a figure needs are read, chunk by chunk, so the report never holds whole rows.
@@ -32,8 +32,8 @@ def _peak_columns(schema):
 def table(out):
     schema = store.dataset(out).schema
     peaks = _peak_columns(schema)
-    cols = store.columns_by_group(out, ["arrived", "station_kept", "t_arrival", "e_hold_max", "n_held", "status",
-                                        *peaks])
+    cols = store.columns_by_group(out, ["arrived", "station_kept", "kept_from_first_arrival", "t_arrival",
+                                        "e_hold_max", "n_held", "status", *peaks])
     # the status column holds the C status's name, lower case, without ERR_ (campaign/chunk.py)
     runaway, stiff = (m.c_name.removeprefix("ERR_").lower() for m in (RunStatus.RUNAWAY, RunStatus.STIFF))
     rows = {}
@@ -42,7 +42,9 @@ def table(out):
         kept = c["station_kept"].astype(bool)
         t = c["t_arrival"][arrived]
         excursion = c["e_hold_max"][kept]
-        rows[key] = {"n": int(arrived.size), "success": float(kept.mean()), "first_passage": float(arrived.mean()),
+        rows[key] = {"n": int(arrived.size), "success": float(kept.mean()),
+                     "kept_first": float(c["kept_from_first_arrival"].astype(bool).mean()),
+                     "first_passage": float(arrived.mean()),
                      MEDIAN_ARRIVAL: float(np.median(t)) if t.size else math.nan,
                      MEDIAN_EXCURSION: float(np.median(excursion)) if excursion.size else math.nan,
                      "stiff": float((np.asarray(c["status"]) == stiff).mean()),
@@ -61,15 +63,18 @@ def markdown(out, rows):
     scn = cfg.scn()
     rec = store.read_record(out)
     peak_names = list(next(iter(rows.values()))["peak_tau"]) if rows else []     # the schema's order
-    head = ["law", "condition", "n", "success (station kept)", "first passage", MEDIAN_ARRIVAL_HEADING,
+    head = ["law", "condition", "n", "success (station kept)", "kept from the first arrival", "first passage",
+            MEDIAN_ARRIVAL_HEADING,
             MEDIAN_EXCURSION_HEADING, *[f"median peak \\|{p}\\|" for p in peak_names], "stiff stop", "ran away",
             "tau held"]
     lines = [f"# Campaign {rec['spec_hash'][:12]}", "",
              f"{cfg.samples} trajectories per law and condition, seed {cfg.seed}, scenario {cfg.source}; "
              f"drawn: {', '.join(v.text() for v in cfg.vary) or 'nothing'}; mismatch |delta| <= {cfg.mismatch:g}. "
-             f"Success (station keeping): the true e fell below e_stop = {scn.e_stop:g} m, then stayed within "
-             f"the hold radius {scn.hold_radius_value:g} m to t_final = {scn.t_final:g} s, for at least "
-             f"hold_time = {scn.hold_time:g} s. First passage: the true e fell below e_stop at some time, whatever "
+             f"Success (station keeping): the final hold, from the last time the true e fell below e_stop = "
+             f"{scn.e_stop:g} m, stayed within the hold radius {scn.hold_radius_value:g} m to t_final = "
+             f"{scn.t_final:g} s, for at least hold_time = {scn.hold_time:g} s (a run that flew through the target "
+             f"and came back holds from its return). Kept from the first arrival: the same hold counted from the "
+             f"first arrival, never lost. First passage: the true e fell below e_stop at some time, whatever "
              f"came after. Median arrival: over the runs that arrived only. Worst excursion: the largest true "
              f"e after the arrival. Median peak |tau|: over the whole run, the hold included, the median over "
              f"the trajectories of each one's peak applied force. Stiff stop: RK4's step-doubling watch stopped "
@@ -85,20 +90,21 @@ def markdown(out, rows):
             if r is None:
                 continue
             lines.append("| " + " | ".join([law, cond, str(r["n"]), f"{100 * r['success']:.1f} %",
-                                            f"{100 * r['first_passage']:.1f} %", _fmt(r[MEDIAN_ARRIVAL]),
-                                            _fmt(r[MEDIAN_EXCURSION]),
+                                            f"{100 * r['kept_first']:.1f} %", f"{100 * r['first_passage']:.1f} %",
+                                            _fmt(r[MEDIAN_ARRIVAL]), _fmt(r[MEDIAN_EXCURSION]),
                                             *[_fmt(r["peak_tau"].get(p)) for p in peak_names],
                                             f"{100 * r['stiff']:.1f} %", f"{100 * r['ran_away']:.1f} %",
                                             f"{100 * r['held']:.1f} %"]) + " |")
     return "\n".join(lines) + "\n"
 
 
-def write(out, plots=True):
+def write(out, plots=True, formats=("png",), style="screen"):
+    """CAMPAIGN.md, then (plots) the figures in each of `formats`, in `style` (docs/figures.md); the names."""
     out = Path(out)
     rows = table(out)
     atomic.write_text(out / NAME, markdown(out, rows))
     written = [NAME]
     if plots:
         from . import figures
-        written += figures.write(out)
+        written += figures.write(out, formats=formats, style=style)
     return written

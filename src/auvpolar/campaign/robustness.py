@@ -90,35 +90,36 @@ def markdown(sweep, rows, samples):
     return lines + ["", "Each cell: station kept (first passage)."]
 
 
-def figure(sweep, rows, path):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+def figure(sweep, rows, path, formats=("png",), style="screen"):
+    """robustness_<sweep> in each format (path's suffix dropped); the names written."""
+    from matplotlib import rc_context
 
-    from ..figures import _save
+    from .. import figures as base
     _, _, unit, what = SWEEPS[sweep.name]
-    fig, ax = plt.subplots(figsize=(5.2, 3.4), constrained_layout=True)
-    for law, pts in rows.items():
-        v = [p[0] for p in pts]
-        line, = ax.plot(v, [100 * p[1] for p in pts], marker="o", label=f"{law}: station kept")
-        ax.plot(v, [100 * p[2] for p in pts], ls="--", marker=".", color=line.get_color(),
-                label=f"{law}: first passage")
-    ax.set_xlabel(f"{what} ({unit})")
-    ax.set_ylabel("success (%)")
-    ax.set_ylim(-3, 103)
-    ax.legend(fontsize=7)
-    _save(fig, path)
+    with rc_context(base.STYLE[style].rc):
+        fig, axes = base.new_figure(style, 1, 1, f"success against the {what}", sharex=False)
+        w, h = fig.get_size_inches()
+        fig.set_size_inches(w, 2 * h)    # one axes and the legend above it
+        ax = axes[0, 0]
+        for i, (law, pts) in enumerate(rows.items()):
+            v = [p[0] for p in pts]
+            ax.plot(v, [100 * p[1] for p in pts], marker="o", label=f"{law}: station kept", **base.look(i))
+            ax.plot(v, [100 * p[2] for p in pts], ls=":", marker=".", color=base.color(i),
+                    label=f"{law}: first passage")
+        ax.set_xlabel(f"{what} ({unit})")
+        ax.set_ylabel("success (%)")
+        ax.set_ylim(-3, 103)
+        base.legend(ax)
+    return base.save(fig, Path(path).with_suffix(""), formats, style)
 
 
-def write(out, sweeps, samples, plots=True):
-    """ROBUSTNESS.md (and robustness_<sweep>.png) of `sweeps` [(Sweep, rows)]; the names written."""
+def write(out, sweeps, samples, plots=True, formats=("png",), style="screen"):
+    """ROBUSTNESS.md (and robustness_<sweep> in each format) of `sweeps` [(Sweep, rows)]; the names written."""
     lines = ["# Robustness", ""]
     written = [NAME]
     for sweep, rows in sweeps:
         lines += markdown(sweep, rows, samples) + [""]
         if plots:
-            name = f"robustness_{sweep.name}.png"
-            figure(sweep, rows, Path(out) / name)
-            written.append(name)
+            written += figure(sweep, rows, Path(out) / f"robustness_{sweep.name}.png", formats, style)
     atomic.write_text(Path(out) / NAME, "\n".join(lines))
     return written
