@@ -13,10 +13,17 @@ def _angles(expr):
 
 
 def _opaque_abs(expr):
-    """|a| becomes a non-negative symbol A with A**2 = a**2: cancellable, never expanded."""
+    """|a| becomes a non-negative symbol A with A**2 = a**2: cancellable, never expanded. |a| and
+    |-a|, and args that expand alike (|c (x + y)| and |c x + c y|), share one A: a V-dot with the
+    damping at the virtual control has |alpha| both as the law wrote it and as SymPy expanded it."""
     found = sorted(expr.atoms(sp.Abs), key=sp.default_sort_key)
-    sub = {f: sp.Symbol(f"A__{i}", nonnegative=True) for i, f in enumerate(found)}
-    return expr.xreplace(sub), [(sub[f], f.args[0]) for f in found]
+    keys = {}
+    for f in found:
+        key = sp.expand(f.args[0])
+        keys[f] = -key if key.could_extract_minus_sign() else key
+    distinct = sorted(set(keys.values()), key=sp.default_sort_key)
+    symbol = {k: sp.Symbol(f"A__{i}", nonnegative=True) for i, k in enumerate(distinct)}
+    return expr.xreplace({f: symbol[keys[f]] for f in found}), [(symbol[k], k) for k in distinct]
 
 
 def to_polynomial_trig(expr):
@@ -82,13 +89,31 @@ def is_identically_zero(expr):
 
 
 def negative_sum_of_squares(expr):
-    """Structural sign check: expr is a sum of -c_i * w_i**2, each c_i provably positive.
+    """Structural sign check: expr is a sum of -c_i * w_i**2, each c_i provably non-negative.
 
     Returns the list of (c_i, w_i) or None when expr is not of that form. Expanded, each term
-    must be a negative number times positive symbols (to odd powers: they make c_i) times even
-    powers of any factors (they make w_i), e.g. -2*k3*z_u**2 is (2*k3, z_u).
+    must be a negative number times non-negative weights (to odd powers: they make c_i) times even
+    powers of any factors (they make w_i), e.g. -2*k3*z_u**2 is (2*k3, z_u). A weight is a
+    positive or non-negative symbol, an |x|, or a sum of products of those and positive numbers
+    (|u| + |alpha_u|: a damping cancelled at the virtual control, derivations/damping.py).
     """
-    terms = sp.Add.make_args(sp.expand(expr))
+    found = _squares(sp.Add.make_args(sp.expand(expr)))
+    if found is not None:
+        return found
+    # else the terms as written, each expanded only if it is not itself -c w**2: a square of a
+    # difference, -c (x - x_hat)**2, is kept whole where expanding it leaves cross terms
+    found = []
+    for t in sp.Add.make_args(expr):
+        one = _squares((t,)) or _squares(sp.Add.make_args(sp.expand(t)))
+        if one is None:
+            return None
+        found += one
+    return found or None
+
+
+def _squares(terms):
+    """[(c_i, w_i)] of terms each -c_i w_i**2 (a negative number, non-negative weights to odd powers,
+    even powers of any factors), or None."""
     found = []
     for t in terms:
         coeff, factors = t.as_coeff_mul()
@@ -97,11 +122,9 @@ def negative_sum_of_squares(expr):
         c, w = [-coeff], []
         for f in factors:
             base, exp = (f.base, f.exp) if f.is_Pow else (f, sp.Integer(1))
-            if not (exp.is_Integer and exp > 0):
-                return None
-            if exp % 2 == 0:
+            if exp.is_Integer and exp > 0 and exp % 2 == 0:
                 w.append(base ** (exp // 2))
-            elif base.is_Symbol and base.is_positive:
+            elif nonnegative_by_form(f):    # a weight: k3, |u|, 1/(1 + |p|^2/ell^2)
                 c.append(f)
             else:
                 return None
@@ -109,6 +132,37 @@ def negative_sum_of_squares(expr):
             return None
         found.append((sp.Mul(*c), sp.Mul(*w)))
     return found or None
+
+
+def nonnegative_by_form(f):
+    """f >= 0 by its form: a positive or non-negative symbol, an |x|, a positive number, a positive
+    even power, a non-negative base to a positive integer power, a positive base to any integer
+    power, or sums and products of these."""
+    if f.is_Symbol:
+        return bool(f.is_positive or f.is_nonnegative)
+    if isinstance(f, sp.Abs) or (f.is_Rational and f > 0):
+        return True
+    if f.is_Pow and f.exp.is_Integer:
+        return (f.exp > 0 and (f.exp % 2 == 0 or nonnegative_by_form(f.base))) or positive_by_form(f.base)
+    if f.is_Mul or f.is_Add:
+        return all(nonnegative_by_form(g) for g in f.args)
+    return False
+
+
+def positive_by_form(f):
+    """f > 0 by its form: a positive symbol or number, a product of positive factors, a positive
+    base to an integer power, or a sum of non-negative terms one of which is positive (1 + x^2/ell^2)."""
+    if f.is_Symbol:
+        return bool(f.is_positive)
+    if f.is_Rational:
+        return f > 0
+    if f.is_Pow and f.exp.is_Integer:
+        return positive_by_form(f.base)
+    if f.is_Mul:
+        return all(positive_by_form(g) for g in f.args)
+    if f.is_Add:
+        return all(nonnegative_by_form(g) for g in f.args) and any(positive_by_form(g) for g in f.args)
+    return False
 
 
 def undecided_minors(mass):

@@ -11,7 +11,7 @@ import zlib
 import mpmath
 import sympy as sp
 
-from .algebra import canonical
+from .algebra import canonical, negative_sum_of_squares
 from .certify_smt import RELAXATION_FACTS, SOLVER, TIMEOUT, Atom, Question, decide, z3_version
 from .obligations import DIGITS, POINTS, Obligation, magnitude
 
@@ -145,6 +145,17 @@ def certify(ctx, derived, timeout=TIMEOUT, with_region=True):
 
 
 # --------------------------------------------------------------------------- the obligation of `make derive`
+def _by_structure(derived):
+    """V-dot <= 0 without z3: V-dot equals the target identically (the residual of vdot-target is
+    exactly 0) and the target has the sign structure of target-negative. z3 times out on V-dots
+    whose |.| and trigonometric relations expand into many monomials (a damping cancelled at the
+    virtual control, derivations/damping.py); the structure is the Lyapunov argument itself."""
+    law = derived.spec
+    return (law.target is not None and derived.residual == 0 and not derived.correction_failure
+            and negative_sum_of_squares(law.target) is not None)
+
+
+
 def _untimed(x):
     """A record without its "seconds" entries: generated files hold no times (they vary by run;
     `make certify` keeps them in out/certificates.json)."""
@@ -193,6 +204,9 @@ def obligation(ctx, derived, timeout=TIMEOUT):
         raise AssertionError(f"{ob.id}: z3 proves V-dot <= 0, mpmath finds V-dot > 0 at {where}")
     if ob.verdict == "unknown" and positive:
         ob.verdict = "fails"         # a sampled state at DIGITS digits is a counterexample too
+    by_structure = ob.verdict == "unknown" and _by_structure(derived)
+    if by_structure:
+        ob.verdict = "holds"
     witness = record["at_scenario"]["witness"]
     ob.numeric_check = {"method": "mpmath", "points": POINTS, "digits": DIGITS, "positive_points": positive,
                         "max_relative_value": magnitude(worst) if worst > 0 else "<= 0",
@@ -212,10 +226,17 @@ def obligation(ctx, derived, timeout=TIMEOUT):
             ob.note += (f"; V-dot > 0 is possible only for {record['region']['distance']} < "
                         f"{float(sp.Rational(overall['hi'])):.4g} (proved)")
         ob.note += "."
+    elif by_structure:
+        ob.note = (f"z3 gave up on the expanded V-dot ({record['at_scenario'].get('reason') or 'unknown'}); V-dot <= 0 "
+                   f"follows from vdot-target-{law.name} (V-dot - target reduces to 0 modulo the trigonometric and "
+                   f"|.| relations) and target-negative-{law.name} (the target is -sum c_i w_i^2, each c_i >= 0 by "
+                   "its form), and no sampled state has V-dot > 0.")
     elif ob.verdict == "unknown":
         ob.note = f"z3 gave up ({record['at_scenario'].get('reason') or 'unknown'}) and no sampled state has V-dot > 0."
     ob.certificate = _untimed({k: record[k] for k in ("at_scenario", "symbolic", "region", "wrapped_angles")
                                if k in record})
     ob.certificate.update({"solver": SOLVER, "version": z3_version(), "timeout_seconds": timeout,
                            "relaxation": list(RELAXATION_FACTS)})
+    if by_structure:
+        ob.certificate["decided_by"] = f"vdot-target-{law.name} and target-negative-{law.name} (z3: unknown)"
     return ob

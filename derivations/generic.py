@@ -64,8 +64,8 @@ def _vdot(ctx, d):
 def _target_negative(ctx, d):
     law = d.spec
     terms = negative_sum_of_squares(law.target)   # validate() refused a spec where both are None
-    claim = ("The target is a sum of -c_i w_i^2 with each c_i a product of positive symbols and positive numbers, "
-             "so it is negative semi-definite")
+    claim = ("The target is a sum of -c_i w_i^2 with each c_i non-negative by its form (a product of positive or "
+             "non-negative symbols, positive numbers and absolute values), so it is negative semi-definite")
     if terms is None:   # issue 22: weight functions, each shown positive by z3 (certify_smt.positive_weights)
         terms, left = decided_sum_of_squares(law.target, ctx.certify_timeout)
         if left:
@@ -93,7 +93,7 @@ def _tau_bounded(ctx, d):
         ob.note = (f"The residual is the coefficient of 1/{dist} in tau: where it is non-zero the law is unbounded "
                    f"near {dist} = 0, where it is undefined.")
         return ob
-    at = {**law.target_point, **{v: 0 for v in ctx.model.nu}, **initial_states(law)}
+    at = {**law.target_point, **{v: 0 for v in ctx.model.nu}, **initial_states(law, law.target_point)}
     at_rest = d.tau.applyfunc(lambda c: canonical(c.xreplace(at)))
     with_states = ", with its controller states at their initial values" if law.xc else ""
     ob = ctx.decide(Obligation(
@@ -119,9 +119,12 @@ def _error_dynamics(ctx, d):
     return ob
 
 
-def initial_states(law):
-    """{controller state: its declared initial value}."""
-    return {d.symbol: sp.Rational(d.initial) for d in law.states}
+def initial_states(law, at):
+    """{controller state: its declared initial value}: a number, or the pose coordinate it starts at,
+    that coordinate's value in `at` (the target: a run that starts there)."""
+    pose = {sym.name: sym for expr in law.chart.of_state.values() for sym in sp.sympify(expr).free_symbols}
+    return {d.symbol: pose[d.initial].xreplace(at) if d.initial in pose else sp.Rational(d.initial)
+            for d in law.states}
 
 
 def _known_only(ctx, d):
@@ -150,7 +153,7 @@ def _states_at_rest(ctx, d):
     """The controller states are at rest at the target at rest: x_c_dot = 0 there, at their initial
     values (so the target, with x_c at its initial value, is an equilibrium of the whole loop)."""
     law = d.spec
-    at = {**law.target_point, **{v: 0 for v in ctx.model.nu}, **initial_states(law),
+    at = {**law.target_point, **{v: 0 for v in ctx.model.nu}, **initial_states(law, law.target_point),
           **{u: 0 for u in ctx.model.unknowns}}
     rest = d.xc_dot.applyfunc(lambda c: canonical(c.xreplace(at)))
     ob = ctx.decide(Obligation(
@@ -186,7 +189,8 @@ def _linear_stable(ctx, d):
     pose = [p.symbol for p in model.pose]
     eqs = [sp.Eq(of_state.get(c, c), v) for c, v in law.target_point.items()]
     sol = sp.solve([e.xreplace(values) for e in eqs], pose, dict=True)
-    at = {**{p: 0 for p in pose}, **(sol[0] if sol else {}), **{v: 0 for v in model.nu}, **initial_states(law)}
+    at = {**{p: 0 for p in pose}, **(sol[0] if sol else {}), **{v: 0 for v in model.nu}}
+    at.update(initial_states(law, at))
     tau = d.tau.applyfunc(lambda c: c.xreplace(of_state))
     f = model.plant(tau).col_join(d.xc_dot.applyfunc(lambda c: c.xreplace(of_state)))
     x = sp.Matrix(list(model.s) + list(law.xc))

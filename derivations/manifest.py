@@ -16,6 +16,15 @@ def _number(text):
     return int(value) if value.is_integer else float(value)
 
 
+def _state_decl(d):
+    """A controller state's entry: its initial value as "default", or the pose coordinate whose measured
+    start it takes as "initial_from" (default 0, the value no run uses)."""
+    try:
+        return {**_decl(d), "default": _number(d.initial)}
+    except (TypeError, ValueError, sp.SympifyError):
+        return {**_decl(d), "default": 0, "initial_from": d.initial}
+
+
 def _decl(d, defaults=None):
     out = {"name": d.name, "unit": d.unit, "constraint": d.constraint, "description": d.description}
     if getattr(d, "known", True) is False:    # an unknown parameter: the plant's, never the controller's
@@ -78,7 +87,7 @@ def manifest(spec, ctx, fn_specs, c_reg, obligations):
         if law.kind != "backstepping":
             entry["kind"] = law.kind
         if law.states:
-            entry["controller_states"] = [{**_decl(d), "default": _number(d.initial)} for d in law.states]
+            entry["controller_states"] = [_state_decl(d) for d in law.states]
         if law.estimates:
             entry["estimates"] = {u.name: sp.sstr(e) for u, e in law.estimates.items()}
         laws.append(entry)

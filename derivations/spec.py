@@ -91,7 +91,9 @@ class Input(Declared):
 class ControllerState(Declared):
     """A state of a law's controller (an integral of the position error, an estimate of a current):
     the controller's memory, integrated with the plant and held between the samples of a sampled
-    controller. `initial` is its value at the start of every run (a decimal string)."""
+    controller. `initial` is its value at the start of every run: a decimal string, or the name of a
+    pose coordinate ("x"), whose measured start it then takes (an observer that starts where the
+    vehicle is)."""
     initial: str = "0"
 
 

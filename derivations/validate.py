@@ -94,7 +94,8 @@ def _check_target(w, target):
     terms, left = decided_sum_of_squares(target, POSITIVITY_TIMEOUT)
     if terms is None:
         raise SpecError(f"{w}: target {sp.sstr(target)} is not a negative sum of squares; allowed: a form "
-                        "that expands to -sum c_i*w_i**2, each c_i a product of positive symbols and positive numbers "
+                        "that expands to -sum c_i*w_i**2, each c_i a product of positive or non-negative symbols, "
+                        "positive numbers and absolute values "
                         "or a weight shown positive (1/(1 + e**2), sqrt(1 + e**2), 1 - tanh(x)**2)")
     for c, d in left:
         square = dict(terms)[c]
@@ -258,11 +259,13 @@ def _validate_states(w, law, model, table):
         if not isinstance(d, ControllerState):
             raise SpecError(f"{w}: states: {d!r} is not a ControllerState(symbol, unit, description, initial=...)")
         _declare(table, d, f"{w}: states")
+        if d.initial in {p.name for p in model.pose}:
+            continue
         try:
             sp.Rational(d.initial)
         except (TypeError, ValueError, sp.SympifyError):
             raise SpecError(f"{w}: states: {d.name}: initial {d.initial!r} is not a decimal string "
-                            "(e.g. \"0\")") from None
+                            f"(e.g. \"0\") or a pose coordinate ({', '.join(p.name for p in model.pose)})") from None
     xc = set(law.xc)
     if not law.states:
         if law.state_dynamics is not None and len(law.state_dynamics):

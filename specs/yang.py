@@ -225,7 +225,7 @@ def paper_claims(ctx):
     obs.append(decide(Obligation(
         "eq9-alpha-dot", "Theorem 2, alpha-dot under Eq. (9)", "paper",
         "The printed alpha-dot is the total derivative of alpha along the true kinematics",
-        sp.latex(sp.Eq(sp.Symbol(r"\dot\alpha"), ALPHA_DOT)), paper.alpha_dot, ALPHA_DOT)))
+        r"\dot\alpha = " + sp.latex(ALPHA_DOT), paper.alpha_dot, ALPHA_DOT)))   # Eq(symbol, Matrix) is False
 
     obs.append(decide(Obligation(
         "eq10-error-dynamics", "Eq. (10)", "paper",
@@ -235,7 +235,7 @@ def paper_claims(ctx):
     obs.append(decide(Obligation(
         "eq9-tau", "Eq. (9)", "paper",
         "Eq. (2) with Eq. (10) and the derived alpha-dot gives the printed forces and torque (9)",
-        sp.latex(sp.Eq(sp.Symbol(r"\tau"), EQ9)), paper.tau, EQ9)))
+        r"\tau = " + sp.latex(EQ9), paper.tau, EQ9)))
 
     ob = decide(Obligation(
         "thm2-v2dot-paper", "Theorem 2, proof", "paper",

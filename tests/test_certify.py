@@ -333,7 +333,7 @@ def test_report_gains_the_certificates_after_make_certify(ctx, tmp_path):
     assert "| `roa-saturation-cartesian` | **holds** | largest certified level c* = " in report
     assert "![certified_set.png](certified_set.png)" in report
     entries = json.loads((tmp_path / "manifest.json").read_text())["entries"]
-    assert entries["certify"]["files"] == ["certified_set.png"] and entries["certify"]["complete"]
+    assert entries["certify"]["files"] == ["certified_set.png", "report.html"] and entries["certify"]["complete"]
     assert "starts inside the certified set" in report and (tmp_path / "certified_set.png").stat().st_size > 0
 
 

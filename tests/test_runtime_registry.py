@@ -20,7 +20,8 @@ from auvpolar import registry, scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 SRC = ROOT / "src" / "auvpolar"
-ALLOWED = {("validation.py", '"cartesian"'): "the frame of a start given as x0, y0, psi0"}
+ALLOWED = {("validation.py", '"cartesian"'): "the frame of a start given as x0, y0, psi0",
+           ("figure_options.py", '"paper"'): "--figure-style paper, the figures' style for print"}
 
 
 def law_ids():

@@ -20,15 +20,22 @@ from specs.yang import make_model
 PAPER_MODEL = make_model()
 x, y, psi, u, v, r = PAPER_MODEL.s
 V_cx, V_cy = sp.symbols("V_cx V_cy", real=True)
-MODEL = PAPER_MODEL.__class__(
-    name="yang-auv-in-unknown-current", source="Eq. (1) plus a constant current the controller does not know, Eq. (2)",
-    pose=PAPER_MODEL.pose, velocities=PAPER_MODEL.velocities, forces=PAPER_MODEL.forces,
-    parameters=PAPER_MODEL.parameters + (
-        Param(V_cx, "m/s", "current, inertial x (unknown to the controller)", default="0.2", known=False),
-        Param(V_cy, "m/s", "current, inertial y (unknown to the controller)", default="-0.1", known=False)),
-    kinematics=PAPER_MODEL.kinematics + sp.Matrix([V_cx, V_cy, 0]),
-    mass=PAPER_MODEL.mass, coriolis=PAPER_MODEL.coriolis, damping=PAPER_MODEL.damping,
-)
+
+
+def in_unknown_current(base, name, source, defaults=("0", "0")):
+    """`base` (kinematics R(psi) nu) with eta_dot = R(psi) nu + (V_cx, V_cy, 0), V_cx and V_cy two
+    parameters the controller does not know (their defaults: the ideal plant's current)."""
+    return base.__class__(
+        name=name, source=source, pose=base.pose, velocities=base.velocities, forces=base.forces,
+        parameters=base.parameters + (
+            Param(V_cx, "m/s", "current, inertial x (unknown to the controller)", default=defaults[0], known=False),
+            Param(V_cy, "m/s", "current, inertial y (unknown to the controller)", default=defaults[1], known=False)),
+        kinematics=base.kinematics + sp.Matrix([V_cx, V_cy, 0]),
+        mass=base.mass, coriolis=base.coriolis, damping=base.damping)
+
+
+MODEL = in_unknown_current(PAPER_MODEL, "yang-auv-in-unknown-current",
+                           "Eq. (1) plus a constant current the controller does not know, Eq. (2)", ("0.2", "-0.1"))
 z_u, z_v, z_r = MODEL.z
 psi_d = sp.Symbol("psi_d", real=True)
 eps = sp.Symbol("epsilon_psi", real=True)

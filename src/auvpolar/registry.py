@@ -10,9 +10,11 @@ uses is read here from the manifest derive wrote (docs/spec-api.md); nothing in 
 """
 import json
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from .paths import generated_dir
 
@@ -27,6 +29,7 @@ class Decl:
     default: float | None = None
     bound: float | None = None  # |x| <= bound, when the manifest gives one
     known: bool = True         # a parameter the controller may read (False: the plant's alone)
+    initial_from: int | None = None  # a controller state that starts at the state of this index
 
     @classmethod
     def of(cls, d: dict[str, Any]) -> "Decl":
@@ -64,7 +67,17 @@ class Law:
 
     def x0(self, s0: Any) -> tuple[float, ...]:
         """The closed loop's initial state: s0, then the controller states at their initial values."""
-        return (*(float(v) for v in s0), *self.xc0)
+        return tuple(self.x0_rows(np.asarray([s0], dtype=float))[0])
+
+    def x0_rows(self, s0: Any) -> Any:
+        """x0 = (s0, x_c0) per row of s0 (n x n_s): a controller state declared to start at a state
+        (initial_from) takes that row's value of it, the others their initial values."""
+        s0 = np.asarray(s0, dtype=float)
+        xc = np.tile(np.asarray(self.xc0, dtype=float), (s0.shape[0], 1))
+        for j, d in enumerate(self.controller_states):
+            if d.initial_from is not None:
+                xc[:, j] = s0[:, d.initial_from]
+        return np.hstack([s0, xc])
 
     @property
     def gain_names(self) -> tuple[str, ...]:
@@ -149,7 +162,15 @@ class Registry:
         return tuple(self.data.get("required_obligations", ()))
 
 
-def _law(d: dict[str, Any]) -> Law:
+def _controller_state(x: dict[str, Any], state_names: list[str]) -> Decl:
+    """A controller state's Decl; "initial_from" (a state's name in spec.json) as that state's index."""
+    decl = Decl.of(x)
+    if x.get("initial_from") is None:
+        return decl
+    return replace(decl, initial_from=state_names.index(x["initial_from"]))
+
+
+def _law(d: dict[str, Any], state_names: list[str]) -> Law:
     return Law(id=d["id"], index=int(d["index"]), description=d.get("description", ""), chart=d["chart"],
                coordinates=tuple(d["coordinates"]), xi=None if d.get("xi") is None else tuple(d["xi"]),
                inputs=tuple(Decl.of(x) for x in d.get("inputs", ())),
@@ -157,7 +178,7 @@ def _law(d: dict[str, Any]) -> Law:
                functions=dict(d["functions"]), c_functions=dict(d.get("c_functions", {})),
                conditions=tuple(d.get("conditions", ())), obligations=tuple(d.get("obligations", ())),
                kind=d.get("kind", "backstepping"),
-               controller_states=tuple(Decl.of(x) for x in d.get("controller_states", ())))
+               controller_states=tuple(_controller_state(x, state_names) for x in d.get("controller_states", ())))
 
 
 def parse(folder: str | os.PathLike[str], data: dict[str, Any]) -> Registry:
@@ -167,7 +188,8 @@ def parse(folder: str | os.PathLike[str], data: dict[str, Any]) -> Registry:
         return Registry(folder=Path(folder), data=data, states=tuple(Decl.of(d) for d in model["states"]),
                         params=tuple(Decl.of(d) for d in model["parameters"]),
                         forces=tuple(Decl.of(d) for d in model["forces"]), pose=tuple(model["pose"]),
-                        velocities=tuple(model["velocities"]), laws=tuple(_law(d) for d in data["laws"]),
+                        velocities=tuple(model["velocities"]),
+                        laws=tuple(_law(d, [s["name"] for s in model["states"]]) for d in data["laws"]),
                         charts=dict(data.get("charts", {})))
     except (KeyError, TypeError) as exc:
         raise ValueError(f"{Path(folder) / 'spec.json'}: not a manifest this runtime reads (missing {exc})") from None

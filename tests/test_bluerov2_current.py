@@ -1,0 +1,136 @@
+"""examples/bluerov2_current.py: the BlueROV2 Heavy in a current it does not know, with the current
+observer and integral action, derived here, and the observer at the tuned gains of
+examples/bluerov2_current_observer.toml on the truth plant.
+
+- every obligation of both laws holds (V-dot = the target along the true loop, whatever V_c);
+- the observer's position starts at the vehicle's start (initial="x", "y"): registry.x0 and the
+  campaign's rows put s0's x, y there, and derive refuses an initial that is neither a number nor
+  a pose coordinate;
+- in a constant current (0.3, -0.1) m/s alone, from 3 m away at rest: the vehicle arrives (5 cm)
+  and its estimate equals the current the test set to 1e-3 m/s by t = 60 s, where the Cartesian
+  law of specs/bluerov2.py (no estimate) stalls;
+- export-fmu refuses the observer (its x_c0 cannot follow the start).
+"""
+import json
+import math
+import os
+import re
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from auvpolar import paths, registry, scenario, truth
+from auvpolar.campaign import chunk
+
+pytestmark = pytest.mark.slow      # a derivation of about a minute (tests/slow_tests.py)
+
+TUNED = "examples/bluerov2_current_observer.toml"
+
+
+@pytest.fixture(scope="module")
+def current(derived_example):
+    return derived_example("bluerov2_current")
+
+
+def test_every_obligation_holds(current):
+    obs = json.loads((current / "proofs.json").read_text())["obligations"]
+    assert {o["law"] for o in obs} >= {"current_observer", "linear_integral"}
+    assert [o["id"] for o in obs if o["verdict"] != "holds"] == []
+    assert "vdot-target-current_observer" in {o["id"] for o in obs}
+
+
+def test_the_observer_starts_at_the_start(current):
+    with paths.using(current):
+        law = registry.load().law("current_observer")
+        s0 = np.array([[1.5, -2.0, 0.3, 0.1, 0.0, 0.0], [-4.0, 0.5, -1.0, 0.0, 0.2, 0.0]])
+        rows = chunk.x0_of(law, s0)
+        single = law.x0(s0[1])
+    names = [d.name for d in law.controller_states]
+    assert names == ["ph_x", "ph_y", "Vh_x", "Vh_y"]
+    assert np.array_equal(rows[:, 6:], [[1.5, -2.0, 0.0, 0.0], [-4.0, 0.5, 0.0, 0.0]])
+    assert np.array_equal(rows[:, :6], s0) and single == tuple(rows[1])
+
+
+def test_an_initial_that_is_no_number_and_no_pose_coordinate_is_refused(tmp_path, root):
+    text = (root / "examples" / "bluerov2_current.py").read_text()
+    bad = tmp_path / "bad_initial.py"
+    bad.write_text(text.replace('initial="x"', 'initial="e"'))
+    proc = subprocess.run([sys.executable, "-m", "derivations.derive", "--spec", str(bad), "--out",
+                           str(tmp_path / "out")], capture_output=True, text=True, cwd=root, timeout=300,
+                          env={**os.environ, "PYTHONPATH": f"{root}:{root / 'src'}:{root / 'examples'}"}, check=False)
+    assert proc.returncode != 0 and not (tmp_path / "out").exists()
+    assert re.search(r"ph_x: initial 'e' is not a decimal string .* or a pose coordinate \(x, y, psi\)", proc.stderr)
+
+
+def _in_current(tmp_path, root, law):
+    """The tuned scenario with the current alone: no noise, continuous control, no mismatch."""
+    text = (root / TUNED).read_text()
+    text = re.sub(r"^\[(noise|control)\]\n(?:(?!^\[).*\n?)*", "", text, flags=re.M)
+    text = text.replace('law = "current_observer"', f'law = "{law}"')
+    path = tmp_path / f"{law}.toml"
+    path.write_text(text)
+    return path
+
+
+def test_the_estimate_meets_the_current_the_test_sets(current, tmp_path, root):
+    """Current (0.3, -0.1) m/s (not the tuned 0.2, 0), from the scenario's start 3 m away, run to
+    t = 60 s (e_stop 1e-9): within 5 cm of the target, and V_hat = V_c to 1e-3 m/s."""
+    with paths.using(current):
+        scn = scenario.load(_in_current(tmp_path, root, "current_observer"),
+                            overrides=["current_x=0.3", "current_y=-0.1", "e_stop=1e-9"])
+        samples, metrics = truth.run(scn)
+    assert metrics["status"] == 0 and abs(samples[-1, 0] - 60.0) < 1e-9, metrics
+    assert np.hypot(*samples[-1, 1:3]) < 0.05, samples[-1]
+    vh = samples[-1, 9:11]
+    assert np.abs(vh - (0.3, -0.1)).max() < 1e-3, vh
+
+
+# make campaign's mismatch draw 91 (seed 1): the observer that cancelled the damping at nu ran away
+# there (v = 1.3e13 m/s at t = 2.1 s, status underflow): the water's sway damping is 16 % below the model's
+DRAW_91 = {"delta_m": 0.10355106684026404, "delta_I_z": 0.020253405869643793, "delta_m_au": -0.17758970318326234,
+           "delta_m_av": 0.07703249391517027, "delta_m_ar": 0.040411102784515235, "delta_d_u": -0.09254877090997807,
+           "delta_d_v": 0.11396092298545697, "delta_d_r": -0.15760247221119206, "delta_d_uu": -0.07035147142856579,
+           "delta_d_vv": -0.15666557003201553, "delta_d_rr": -0.07649250531286454}
+START_91 = (-0.6734988891686938, -5.32399293188458, 0.6595639713359773)
+
+
+@pytest.mark.parametrize("deltas", [DRAW_91, {k: -0.2 for k in DRAW_91 if k.startswith("delta_d")}],
+                         ids=["draw-91", "every-damping-20-percent-low"])
+def test_a_damping_below_the_models_does_not_run_away(current, tmp_path, root, deltas):
+    """The damping is cancelled at alpha (derivations/damping.py): with the water's damping below the
+    model's, from 5.4 m at rest, no current, the vehicle arrives and stays within 5 cm over the last
+    10 s of 60 s (e_stop 1e-9 so the run goes on)."""
+    x, y, psi = START_91
+    theta = math.atan2(-y, -x)
+    phi = (psi - theta + math.pi) % (2 * math.pi) - math.pi
+    with paths.using(current):
+        overrides = ["current_x=0", "current_y=0", "e_stop=1e-9", f"e0={math.hypot(x, y)!r}", f"theta0={theta!r}",
+                     f"phi0={phi!r}", *(f"{k}={v!r}" for k, v in deltas.items())]
+        scn = scenario.load(_in_current(tmp_path, root, "current_observer"), overrides=overrides)
+        samples, metrics = truth.run(scn)
+    assert metrics["status"] == 0 and abs(samples[-1, 0] - 60.0) < 1e-9, metrics
+    assert np.abs(samples[:, 4:7]).max() < 2.0, "a velocity through the water above 2 m/s"
+    last = samples[samples[:, 0] >= 50.0]
+    assert np.hypot(last[:, 1], last[:, 2]).max() < 0.05
+
+
+def test_export_fmu_refuses_the_observer(current, tmp_path):
+    from auvpolar.fmu import export
+    with paths.using(current):
+        scn = scenario.load(_in_current(tmp_path, paths.ROOT, "current_observer"))
+        with pytest.raises(export.FmuError, match="start at the vehicle's measured start"):
+            export.build("current_observer", "closed-loop", tmp_path / "o.fmu", scn)
+
+
+def test_the_same_laws_on_the_papers_vehicle_hold(derived_example):
+    """examples/yang_current.py builds both laws for the paper's vehicle in an unknown current with
+    current_laws(model), and the observer with its speed bound: every obligation holds there too, with
+    its own forces."""
+    folder = derived_example("yang_current")
+    obs = json.loads((folder / "proofs.json").read_text())["obligations"]
+    assert {o["law"] for o in obs} >= {"current_observer", "linear_integral", "bounded_observer"}
+    assert [o["id"] for o in obs if o["verdict"] != "holds"] == []
+    spec = json.loads((folder / "spec.json").read_text())
+    assert {p["name"] for p in spec["model"]["parameters"]} >= {"m_u", "V_cx", "V_cy"}
