@@ -11,7 +11,7 @@ install: $(STAMP)
 $(STAMP): pyproject.toml
 	python3 -m venv .venv
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[derive,plot,dev,certify,control,pandas,fmu,campaign,tune]'
+	$(PY) -m pip install --quiet -e '.[derive,plot,dev,certify,control,pandas,fmu,campaign,tune,logs,notebook,report]'
 	touch $(STAMP)
 
 # the two specs derive side by side (2 cores: make derive stays near the time of the larger one)
@@ -47,7 +47,7 @@ lint: $(STAMP)
 test: lint
 	$(PYTEST) -m "not slow"
 
-# the slow ones: sanitizers, fuzzers, cross compilers, whole derivations, clusters, z3 (about 22 minutes)
+# the slow ones: sanitizers, fuzzers, cross compilers, whole derivations, clusters, z3, the browser (about 36 minutes)
 test-slow: $(STAMP)
 	$(PYTEST) -m slow
 
@@ -77,18 +77,37 @@ certify: $(STAMP)
 
 # the shipped campaigns, small: three laws x conditions (a)-(f) on Section 4's vehicle, then the BlueROV2
 # Heavy (generated/bluerov2, from specs/bluerov2.py) with a 0.2 m/s current, noise and 10 Hz control set
-# on its scenario; out/campaign/*/CAMPAIGN.md. --resume: a re-run continues, or only redraws the report.
-CAMPAIGN := $(PY) -m auvpolar campaign --law paper,corrected,cartesian --mismatch 0.2 --seed 1 --resume --no-progress
+# on its scenario, and on the same draws the laws of examples/bluerov2_current.py and the PID at their tuned
+# gains, and Section 4's tuned PID beside its laws; out/campaign/*/CAMPAIGN.md. --resume: a re-run continues, or only redraws the report.
+CAMPAIGN_RUN := $(PY) -m auvpolar campaign --mismatch 0.2 --seed 1 --resume --no-progress
+CAMPAIGN := $(CAMPAIGN_RUN) --law paper,corrected,cartesian
 BLUEROV2_TRUTH := --set current_x=0.2 --set sigma_x=0.01 --set sigma_y=0.01 --set sigma_psi=0.01 \
 	--set sigma_u=0.01 --set sigma_v=0.01 --set sigma_r=0.01 --set f_c=10 --set e_stop=0.05 --set t_final=60 \
 	--set hold_time=10
-campaign: verify
-	$(CAMPAIGN) --scenario scenarios/campaign-section4.toml --samples 600 --vary 'e0=log:0.1:100' \
-		--vary 'theta0=uniform:-pi:pi' --out out/campaign/section4
+BLUEROV2_DRAWS := --samples 100 --vary 'e0=log:0.3:10' --vary 'theta0=uniform:-pi:pi'
+SECTION4_DRAWS := --samples 600 --vary 'e0=log:0.1:100' --vary 'theta0=uniform:-pi:pi'
+campaign: verify build/bluerov2_current/spec.json build/pid_bluerov2/spec.json build/yang_current/spec.json \
+		build/pid/spec.json
+	$(CAMPAIGN) --scenario scenarios/campaign-section4.toml $(SECTION4_DRAWS) --out out/campaign/section4
 	if [ -f generated/bluerov2/spec.json ]; then \
 		$(CAMPAIGN) --generated generated/bluerov2 --scenario scenarios/bluerov2-heavy.toml $(BLUEROV2_TRUTH) \
-			--samples 100 --vary 'e0=log:0.3:10' --vary 'theta0=uniform:-pi:pi' --out out/campaign/bluerov2; \
+			$(BLUEROV2_DRAWS) --out out/campaign/bluerov2; \
 	else echo "campaign: no generated/bluerov2 (make derive writes it): the BlueROV2 Heavy campaign skipped"; fi
+	$(CAMPAIGN_RUN) --generated build/bluerov2_current --scenario examples/bluerov2_current_observer.toml \
+		--law current_observer,linear_integral $(BLUEROV2_TRUTH) $(BLUEROV2_DRAWS) --out out/campaign/bluerov2_current
+	$(CAMPAIGN_RUN) --generated build/pid_bluerov2 --scenario examples/pid_bluerov2_tuned.toml --law pid \
+		$(BLUEROV2_TRUTH) $(BLUEROV2_DRAWS) --out out/campaign/bluerov2_pid_tuned
+	$(CAMPAIGN_RUN) --generated build/yang_current --scenario examples/yang_current_observer.toml \
+		--law current_observer,bounded_observer $(SECTION4_DRAWS) --out out/campaign/section4_current
+	$(CAMPAIGN_RUN) --generated build/pid --scenario examples/pid_section4_tuned.toml --law pid \
+		$(SECTION4_DRAWS) --out out/campaign/section4_pid_tuned
+
+# the BlueROV2 laws of examples/ (their tuned gains: examples/*.toml), derived into build/ for make campaign;
+# re-derived when the pipeline, the specs or an example they import changes (yang_current.py takes its
+# laws from bluerov2_current.py, and the truth plant's C from derivations/c)
+DERIVE_SOURCES := $(shell find derivations specs examples -name '*.py' -o -name '*.c' -o -name '*.j2')
+build/%/spec.json: examples/%.py $(DERIVE_SOURCES) $(STAMP)
+	$(PY) -m derivations.derive --spec $< --out build/$*
 
 clean:
 	rm -rf out build .pytest_cache

@@ -21,7 +21,10 @@ SLOW = {
     "test_control_controller_states.py": ("derives examples/adaptive_current.py and examples/pid.py (~30 s); the PID "
                                           "loop's 20 s response through python-control (~60 s)"),
     "test_spec_api.py::test_off_diagonal_mass_and_quadratic_damping_derive_and_hold": "a derivation",
-    "test_docs_executed.py::test_every_python_block_runs": "runs the tutorial's and the docs' code (~20 s)",
+    "test_docs_executed.py::test_every_python_block_runs": ("runs the tutorial's and the docs' code: a derivation, a "
+                                                            "campaign, a tune, FMUs (~2.5 min)"),
+    "test_tutorial_notebook.py::test_the_notebook_runs_in_a_kernel_of_this_venv": (
+        "docs/tutorial.ipynb in a kernel: the tutorial's derivation, campaign, tune and FMU (~2 min)"),
     "test_fastmath_atan2.py::test_the_proofs_hold_as_derive_runs_them": "the atan2 kernel's proofs",
     "test_fastmath_atan2.py::test_the_proof_fails_where_it_should": "the same proofs, perturbed",
     "test_fastmath.py::test_the_least_reduced_argument_is_a_lower_bound": "a search over every double exponent",
@@ -30,6 +33,8 @@ SLOW = {
     "test_h21_clib_constraints.py": "derives two specs with a symbolic mass matrix (~20 s)",
     "test_h22_offdiag_mass_constraint.py": "derives an off-diagonal-mass spec (~50 s)",
     "test_truth_kinematic_current.py": "derives tests/kinematic_current_spec.py, builds its C, a Dask campaign (~45 s)",
+    "test_bluerov2_current.py": ("derives examples/bluerov2_current.py (~1 min, twice: once refused) and "
+                                 "yang_current.py (~30 s), truth runs"),
     "test_truth_controller_states.py": ("derives examples/pid.py, pid_bluerov2.py and integral_backstepping.py, "
                                         "builds their C, two Dask campaigns (~2 min)"),
     # C builds beyond the one cached library: sanitizers, fuzzers, cross compilers, strict warnings
@@ -78,8 +83,17 @@ SLOW = {
     "test_campaign_cluster.py": "a Dask scheduler and workers, killed and resumed",
     "test_campaign.py::test_unreachable_scheduler_within_10_s": "waits out a 10 s connect timeout",
     "test_campaign_robustness.py::test_a_sweep_tabulates_each_values_rows": "six small campaigns, twice",
+    "test_html_report.py::test_the_page_loads_offline_with_its_plots_and_maths":
+        "headless Chromium started and report.html (plotly.js inlined, 5 MB) loaded (~10 s)",
+    "test_html_report.py::test_hovering_a_point_shows_its_values": "the same browser and page",
+    "test_html_report.py::test_a_law_clicked_in_the_legend_is_hidden_in_every_row": "the same browser and page",
+    "test_html_report.py::test_certify_draws_its_campaigns_starts_and_the_certified_set":
+        "two certify campaigns, each a LocalCluster in a child process, and their pages (~40 s)",
+    "test_html_report.py::test_a_clicked_cell_lists_its_runs":
+        "a campaign on a LocalCluster, its page in Chromium (~20 s)",
     "test_tune.py::test_a_tune_scores_its_trials_from_their_rows_resumes_and_refuses_another":
         "eight small campaigns on a LocalCluster (~20 s)",
+    "test_mcap_log.py::test_campaign_log_end_to_end": "a campaign with --log mcap on a LocalCluster (~7 s)",
     # controller states: each derives an example spec (10-25 s) or runs it (3-7 s)
     "test_controller_states.py::test_the_current_estimate_is_proved_against_the_current_it_cannot_see":
         "derives examples/adaptive_current.py (~15 s)",
@@ -90,6 +104,10 @@ SLOW = {
         "a derivation and two 80 s runs on casadi (~7 s)",
     "test_controller_states.py::test_the_estimate_converges_to_the_current": "a derivation and a 60 s run",
     "test_controller_states.py::test_the_pid_is_locally_stable_where_its_eigenvalues_say": "derives examples/pid.py",
+    # figures for a paper: PNG at 300 dpi and PDFs with embedded fonts, campaign folders re-run for envelopes
+    "test_figures_publication.py::test_formats_svg_parses_pdf_has_one_page_each": "PNG, SVG, PDF of two figures (~7 s)",
+    "test_figures_publication.py::test_arrival_times_and_envelopes_have_units": "a campaign and its envelopes (~6 s)",
+    "test_figures_publication.py::test_the_manifest_lists_every_figure_written": "simulate, sweep in SVG, PDF (~6 s)",
 }
 
 

@@ -82,6 +82,8 @@ def parses_completely(path):
         return data.endswith(b"\n") and table.shape == (len(lines) - 1, len(lines[0].split(",")))
     if path.suffix == ".md":
         return data.endswith(b"\n") and b"## Proof obligations" in data
+    if path.suffix == ".html":
+        return data.endswith(b"</body></html>\n") and b'id="verdicts"' in data
     raise AssertionError(f"unexpected file {path.name}")
 
 

@@ -125,11 +125,12 @@ def test_a_new_run_removes_the_files_of_the_previous_run_of_that_command(tmp_pat
     assert (out / "trajectory_corrected.csv").is_file() and (out / "fig7_path.png").is_file()
     (out / "notes.txt").write_text("mine")                       # not ours: never touched
     assert run("simulate", "--law", "paper", "--t-final", "0.5", "--no-plots", "--out", out) == 0
-    assert sorted(p.name for p in out.iterdir()) == ["REPORT.md", MANIFEST, "notes.txt", "summary.json",
-                                                      "trajectory.csv"]
+    assert sorted(p.name for p in out.iterdir()) == ["REPORT.md", MANIFEST, "notes.txt", "report.html",
+                                                      "summary.json", "trajectory.csv", "trajectory.units.json"]
     entries = strict_json(out / MANIFEST)["entries"]
     assert set(entries) == {"simulate"} and entries["simulate"]["complete"] is True
-    assert sorted(entries["simulate"]["files"]) == ["REPORT.md", "summary.json", "trajectory.csv"]
+    assert sorted(entries["simulate"]["files"]) == ["REPORT.md", "report.html", "summary.json", "trajectory.csv",
+                                                    "trajectory.units.json"]
     assert entries["simulate"]["settings"]["t_final"] == 0.5
 
 
@@ -145,7 +146,8 @@ def test_report_holds_only_the_sweep_of_the_manifest(tmp_path):
     assert "other settings" not in report                        # the sweep ran the simulate's scenario
     entries = strict_json(out / MANIFEST)["entries"]
     assert entries["sweep"]["key"] == "k4" and entries["sweep"]["values"] == [1.5, 2.5]
-    assert entries["sweep"]["settings"]["backend"] == "c" and entries["sweep"]["files"] == ["sweep_k4_paper.csv"]
+    assert entries["sweep"]["settings"]["backend"] == "c"
+    assert entries["sweep"]["files"] == ["sweep_k4_paper.csv", "report.html"]
     assert (out / "sweep_k9_paper.csv").is_file()                 # never removed: no manifest lists it
 
 
@@ -169,7 +171,8 @@ def test_a_run_killed_half_way_is_cleaned_up_by_the_next(tmp_path):
     entries = strict_json(out / MANIFEST)["entries"]
     assert entries["simulate"]["complete"] is False and "trajectory_cartesian.csv" in entries["simulate"]["files"]
     assert run("simulate", "--law", "paper", "--t-final", "0.5", "--no-plots", "--out", out) == 0
-    assert sorted(p.name for p in out.iterdir()) == ["REPORT.md", MANIFEST, "summary.json", "trajectory.csv"]
+    assert sorted(p.name for p in out.iterdir()) == ["REPORT.md", MANIFEST, "report.html", "summary.json",
+                                                      "trajectory.csv", "trajectory.units.json"]
 
 
 @pytest.mark.parametrize("text", ["{", '{"format": "other"}', json.dumps(

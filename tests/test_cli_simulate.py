@@ -29,7 +29,8 @@ def read(path):
 def test_single_law_files_and_columns(tmp_path, capsys):
     out = tmp_path / "o"
     assert run("simulate", "--law", "paper", "--t-final", "2.005", "--no-plots", "--out", out) == 0
-    assert sorted(p.name for p in out.iterdir()) == ["REPORT.md", "manifest.json", "summary.json", "trajectory.csv"]
+    assert sorted(p.name for p in out.iterdir()) == ["REPORT.md", "manifest.json", "report.html", "summary.json",
+                                                     "trajectory.csv", "trajectory.units.json"]
     assert (out / "trajectory.csv").read_text().splitlines()[0] == HEADER
     data = read(out / "trajectory.csv")
     t = data[:, 0]
@@ -149,7 +150,8 @@ def test_sweep_small(tmp_path, capsys):
     out = tmp_path / "o"
     assert run("sweep", "--law", "paper", "--vary", "k4=1.5:2.5:3", "--t-final", "20", "--backend", "c",
                "--no-progress", "--out", out) == 0
-    assert sorted(p.name for p in out.iterdir()) == ["manifest.json", "sweep_k4_paper.csv", "sweep_k4_paper.png"]
+    assert sorted(p.name for p in out.iterdir()) == ["manifest.json", "report.html", "sweep_k4_paper.csv",
+                                                      "sweep_k4_paper.png"]
     assert (out / "sweep_k4_paper.png").read_bytes()[:8] == PNG
     lines = (out / "sweep_k4_paper.csv").read_text().splitlines()
     assert lines[0].startswith("value,status,arrived,arrival_time,time_to_1pct_e0")

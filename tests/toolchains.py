@@ -64,6 +64,8 @@ TOOLS = {
                   file="/usr/include/eigen3/Eigen/Core", ci=False),
     "g++": Tool("g++", "compiles the SymForce peer's C++ (the bench extra)", ci=False),
     "ensurepip": Tool("python3-venv", "python3 -m venv: make install's .venv and the packaging test's fresh venv"),
+    "chromium": Tool("chromium", "loads report.html headless, offline (tests/test_html_report.py)"),
+    "chromedriver": Tool("chromium-driver", "drives that chromium from selenium (tests/test_html_report.py)"),
 }
 
 
