@@ -61,8 +61,21 @@ def test_seed_replays_clean(targets, build, seed, tmp_path):
     assert proc.returncode == 0, f"{build} build, seed {seed}:\n" + "\n".join(report[:8])
 
 
+def _replay_alone(target, unit):
+    """The unit run by itself, with the same watchdog: (exit status, seconds)."""
+    start = time.monotonic()
+    proc = subprocess.run([str(target), f"-timeout={TIMEOUT}", str(unit)], capture_output=True, text=True, env=ENV,
+                          timeout=10 * TIMEOUT)
+    return proc.returncode, time.monotonic() - start
+
+
 def test_fuzz_both_builds_for_a_bounded_time(targets, tmp_path):
-    """FUZZ_SECONDS of libFuzzer per build, from the seeds, with no finding and no timeout."""
+    """FUZZ_SECONDS of libFuzzer per build, from the seeds, with no finding and no timeout.
+
+    libFuzzer's watchdog counts wall-clock time, which a loaded CI machine stretches (the two builds
+    and another test's processes share 2 cores). A unit it reports as a timeout is replayed alone
+    with the same watchdog: it fails the test if it still times out there. Every finding's bytes are
+    in the message (hex), so a CI log is enough to reproduce it: `xxd -r -p`."""
     runs = {}
     for build in BUILDS:
         corpus = tmp_path / f"corpus-{build}"
@@ -75,8 +88,17 @@ def test_fuzz_both_builds_for_a_bounded_time(targets, tmp_path):
         _, err = proc.communicate(timeout=FUZZ_SECONDS + 20 * TIMEOUT)
         execs = re.search(r"stat::number_of_executed_units:\s*(\d+)", err)
         print(f"{build}: {execs.group(1) if execs else '?'} executions, {time.monotonic() - start:.0f} s")
-        if proc.returncode != 0:
-            lines = [ln for ln in err.splitlines()
-                     if re.search(r"PROPERTY|ERROR|runtime error|arguments:|Test unit", ln)]
-            failures.append(f"{build} build (exit {proc.returncode}):\n" + "\n".join(lines[:10]))
+        if proc.returncode == 0:
+            continue
+        units = sorted(tmp_path.glob(f"{build}-*"))
+        if units and all(u.name.startswith(f"{build}-timeout-") for u in units):
+            replays = {u: _replay_alone(targets[build], u) for u in units}
+            for u, (rc, seconds) in replays.items():
+                print(f"{build}: {u.name} timed out under load; alone it exits {rc} in {seconds:.2f} s")
+            if all(rc == 0 for rc, _ in replays.values()):
+                continue
+        lines = [ln for ln in err.splitlines()
+                 if re.search(r"PROPERTY|ERROR|runtime error|arguments:|Test unit", ln)]
+        found = [f"{u.name}: {u.read_bytes().hex()}" for u in units]
+        failures.append(f"{build} build (exit {proc.returncode}):\n" + "\n".join(lines[:10] + found))
     assert not failures, "\n".join(failures)
