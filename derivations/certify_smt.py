@@ -106,9 +106,15 @@ class Encoding:
         self.back = back                      # polynomial symbol -> sin(a), cos(a), Abs(w), tanh, log, root
         self.originals = exprs
         syms = (set().union(*[sp.sympify(p).free_symbols for p in poly]) | set(gens)
+                | set().union(*[sp.sympify(g).free_symbols for g in ideal])   # |w|'s w may hold a symbol of its own
                 | set().union(*[sp.sympify(r).free_symbols for r, _ in smooth]))
         self.variables = {s: z3.Real(s.name) for s in sorted(syms, key=lambda t: t.name)}
-        self.facts = [to_z3(sp.expand(g), self.variables) == 0 for g in ideal]
+        self.facts = []
+        for g in ideal:   # g = N/D = 0 exactly when N = 0 and D != 0 (an Abs of w with a gain in a denominator)
+            num, den = sp.fraction(sp.together(sp.expand(g)))
+            self.facts.append(to_z3(sp.expand(num), self.variables) == 0)
+            if den.free_symbols:
+                self.facts.append(to_z3(sp.expand(den), self.variables) != 0)
         for rel, op in smooth:
             self.facts += self._relation(rel, op)
         for s, v in self.variables.items():

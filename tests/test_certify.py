@@ -34,6 +34,21 @@ def test_known_unsat_and_sat():
     assert 1 < w < mpmath.sqrt(2)
 
 
+def test_an_abs_whose_argument_divides_by_a_gain_is_decided():
+    """|x / k^2 + 1| (k a positive gain; a sum, so sympy keeps k inside) polynomializes to A >= 0,
+    A^2 = (x / k^2 + 1)^2: the fact's denominator is cleared (its numerator = 0, k^4 != 0), where z3
+    was once handed k**-4 and derive stopped."""
+    k = sp.Symbol("k_gain", positive=True)
+    w = x / k**2 + 1
+    # |w| < w never holds
+    assert decide(Question([Atom(sp.Abs(w), "<", w)]), TIMEOUT).verdict == "unsat"
+    # |w| > 2 with x < 0: x < -3 k^2, a state the witness check confirms with the true |.|
+    d = decide(Question([Atom(sp.Abs(w), ">", 2), Atom(x, "<", 0)]), TIMEOUT)
+    assert d.verdict == "sat"
+    wx, wk = mpmath.mpf(d.witness["x"]), mpmath.mpf(d.witness["k_gain"])
+    assert wk > 0 and abs(wx / wk**2 + 1) > 2 and wx < 0
+
+
 def test_timeout_is_checked():
     with pytest.raises(ValueError, match="timeout"):
         decide(Question([Atom(x, ">", 0)]), 0)
