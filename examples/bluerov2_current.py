@@ -1,4 +1,4 @@
-"""The BlueROV2 Heavy (specs/bluerov2.py's model) in a constant ocean current it does not know, with two
+"""The BlueROV2 Heavy (specs/bluerov2.py's model) in a constant ocean current it does not know, with three
 Cartesian backstepping laws that estimate the current: the laws meant for the vehicle, judged beside
 the tuned PID of examples/pid_bluerov2.py on the same truth plant and draws.
 
@@ -41,6 +41,24 @@ linear_integral: the same alpha with k_i xi for V_hat and xi_dot = p - lam (d al
 integral action of examples/integral_backstepping.py on this vehicle); proved the same way, but its
 estimate integrates the position error during the approach and overshoots.
 
+los_observer: the observer's translation, with the heading along the line of sight far from the
+target and psi_d near it (a polar-far law without the polar chart's 1/e). The heading asked is
+psi_d + delta_h, delta_h a controller state turning toward the angle of
+h(p) = (p . d) p / rho_h^2 + kappa_h d (d the final heading's direction):
+
+    delta_h_dot = k_h (h_2 cos delta_h - h_1 sin delta_h),   alpha_r = -k2 (eps - delta_h) + delta_h_dot,
+    V = |p|^2/2 + (eps - delta_h)^2/2 + (the observer's terms),
+
+so V-dot is the observer's with (eps - delta_h)^2 for eps^2. h . d > 0 everywhere: h has no zero,
+and no smooth schedule can follow the directed line of sight all round the target and end at psi_d
+(the winding numbers differ), so h follows its axis: the vehicle faces the target, or backs toward
+it when the target lies behind the final heading. No switch, so no chattering to rule out. h is
+polynomial, so delta_h's rate grows as |p|^2 / rho_h^2 far away (up to 4.5 rad/s at 10 m with the
+defaults k_h = 0.1 1/s, rho_h = 1.5 m, kappa_h = 1, for the moments delta_h is off h's angle) and is
+k_h kappa_h near the target: with the normalised h(p) = (p . d) p / (|p|^2 + rho_h^2) + kappa_h d the
+BlueROV2's derivation stayed in canonical() (the rational terms under |alpha_r| of the damping at
+alpha) for more than 25 minutes.
+
 The shipped gains of current_observer are the tuner's (examples/bluerov2_current_observer.toml,
 docs/tune.md); the defaults below are where the tuner started.
 
@@ -63,6 +81,7 @@ from unknown_current import (
     k4,
     k5,
     lam,
+    psi_d,
     x,
     y,
 )
@@ -90,6 +109,26 @@ VH = sp.symbols("Vh_x Vh_y", real=True)        # the current estimate
 k_i = sp.Symbol("k_i", positive=True)
 ell = sp.Symbol("ell", positive=True)
 XI = sp.symbols("xi_x xi_y", real=True)
+kappa_h = sp.Symbol("kappa_h", positive=True)
+rho_h = sp.Symbol("rho_h", positive=True)
+k_h = sp.Symbol("k_h", positive=True)
+DELTA = sp.Symbol("delta_h", real=True)        # los_observer's heading reference, from psi_d
+
+
+def los_heading_direction():
+    """(h_1, h_2), los_observer's heading direction in the frame of the final heading d = (cos psi_d, sin psi_d):
+
+        h(p) = (p . d) p / rho_h^2 + kappa_h d,   angle atan(a b / (a^2 + kappa_h rho_h^2)), a = p . d, b = p . d_perp.
+
+    h . d = (p . d)^2 / rho_h^2 + kappa_h > 0 everywhere, so h never vanishes and its angle lies in
+    (-pi/2, pi/2): beyond about rho_h sqrt(kappa_h) from the target it lies along the line of sight,
+    the end of it nearer the final heading (the vehicle faces the target, or backs toward it), and
+    within it, the final heading d. A heading field equal to the directed line of sight on a large
+    circle and to psi_d at the target must vanish somewhere (winding number 1 on the circle, 0 near
+    the target): the undirected axis is what a smooth schedule can follow."""
+    a = x * sp.cos(psi_d) + y * sp.sin(psi_d)
+    b = -x * sp.sin(psi_d) + y * sp.cos(psi_d)
+    return a**2 / rho_h**2 + kappa_h, a * b / rho_h**2
 
 
 def alpha_of(estimate):
@@ -98,21 +137,24 @@ def alpha_of(estimate):
     return R.T * sp.Matrix([-k1 * x - estimate[0], -k1 * y - estimate[1], -k2 * eps])
 
 
-def current_laws(model, speed_bound=False):
-    """(current_observer, linear_integral) on `model`: a model whose kinematics are
+def current_laws(model, speed_bound=False, los_heading=False):
+    """(current_observer, linear_integral, ...) on `model`: a model whose kinematics are
     R(psi) nu + (V_cx, V_cy, 0), pose (x, y, psi), V_cx and V_cy unknown (this file's MODEL, or
     examples/unknown_current's paper vehicle: examples/yang_current.py). speed_bound: and
-    bounded_observer, the observer with the ground speed asked bounded by k1 ell."""
+    bounded_observer, the observer with the ground speed asked bounded by k1 ell. los_heading: and
+    los_observer, the observer whose heading follows the line of sight far from the target."""
     z = sp.Matrix(model.z)
     mass = sp.Matrix(model.mass)
 
-    def law(name, description, alpha, lyapunov_kinematic, target, gains, states, state_dynamics, estimate):
+    def law(name, description, alpha, lyapunov_kinematic, target, gains, states, state_dynamics, estimate,
+            heading_error=eps):
         # the damping cancelled at alpha: the water's own damping works for the law under mismatch
         damping = at_virtual_control(model, alpha, lam)
         return Law(name=name, source="Cartesian backstepping with a current estimate (examples/bluerov2_current.py)",
                    description=description, chart=CHART, coordinates=Q, alpha=alpha,
                    lyapunov_kinematic=lyapunov_kinematic, error_dynamics=-K_Z * z + damping.m_z_dot,
-                   target=target - k2 * eps**2 - lam * (z.T * K_Z * z)[0] + damping.v_dot, gains=GAINS + gains,
+                   target=target - k2 * heading_error**2 - lam * (z.T * K_Z * z)[0] + damping.v_dot,
+                   gains=GAINS + gains,
                    z_weight=lam * sp.eye(3), solve_correction=True, inputs=(HEADING,),
                    target_point={x: 0, y: 0, eps: 0}, states=states, state_dynamics=state_dynamics,
                    estimates={V_cx: estimate[0], V_cy: estimate[1]},
@@ -127,10 +169,11 @@ def current_laws(model, speed_bound=False):
     ev = sp.Matrix([V_cx - VH[0], V_cy - VH[1]])
     nu_world = (R * sp.Matrix(model.nu))[:2, 0]   # R(psi) nu: the velocity through the water, inertial
 
-    def observer(name, description, alpha, v1_position, gradient, target_position, extra_gains=()):
+    def observer(name, description, alpha, v1_position, gradient, target_position, extra_gains=(),
+                 heading_error=eps, extra_states=(), extra_dynamics=()):
         return law(
             name, description, alpha,
-            v1_position + eps**2 / 2 + rho_c * (ev.T * ev)[0] / 2 + L_2 * rho_c * (ep.T * ep)[0] / 2,
+            v1_position + heading_error**2 / 2 + rho_c * (ev.T * ev)[0] / 2 + L_2 * rho_c * (ep.T * ep)[0] / 2,
             # each residual's square kept whole: expanded, (x - ph_x)^2 is no sum of squares
             target_position - L_2 * L_o * rho_c * (x - PH[0])**2 - L_2 * L_o * rho_c * (y - PH[1])**2,
             (Gain(L_o, "1/s", "observer gain on the ground-track residual", default="1"),
@@ -140,9 +183,10 @@ def current_laws(model, speed_bound=False):
             (ControllerState(PH[0], "m", "observer's x, from the measured start", initial="x"),
              ControllerState(PH[1], "m", "observer's y, from the measured start", initial="y"),
              ControllerState(VH[0], "m/s", "estimate of V_cx", initial="0"),
-             ControllerState(VH[1], "m/s", "estimate of V_cy", initial="0")),
-            sp.Matrix([*(nu_world + sp.Matrix(VH) + L_o * ep), *(L_2 * ep + estimate_rate(alpha, gradient) / rho_c)]),
-            VH)
+             ControllerState(VH[1], "m/s", "estimate of V_cy", initial="0"), *extra_states),
+            sp.Matrix([*(nu_world + sp.Matrix(VH) + L_o * ep), *(L_2 * ep + estimate_rate(alpha, gradient) / rho_c),
+                       *extra_dynamics]),
+            VH, heading_error)
 
     laws = [observer(
         "current_observer",
@@ -159,6 +203,27 @@ def current_laws(model, speed_bound=False):
             bounded, ell**2 * (s - 1), P / s, -k1 * weight * x**2 - k1 * weight * y**2,
             (Gain(ell, "m", "distance beyond which the speed asked saturates at k1 ell", default="20"),)))
 
+    if los_heading:
+        # the heading reference psi_d + delta_h, delta_h a controller state turning toward h's angle
+        # (which lies in (-pi/2, pi/2), as delta_h does from 0: at +-pi/2 its rate points inward);
+        # alpha_r feeds its rate forward, so V1 = |p|^2/2 + (eps - delta_h)^2/2 + ... loses no term
+        h1, h2 = los_heading_direction()
+        # k_h |h| sin(angle(h) - delta_h): |h| grows as |p|^2 / rho_h^2 (polynomial, so that the
+        # BlueROV2's derivation stays in minutes)
+        delta_rate = k_h * (h2 * sp.cos(DELTA) - h1 * sp.sin(DELTA))
+        eta = eps - DELTA
+        los = R.T * sp.Matrix([-k1 * x - VH[0], -k1 * y - VH[1], -k2 * eta + delta_rate])
+        laws.append(observer(
+            "los_observer",
+            "the current observer with its heading along the line of sight far from the target, psi_d near it",
+            los, (x**2 + y**2) / 2, P, -k1 * (x**2 + y**2),
+            (Gain(kappa_h, "1", "weight of the final heading in the heading direction h", default="1"),
+             Gain(rho_h, "m", "scale of the distance within which the final heading takes over", default="1.5"),
+             Gain(k_h, "1/s", "rate of the heading reference per unit |h|", default="0.1")),
+            heading_error=eta,
+            extra_states=(ControllerState(DELTA, "rad", "heading reference, from psi_d", initial="0"),),
+            extra_dynamics=(delta_rate,)))
+
     # linear_integral
     int_alpha = alpha_of((k_i * XI[0], k_i * XI[1]))
     int_ev = sp.Matrix([V_cx - k_i * XI[0], V_cy - k_i * XI[1]])
@@ -172,9 +237,10 @@ def current_laws(model, speed_bound=False):
     return (laws[0], integral, *laws[1:])
 
 
-OBSERVER, LINEAR_INTEGRAL = current_laws(MODEL)
+OBSERVER, LINEAR_INTEGRAL, LOS_OBSERVER = current_laws(MODEL, los_heading=True)
 
-SPEC = Spec(name="bluerov2_current", model=MODEL, laws=(OBSERVER, LINEAR_INTEGRAL), c_prefix="bluerov2_current_",
+SPEC = Spec(name="bluerov2_current", model=MODEL, laws=(OBSERVER, LINEAR_INTEGRAL, LOS_OBSERVER),
+            c_prefix="bluerov2_current_",
             description="The BlueROV2 Heavy in a current it does not know, with backstepping laws that estimate it "
                         "(examples/bluerov2_current.py).",
             defaults=str(bluerov2.DEFAULTS))

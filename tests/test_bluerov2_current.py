@@ -9,7 +9,9 @@ examples/bluerov2_current_observer.toml on the truth plant.
 - in a constant current (0.3, -0.1) m/s alone, from 3 m away at rest: the vehicle arrives (5 cm)
   and its estimate equals the current the test set to 1e-3 m/s by t = 60 s, where the Cartesian
   law of specs/bluerov2.py (no estimate) stalls;
-- export-fmu refuses the observer (its x_c0 cannot follow the start).
+- export-fmu refuses the observer (its x_c0 cannot follow the start);
+- los_observer heads along the line of sight during a far approach (its axis, computed here from
+  the positions), where the observer keeps psi_d, and both end at psi_d with the current estimated.
 """
 import json
 import math
@@ -36,9 +38,9 @@ def current(derived_example):
 
 def test_every_obligation_holds(current):
     obs = json.loads((current / "proofs.json").read_text())["obligations"]
-    assert {o["law"] for o in obs} >= {"current_observer", "linear_integral"}
+    assert {o["law"] for o in obs} >= {"current_observer", "linear_integral", "los_observer"}
     assert [o["id"] for o in obs if o["verdict"] != "holds"] == []
-    assert "vdot-target-current_observer" in {o["id"] for o in obs}
+    assert {"vdot-target-current_observer", "vdot-target-los_observer"} <= {o["id"] for o in obs}
 
 
 def test_the_observer_starts_at_the_start(current):
@@ -134,3 +136,44 @@ def test_the_same_laws_on_the_papers_vehicle_hold(derived_example):
     assert [o["id"] for o in obs if o["verdict"] != "holds"] == []
     spec = json.loads((folder / "spec.json").read_text())
     assert {p["name"] for p in spec["model"]["parameters"]} >= {"m_u", "V_cx", "V_cy"}
+
+
+def _los_axis(x, y, psi_d=0.0):
+    """The line of sight's direction from (x, y) to the target, or its opposite, whichever is
+    nearer psi_d: the heading los_observer's schedule follows far from the target."""
+    bearing = np.arctan2(-y, -x) - psi_d
+    return (bearing + np.pi / 2) % np.pi - np.pi / 2 + psi_d
+
+
+@pytest.mark.parametrize("law", ["los_observer", "current_observer"])
+def test_the_los_observer_heads_along_the_line_of_sight_far_away(current, tmp_path, root, law):
+    """From 9 m at rest, bearing 135 deg (the line of sight 45 deg off psi_d = 0), in the current
+    (0.3, -0.1) m/s alone: los_observer's heading is within 0.3 rad of the line of sight's axis
+    while e > 3 m after t = 4 s (its schedule's angle atan(tan(axis) a^2 / (a^2 + kappa_h rho_h^2)) is
+    within 0.2 rad of a 45 deg axis from 3 m, a^2 = 4.5 m^2, kappa_h rho_h^2 = 2.25 m^2; the rest is
+    its heading error, which decays at k2 with the reference's rate fed forward), where the
+    observer's stays within 0.1 rad of psi_d; both arrive,
+    end within 0.05 rad of psi_d and estimate the current to 1e-3 m/s."""
+    x0, y0 = 9 * math.cos(3 * math.pi / 4), 9 * math.sin(3 * math.pi / 4)
+    theta = math.atan2(-y0, -x0)
+    phi = (0.0 - theta + math.pi) % (2 * math.pi) - math.pi
+    with paths.using(current):
+        scn = scenario.load(_in_current(tmp_path, root, law),
+                            overrides=["current_x=0.3", "current_y=-0.1", "e_stop=1e-9", "e0=9",
+                                       f"theta0={theta!r}", f"phi0={phi!r}"])
+        samples, metrics = truth.run(scn)
+    assert metrics["status"] == 0 and abs(samples[-1, 0] - 60.0) < 1e-9, metrics
+    t, x, y, psi = samples[:, 0], samples[:, 1], samples[:, 2], samples[:, 3]
+    e = np.hypot(x, y)
+    assert abs(x[0] - x0) < 1e-9 and abs(y[0] - y0) < 1e-9
+    far = (t >= 4.0) & (e > 3.0)
+    assert far.sum() > 100, "the far approach is too short to judge"
+    wrap = (psi + np.pi) % (2 * np.pi) - np.pi
+    if law == "los_observer":
+        off = (psi - _los_axis(x, y) + np.pi) % (2 * np.pi) - np.pi
+        assert np.abs(off[far]).max() < 0.3, np.abs(off[far]).max()
+    else:
+        assert np.abs(wrap[far]).max() < 0.1
+    assert e[-1] < 0.05 and abs(wrap[-1]) < 0.05, (e[-1], wrap[-1])
+    vh = samples[-1, 9:11]
+    assert np.abs(vh - (0.3, -0.1)).max() < 1e-3, vh
