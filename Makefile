@@ -78,13 +78,16 @@ certify: $(STAMP)
 # the shipped campaigns, small: three laws x conditions (a)-(f) on Section 4's vehicle, then the BlueROV2
 # Heavy (generated/bluerov2, from specs/bluerov2.py) with a 0.2 m/s current, noise and 10 Hz control set
 # on its scenario, and on the same draws the laws of examples/bluerov2_current.py and the PID at their tuned
-# gains, and Section 4's tuned PID beside its laws; out/campaign/*/CAMPAIGN.md. --resume: a re-run continues, or only redraws the report.
+# gains (the observers and the tuned PID again on 1,000 starts: the acceptance draws), and Section 4's
+# tuned PID beside its laws; out/campaign/*/CAMPAIGN.md. --resume: a re-run continues, or only redraws the report.
 CAMPAIGN_RUN := $(PY) -m auvpolar campaign --mismatch 0.2 --seed 1 --resume --no-progress
 CAMPAIGN := $(CAMPAIGN_RUN) --law paper,corrected,cartesian
 BLUEROV2_TRUTH := --set current_x=0.2 --set sigma_x=0.01 --set sigma_y=0.01 --set sigma_psi=0.01 \
 	--set sigma_u=0.01 --set sigma_v=0.01 --set sigma_r=0.01 --set f_c=10 --set e_stop=0.05 --set t_final=60 \
 	--set hold_time=10
 BLUEROV2_DRAWS := --samples 100 --vary 'e0=log:0.3:10' --vary 'theta0=uniform:-pi:pi'
+# the acceptance draws of the real-vehicle laws: 1,000 starts over the same ranges (seed 1)
+BLUEROV2_ACCEPTANCE_DRAWS := --samples 1000 --vary 'e0=log:0.3:10' --vary 'theta0=uniform:-pi:pi'
 SECTION4_DRAWS := --samples 600 --vary 'e0=log:0.1:100' --vary 'theta0=uniform:-pi:pi'
 campaign: verify build/bluerov2_current/spec.json build/pid_bluerov2/spec.json build/yang_current/spec.json \
 		build/pid/spec.json
@@ -94,9 +97,13 @@ campaign: verify build/bluerov2_current/spec.json build/pid_bluerov2/spec.json b
 			$(BLUEROV2_DRAWS) --out out/campaign/bluerov2; \
 	else echo "campaign: no generated/bluerov2 (make derive writes it): the BlueROV2 Heavy campaign skipped"; fi
 	$(CAMPAIGN_RUN) --generated build/bluerov2_current --scenario examples/bluerov2_current_observer.toml \
-		--law current_observer,linear_integral $(BLUEROV2_TRUTH) $(BLUEROV2_DRAWS) --out out/campaign/bluerov2_current
+		--law current_observer,linear_integral,los_observer $(BLUEROV2_TRUTH) $(BLUEROV2_DRAWS) --out out/campaign/bluerov2_current
 	$(CAMPAIGN_RUN) --generated build/pid_bluerov2 --scenario examples/pid_bluerov2_tuned.toml --law pid \
 		$(BLUEROV2_TRUTH) $(BLUEROV2_DRAWS) --out out/campaign/bluerov2_pid_tuned
+	$(CAMPAIGN_RUN) --generated build/bluerov2_current --scenario examples/bluerov2_current_observer.toml \
+		--law current_observer,los_observer $(BLUEROV2_TRUTH) $(BLUEROV2_ACCEPTANCE_DRAWS) --out out/campaign/bluerov2_current_1000
+	$(CAMPAIGN_RUN) --generated build/pid_bluerov2 --scenario examples/pid_bluerov2_tuned.toml --law pid \
+		$(BLUEROV2_TRUTH) $(BLUEROV2_ACCEPTANCE_DRAWS) --out out/campaign/bluerov2_pid_tuned_1000
 	$(CAMPAIGN_RUN) --generated build/yang_current --scenario examples/yang_current_observer.toml \
 		--law current_observer,bounded_observer $(SECTION4_DRAWS) --out out/campaign/section4_current
 	$(CAMPAIGN_RUN) --generated build/pid --scenario examples/pid_section4_tuned.toml --law pid \
