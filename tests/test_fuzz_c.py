@@ -21,6 +21,7 @@ SEEDS = FUZZ / "seeds"
 BUILDS = ("double", "single")
 FUZZ_SECONDS = 30     # per build; the two run side by side
 TIMEOUT = 10          # libFuzzer's per-input watchdog, s: a correct library answers in milliseconds
+REPLAY_SLOW = TIMEOUT / 4   # s: a timed-out unit replayed alone must finish within this (a 4x load margin)
 ENV = {**os.environ, "UBSAN_OPTIONS": "print_stacktrace=1", "ASAN_OPTIONS": "detect_leaks=1"}
 
 
@@ -61,11 +62,15 @@ def test_seed_replays_clean(targets, build, seed, tmp_path):
     assert proc.returncode == 0, f"{build} build, seed {seed}:\n" + "\n".join(report[:8])
 
 
-def _replay_alone(target, unit):
-    """The unit run by itself, with the same watchdog: (exit status, seconds)."""
+def _replay_alone(target, unit, prefix):
+    """The unit run by itself, with the same watchdog: (exit status, seconds); a run that outlives
+    the watchdog ten times over counts as a timeout (exit None)."""
     start = time.monotonic()
-    proc = subprocess.run([str(target), f"-timeout={TIMEOUT}", str(unit)], capture_output=True, text=True, env=ENV,
-                          timeout=10 * TIMEOUT)
+    try:
+        proc = subprocess.run([str(target), f"-timeout={TIMEOUT}", f"-artifact_prefix={prefix}", str(unit)],
+                              capture_output=True, text=True, env=ENV, timeout=10 * TIMEOUT)
+    except subprocess.TimeoutExpired:
+        return None, time.monotonic() - start
     return proc.returncode, time.monotonic() - start
 
 
@@ -73,9 +78,10 @@ def test_fuzz_both_builds_for_a_bounded_time(targets, tmp_path):
     """FUZZ_SECONDS of libFuzzer per build, from the seeds, with no finding and no timeout.
 
     libFuzzer's watchdog counts wall-clock time, which a loaded CI machine stretches (the two builds
-    and another test's processes share 2 cores). A unit it reports as a timeout is replayed alone
-    with the same watchdog: it fails the test if it still times out there. Every finding's bytes are
-    in the message (hex), so a CI log is enough to reproduce it: `xxd -r -p`."""
+    and another test's processes share 2 cores). A unit it reports as a timeout is replayed once both
+    builds have ended, by itself, with the same watchdog: it fails the test if it times out there or
+    takes more than REPLAY_SLOW. Every finding's bytes are in the message (hex), so a CI log is
+    enough to reproduce it (docs/testing.md)."""
     runs = {}
     for build in BUILDS:
         corpus = tmp_path / f"corpus-{build}"
@@ -83,22 +89,27 @@ def test_fuzz_both_builds_for_a_bounded_time(targets, tmp_path):
         cmd = [str(targets[build]), str(corpus), f"-max_total_time={FUZZ_SECONDS}", f"-timeout={TIMEOUT}",
                "-max_len=1024", "-print_final_stats=1", f"-artifact_prefix={tmp_path}/{build}-"]
         runs[build] = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
-    failures, start = [], time.monotonic()
+    start, finished = time.monotonic(), {}
+    # every build ends before a timeout is replayed, so the replay runs alone
     for build, proc in runs.items():
         _, err = proc.communicate(timeout=FUZZ_SECONDS + 20 * TIMEOUT)
         execs = re.search(r"stat::number_of_executed_units:\s*(\d+)", err)
         print(f"{build}: {execs.group(1) if execs else '?'} executions, {time.monotonic() - start:.0f} s")
-        if proc.returncode == 0:
+        finished[build] = (proc.returncode, err)
+    failures = []
+    for build, (returncode, err) in finished.items():
+        if returncode == 0:
             continue
         units = sorted(tmp_path.glob(f"{build}-*"))
         if units and all(u.name.startswith(f"{build}-timeout-") for u in units):
-            replays = {u: _replay_alone(targets[build], u) for u in units}
+            replays = {u: _replay_alone(targets[build], u, f"{tmp_path}/replay-{build}-") for u in units}
             for u, (rc, seconds) in replays.items():
                 print(f"{build}: {u.name} timed out under load; alone it exits {rc} in {seconds:.2f} s")
-            if all(rc == 0 for rc, _ in replays.values()):
+            # alone, a correct library answers in milliseconds: a unit slower than REPLAY_SLOW is a finding
+            if all(rc == 0 and seconds <= REPLAY_SLOW for rc, seconds in replays.values()):
                 continue
         lines = [ln for ln in err.splitlines()
                  if re.search(r"PROPERTY|ERROR|runtime error|arguments:|Test unit", ln)]
         found = [f"{u.name}: {u.read_bytes().hex()}" for u in units]
-        failures.append(f"{build} build (exit {proc.returncode}):\n" + "\n".join(lines[:10] + found))
+        failures.append(f"{build} build (exit {returncode}):\n" + "\n".join(lines[:10] + found))
     assert not failures, "\n".join(failures)
