@@ -20,8 +20,9 @@ from auvpolar import registry, scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 SRC = ROOT / "src" / "auvpolar"
-ALLOWED = {("validation.py", '"cartesian"'): "the frame of a start given as x0, y0, psi0",
-           ("figure_options.py", '"paper"'): "--figure-style paper, the figures' style for print"}
+ALLOWED = {("scenario/validation.py", '"cartesian"'): "the frame of a start given as x0, y0, psi0",
+           ("html/page.py", '"paper"'): "Plotly's coordinate reference: xref/yref relative to the figure",
+           ("html/page.py", "paper_bgcolor"): "Plotly's layout key: the figure's background"}
 
 
 def law_ids():
@@ -52,13 +53,14 @@ def code_without_docs(text):
 
 def offences(folder, ids):
     found = []
-    for path in sorted(Path(folder).glob("*.py")):
+    for path in sorted(Path(folder).rglob("*.py")):     # the sub-packages too
+        rel = path.relative_to(folder).as_posix()
         code = code_without_docs(path.read_text())
         for law in sorted(ids):
             for m in re.finditer(rf"""(["']){law}\1|\b\w+_{law}\b|\b{law}_\w+""", code):
                 text = m.group(0).replace("'", '"')
-                if (path.name, text) not in ALLOWED:
-                    found.append(f"{path.name}: {m.group(0)}")
+                if (rel, text) not in ALLOWED:
+                    found.append(f"{rel}: {m.group(0)}")
     return found
 
 
