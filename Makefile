@@ -85,9 +85,10 @@ CAMPAIGN := $(CAMPAIGN_RUN) --law paper,corrected,cartesian
 BLUEROV2_TRUTH := --set current_x=0.2 --set sigma_x=0.01 --set sigma_y=0.01 --set sigma_psi=0.01 \
 	--set sigma_u=0.01 --set sigma_v=0.01 --set sigma_r=0.01 --set f_c=10 --set e_stop=0.05 --set t_final=60 \
 	--set hold_time=10
-BLUEROV2_DRAWS := --samples 100 --vary 'e0=log:0.3:10' --vary 'theta0=uniform:-pi:pi'
+BLUEROV2_VARY := --vary 'e0=log:0.3:10' --vary 'theta0=uniform:-pi:pi'
+BLUEROV2_DRAWS := --samples 100 $(BLUEROV2_VARY)
 # the acceptance draws of the real-vehicle laws: 1,000 starts over the same ranges (seed 1)
-BLUEROV2_ACCEPTANCE_DRAWS := --samples 1000 --vary 'e0=log:0.3:10' --vary 'theta0=uniform:-pi:pi'
+BLUEROV2_ACCEPTANCE_DRAWS := --samples 1000 $(BLUEROV2_VARY)
 SECTION4_DRAWS := --samples 600 --vary 'e0=log:0.1:100' --vary 'theta0=uniform:-pi:pi'
 campaign: verify build/bluerov2_current/spec.json build/pid_bluerov2/spec.json build/yang_current/spec.json \
 		build/pid/spec.json

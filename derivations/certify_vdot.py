@@ -155,7 +155,6 @@ def _by_structure(derived):
             and negative_sum_of_squares(law.target) is not None)
 
 
-
 def _untimed(x):
     """A record without its "seconds" entries: generated files hold no times (they vary by run;
     `make certify` keeps them in out/certificates.json)."""

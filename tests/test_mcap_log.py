@@ -271,3 +271,4 @@ def test_campaign_log_end_to_end(tmp_path):
     assert sorted(p.name for p in (out / "logs").iterdir()) == ["paper__ideal__0.mcap", "paper__ideal__1.mcap"]
     _, _, messages, meta = read_mcap(out / "logs" / "paper__ideal__0.mcap")
     assert set(messages) == ALL_TOPICS - {"/wrench/commanded"} and meta["auvpolar"]["plant"] == "truth"
+    assert "csv" not in meta["auvpolar"]        # --log mcap alone: no CSV to name

@@ -257,7 +257,8 @@ def write_run(out, csv_name, cols, res, formats, **metadata):
         return written
     truth = res.tau_applied is not None
     meta = {"law": res.law, "backend": res.backend, "status": str(res.status), "message": res.message,
-            "csv": csv_name, "plant": "truth" if truth else "ideal",
+            **({"csv": csv_name} if (out / csv_name).exists() else {}),    # a campaign's --log mcap writes none
+            "plant": "truth" if truth else "ideal",
             "wrench": ("/wrench/applied only: the truth plant records the applied tau, not the controller's command"
                        if truth else "/wrench/commanded = /wrench/applied: the ideal plant has no actuator"),
             **metadata}
