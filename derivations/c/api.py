@@ -388,8 +388,8 @@ TRUTH_METRICS = (
     ("t_settled", "double", None, "t_settled", "s", "hold_radius > 0: the start of the final hold, the last time "
                                                     "the true e fell below e_stop after which it never rose above "
                                                     "hold_radius (t_arrival when it never left; rk4: linear in the "
-                                                    "step; adaptive: on the dense output); NaN: it ended the hold "
-                                                    "outside the radius, or no hold was measured"),
+                                                    "step; adaptive: on the dense output); NaN: after its last exit "
+                                                    "e did not fall below e_stop again, or no hold was measured"),
 )
 
 TRUTH_STATUS = (

@@ -404,7 +404,7 @@ typedef struct {
   long n_held;  /* updates whose measured e < E_MIN: the last command held */
   double t_left;  /* hold_radius > 0: first time after the arrival the true e > hold_radius (rk4: linear in the step; adaptive: on the dense output); NaN: it never left, or no hold was measured */
   double e_hold_max;  /* hold_radius > 0: the largest true e after the arrival, the worst excursion (at step ends; adaptive: and inside a step that comes within reach of hold_radius); NaN: no arrival, or no hold was measured */
-  double t_settled;  /* hold_radius > 0: the start of the final hold, the last time the true e fell below e_stop after which it never rose above hold_radius (t_arrival when it never left; rk4: linear in the step; adaptive: on the dense output); NaN: it ended the hold outside the radius, or no hold was measured */
+  double t_settled;  /* hold_radius > 0: the start of the final hold, the last time the true e fell below e_stop after which it never rose above hold_radius (t_arrival when it never left; rk4: linear in the step; adaptive: on the dense output); NaN: after its last exit e did not fall below e_stop again, or no hold was measured */
 } auvpolar_truth_metrics;
 
 /* The checks of a truth run's arguments, as a status naming the field (nothing run). The truth

@@ -1024,6 +1024,25 @@ static int dip_in(P_(real) dense[8][TA_NX], int m, double e_stop, double *lo, do
   return 0;
 }
 
+/* A step from t_old to t_old + hh = t (e at its end) whose e rose above the hold radius: the final
+ * hold is lost, and starts again at the step's last fall through e_stop when it ends below e_stop
+ * (dense then holds the step's dense output). That fall's bracket: the last of TA_SCAN points,
+ * scanned back from the end, where e >= e_stop; when none is (the rise passed between them), the
+ * step's end, which is late by less than the step. */
+static void hold_lost(P_(truth_metrics) *m, P_(real) dense[8][TA_NX], int mm, double t_old, double hh, double t,
+                      double e, double e_stop) {
+  P_(real) y[TA_NX];
+  double a = -1;
+  int i;
+  m->t_settled = NAN;
+  if (!(e < e_stop)) return;
+  for (i = TA_SCAN - 1; i >= 1 && a < 0; --i) {
+    P_(i_dense_at)(dense, mm, (double)i / TA_SCAN, y);
+    if (distance_(y) >= e_stop) a = (double)i / TA_SCAN;
+  }
+  m->t_settled = a < 0 ? t : P_(i_locate_in)(dense, mm, t_old, hh, a, fmin(a + 1.0 / TA_SCAN, 1.0), e_stop);
+}
+
 /* The energy of a step, h sum_i b_i |tau_i|^2 over its stages' applied forces (the pair's own
  * quadrature of the integral, as if it were a state), in double. */
 static double step_energy(int dp8, double h, P_(real) st_tau[16][MP_(NTAU)]) {
@@ -1250,8 +1269,13 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
           dense_ok = 1;
           top_e = fmax(top_e, hold_scan(dense, mm, 0, t_old, hh, e, tr->hold_radius, m));
         } else if (e > m->e_hold_max) m->e_hold_max = e;
-        if (top_e > tr->hold_radius) m->t_settled = NAN;
-        else if (isnan(m->t_settled)) {    /* it left: a new arrival starts the final hold again */
+        if (top_e > tr->hold_radius) {
+          if (e < opt->e_stop && !dense_ok) {
+            mm = ta_dense(&sg, dp8, t_old, hh, x_old, x, kk, dense);
+            dense_ok = 1;
+          }
+          hold_lost(m, dense, mm, t_old, hh, t, e, opt->e_stop);
+        } else if (isnan(m->t_settled)) {    /* it left: a new arrival starts the final hold again */
           double a_in = 0, b_in = 1, low = fmin(e_old, e);
           int in = e < opt->e_stop;
           if (!in && within_reach(&sg, hh, x_old, x, low - opt->e_stop)) {
@@ -1285,7 +1309,7 @@ static void run_truth_adaptive(int law, const P_(real) *s0, const P_(real) *p, c
           m->t_arrival = t_a;
           hold_start(m, t_a, opt->e_stop, e);
           if (t_a < t && hold_scan(dense, mm, (t_a - t_old) / hh, t_old, hh, e, tr->hold_radius, m) > tr->hold_radius)
-            m->t_settled = NAN;
+            hold_lost(m, dense, mm, t_old, hh, t, e, opt->e_stop);
         } else {
           if (t_a < t) {     /* the state at the arrival: one more step of the pair from the step's start */
             int ignored = 0;     /* kk[0] is still f(x_old); the rows below read the dense output */
