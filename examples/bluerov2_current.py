@@ -52,7 +52,8 @@ h(p) = (p . d) p / rho_h^2 + kappa_h d (d the final heading's direction):
 so V-dot is the observer's with (eps - delta_h)^2 for eps^2. h . d > 0 everywhere: h has no zero,
 and no smooth schedule can follow the directed line of sight all round the target and end at psi_d
 (the winding numbers differ), so h follows its axis: the vehicle faces the target, or backs toward
-it when the target lies behind the final heading. No switch, so no chattering to rule out. h is
+it when the target lies behind the final heading. No switch, so no chattering to rule out; but
+eps - delta_h is not wrapped, so V jumps where eps wraps at +-pi (docs/bluerov2.md). h is
 polynomial, so delta_h's rate grows as |p|^2 / rho_h^2 far away (up to 4.5 rad/s at 10 m with the
 defaults k_h = 0.1 1/s, rho_h = 1.5 m, kappa_h = 1, for the moments delta_h is off h's angle) and is
 k_h kappa_h near the target: with the normalised h(p) = (p . d) p / (|p|^2 + rho_h^2) + kappa_h d the

@@ -1,8 +1,8 @@
 """examples/bluerov2_current.py: the BlueROV2 Heavy in a current it does not know, with the current
-observer and integral action, derived here, and the observer at the tuned gains of
+observer, integral action and los_observer, derived here, and the observer at the tuned gains of
 examples/bluerov2_current_observer.toml on the truth plant.
 
-- every obligation of both laws holds (V-dot = the target along the true loop, whatever V_c);
+- every obligation of the three laws holds (V-dot = the target along the true loop, whatever V_c);
 - the observer's position starts at the vehicle's start (initial="x", "y"): registry.x0 and the
   campaign's rows put s0's x, y there, and derive refuses an initial that is neither a number nor
   a pose coordinate;
@@ -26,7 +26,7 @@ import pytest
 from auvpolar import paths, registry, scenario, truth
 from auvpolar.campaign import chunk
 
-pytestmark = pytest.mark.slow      # a derivation of about a minute (tests/slow_tests.py)
+pytestmark = pytest.mark.slow      # a derivation of about 5 minutes (tests/slow_tests.py)
 
 TUNED = "examples/bluerov2_current_observer.toml"
 
@@ -127,15 +127,19 @@ def test_export_fmu_refuses_the_observer(current, tmp_path):
 
 
 def test_the_same_laws_on_the_papers_vehicle_hold(derived_example):
-    """examples/yang_current.py builds both laws for the paper's vehicle in an unknown current with
-    current_laws(model), and the observer with its speed bound: every obligation holds there too, with
-    its own forces."""
+    """examples/yang_current.py builds the observer and integral action for the paper's vehicle in an
+    unknown current with current_laws(model), and the observer with its speed bound: every obligation
+    of the three holds there too, with its own forces."""
     folder = derived_example("yang_current")
     obs = json.loads((folder / "proofs.json").read_text())["obligations"]
     assert {o["law"] for o in obs} >= {"current_observer", "linear_integral", "bounded_observer"}
     assert [o["id"] for o in obs if o["verdict"] != "holds"] == []
     spec = json.loads((folder / "spec.json").read_text())
     assert {p["name"] for p in spec["model"]["parameters"]} >= {"m_u", "V_cx", "V_cy"}
+
+
+def _wrap(a):
+    return (a + np.pi) % (2 * np.pi) - np.pi
 
 
 def _los_axis(x, y, psi_d=0.0):
@@ -148,12 +152,15 @@ def _los_axis(x, y, psi_d=0.0):
 @pytest.mark.parametrize("law", ["los_observer", "current_observer"])
 def test_the_los_observer_heads_along_the_line_of_sight_far_away(current, tmp_path, root, law):
     """From 9 m at rest, bearing 135 deg (the line of sight 45 deg off psi_d = 0), in the current
-    (0.3, -0.1) m/s alone: los_observer's heading is within 0.3 rad of the line of sight's axis
-    while e > 3 m after t = 4 s (its schedule's angle atan(tan(axis) a^2 / (a^2 + kappa_h rho_h^2)) is
-    within 0.2 rad of a 45 deg axis from 3 m, a^2 = 4.5 m^2, kappa_h rho_h^2 = 2.25 m^2; the rest is
-    its heading error, which decays at k2 with the reference's rate fed forward), where the
-    observer's stays within 0.1 rad of psi_d; both arrive,
-    end within 0.05 rad of psi_d and estimate the current to 1e-3 m/s."""
+    (0.3, -0.1) m/s alone, while e > 3 m after t = 4 s: los_observer's heading is within 0.1 rad of
+    its schedule's angle, angle(h), h = (a^2/rho_h^2 + kappa_h, a b/rho_h^2), a and b the position
+    along and across d = (1, 0), computed here from the positions with the scenario's gains (0.061 rad
+    measured on 25 Dec 2026: the reference's lag behind h and the heading error, which decays at k2),
+    and so within 0.1 rad more than angle(h)'s own distance from the line of sight's axis (0.17 rad
+    on this path) of that axis; the observer's heading stays within 0.1 rad of psi_d. Both arrive,
+    end within 0.05 rad of psi_d and estimate the current to 1e-3 m/s. (From a bearing near 90 deg
+    the path crosses a = 0, where angle(h) turns through psi_d within a metre and the heading lags
+    it by more than a radian: docs/bluerov2.md.)"""
     x0, y0 = 9 * math.cos(3 * math.pi / 4), 9 * math.sin(3 * math.pi / 4)
     theta = math.atan2(-y0, -x0)
     phi = (0.0 - theta + math.pi) % (2 * math.pi) - math.pi
@@ -168,12 +175,38 @@ def test_the_los_observer_heads_along_the_line_of_sight_far_away(current, tmp_pa
     assert abs(x[0] - x0) < 1e-9 and abs(y[0] - y0) < 1e-9
     far = (t >= 4.0) & (e > 3.0)
     assert far.sum() > 100, "the far approach is too short to judge"
-    wrap = (psi + np.pi) % (2 * np.pi) - np.pi
+    wrap = _wrap(psi)
     if law == "los_observer":
-        off = (psi - _los_axis(x, y) + np.pi) % (2 * np.pi) - np.pi
-        assert np.abs(off[far]).max() < 0.3, np.abs(off[far]).max()
+        kappa, rho = scn.gains["kappa_h"], scn.gains["rho_h"]
+        schedule = np.arctan2(x * y / rho**2, x**2 / rho**2 + kappa)    # angle(h), d = (1, 0)
+        lag = np.abs(_wrap(psi - schedule)[far]).max()
+        assert lag < 0.1, lag
+        spread = np.abs(_wrap(schedule - _los_axis(x, y))[far]).max()
+        off = np.abs(_wrap(psi - _los_axis(x, y))[far]).max()
+        assert spread < 0.2 and off < spread + 0.1, (spread, off)
     else:
         assert np.abs(wrap[far]).max() < 0.1
     assert e[-1] < 0.05 and abs(wrap[-1]) < 0.05, (e[-1], wrap[-1])
     vh = samples[-1, 9:11]
     assert np.abs(vh - (0.3, -0.1)).max() < 1e-3, vh
+
+
+def test_tau_without_xc_starts_the_observer_at_the_vehicle(current):
+    """clib.tau with xc=None puts the observer's position at the state's x, y (initial="x", "y"), as
+    registry.x0 does: the forces equal those with that xc given, not those with x_c = 0."""
+    from auvpolar import clib
+    with paths.using(current):
+        lib = clib.load()
+        reg = registry.load(current)
+        spec = reg.law("current_observer")
+        p = np.array([d.default for d in reg.params], dtype=float)
+        k = np.array([g.default for g in spec.gains], dtype=float)
+        s = np.array([3.0, -2.0, 0.4, 0.1, 0.05, -0.02])
+        rc, tau = lib.tau("current_observer", s, p, k, {"psi_d": 0.0})
+        xc = np.array(spec.x0(s))[6:]
+        assert xc[0] == 3.0 and xc[1] == -2.0
+        rc_x, tau_x = lib.tau("current_observer", s, p, k, {"psi_d": 0.0}, xc=xc)
+        rc_0, tau_0 = lib.tau("current_observer", s, p, k, {"psi_d": 0.0}, xc=np.zeros_like(xc))
+        ok = clib.status()["OK"]
+    assert rc == rc_x == rc_0 == ok
+    assert np.array_equal(tau, tau_x) and not np.allclose(tau, tau_0)

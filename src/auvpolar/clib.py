@@ -414,11 +414,17 @@ class CLib:
     def tau(self, law: str, state: Any, p: Any, k: Any, inputs: Inputs = None,
             xc: Any = None) -> tuple[int, np.ndarray]:
         """The law's forces: `state` is its xi (the chart's coordinates and the velocities) or the state;
-        xc its controller states (a law that has them; None: their initial values)."""
+        xc its controller states (a law that has them; None: their initial values, a state that starts
+        at the vehicle's (initial_from) taken from `state`, which must then be the state s)."""
         spec = self.law(law)
         n_x = len(spec.xi) if spec.xi is not None else self.n_s
         ins = self.law_inputs(spec, inputs)
         scalars = [] if ins is None else [float(x) for x in ins]
+        if xc is None and any(d.initial_from is not None for d in spec.controller_states):
+            if spec.xi is not None:
+                raise ValueError(f"xc: the {spec.id} law's controller states start at the vehicle's state; "
+                                 "pass xc with a state in its chart")
+            xc = spec.x0(self.arr(state, n_x))[self.n_s:]
         xcs = [self.arr(spec.xc0 if xc is None else xc, len(spec.controller_states))] if spec.controller_states else []
         return self._call(self._tau[spec.id],
                           [self.arr(state, n_x), *xcs, self.arr(p, self.n_p), self.arr(k, len(spec.gains))],
