@@ -74,6 +74,8 @@ fuzz:
 certify: $(STAMP)
 	$(PY) -m derivations.certify --spec specs/yang.py --scenario scenarios/campaign-section4.toml --out out
 	$(PY) -m auvpolar.certified --out out
+	$(PY) -m derivations.certify --spec specs/bluerov2.py --scenario scenarios/bluerov2-heavy.toml --out out/bluerov2
+	$(PY) -m auvpolar.certified --generated generated/bluerov2 --out out/bluerov2
 
 # the shipped campaigns, small: three laws x conditions (a)-(f) on Section 4's vehicle, then the BlueROV2
 # Heavy (generated/bluerov2, from specs/bluerov2.py) with a 0.2 m/s current, noise and 10 Hz control set

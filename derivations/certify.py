@@ -15,7 +15,7 @@ import sys
 import time
 from pathlib import Path
 
-from . import certify_roa, certify_vdot
+from . import certify_interval, certify_roa, certify_vdot
 from .certify_smt import RELAXATION_FACTS, SOLVER, TIMEOUT, z3_version
 from .pipeline import TIMEOUT_MAX
 
@@ -105,7 +105,10 @@ def _summary(ob):
     if "c_star" in ob:
         text = ob.get("message") or (f"c* = {ob['c_star']} (not certified at {ob.get('not_certified_at')}: "
                                      f"{ob.get('not_certified_verdict')})")
-        if "z3" in ob:
+        if "z3" in ob and "not_certified_at" not in ob["z3"]:      # z3 asked at the levels beside c* only
+            text = (f"{ob['method']}: {text}; z3 there: "
+                    + ", ".join(f"{st['verdict']} at {st['level']}" for st in ob["z3"]["steps"]))
+        elif "z3" in ob:
             z = ob["z3"]
             text = (f"{ob['method']}: {text}; z3: c* = {z['c_star']} (not certified at "
                     f"{z.get('not_certified_at')}: {z.get('not_certified_verdict')})")
@@ -141,7 +144,9 @@ def _details(ob):
     out.append("Limits: " + ", ".join(f"|{f}| <= {x} {u}"
                                        for f, x, u in zip(ob["forces"], ob["limits"], ob["units"], strict=True)))
     out += ["", f"V in the errors: `{ob['lyapunov_in_errors']}`", ""]
-    if "steps" in ob:
+    if "steps" in ob and ob.get("method") == certify_interval.METHOD:
+        out += _interval_details(ob)
+    elif "steps" in ob:
         out += ["| level c | verdict | time |", "| --- | --- | --- |"]
         out += [f"| {s['level']} | {s['verdict']} | {_fmt_s(s['seconds'])} |" for s in ob["steps"]]
         if ob.get("initial_set"):
@@ -166,6 +171,32 @@ def _details(ob):
 def _approx(rational):
     from fractions import Fraction
     return f"{float(Fraction(rational)):.12g}"
+
+
+def _interval_details(ob):
+    """Each level's boxes, the witness at the level above c*, and z3 at the two levels beside it."""
+    out = [f"Levels decided by {ob['method']} (derivations/certify_interval.py), bisection to a relative "
+           f"{ob['rel_tol']}, {_fmt_s(ob['method_seconds'])}; at most {certify_interval.MAX_BOXES:,} boxes "
+           "per level, then unknown.", "",
+           "| level c | verdict | boxes | proved | outside V <= c | time |", "| --- | --- | --- | --- | --- | --- |"]
+    for s in ob["steps"]:
+        d = s["decisions"][0]
+        out.append(f"| {s['level']} | {s['verdict']} | {d['boxes']:,} | {d['proved_boxes']:,} | "
+                   f"{d['dropped_boxes']:,} | {_fmt_s(s['seconds'])} |")
+    if ob.get("initial_set"):
+        i = ob["initial_set"]
+        out += ["", f"Certified starts at rest, heading 0: {i['set']}, semi-axes {i['semi_axes']} (m)."]
+    wit = [d for s in ob["steps"] if s["level"] == ob.get("not_certified_at") for d in s["decisions"]
+           if d.get("witness")]
+    if wit:
+        d = wit[0]
+        out += ["", f"At c = {ob['not_certified_at']}: V = {d['values']['0']}, {ob['forces'][d['component']]} = "
+                f"{d['values']['1']} at {_point({k: _approx(x) for k, x in d['witness'].items()})} (checked at "
+                "50 digits; certificates.json has the exact rationals)."]
+    if "z3" in ob:
+        out += ["", "z3 at the levels beside c*:", "", "| level c | verdict | time |", "| --- | --- | --- |"]
+        out += [f"| {s['level']} | {s['verdict']} | {_fmt_s(s['seconds'])} |" for s in ob["z3"]["steps"]]
+    return out
 
 
 def _slemma_details(ob):

@@ -15,11 +15,12 @@ of 1/e in tau does not vanish, so every level set holds states with tau as large
 """
 import math
 import time
+from functools import partial
 
 import mpmath
 import sympy as sp
 
-from . import certify_slemma
+from . import certify_interval, certify_slemma
 from .algebra import canonical
 from .backstepping import nu_to_z
 from .certify_smt import TIMEOUT, Atom, Question, decide
@@ -29,6 +30,7 @@ from .obligations import DIGITS
 LEVEL_REL_TOL = sp.Rational(1, 50)   # bisection on c stops at (hi - lo) <= LEVEL_REL_TOL * hi
 FIRST_LEVEL = sp.Integer(1)
 SLEMMA_REL_TOL = sp.Rational(1, 1000)   # the same bisection by the S-lemma: its decisions take milliseconds
+INTERVAL_REL_TOL = sp.Rational(1, 100)  # by branch and bound: seconds per level
 MAX_DOUBLINGS = 30
 MAX_HALVINGS = 30                    # no level proved down to FIRST_LEVEL / 2**MAX_HALVINGS: c* is reported as 0
 FAMILY_EXPONENTS = range(1, 9)       # the witness family's distances e = 10^-k
@@ -43,6 +45,18 @@ def in_errors(ctx, derived, values):
     return body_frame(ctx.model, derived.spec, v, tau)
 
 
+def pythagoras(expr, angle):
+    """expr with sin(angle)^2 replaced by 1 - cos(angle)^2 throughout, inside |.| too (the remainder
+    of its polynomial in sin(angle) by sin^2 + cos^2 - 1): an identity, so that a rotation's sin and
+    cos cancel where they do (quadratic damping's |x cos psi + y sin psi - z_u| in the body frame)."""
+    s, c = sp.Dummy("s", real=True), sp.Dummy("c", real=True)
+    inner = expr.replace(lambda a: isinstance(a, sp.Abs), lambda a: sp.Abs(pythagoras(a.args[0], angle)))
+    poly = sp.expand(inner.xreplace({sp.sin(angle): s, sp.cos(angle): c}))
+    if not poly.has(s):
+        return expr if inner == expr else inner
+    return sp.expand(sp.rem(poly, s**2 + c**2 - 1, s)).xreplace({s: sp.sin(angle), c: sp.cos(angle)})
+
+
 def body_frame(model, law, v, tau):
     """(x, y) = R(psi) (x_b, y_b) is a bijection for every psi, so a question over (x, y, psi) is
     the same question over (x_b, y_b, psi). When sin and cos of psi then vanish from V and tau
@@ -52,8 +66,8 @@ def body_frame(model, law, v, tau):
         return v, tau
     xb, yb = sp.Symbol(f"{x.name}_b", real=True), sp.Symbol(f"{y.name}_b", real=True)
     rot = {x: sp.cos(psi) * xb - sp.sin(psi) * yb, y: sp.sin(psi) * xb + sp.cos(psi) * yb}
-    v_b = canonical(v.xreplace(rot))
-    tau_b = [canonical(t.xreplace(rot)) for t in tau]
+    v_b = canonical(pythagoras(v.xreplace(rot), psi))
+    tau_b = [canonical(pythagoras(t.xreplace(rot), psi)) for t in tau]
     if any(psi in e.free_symbols for e in [v_b, *tau_b]):
         return v, tau
     return v_b, tau_b
@@ -262,6 +276,30 @@ def certify(ctx, derived, limits, timeout=TIMEOUT, probe_level=sp.Rational(1, 10
             z["seconds"] = round(time.perf_counter() - t1, 3)
             record["z3"] = z
             _consistent(res, z)
+        record["verdict"] = "holds" if res["verdict"] == "certified" else res["verdict"]
+        if res["verdict"] == "certified":
+            record["initial_set"] = initial_set(ctx, derived, values, res["c_star"])
+    elif certify_interval.applies(v, tau, level_box(v, FIRST_LEVEL)):
+        # V diagonal quadratic, tau with |.| (quadratic damping): branch and bound on intervals,
+        # z3 asked beside it at the two levels that bracket c*
+        t1 = time.perf_counter()
+        res = largest_level(v, tau, limits, wrapped, decider=partial(certify_interval.decide_level, box_of=level_box),
+                            rel_tol=INTERVAL_REL_TOL)
+        res["method_seconds"] = round(time.perf_counter() - t1, 3)
+        record.update(res)
+        record.update({"method": certify_interval.METHOD, "claim": "largest c with |tau_i| <= L_i on {V <= c}",
+                       "rel_tol": str(INTERVAL_REL_TOL)})
+        if with_z3 and res["verdict"] in ("certified", "none"):
+            t1 = time.perf_counter()
+            steps = []
+            for level in (res["c_star"], res["not_certified_at"]):
+                if sp.Rational(level) > 0:
+                    verdict, decisions = decide_level(v, tau, sp.Rational(level), limits, wrapped, timeout)
+                    steps.append({"level": level, "verdict": verdict,
+                                  "seconds": round(sum(d["seconds"] for d in decisions), 4), "decisions": decisions})
+            record["z3"] = {"steps": steps, "seconds": round(time.perf_counter() - t1, 3),
+                            "c_star": next((st["level"] for st in steps if st["verdict"] == "unsat"), "0")}
+            _consistent(res, record["z3"])
         record["verdict"] = "holds" if res["verdict"] == "certified" else res["verdict"]
         if res["verdict"] == "certified":
             record["initial_set"] = initial_set(ctx, derived, values, res["c_star"])

@@ -33,7 +33,11 @@ SLOW = {
     "test_h21_clib_constraints.py": "derives two specs with a symbolic mass matrix (~20 s)",
     "test_h22_offdiag_mass_constraint.py": "derives an off-diagonal-mass spec (~50 s)",
     "test_truth_kinematic_current.py": "derives tests/kinematic_current_spec.py, builds its C, a Dask campaign (~45 s)",
-    "test_bluerov2_current.py": ("derives examples/bluerov2_current.py (~1 min, twice: once refused) and "
+    "test_certify_interval.py::test_section4_cartesian_within_ten_percent_of_the_s_lemma":
+        "derives Section 4's spec, the S-lemma's and the interval method's bisections (~1 min)",
+    "test_certify_interval.py::test_the_bluerov2_cartesian_level_where_z3_decides_none":
+        "the BlueROV2's spec, the interval method's bisection (~40 s)",
+    "test_bluerov2_current.py": ("derives examples/bluerov2_current.py (~5 min; a broken copy is refused first) and "
                                  "yang_current.py (~30 s), truth runs"),
     "test_truth_controller_states.py": ("derives examples/pid.py, pid_bluerov2.py and integral_backstepping.py, "
                                         "builds their C, two Dask campaigns (~2 min)"),

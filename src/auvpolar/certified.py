@@ -73,6 +73,8 @@ def main(argv=None):
     ap.add_argument("--out", required=True, help=f"the folder of make certify's {CERTIFICATES}; "
                                                   f"{FIGURE} and the campaigns' folders are written there")
     ap.add_argument("--samples", type=int, default=SAMPLES, help=f"starts per campaign (default {SAMPLES})")
+    ap.add_argument("--generated", metavar="DIR", default=None,
+                    help="the generated folder of the spec that make certify decided (default: generated/)")
     args = ap.parse_args(argv)
     out = Path(args.out)
     try:
@@ -97,8 +99,8 @@ def main(argv=None):
     if ob is not None:
         rows = []
         for folder, span in CAMPAIGNS.items():
-            run = subprocess.run(campaign_argv(doc, ob, out / folder, span, args.samples), capture_output=True,
-                                 text=True)
+            run = subprocess.run(campaign_argv(doc, ob, out / folder, span, args.samples, args.generated),
+                                 capture_output=True, text=True)
             if run.returncode != 0:
                 print(f"certified: the campaign {folder} failed (exit {run.returncode}):\n{run.stderr}",
                       file=sys.stderr)

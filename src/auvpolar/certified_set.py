@@ -21,11 +21,13 @@ def certified(doc):
     return next((o for o in doc["obligations"] if o["id"].startswith("roa-") and o.get("initial_set")), None)
 
 
-def campaign_argv(doc, ob, folder, span, samples=SAMPLES):
-    """`auvpolar campaign` over starts at rest, heading 0, in the box of span x the semi-axes."""
+def campaign_argv(doc, ob, folder, span, samples=SAMPLES, generated=None):
+    """`auvpolar campaign` over starts at rest, heading 0, in the box of span x the semi-axes (of the
+    generated folder `generated`, else the default one)."""
     axes, (px, py) = ob["initial_set"]["semi_axes"], ob["initial_set"]["positions"]
     rest = [f"--set={k}=0" for k in ("psi0", "u0", "v0", "r0")]
-    return [sys.executable, "-m", "auvpolar", "campaign", "--scenario", doc["scenario"], "--law", ob["law"],
+    return [sys.executable, "-m", "auvpolar", "campaign", *(["--generated", str(generated)] if generated else []),
+            "--scenario", doc["scenario"], "--law", ob["law"],
             "--conditions", CONDITION, f"--set={px}0={axes[px] / 2!r}", f"--set={py}0={axes[py] / 2!r}", *rest,
             "--samples", str(samples), "--vary", f"{px}0=uniform:{-span * axes[px]!r}:{span * axes[px]!r}",
             "--vary", f"{py}0=uniform:{-span * axes[py]!r}:{span * axes[py]!r}", "--seed", str(SEED),
