@@ -370,3 +370,14 @@ def test_the_runtime_reads_the_same_limits_from_the_certify_scenario():
     scn = scenario.load("scenarios/campaign-section4.toml")
     assert [scn.truth[f"{f}_max"] for f in ("tau_u", "tau_v", "tau_r")] == [float(x) for x in LIMITS]
     assert scn.certify["timeout"] == certify.scenario_limits("scenarios/campaign-section4.toml", SPEC)[1]
+
+
+def test_the_check_campaign_runs_on_the_generated_folder_it_is_given(ctx, tmp_path):
+    """auvpolar.certified --generated DIR: the campaigns of the check read that folder (make certify's
+    BlueROV2 run), and without it the default one."""
+    from auvpolar import certified
+    doc = {**_doc_with(ctx, 61 / 128), "scenario": "scenarios/bluerov2-heavy.toml"}
+    ob = certified.certified(doc)
+    argv = certified.campaign_argv(doc, ob, tmp_path, 1.0, 4, "generated/bluerov2")
+    assert argv[argv.index("--generated") + 1] == "generated/bluerov2" and argv[argv.index("--law") + 1] == "cartesian"
+    assert "--generated" not in certified.campaign_argv(doc, ob, tmp_path, 1.0, 4)
