@@ -15,6 +15,8 @@ import sys
 import time
 from pathlib import Path
 
+import sympy as sp
+
 from . import certify_interval, certify_roa, certify_vdot
 from .certify_smt import RELAXATION_FACTS, SOLVER, TIMEOUT, z3_version
 from .pipeline import TIMEOUT_MAX
@@ -104,7 +106,8 @@ def _summary(ob):
         return f"at the scenario: {ob['at_scenario']['verdict']}, symbolic gains: {sym}"
     if "c_star" in ob:
         text = ob.get("message") or (f"c* = {ob['c_star']} (not certified at {ob.get('not_certified_at')}: "
-                                     f"{ob.get('not_certified_verdict')})")
+                                     f"{ob.get('not_certified_verdict')}"
+                                     + (f"; a witness at {ob['refuted_at']}" if ob.get("refuted_at") else "") + ")")
         if "z3" in ob and "not_certified_at" not in ob["z3"]:      # z3 asked at the levels beside c* only
             text = (f"{ob['method']}: {text}; z3 there: "
                     + ", ".join(f"{st['verdict']} at {st['level']}" for st in ob["z3"]["steps"]))
@@ -186,11 +189,20 @@ def _interval_details(ob):
     if ob.get("initial_set"):
         i = ob["initial_set"]
         out += ["", f"Certified starts at rest, heading 0: {i['set']}, semi-axes {i['semi_axes']} (m)."]
-    wit = [d for s in ob["steps"] if s["level"] == ob.get("not_certified_at") for d in s["decisions"]
+    if ob.get("refuted_at"):
+        out += ["", f"The smallest level with a validated witness, by bisection above the last level not refuted "
+                f"({certify_interval.WITNESS_BOXES:,} boxes, then the local search): c = {ob['refuted_at']} = "
+                f"{_approx(ob['refuted_at'])}, so the largest level that holds lies in "
+                f"[c*, {_approx(ob['refuted_at'])}) and c* is "
+                f"{float(sp.Rational(ob['c_star']) / sp.Rational(ob['refuted_at'])):.3f} of its upper end.", "",
+                "| level c | verdict | time |", "| --- | --- | --- |"]
+        out += [f"| {s['level']} | {s['verdict']} | {_fmt_s(s['seconds'])} |" for s in ob["witness_steps"]]
+    top = ob.get("refuted_at") or ob.get("not_certified_at")
+    wit = [d for s in [*ob["steps"], *ob.get("witness_steps", [])] if s["level"] == top for d in s["decisions"]
            if d.get("witness")]
     if wit:
         d = wit[0]
-        out += ["", f"At c = {ob['not_certified_at']}: V = {d['values']['0']}, {ob['forces'][d['component']]} = "
+        out += ["", f"At c = {top}: V = {d['values']['0']}, {ob['forces'][d['component']]} = "
                 f"{d['values']['1']} at {_point({k: _approx(x) for k, x in d['witness'].items()})} (checked at "
                 "50 digits; certificates.json has the exact rationals)."]
     if "z3" in ob:

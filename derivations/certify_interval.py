@@ -9,7 +9,9 @@ cut to [-PI_ABOVE, PI_ABOVE] for a wrapped angle. Boxes go in batches through nu
 - any other box: its centre, if inside {V <= c} with some |tau_i| > L_i, is a candidate witness,
   checked exactly in V and at DIGITS digits in tau (mpmath): validated, the level is `sat`;
   otherwise the box is split in two across its widest side (relative to the level's box).
-No box left: `unsat`, a proof. MAX_BOXES boxes without either: `unknown`, never counted as proved.
+No box left: `unsat`, a proof. After MAX_BOXES boxes without either, SLSQP maximizes each s tau_i on
+{V <= c} from the centres of the LOCAL_STARTS most demanding open boxes: a maximizer beyond a limit
+is checked as a centre is (`sat`); otherwise `unknown`, never counted as proved.
 
 Why the enclosures contain the true ranges: every +, * and reciprocal of doubles is rounded to
 nearest by IEEE 754, within half an ulp of the exact result, and each result here is moved one ulp
@@ -26,7 +28,9 @@ from .certify_smt import PI_ABOVE
 from .obligations import DIGITS
 
 METHOD = "interval branch and bound"
-MAX_BOXES = 2_000_000      # boxes looked at per level, at most: then unknown
+MAX_BOXES = 2_000_000      # boxes looked at per level, at most: then a local search for a witness
+LOCAL_STARTS = 16          # the open boxes whose centres start it (the highest max_i |tau_i| / L_i)
+WITNESS_BOXES = 200_000    # boxes per level of the witness bisection above c*, before its local search
 BATCH = 1 << 16            # boxes evaluated together
 SIN_ULPS = 4
 FUNCTIONS = (sp.Abs, sp.sin, sp.cos)
@@ -185,6 +189,37 @@ def _point_value(expr, point):
     return sp.N(expr.xreplace(point), DIGITS)
 
 
+def _validated(v, tau, level, limits, point):
+    """(V, tau) at the rational point when it is in {V <= level} beyond some limit, else None."""
+    if _point_value(v, point) > level:
+        return None
+    values = [_point_value(t, point) for t in tau]
+    if any(abs(val) > lim for val, lim in zip(values, limits, strict=True)):
+        return {"point": point, "v": v.xreplace(point), "tau": values}
+    return None
+
+
+def _local_witness(v, tau, level, limits, names, starts, bounds):
+    """SLSQP on max s tau_i subject to V <= level, from each start (float rows), each component
+    and sign; the first maximizer beyond its limit that _validated confirms, or None."""
+    from scipy.optimize import minimize
+    v_f = sp.lambdify([names], v, "numpy")
+    for t, lim in zip(tau, limits, strict=True):
+        t_f = sp.lambdify([names], t, "numpy")
+        for sign in (1, -1):
+            for x0 in starts:
+                inside = {"type": "ineq", "fun": lambda z: float(level) - float(v_f(z))}
+                res = minimize(lambda z, t_f=t_f, sign=sign: -sign * float(t_f(z)), x0, method="SLSQP",
+                               bounds=bounds, constraints=[inside], options={"ftol": 1e-14, "maxiter": 300})
+                if np.all(np.isfinite(res.x)) and sign * float(t_f(res.x)) > float(lim):
+                    for shrink in (1.0, 1 - 1e-9, 1 - 1e-6):
+                        point = {s: sp.Rational(float(z) * shrink) for s, z in zip(names, res.x, strict=True)}
+                        found = _validated(v, tau, level, limits, point)
+                        if found:
+                            return found
+    return None
+
+
 def decide_level(v, tau, level, limits, wrapped, box_of, max_boxes=MAX_BOXES):
     """Is there a state with V <= level asking |tau_i| > L_i for some i? (verdict, [one record]):
     unsat a proof, sat with a validated witness, unknown after max_boxes boxes."""
@@ -227,12 +262,10 @@ def decide_level(v, tau, level, limits, wrapped, box_of, max_boxes=MAX_BOXES):
             for f, lim in zip(tau_f, limits, strict=True):
                 over |= np.abs(np.asarray(f(*cols), dtype=float) * np.ones(len(centre))) > float(lim)
             for i in np.flatnonzero((v_c <= float(level)) & over)[:8]:
-                point = {s: sp.Rational(float(centre[i, j])) for j, s in enumerate(names)}
-                if _point_value(v, point) <= level:
-                    values = [_point_value(t, point) for t in tau]
-                    if any(abs(val) > lim for val, lim in zip(values, limits, strict=True)):
-                        witness = {"point": point, "v": v.xreplace(point), "tau": values}
-                        break
+                witness = _validated(v, tau, level, limits,
+                                     {s: sp.Rational(float(centre[i, j])) for j, s in enumerate(names)})
+                if witness is not None:
+                    break
             if witness is not None:
                 verdict = "sat"
                 break
@@ -246,8 +279,18 @@ def decide_level(v, tau, level, limits, wrapped, box_of, max_boxes=MAX_BOXES):
             depth += 1
         else:
             boxes_lo, boxes_hi = rest_lo, rest_hi
+    local = False
+    if verdict == "unknown" and boxes_lo.shape[0]:
+        centre = (boxes_lo + boxes_hi) / 2
+        cols = [centre[:, j] for j in range(len(names))]
+        demand = np.max([np.abs(np.asarray(f(*cols), dtype=float) * np.ones(len(centre))) / float(lim)
+                         for f, lim in zip(tau_f, limits, strict=True)], axis=0)
+        starts = centre[np.argsort(-demand)[:LOCAL_STARTS]]
+        witness = _local_witness(v, tau, level, limits, names, starts, list(zip(lo, hi, strict=True)))
+        if witness is not None:
+            verdict, local = "sat", True
     rec = {"component": None, "sign": None, "verdict": verdict, "method": METHOD, "boxes": seen,
-           "proved_boxes": proved, "dropped_boxes": dropped, "splits": depth,
+           "proved_boxes": proved, "dropped_boxes": dropped, "splits": depth, "local_search": local,
            "seconds": round(time.perf_counter() - t0, 4)}
     if witness is not None:
         comp = max(range(len(tau)), key=lambda i: abs(witness["tau"][i]) - limits[i])
@@ -255,3 +298,20 @@ def decide_level(v, tau, level, limits, wrapped, box_of, max_boxes=MAX_BOXES):
                     "values": {"0": str(sp.N(witness["v"], 20)), "1": str(sp.N(witness["tau"][comp], 20))}})
     return verdict, [rec]
 
+
+
+def smallest_refuted(v, tau, limits, wrapped, box_of, lo, hi, rel_tol, max_boxes=WITNESS_BOXES):
+    """Bisection between lo (not refuted) and hi (a validated witness) for the smallest level with a
+    validated witness, each level given max_boxes boxes and then the local search: (level, steps).
+    With c* below lo, the largest level that holds lies in [c*, level)."""
+    steps = []
+    while hi - lo > rel_tol * hi:
+        mid = sp.nsimplify(sp.Float((lo + hi) / 2, 6), rational=True)
+        verdict, decisions = decide_level(v, tau, mid, limits, wrapped, box_of, max_boxes=max_boxes)
+        steps.append({"level": str(mid), "verdict": verdict, "seconds": decisions[0]["seconds"],
+                      "decisions": decisions})
+        if verdict == "sat":
+            hi = mid
+        else:
+            lo = mid
+    return hi, steps

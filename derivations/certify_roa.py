@@ -289,6 +289,14 @@ def certify(ctx, derived, limits, timeout=TIMEOUT, probe_level=sp.Rational(1, 10
         record.update(res)
         record.update({"method": certify_interval.METHOD, "claim": "largest c with |tau_i| <= L_i on {V <= c}",
                        "rel_tol": str(INTERVAL_REL_TOL)})
+        refuted = [sp.Rational(st["level"]) for st in res["steps"] if st["verdict"] == "sat"]
+        if res["verdict"] == "certified" and refuted:
+            # the upper end: the smallest level with a validated witness, above the last one not refuted
+            unrefuted = max(sp.Rational(st["level"]) for st in res["steps"] if st["verdict"] != "sat")
+            level, steps = certify_interval.smallest_refuted(v, tau, limits, wrapped, level_box, unrefuted,
+                                                             min(refuted), INTERVAL_REL_TOL / 10)
+            record["refuted_at"] = str(level)
+            record["witness_steps"] = steps
         if with_z3 and res["verdict"] in ("certified", "none"):
             t1 = time.perf_counter()
             steps = []

@@ -137,8 +137,8 @@ def test_the_bluerov2_cartesian_level_where_z3_decides_none(roa_of, root):
     """The BlueROV2's Cartesian law, whose tau holds the |.| of quadratic damping: the interval method
     certifies a level c* > 1 (z3 alone certified none, at any level), 4,000 states drawn in
     {V <= c*} (of 100,000 in its box, 8 % of which the ellipsoid fills in 6 dimensions) stay within the
-    limits, and the witness above c* is checked here exactly in V and at
-    50 digits in tau."""
+    limits, and c* is within 10 % of the smallest level with a witness, which is checked here exactly in
+    V and at 50 digits in tau."""
     rec, v, tau, limits = roa_of(root / "specs" / "bluerov2.py", root / "scenarios" / "bluerov2-heavy.toml",
                                  "cartesian", with_z3=False)
     assert rec["method"] == ci.METHOD and rec["verdict"] == "holds"
@@ -153,9 +153,11 @@ def test_the_bluerov2_cartesian_level_where_z3_decides_none(roa_of, root):
     assert len(pts) == 4000
     for t, lim in zip(tau, limits, strict=True):
         assert np.abs(sp.lambdify(names, t, "numpy")(*pts.T)).max() <= float(lim)
-    step = next(s for s in rec["steps"] if s["level"] == rec["not_certified_at"])
-    if step["verdict"] == "sat":
-        d = step["decisions"][0]
-        pt = {s: sp.Rational(d["witness"][s.name]) for s in names}
-        assert v.xreplace(pt) <= sp.Rational(step["level"])
-        assert abs(sp.N(tau[d["component"]].xreplace(pt), 50)) > limits[d["component"]]
+    # the witness bisection's upper end: c* within 10 % of it, and its witness checked here
+    top = sp.Rational(rec["refuted_at"])
+    assert c < top and c >= sp.Rational(9, 10) * top, (c, top)
+    step = next(s for s in rec["witness_steps"] if s["level"] == rec["refuted_at"])
+    d = step["decisions"][0]
+    pt = {s: sp.Rational(d["witness"][s.name]) for s in names}
+    assert step["verdict"] == "sat" and v.xreplace(pt) <= top
+    assert abs(sp.N(tau[d["component"]].xreplace(pt), 50)) > limits[d["component"]]
