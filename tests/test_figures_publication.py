@@ -165,10 +165,10 @@ def test_no_limit_lines_without_a_plant_table(runs):
 
 def test_formats_svg_parses_pdf_has_one_page_each(tmp_path):
     one = [(_laws()[0], auvpolar.simulate(law=_laws()[0], t_final=1.0).columns)]
-    figs = figures.make_figures(one, style="print")
+    figs = figures.make_figures(one, style="paper")
     stems = ("fig3_e", "fig6_forces")          # two of them: a PDF's embedded fonts cost ~0.5 s a file
     names = [n for s in stems for n in figures.save(figs[s], tmp_path / s, figures.parse_formats("png,svg,pdf"),
-                                                     "print")]
+                                                     "paper")]
     assert names == [f"{s}.{f}" for s in stems for f in ("png", "svg", "pdf")]
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(names)
     for s in stems:
@@ -178,9 +178,9 @@ def test_formats_svg_parses_pdf_has_one_page_each(tmp_path):
         assert pdf.startswith(b"%PDF") and len(re.findall(rb"/Type\s*/Page(?![a-z])", pdf)) == 1
 
 
-def test_print_style_is_a_column_wide_with_small_fonts(runs):
+def test_paper_style_is_a_column_wide_with_small_fonts(runs):
     from matplotlib.text import Text
-    fig = figures.make_figures(runs, style="print")["fig3_e"]
+    fig = figures.make_figures(runs, style="paper")["fig3_e"]
     assert fig.get_size_inches()[0] == pytest.approx(3.5)
     assert fig._suptitle is None                 # the paper's caption says what it is
     sizes = {t.get_fontsize() for t in fig.findobj(Text) if t.get_text() and t.get_visible()}
@@ -197,11 +197,11 @@ def _fail(argv, capsys):
 
 @pytest.mark.parametrize("argv, option, allowed", [
     (["simulate", "--format", "png,jpg"], "--format", "png, svg, pdf"),
-    (["simulate", "--figure-style", "paper"], "--figure-style", "print, screen"),
+    (["simulate", "--figure-style", "print"], "--figure-style", "paper, screen"),
     (["sweep", "--law", "paper", "--vary", "k4=1:2:2", "--format", "tiff"], "--format", "png, svg, pdf"),
     (["campaign", "--samples", "4", "--vary", "e0=log:0.1:1", "--format", ","], "--format", "png, svg, pdf"),
     (["campaign", "--samples", "4", "--vary", "e0=log:0.1:1", "--figure-style", "x"], "--figure-style",
-     "print, screen")])
+     "paper, screen")])
 def test_a_bad_figure_option_exits_2_naming_it_and_writes_nothing(argv, option, allowed, tmp_path, capsys):
     out = tmp_path / "o"
     code, err = _fail([*argv, "--out", str(out)], capsys)
@@ -212,7 +212,7 @@ def test_a_bad_figure_option_exits_2_naming_it_and_writes_nothing(argv, option, 
 def test_the_manifest_lists_every_figure_written(tmp_path):
     out = tmp_path / "o"
     assert cli.main(["simulate", "--law", _laws()[0], "--t-final", "1", "--format", "svg",
-                     "--figure-style", "print", "--no-progress", "--out", str(out)]) == 0
+                     "--figure-style", "paper", "--no-progress", "--out", str(out)]) == 0
     assert cli.main(["sweep", "--law", _laws()[0], "--vary", "k4=2:3:2", "--t-final", "0.5", "--format", "pdf,png",
                      "--no-progress", "--out", str(out)]) == 0
     entries = json.loads((out / "manifest.json").read_text())["entries"]

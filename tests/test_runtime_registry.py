@@ -21,6 +21,7 @@ from auvpolar import registry, scenario
 ROOT = Path(__file__).resolve().parents[1]
 SRC = ROOT / "src" / "auvpolar"
 ALLOWED = {("scenario/validation.py", '"cartesian"'): "the frame of a start given as x0, y0, psi0",
+           ("figure_options.py", '"paper"'): "--figure-style paper, the figures' style for print (the issue's name)",
            ("html/page.py", '"paper"'): "Plotly's coordinate reference: xref/yref relative to the figure",
            ("html/page.py", "paper_bgcolor"): "Plotly's layout key: the figure's background"}
 

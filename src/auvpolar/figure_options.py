@@ -7,7 +7,7 @@ import argparse
 
 FORMATS = ("png", "svg", "pdf")
 DEFAULT_FORMATS = ("png",)
-PRINT_STYLE, SCREEN_STYLE = "print", "screen"      # --figure-style print: sizes and fonts for a journal column
+PRINT_STYLE, SCREEN_STYLE = "paper", "screen"      # --figure-style paper: for print, not the paper law
 STYLES = (PRINT_STYLE, SCREEN_STYLE)
 DEFAULT_STYLE = SCREEN_STYLE
 

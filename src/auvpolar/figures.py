@@ -1,7 +1,7 @@
 """The paper's Figures 3-7 from the derived columns, the laws overlaid in one axes (Agg-free: plain Figures).
 
     figs = figures.make_figures(runs, limits=figures.thrust_limits(scn))  # stem -> Figure, nothing written
-    names = figures.run_figures(runs, out_dir, formats=("png", "pdf"), style="print", limits=...)
+    names = figures.run_figures(runs, out_dir, formats=("png", "pdf"), style="paper", limits=...)
 
 runs: a list of (law, cols). The figures are matplotlib.figure.Figure objects outside pyplot's state:
 nothing here selects a backend (a notebook keeps its own), and saving needs none.
@@ -12,7 +12,7 @@ fig6_forces (one axes per force, the scenario's thrust limits dashed and their c
 fig7_path (the path in the plane, target at the origin). One quantity per axes, its unit in the label.
 `panels=True` draws one column of axes per law instead of overlaying them.
 
-Styles (docs/figures.md): "screen" (the default, for a monitor) and "print" (3.5 in wide, a column of a
+Styles (docs/figures.md): "screen" (the default, for a monitor) and "paper" (3.5 in wide, a column of a
 two-column layout; 7.16 in for a figure with a column per law or condition; 8 pt text, no title: the
 caption is the paper's). Every law keeps one colour of the Okabe-Ito palette and one line style in every
 figure, so the curves stay apart in greyscale.

@@ -11,8 +11,8 @@ through truth's single run for their samples; a run that ended (arrived) holds i
 t_final. A diverged run (it ended otherwise than at the target or the horizon, or a state turned
 non-finite, or e grew beyond DIVERGED_FACTOR times its start's) is counted in the legend and left out.
 
-    figs = figures.make(out, style="print")     # {stem: Figure}
-    names = figures.write(out, formats=("png", "pdf"), style="print")
+    figs = figures.make(out, style="paper")     # {stem: Figure}
+    names = figures.write(out, formats=("png", "pdf"), style="paper")
 """
 import math
 import warnings
