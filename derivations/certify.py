@@ -152,9 +152,7 @@ def _details(ob):
     elif "steps" in ob:
         out += ["| level c | verdict | time |", "| --- | --- | --- |"]
         out += [f"| {s['level']} | {s['verdict']} | {_fmt_s(s['seconds'])} |" for s in ob["steps"]]
-        if ob.get("initial_set"):
-            i = ob["initial_set"]
-            out += ["", f"Certified starts at rest, heading 0: {i['set']}, semi-axes {i['semi_axes']} (m)."]
+        out += _initial_set_lines(ob)
         if ob.get("method", "z3") == "z3":
             last = ob["steps"][-1]["decisions"][-1]
             out += ["", "The last formula decided (SMT-LIB):", "", "```", last["smtlib"].strip(), "```"]
@@ -176,6 +174,13 @@ def _approx(rational):
     return f"{float(Fraction(rational)):.12g}"
 
 
+def _initial_set_lines(ob):
+    if not ob.get("initial_set"):
+        return []
+    i = ob["initial_set"]
+    return ["", f"Certified starts at rest, heading 0: {i['set']}, semi-axes {i['semi_axes']} (m)."]
+
+
 def _interval_details(ob):
     """Each level's boxes, the witness at the level above c*, and z3 at the two levels beside it."""
     out = [f"Levels decided by {ob['method']} (derivations/certify_interval.py), bisection to a relative "
@@ -186,9 +191,7 @@ def _interval_details(ob):
         d = s["decisions"][0]
         out.append(f"| {s['level']} | {s['verdict']} | {d['boxes']:,} | {d['proved_boxes']:,} | "
                    f"{d['dropped_boxes']:,} | {_fmt_s(s['seconds'])} |")
-    if ob.get("initial_set"):
-        i = ob["initial_set"]
-        out += ["", f"Certified starts at rest, heading 0: {i['set']}, semi-axes {i['semi_axes']} (m)."]
+    out += _initial_set_lines(ob)
     if ob.get("refuted_at"):
         out += ["", f"The smallest level with a validated witness, by bisection above the last level not refuted "
                 f"({certify_interval.WITNESS_BOXES:,} boxes, then the local search): c = {ob['refuted_at']} = "

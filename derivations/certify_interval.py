@@ -199,13 +199,12 @@ def _validated(v, tau, level, limits, point):
     return None
 
 
-def _local_witness(v, tau, level, limits, names, starts, bounds):
+def _local_witness(v, tau, level, limits, names, v_f, tau_f, starts, bounds):
     """SLSQP on max s tau_i subject to V <= level, from each start (float rows), each component
-    and sign; the first maximizer beyond its limit that _validated confirms, or None."""
+    and sign (v_f, tau_f: V and tau as functions of the state vector); the first maximizer beyond
+    its limit that _validated confirms, or None."""
     from scipy.optimize import minimize
-    v_f = sp.lambdify([names], v, "numpy")
-    for t, lim in zip(tau, limits, strict=True):
-        t_f = sp.lambdify([names], t, "numpy")
+    for t_f, lim in zip(tau_f, limits, strict=True):
         for sign in (1, -1):
             for x0 in starts:
                 inside = {"type": "ineq", "fun": lambda z: float(level) - float(v_f(z))}
@@ -229,11 +228,11 @@ def decide_level(v, tau, level, limits, wrapped, box_of, max_boxes=MAX_BOXES):
     scale = hi - lo
     c_hi = _up(np.float64(float(level)))
     lim_lo = np.array([_down(np.float64(float(x))) for x in limits])
-    v_f = sp.lambdify(names, v, "numpy")
-    tau_f = [sp.lambdify(names, t, "numpy") for t in tau]
+    v_f = sp.lambdify([names], v, "numpy")      # of the state vector: a column list or one point
+    tau_f = [sp.lambdify([names], t, "numpy") for t in tau]
     boxes_lo, boxes_hi = lo[None, :], hi[None, :]
     seen = proved = dropped = 0
-    depth = 0
+    rounds = 0
     verdict, witness = "unsat", None
     while boxes_lo.shape[0]:
         if seen >= max_boxes:
@@ -257,10 +256,10 @@ def decide_level(v, tau, level, limits, wrapped, box_of, max_boxes=MAX_BOXES):
         if olo.shape[0]:
             centre = (olo + ohi) / 2
             cols = [centre[:, j] for j in range(len(names))]
-            v_c = np.asarray(v_f(*cols), dtype=float) * np.ones(len(centre))
+            v_c = np.asarray(v_f(cols), dtype=float) * np.ones(len(centre))
             over = np.zeros(len(centre), dtype=bool)
             for f, lim in zip(tau_f, limits, strict=True):
-                over |= np.abs(np.asarray(f(*cols), dtype=float) * np.ones(len(centre))) > float(lim)
+                over |= np.abs(np.asarray(f(cols), dtype=float) * np.ones(len(centre))) > float(lim)
             for i in np.flatnonzero((v_c <= float(level)) & over)[:8]:
                 witness = _validated(v, tau, level, limits,
                                      {s: sp.Rational(float(centre[i, j])) for j, s in enumerate(names)})
@@ -276,21 +275,21 @@ def decide_level(v, tau, level, limits, wrapped, box_of, max_boxes=MAX_BOXES):
             right_lo[np.arange(len(olo)), axis] = mid
             boxes_lo = np.concatenate([rest_lo, olo, right_lo])
             boxes_hi = np.concatenate([rest_hi, left_hi, ohi])
-            depth += 1
+            rounds += 1
         else:
             boxes_lo, boxes_hi = rest_lo, rest_hi
     local = False
     if verdict == "unknown" and boxes_lo.shape[0]:
         centre = (boxes_lo + boxes_hi) / 2
         cols = [centre[:, j] for j in range(len(names))]
-        demand = np.max([np.abs(np.asarray(f(*cols), dtype=float) * np.ones(len(centre))) / float(lim)
+        demand = np.max([np.abs(np.asarray(f(cols), dtype=float) * np.ones(len(centre))) / float(lim)
                          for f, lim in zip(tau_f, limits, strict=True)], axis=0)
         starts = centre[np.argsort(-demand)[:LOCAL_STARTS]]
-        witness = _local_witness(v, tau, level, limits, names, starts, list(zip(lo, hi, strict=True)))
+        witness = _local_witness(v, tau, level, limits, names, v_f, tau_f, starts, list(zip(lo, hi, strict=True)))
         if witness is not None:
             verdict, local = "sat", True
     rec = {"component": None, "sign": None, "verdict": verdict, "method": METHOD, "boxes": seen,
-           "proved_boxes": proved, "dropped_boxes": dropped, "splits": depth, "local_search": local,
+           "proved_boxes": proved, "dropped_boxes": dropped, "split_rounds": rounds, "local_search": local,
            "seconds": round(time.perf_counter() - t0, 4)}
     if witness is not None:
         comp = max(range(len(tau)), key=lambda i: abs(witness["tau"][i]) - limits[i])
@@ -299,19 +298,3 @@ def decide_level(v, tau, level, limits, wrapped, box_of, max_boxes=MAX_BOXES):
     return verdict, [rec]
 
 
-
-def smallest_refuted(v, tau, limits, wrapped, box_of, lo, hi, rel_tol, max_boxes=WITNESS_BOXES):
-    """Bisection between lo (not refuted) and hi (a validated witness) for the smallest level with a
-    validated witness, each level given max_boxes boxes and then the local search: (level, steps).
-    With c* below lo, the largest level that holds lies in [c*, level)."""
-    steps = []
-    while hi - lo > rel_tol * hi:
-        mid = sp.nsimplify(sp.Float((lo + hi) / 2, 6), rational=True)
-        verdict, decisions = decide_level(v, tau, mid, limits, wrapped, box_of, max_boxes=max_boxes)
-        steps.append({"level": str(mid), "verdict": verdict, "seconds": decisions[0]["seconds"],
-                      "decisions": decisions})
-        if verdict == "sat":
-            hi = mid
-        else:
-            lo = mid
-    return hi, steps

@@ -109,6 +109,28 @@ def decide_level(v, tau, level, limits, wrapped, timeout, stop_on_unknown=True):
     return "unknown" if any(d["verdict"] == "unknown" for d in decisions) else "unsat", decisions
 
 
+def step_record(level, verdict, decisions):
+    """One decided level of a bisection, as the records hold it."""
+    return {"level": str(level), "verdict": verdict, "seconds": round(sum(d["seconds"] for d in decisions), 4),
+            "decisions": decisions}
+
+
+def smallest_refuted(v, tau, limits, wrapped, decider, lo, hi, rel_tol):
+    """Bisection between lo (not refuted) and hi (a validated witness) for the smallest level at
+    which `decider` (as largest_level's) finds a validated witness: (level, steps). With c* below
+    lo, the largest level that holds lies in [c*, level)."""
+    steps = []
+    while hi - lo > rel_tol * hi:
+        mid = sp.nsimplify(sp.Float((lo + hi) / 2, 6), rational=True)
+        verdict, decisions = decider(v, tau, mid, limits, wrapped)
+        steps.append(step_record(mid, verdict, decisions))
+        if verdict == "sat":
+            hi = mid
+        else:
+            lo = mid
+    return hi, steps
+
+
 def largest_level(v, tau, limits, wrapped, timeout=TIMEOUT, keep_smtlib=True, *, decider=None,
                   rel_tol=LEVEL_REL_TOL):
     """c* by bisection: (c*, the smallest level not certified, its verdict, steps). Each level is
@@ -125,8 +147,7 @@ def largest_level(v, tau, limits, wrapped, timeout=TIMEOUT, keep_smtlib=True, *,
             for d in decisions:
                 if "smtlib" in d:
                     d["smtlib"] = f"{len(d['smtlib'])} characters"
-        steps.append({"level": str(level), "verdict": verdict,
-                      "seconds": round(sum(d["seconds"] for d in decisions), 4), "decisions": decisions})
+        steps.append(step_record(level, verdict, decisions))
         return verdict
 
     lo, hi, hi_verdict = sp.Integer(0), None, None
@@ -268,17 +289,13 @@ def certify(ctx, derived, limits, timeout=TIMEOUT, probe_level=sp.Rational(1, 10
         res = largest_level(v, tau, limits, wrapped, decider=certify_slemma.decide_level, rel_tol=SLEMMA_REL_TOL)
         res["method_seconds"] = round(time.perf_counter() - t1, 3)     # "seconds" is the whole record's
         record.update(res)
-        record.update({"method": certify_slemma.METHOD, "claim": "largest c with |tau_i| <= L_i on {V <= c}",
-                       "rel_tol": str(SLEMMA_REL_TOL)})
+        record.update({"method": certify_slemma.METHOD, "rel_tol": str(SLEMMA_REL_TOL)})
         if with_z3:
             t1 = time.perf_counter()
             z = largest_level(v, tau, limits, wrapped, timeout)
             z["seconds"] = round(time.perf_counter() - t1, 3)
             record["z3"] = z
             _consistent(res, z)
-        record["verdict"] = "holds" if res["verdict"] == "certified" else res["verdict"]
-        if res["verdict"] == "certified":
-            record["initial_set"] = initial_set(ctx, derived, values, res["c_star"])
     elif certify_interval.applies(v, tau, level_box(v, FIRST_LEVEL)):
         # V diagonal quadratic, tau with |.| (quadratic damping): branch and bound on intervals,
         # z3 asked beside it at the two levels that bracket c*
@@ -287,14 +304,15 @@ def certify(ctx, derived, limits, timeout=TIMEOUT, probe_level=sp.Rational(1, 10
                             rel_tol=INTERVAL_REL_TOL)
         res["method_seconds"] = round(time.perf_counter() - t1, 3)
         record.update(res)
-        record.update({"method": certify_interval.METHOD, "claim": "largest c with |tau_i| <= L_i on {V <= c}",
-                       "rel_tol": str(INTERVAL_REL_TOL)})
+        record.update({"method": certify_interval.METHOD, "rel_tol": str(INTERVAL_REL_TOL)})
         refuted = [sp.Rational(st["level"]) for st in res["steps"] if st["verdict"] == "sat"]
         if res["verdict"] == "certified" and refuted:
             # the upper end: the smallest level with a validated witness, above the last one not refuted
             unrefuted = max(sp.Rational(st["level"]) for st in res["steps"] if st["verdict"] != "sat")
-            level, steps = certify_interval.smallest_refuted(v, tau, limits, wrapped, level_box, unrefuted,
-                                                             min(refuted), INTERVAL_REL_TOL / 10)
+            witness_decider = partial(certify_interval.decide_level, box_of=level_box,
+                                      max_boxes=certify_interval.WITNESS_BOXES)
+            level, steps = smallest_refuted(v, tau, limits, wrapped, witness_decider, unrefuted, min(refuted),
+                                            INTERVAL_REL_TOL / 10)
             record["refuted_at"] = str(level)
             record["witness_steps"] = steps
         if with_z3 and res["verdict"] in ("certified", "none"):
@@ -302,19 +320,16 @@ def certify(ctx, derived, limits, timeout=TIMEOUT, probe_level=sp.Rational(1, 10
             steps = []
             for level in (res["c_star"], res["not_certified_at"]):
                 if sp.Rational(level) > 0:
-                    verdict, decisions = decide_level(v, tau, sp.Rational(level), limits, wrapped, timeout)
-                    steps.append({"level": level, "verdict": verdict,
-                                  "seconds": round(sum(d["seconds"] for d in decisions), 4), "decisions": decisions})
+                    steps.append(step_record(level, *decide_level(v, tau, sp.Rational(level), limits, wrapped,
+                                                                  timeout)))
             record["z3"] = {"steps": steps, "seconds": round(time.perf_counter() - t1, 3),
                             "c_star": next((st["level"] for st in steps if st["verdict"] == "unsat"), "0")}
             _consistent(res, record["z3"])
-        record["verdict"] = "holds" if res["verdict"] == "certified" else res["verdict"]
-        if res["verdict"] == "certified":
-            record["initial_set"] = initial_set(ctx, derived, values, res["c_star"])
     else:
         res = largest_level(v, tau, limits, wrapped, timeout)
         record.update(res)
         record["method"] = "z3"
+    if not law.singular:     # a bisection on c by one of the three methods above
         record["claim"] = "largest c with |tau_i| <= L_i on {V <= c}"
         record["verdict"] = "holds" if res["verdict"] == "certified" else res["verdict"]
         if res["verdict"] == "certified":
