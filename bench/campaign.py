@@ -1,6 +1,7 @@
 """Campaign throughput (issue 11): `auvpolar campaign` on a LocalCluster and on a `dask scheduler` with
 `dask worker`s against the bare C batch on the same cores, the bare batch per truth-plant method with
-each method's error, and the client's peak RSS per N (docs/campaigns.md, "Throughput").
+each method's error, and the client's peak RSS per N (docs/campaigns.md, "Throughput"). --first-passage
+adds the bare batch with each run ended at its arrival, as campaigns judged before station keeping.
 
     .venv/bin/python -m bench.campaign                       # 10^5 x 30 s, condition all
     .venv/bin/python -m bench.campaign --samples 2000 --rss 500,1000,2000    # a quick look
@@ -13,6 +14,7 @@ truth plant's own DOP853 at rtol 1e-13, atol 1e-15 (tight) on the same draws, se
 --to-end runs every trajectory of the bare batches and the campaigns to t_final the same way.
 """
 import argparse
+import dataclasses
 import json
 import multiprocessing as mp
 import os
@@ -45,11 +47,15 @@ def _cfg(args, samples):
 
 
 def _bare_share(job):
-    """One core's share [lo, hi): inputs drawn first, then only the C batch on the clock."""
-    args, samples, lo, hi = job
+    """One core's share [lo, hi): inputs drawn first, then only the C batch on the clock. first_passage:
+    with the C's hold radius 0, so each run ends at its arrival (what a campaign judged before station
+    keeping; a scenario refuses a radius below e_stop, so only this benchmark sets it)."""
+    args, samples, lo, hi, first_passage = job
     from auvpolar.campaign import chunk, draws
     cfg = _cfg(args, samples)
     scn = cfg.scn().with_law(args.law)
+    if first_passage:
+        scn = dataclasses.replace(scn, hold_radius=0.0)
     calls = []
     for a in range(lo, hi, args.chunk):
         index = np.arange(a, min(a + args.chunk, hi), dtype=np.uint64)
@@ -63,13 +69,14 @@ def _bare_share(job):
     return time.perf_counter() - t0
 
 
-def bare(args, samples, cores, count=None):
+def bare(args, samples, cores, count=None, first_passage=False):
     """The bare C batch over trajectories [0, count) of the campaign of `samples` (count None: all)."""
     bounds = np.linspace(0, samples if count is None else count, cores + 1).astype(int)
     load = os.getloadavg()[0]
     t0 = time.perf_counter()
     with mp.get_context("spawn").Pool(cores) as pool:
-        inner = pool.map(_bare_share, [(args, samples, lo, hi) for lo, hi in zip(bounds[:-1], bounds[1:], strict=True)])
+        inner = pool.map(_bare_share, [(args, samples, lo, hi, first_passage)
+                                       for lo, hi in zip(bounds[:-1], bounds[1:], strict=True)])
     return {"wall_s": time.perf_counter() - t0, "compute_s": max(inner), "load_1min": [load, os.getloadavg()[0]]}
 
 
@@ -260,6 +267,8 @@ def main(argv=None):
     ap.add_argument("--to-end", action="store_true",
                     help="every trajectory to t_final: --set " + " --set ".join(TO_END))
     ap.add_argument("--cluster", choices=("local", "scheduler", "both"), default="both")
+    ap.add_argument("--first-passage", action="store_true",
+                    help="also the bare batch with each run ended at its arrival (hold radius 0)")
     args = ap.parse_args(argv)
     unknown = [m for m in args.methods.split(",") if m and m not in METHODS]
     if unknown:
@@ -270,9 +279,12 @@ def main(argv=None):
     out.mkdir(parents=True, exist_ok=True)
     res = {"samples": args.samples, "law": args.law, "condition": args.condition, "scenario": args.scenario,
            "chunk": args.chunk, "cores": args.cores, "set": args.set, "to_end": args.to_end,
+           "first_passage": args.first_passage,
            "accuracy": {"samples": args.accuracy_samples, "reference": REF, "runs": TO_END,
                         "error": "max over the samples of |(x, y)| at t_final against the reference"}}
     res["bare"] = bare(args, args.samples, args.cores)
+    if args.first_passage:
+        res["bare_first_passage"] = bare(args, args.samples, args.cores, first_passage=True)
     res["methods"], res["accuracy"]["reference_spread"] = methods(args, args.cores, res["bare"])
     res["clusters"] = {}
     if args.cluster in ("local", "both"):
@@ -297,6 +309,10 @@ def report(res):
     print(f"{n} trajectories x {res['law']} x {res['condition']} on {res['cores']} cores"
           f"{' (to t_final)' if res['to_end'] else ''}:")
     print(f"  bare C batch      {res['bare']['wall_s']:8.1f} s wall ({res['bare']['compute_s']:.1f} s in C per core)")
+    if "bare_first_passage" in res:
+        fp = res["bare_first_passage"]
+        print(f"  bare, first passage {fp['wall_s']:6.1f} s wall ({fp['compute_s']:.1f} s in C per core; each run "
+              "ended at its arrival)")
     if res["methods"]:
         acc = res["accuracy"]
         print(f"  per method (bare batch; error: max |(x, y)| at t_final over trajectories 0..{acc['samples'] - 1} "

@@ -95,6 +95,8 @@ SLOW = {
         "two certify campaigns, each a LocalCluster in a child process, and their pages (~40 s)",
     "test_html_report.py::test_a_clicked_cell_lists_its_runs":
         "a campaign on a LocalCluster, its page in Chromium (~20 s)",
+    "test_html_report.py::test_a_cell_beyond_the_listing_cap_lists_its_lowest_indices_and_says_so":
+        "the same campaign's page, written again with a cap of one run per cell, in Chromium (~5 s)",
     "test_tune.py::test_a_tune_scores_its_trials_from_their_rows_resumes_and_refuses_another":
         "eight small campaigns on a LocalCluster (~20 s)",
     "test_mcap_log.py::test_campaign_log_end_to_end": "a campaign with --log mcap on a LocalCluster (~7 s)",

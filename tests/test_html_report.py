@@ -289,6 +289,37 @@ def test_a_clicked_cell_lists_its_runs(browser, campaign_folder, tmp_path):
     assert png_size(screenshot(browser, tmp_path, "campaign")) == (WIDTH, HEIGHT)
 
 
+@BROWSER
+@pytest.mark.slow
+def test_a_cell_beyond_the_listing_cap_lists_its_lowest_indices_and_says_so(browser, campaign_folder, tmp_path,
+                                                                             monkeypatch):
+    """With LIST_MAX = 1 the fullest cell lists one run, the one of lowest index, and its caption gives
+    the cell's count and where the other runs are."""
+    from auvpolar import html
+    from auvpolar.html import campaign as page
+    out = tmp_path / "capped"
+    shutil.copytree(campaign_folder, out)
+    monkeypatch.setattr(page, "LIST_MAX", 1)
+    html.write_campaign(out)
+    urls, errors = load(browser, out / "report.html")
+    assert errors == [], errors
+    rows, ex, ey, counts = cell_counts(out, "cartesian", "ideal")
+    i, j = np.unravel_index(np.argmax(counts), counts.shape)
+    x, y = browser.execute_script(PIXEL_JS, "fig-success-map", "x2y2", math.sqrt(ex[i] * ex[i + 1]),
+                                  (ey[j] + ey[j + 1]) / 2)
+    mouse(browser, "move", x, y)
+    mouse(browser, "click", x, y)
+    time.sleep(0.5)
+    listed = browser.execute_script(
+        "return [...document.querySelectorAll('#cell-runs tbody tr')].map((r) => r.cells[0].textContent)")
+    caption = browser.execute_script("return document.getElementById('cell-runs-caption').textContent")
+    inside = rows[(rows["e0"] >= ex[i]) & (rows["e0"] < ex[i + 1]) & (rows["theta0"] >= ey[j])
+                  & (rows["theta0"] < ey[j + 1])]
+    assert listed == [str(int(inside["index"].min()))]
+    assert caption.endswith(f": {int(counts[i, j])} runs, the 1 of lowest index listed (every run is in the "
+                            "folder's chunks/*.parquet)"), caption
+
+
 # ---- make certify's runtime side: the certified set over its campaigns
 
 def certificates(c_star=61 / 128):

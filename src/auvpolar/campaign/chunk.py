@@ -11,7 +11,7 @@ import numpy as np
 import pyarrow as pa
 
 from .. import clib, paths, registry, truth
-from . import config, draws
+from . import config, draws, layout
 
 # the truth-plant fields each term of a condition (config.CONDITIONS) switches on (spec.json c.truth settings)
 TERM_FIELDS = {"saturation": ("tau_max", "tau_rate_max"), "current": ("vc_x", "vc_y", "gm_tau", "gm_sigma"),
@@ -27,7 +27,7 @@ class Chunk:
 
     @property
     def name(self):
-        return f"{self.law}__{self.condition}__{self.lo:012d}-{self.hi:012d}"
+        return layout.chunk_name(self.law, self.condition, self.lo, self.hi)
 
     @property
     def size(self):

@@ -56,8 +56,8 @@ def _label(key):
 
 def make_success_map(out, style=base.DEFAULT_STYLE):
     cfg = store.load_config(out)
-    (kx, logx, limx), (ky, logy, limy) = grid.map_axes(cfg)
-    cols = store.columns_by_group(out, [kx, ky, "station_kept"])
+    (kx, logx, _), (ky, logy, _) = grid.map_axes(cfg)
+    chunks = store.groups(out)
     bins = grid.bins_per_axis(cfg.samples)
     st = base.STYLE[style]
     with rc_context(st.rc):
@@ -70,15 +70,11 @@ def make_success_map(out, style=base.DEFAULT_STYLE):
         for j, law in enumerate(cfg.laws):
             for i, cond in enumerate(cfg.conditions):
                 ax = axes[i, j]
-                c = cols.get((law, cond))
-                if c is None:
+                if (law, cond) not in chunks:
                     ax.set_axis_off()
                     continue
-                kept = c["station_kept"].astype(float)
-                ax.set_title(f"{law}, {cond}: {int(kept.sum())} of {kept.size} kept", fontsize="small")
-                ex, ey = grid.edges(logx, limx, c[kx], bins), grid.edges(logy, limy, c[ky], bins)
-                n, _, _ = np.histogram2d(c[kx], c[ky], bins=[ex, ey])
-                s, _, _ = np.histogram2d(c[kx], c[ky], bins=[ex, ey], weights=kept)
+                ex, ey, n, s = grid.map_counts(out, cfg, chunks[(law, cond)])
+                ax.set_title(f"{law}, {cond}: {int(s.sum())} of {int(n.sum())} kept", fontsize="small")
                 with np.errstate(invalid="ignore", divide="ignore"):
                     rate = np.ma.masked_invalid(np.where(n > 0, 100 * s / n, np.nan))
                 # the hatched grey under the mesh shows through the bins without a start (masked)
@@ -110,7 +106,7 @@ def _width(style, i):
 
 def make_arrival_times(out, style=base.DEFAULT_STYLE):
     cfg = store.load_config(out)
-    cols = store.columns_by_group(out, ["arrived", "t_arrival"])
+    chunks = store.groups(out)
     t_final = cfg.scn().t_final
     edges = np.linspace(0, t_final, arrival_bins(cfg.samples) + 1)
     width = edges[1] - edges[0]
@@ -119,12 +115,10 @@ def make_arrival_times(out, style=base.DEFAULT_STYLE):
         for j, law in enumerate(cfg.laws):
             ax = axes[0, j]
             for ci, cond in enumerate(cfg.conditions):
-                c = cols.get((law, cond))
-                if c is None:
+                if (law, cond) not in chunks:
                     continue
-                arrived = c["arrived"].astype(bool)
-                h, _ = np.histogram(c["t_arrival"][arrived], bins=edges)
-                ax.stairs(100 * h / max(1, arrived.size), edges, label=f"{cond} ({int(arrived.sum())} arrived)",
+                h, runs = store.histogram(out, chunks[(law, cond)], "t_arrival", edges, where="arrived")
+                ax.stairs(100 * h / max(1, runs), edges, label=f"{cond} ({int(h.sum())} arrived)",
                           lw=_width(style, ci), zorder=2 + ci, **base.look(ci))
             ax.set_title(law)
             ax.set_xlabel("arrival time (s)")

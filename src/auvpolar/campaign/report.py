@@ -7,6 +7,7 @@ Only the columns a figure needs are read, chunk by chunk, so the report never ho
 figures.py imports nothing of this module (write() imports it, when plots are asked for).
 """
 import math
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -29,28 +30,33 @@ def _peak_columns(schema):
     return [n for n in schema.names if n.startswith("peak_tau")]
 
 
+def _median(a):
+    return float(np.median(a)) if a.size else math.nan
+
+
 def table(out):
+    """{(law, condition): its row}: the counts summed chunk by chunk, then each median from its one
+    column of that group, so the memory held is 8 bytes per row of one column of one group."""
     schema = store.dataset(out).schema
     peaks = _peak_columns(schema)
-    cols = store.columns_by_group(out, ["arrived", "station_kept", "kept_from_first_arrival", "t_arrival",
-                                        "e_hold_max", "n_held", "status", *peaks])
     # the status column holds the C status's name, lower case, without ERR_ (campaign/chunk.py)
     runaway, stiff = (m.c_name.removeprefix("ERR_").lower() for m in (RunStatus.RUNAWAY, RunStatus.STIFF))
+    counted = ("arrived", "station_kept", "kept_from_first_arrival", "n_held", "status")
     rows = {}
-    for key, c in cols.items():
-        arrived = c["arrived"].astype(bool)
-        kept = c["station_kept"].astype(bool)
-        t = c["t_arrival"][arrived]
-        excursion = c["e_hold_max"][kept]
-        rows[key] = {"n": int(arrived.size), "success": float(kept.mean()),
-                     "kept_first": float(c["kept_from_first_arrival"].astype(bool).mean()),
-                     "first_passage": float(arrived.mean()),
-                     MEDIAN_ARRIVAL: float(np.median(t)) if t.size else math.nan,
-                     MEDIAN_EXCURSION: float(np.median(excursion)) if excursion.size else math.nan,
-                     "stiff": float((np.asarray(c["status"]) == stiff).mean()),
-                     "held": float((c["n_held"] > 0).mean()),
-                     "ran_away": float((np.asarray(c["status"]) == runaway).mean()),
-                     "peak_tau": {p.removeprefix("peak_"): float(np.median(c[p])) for p in peaks}}
+    for key, names in store.groups(out).items():
+        n = Counter()
+        for c in store.group_chunks(out, names, counted):
+            n.update({"n": c["arrived"].size, "arrived": int(c["arrived"].astype(bool).sum()),
+                      "kept": int(c["station_kept"].astype(bool).sum()),
+                      "kept_first": int(c["kept_from_first_arrival"].astype(bool).sum()),
+                      "held": int((c["n_held"] > 0).sum()), "stiff": int((c["status"] == stiff).sum()),
+                      "ran_away": int((c["status"] == runaway).sum())})
+        rows[key] = {"n": n["n"], "success": n["kept"] / n["n"], "kept_first": n["kept_first"] / n["n"],
+                     "first_passage": n["arrived"] / n["n"],
+                     MEDIAN_ARRIVAL: _median(store.values(out, names, "t_arrival", where="arrived")),
+                     MEDIAN_EXCURSION: _median(store.values(out, names, "e_hold_max", where="station_kept")),
+                     "stiff": n["stiff"] / n["n"], "held": n["held"] / n["n"], "ran_away": n["ran_away"] / n["n"],
+                     "peak_tau": {p.removeprefix("peak_"): _median(store.values(out, names, p)) for p in peaks}}
     return rows
 
 

@@ -22,16 +22,18 @@ import hashlib
 import json
 import os
 from collections import defaultdict
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
+import pyarrow.compute as pc
 import pyarrow.dataset as ds
 import pyarrow.parquet as pq
 
 from .. import atomic
 from . import config
-from .layout import CHUNKS, LOCK, MANIFEST, RECORD
+from .layout import CHUNKS, LOCK, MANIFEST, RECORD, chunk_group
 
 
 class FolderError(ValueError):
@@ -276,12 +278,67 @@ def load_config(out):
         raise FolderError(f"{Path(out) / RECORD}: {exc}") from None
 
 
+def groups(out):
+    """{(law, condition): [finished chunk names, sorted]}, from the names alone (no file read)."""
+    found = defaultdict(list)
+    for name in sorted(finished(out)):
+        found[chunk_group(name)].append(name)
+    return dict(found)
+
+
+def group_chunks(out, names, columns):
+    """Each of the chunks `names` as {column: numpy array}, one file read at a time. A string column
+    (status) comes as an object array whose rows share one str per distinct value (8 bytes a row)."""
+    for name in names:
+        t = pq.read_table(chunk_path(out, name), columns=list(columns))
+        yield {n: _numpy(t.column(n)) for n in columns}
+
+
+def values(out, names, column, where=None):
+    """One column over the chunks `names` (where: only the rows whose boolean column `where` is true),
+    concatenated: what a median needs, 8 bytes per row of one column of one group."""
+    parts = [c[column] if where is None else c[column][c[where].astype(bool)]
+             for c in group_chunks(out, names, [column] if where is None else [column, where])]
+    return np.concatenate(parts) if parts else np.empty(0)
+
+
+def histogram(out, names, column, edges, where=None):
+    """(counts in `edges` as numpy.histogram gives them, rows counted) of one column over the chunks
+    `names` (where: only the rows whose boolean column `where` is true), summed chunk by chunk."""
+    counts, rows = np.zeros(len(edges) - 1, dtype=np.int64), 0
+    for c in group_chunks(out, names, [column] if where is None else [column, where]):
+        rows += c[column].size
+        counts += np.histogram(c[column] if where is None else c[column][c[where].astype(bool)], bins=edges)[0]
+    return counts, rows
+
+
+class GroupColumns(Mapping):
+    """{(law, condition): {column: numpy array}} of a campaign folder, read when a group is looked up
+    and not kept, so a caller that takes one group at a time holds one group's columns."""
+
+    def __init__(self, out, names):
+        self.out, self.names, self.chunks = out, list(names), groups(out)
+
+    def __getitem__(self, key):
+        if not self.chunks.get(key):
+            raise KeyError(key)
+        parts = list(group_chunks(self.out, self.chunks[key], self.names))
+        return {n: np.concatenate([p[n] for p in parts]) for n in self.names}
+
+    def __iter__(self):
+        return iter(self.chunks)
+
+    def __len__(self):
+        return len(self.chunks)
+
+
+def _numpy(column):
+    if pa.types.is_string(column.type) or pa.types.is_large_string(column.type):
+        coded = pc.dictionary_encode(column.combine_chunks())
+        return np.asarray(coded.dictionary.to_pylist(), dtype=object)[coded.indices.to_numpy()]
+    return column.to_numpy()
+
+
 def columns_by_group(out, names):
-    """Per (law, condition): {column: concatenated numpy array}, read one chunk file at a time."""
-    acc = defaultdict(lambda: defaultdict(list))
-    for frag in dataset(out).get_fragments():
-        t = frag.to_table(columns=["law", "condition", *names])
-        law, cond = t.column("law")[0].as_py(), t.column("condition")[0].as_py()
-        for n in names:
-            acc[(law, cond)][n].append(t.column(n).to_numpy(zero_copy_only=False))
-    return {k: {n: np.concatenate(v) for n, v in cols.items()} for k, cols in acc.items()}
+    """Per (law, condition): {column: concatenated numpy array}, read lazily per group (GroupColumns)."""
+    return GroupColumns(out, names)

@@ -1,6 +1,6 @@
 """report.html of a campaign folder, from its record (campaign.json) and Parquet chunks: the verdicts,
 the table of CAMPAIGN.md's rates (report.table), the success map, whose cells list their runs when
-clicked (start values, status, arrival time), with the certified set drawn over it when the folder
+clicked (start values, status, arrival time; LIST_MAX per cell), with the certified set drawn over it when the folder
 or the folder above it holds make certify's certificates.json for the map's two start keys, the
 arrival times, the configuration and versions."""
 import json
@@ -18,14 +18,8 @@ from .runs import ellipse
 
 MAP_ID, LIST_ID = "fig-success-map", "cell-runs"
 PANEL_PX, GAP_PX = 250, 100        # a map panel's height and the gap between two rows of panels
-
-
-def bin_of(values, e):
-    """Each value's bin in `e` as numpy.histogram counts it (the last bin holds its right edge), -1 outside."""
-    i = np.searchsorted(e, values, side="right") - 1
-    i[values == e[-1]] = len(e) - 2
-    i[(values < e[0]) | (values > e[-1])] = -1
-    return i
+LIST_MAX = 100                     # runs listed per cell of the map (the lowest indices)
+ARRIVAL_BINS = 40                  # bins of the arrival-time histogram over [0, t_final]
 
 
 def certificate_over(out, keys):
@@ -48,34 +42,45 @@ def _finite(a, digits=6):
     return [None if not math.isfinite(x) else float(f"{x:.{digits}g}") for x in np.asarray(a, float)]
 
 
+def listed_rows(cell, index):
+    """The rows a cell's listing holds, in index order: each cell's LIST_MAX lowest indices, so the
+    page stays the same size however many runs a campaign has (every run is in the Parquet chunks)."""
+    order = np.lexsort((index, cell))                  # by cell, then index
+    sorted_cell = cell[order]
+    first = np.searchsorted(sorted_cell, sorted_cell, side="left")
+    keep = order[(np.arange(order.size) - first < LIST_MAX) & (sorted_cell >= 0)]
+    return keep[np.argsort(index[keep], kind="stable")]
+
+
 def panels(out, cfg):
-    """Per (law, condition) of the campaign: its map cells (rate, n) and its rows, columnar, each with its cell."""
-    (kx, logx, limx), (ky, logy, limy) = map_grid.map_axes(cfg)
-    bins = map_grid.bins_per_axis(cfg.samples)      # success_map.png's grid
-    cols = store.columns_by_group(out, ["index", kx, ky, "station_kept", "arrived", "t_arrival", "status"])
+    """Per (law, condition) of the campaign: its map cells (rate, n) and its listed rows (listed_rows),
+    columnar, each with its cell; counted and listed chunk by chunk (map_grid.map_counts)."""
+    (kx, logx, _), (ky, logy, _) = map_grid.map_axes(cfg)
+    chunks = store.groups(out)
     found = []
     for law in cfg.laws:
         for cond in cfg.conditions:
-            c = cols.get((law, cond))
-            if c is None:
+            if (law, cond) not in chunks:
                 continue
-            ex, ey = map_grid.edges(logx, limx, c[kx], bins), map_grid.edges(logy, limy, c[ky], bins)
-            ix, iy = bin_of(c[kx], ex), bin_of(c[ky], ey)
-            cell = np.where((ix >= 0) & (iy >= 0), ix * bins + iy, -1)
-            n = np.zeros((bins, bins))
-            kept = np.zeros((bins, bins))
-            inside = cell >= 0
-            np.add.at(n, (ix[inside], iy[inside]), 1)
-            np.add.at(kept, (ix[inside], iy[inside]), c["station_kept"][inside].astype(float))
+            listing = {}
+
+            def keep(c, cell, listing=listing):
+                rows = {"cell": cell, "index": c["index"].astype(np.int64), "x": c[kx], "y": c[ky],
+                        "status": c["status"], "t": np.where(c["arrived"].astype(bool), c["t_arrival"], np.nan),
+                        "kept": c["station_kept"].astype(bool)}
+                both = {k: np.concatenate([listing[k], v]) if listing else v for k, v in rows.items()}
+                chosen = listed_rows(both["cell"], both["index"])
+                listing.update({k: v[chosen] for k, v in both.items()})
+
+            ex, ey, n, kept = map_grid.map_counts(out, cfg, chunks[(law, cond)],
+                                                  ["index", "arrived", "t_arrival", "status"], keep)
             with np.errstate(invalid="ignore", divide="ignore"):
                 rate = np.where(n > 0, kept / n, np.nan)
-            order = np.argsort(c["index"], kind="stable")
-            t = np.where(c["arrived"].astype(bool), c["t_arrival"], np.nan)
             found.append({"law": law, "condition": cond, "ex": ex, "ey": ey, "n": n, "rate": rate,
-                          "rows": {"cell": cell[order].tolist(), "index": c["index"][order].astype(int).tolist(),
-                                   "x": _finite(c[kx][order]), "y": _finite(c[ky][order]),
-                                   "status": [str(s) for s in np.asarray(c["status"])[order]],
-                                   "t": _finite(t[order]), "kept": c["station_kept"][order].astype(bool).tolist()}})
+                          "rows": {"cell": listing["cell"].tolist(), "index": listing["index"].tolist(),
+                                   "x": _finite(listing["x"]), "y": _finite(listing["y"]),
+                                   "status": [str(v) for v in listing["status"]], "t": _finite(listing["t"]),
+                                   "kept": listing["kept"].tolist()}})
     return (kx, logx), (ky, logy), found
 
 
@@ -119,23 +124,27 @@ def map_figure(cfg, axx, axy, found, cert):
 
 
 def arrival_figure(cfg, out):
-    cols = store.columns_by_group(out, ["arrived", "t_arrival"])
+    chunks = store.groups(out)
     t_final = cfg.scn().t_final
+    # counted here, ARRIVAL_BINS bins over [0, t_final]: the page holds the counts, not the runs
+    edges = np.linspace(0, t_final, ARRIVAL_BINS + 1)
     layout, ref = grid(1, len(cfg.laws), titles=list(cfg.laws))
     data = []
     for j, law in enumerate(cfg.laws, 1):
         xa, ya = ref(1, j)
         for k, cond in enumerate(cfg.conditions):
-            c = cols.get((law, cond))
-            if c is None:
+            if (law, cond) not in chunks:
                 continue
-            t = c["t_arrival"][c["arrived"].astype(bool)]
-            if not t.size:               # no run arrived: no bars (plotly.js draws an empty histogram as NaN paths)
+            counts, _ = store.histogram(out, chunks[(law, cond)], "t_arrival", edges, where="arrived")
+            if not counts.any():         # no run arrived: no bars (plotly.js draws an empty histogram as NaN paths)
                 continue
-            data.append({"type": "histogram", "x": t, "xaxis": xa, "yaxis": ya, "name": cond, "legendgroup": cond,
-                         "xbins": {"start": 0, "end": t_final, "size": t_final / 40}, "showlegend": j == 1,
+            data.append({"type": "bar", "x": ((edges[:-1] + edges[1:]) / 2).tolist(), "y": counts.tolist(),
+                         "width": t_final / ARRIVAL_BINS,
+                         "customdata": np.column_stack([edges[:-1], edges[1:]]).tolist(),
+                         "xaxis": xa, "yaxis": ya, "name": cond, "legendgroup": cond, "showlegend": j == 1,
                          "opacity": 0.6, "marker": {"color": f"hsl({(k * 67) % 360}, 60%, 45%)"},
-                         "hovertemplate": f"{law}, {cond}<br>t in %{{x}} s<br>%{{y}} runs<extra></extra>"})
+                         "hovertemplate": f"{law}, {cond}<br>t from %{{customdata[0]:.3g}} to %{{customdata[1]:.3g}} s"
+                                          "<br>%{y} runs<extra></extra>"})
         axis(layout, xa, title={"text": "t arrival (s)"}, range=[0, t_final])
         if j > 1:
             axis(layout, ya, matches="y")
@@ -166,10 +175,13 @@ gd.on("plotly_click", function (ev) {
   }
   const head = "<tr><th>index</th><th>" + DATA.keys[0] + "</th><th>" + DATA.keys[1] +
                "</th><th>status</th><th>arrival time (s)</th><th>station kept</th></tr>";
+  const runs = pt.customdata[0];
+  const shown = lines.length < runs ? ", the " + lines.length + " of lowest index listed (every run is in " +
+                                      "the folder's chunks/*.parquet)" : "";
   box.innerHTML = "<p id='" + DATA.list + "-caption'>" + panel.law + ", " + panel.condition + ": " +
                   DATA.keys[0] + " in [" + pt.customdata[1].toPrecision(4) + ", " + pt.customdata[2].toPrecision(4) +
                   "], " + DATA.keys[1] + " in [" + pt.customdata[3].toPrecision(4) + ", " +
-                  pt.customdata[4].toPrecision(4) + "]: " + lines.length + " runs</p>" +
+                  pt.customdata[4].toPrecision(4) + "]: " + runs + " runs" + shown + "</p>" +
                   "<div class=runs><table><thead>" + head + "</thead><tbody>" + lines.join("") +
                   "</tbody></table></div>";
 });
