@@ -6,7 +6,8 @@
 Writes out/certificates.json and out/CERTIFICATES.md (not generated/: the times vary); the
 figure of the certified set is the runtime's (python -m auvpolar.certified, which `make certify`
 runs next: it simulates, and derivations/ knows nothing of the runtime). Each law gets
-`v2dot-nonpositive-<law>` (derivations.certify_vdot) and `roa-saturation-<law>` (derivations.certify_roa);
+`v2dot-nonpositive-<law>` (derivations.certify_vdot), `roa-saturation-<law>` (derivations.certify_roa) and,
+beyond its level, `roa-saturated-<law>` (derivations.certify_saturated: where the forces are clipped);
 every decision records the solver, its version, its time and the SMT-LIB text it decided.
 """
 import argparse
@@ -17,7 +18,7 @@ from pathlib import Path
 
 import sympy as sp
 
-from . import certify_interval, certify_roa, certify_vdot
+from . import certify_interval, certify_roa, certify_saturated, certify_vdot
 from .certify_smt import RELAXATION_FACTS, SOLVER, TIMEOUT, z3_version
 from .pipeline import TIMEOUT_MAX
 
@@ -69,7 +70,9 @@ def certificates(spec, limits, timeout=None):
     for law in spec.laws:
         derived = ctx.laws[law.name]
         out["obligations"].append(certify_vdot.certify(ctx, derived, timeout))
-        out["obligations"].append(certify_roa.certify(ctx, derived, limits, timeout))
+        roa = certify_roa.certify(ctx, derived, limits, timeout)
+        out["obligations"].append(roa)
+        out["obligations"].append(certify_saturated.certify(ctx, derived, limits, roa))
     return ctx, out
 
 
@@ -96,6 +99,11 @@ def markdown(doc):
 
 
 def _summary(ob):
+    if ob["id"].startswith("roa-saturated"):
+        if "c_sat" not in ob:
+            return ob.get("message", "")
+        return (f"C = {ob['c_sat']} = {_approx(ob['c_sat'])} ({_approx_ratio(ob['c_sat'], ob['c_star'])} c*; "
+                f"not certified at {ob.get('not_certified_at')}: {ob.get('not_certified_verdict')})")
     if ob["id"].startswith("v2dot"):
         w = ob["at_scenario"]["witness"]
         sym = ob["symbolic"]["verdict"]
@@ -125,8 +133,43 @@ def _point(w):
     return "(" + ", ".join(f"{k} = {v}" for k, v in w.items()) + ")"
 
 
+def _approx_ratio(a, b):
+    return f"{float(sp.Rational(a) / sp.Rational(b)):.3g} x"
+
+
+def _saturated_details(ob):
+    """The shell's levels, the witness above C, and the starts at rest it certifies."""
+    if "c_sat" not in ob:
+        return [ob.get("message", "")]
+    out = [f"Limits: {', '.join(ob['limits'])}; beyond roa-saturation's c* = {ob['c_star']}.", ""]
+    out += [f"V-dot under the clipped forces: `{ob['v_dot_unsaturated']}` (the law's {ob['rate']}, "
+            f"vdot-target) + sum_i g_i (clip(tau_i) - tau_i), g = M^-1 grad_nu V = ({', '.join(ob['g'])}).", "",
+            f"Levels decided by {ob['method']} (derivations/certify_saturated.py), at most "
+            f"{certify_saturated.MAX_BOXES:,} boxes per level, then a local search, else unknown; bisection to a "
+            f"relative {certify_saturated.REL_TOL}.", "",
+            "| level C | verdict | boxes | proved | in V <= c* | time |", "| --- | --- | --- | --- | --- | --- |"]
+    for s in ob["steps"]:
+        d = s["decisions"][0]
+        out.append(f"| {s['level']} | {s['verdict']} | {d['boxes']:,} | {d['proved_boxes']:,} | "
+                   f"{d['covered_boxes']:,} | {_fmt_s(s['seconds'])} |")
+    wit = [d for s in ob["steps"] if s["level"] == ob.get("not_certified_at") for d in s["decisions"]
+           if d.get("witness")]
+    if wit:
+        d = wit[0]
+        out += ["", f"At C = {ob['not_certified_at']}: V = {d['values']['V']}, V-dot under the clipped forces = "
+                f"{d['values']['V_dot_sat']} >= 0 at {_point({k: _approx(x) for k, x in d['witness'].items()})} "
+                "(checked at 50 digits; certificates.json has the exact rationals)."]
+    if ob.get("initial_set"):
+        i = ob["initial_set"]
+        out += ["", f"Starts at rest, heading 0, that converge with the thrusters saturating on the way: {i['set']}, "
+                f"semi-axes {i['semi_axes']} (m)."]
+    return out
+
+
 def _details(ob):
     out = []
+    if ob["id"].startswith("roa-saturated"):
+        return _saturated_details(ob)
     if ob["id"].startswith("v2dot"):
         out.append(f"V-dot = `{ob['v_dot']}`")
         for key in ("at_scenario", "symbolic"):

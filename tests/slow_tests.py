@@ -33,6 +33,8 @@ SLOW = {
     "test_h21_clib_constraints.py": "derives two specs with a symbolic mass matrix (~20 s)",
     "test_h22_offdiag_mass_constraint.py": "derives an off-diagonal-mass spec (~50 s)",
     "test_truth_kinematic_current.py": "derives tests/kinematic_current_spec.py, builds its C, a Dask campaign (~45 s)",
+    "test_certify_saturated.py::test_section4s_certified_shell_survives_a_search_for_a_counterexample_and_is_near_the_true_level":
+        "the saturated shell's whole bisection (about 10 levels of up to 4e6 boxes) and an SLSQP search (~3-7 min)",
     "test_certify_interval.py::test_section4_cartesian_within_ten_percent_of_the_s_lemma":
         "derives Section 4's spec, the S-lemma's and the interval method's bisections (~1 min)",
     "test_certify_interval.py::test_the_bluerov2_cartesian_level_where_z3_decides_none":
