@@ -319,6 +319,32 @@ def test_outcomes_sort_rows_and_find_the_ones_that_break_the_claim(ctx):
     assert [b["y0"] for b in broken] == [0.9 * ax["y"]] and certified.inside_count(ob, rows) == 2
 
 
+def test_the_saturated_set_asks_arrival_only_and_its_campaign_covers_its_box(ctx):
+    """Inside roa-saturated's larger set a start may saturate but must arrive; inside c*'s it must
+    also never saturate. The third campaign's span is the ratio of the two sets' semi-axes."""
+    from auvpolar import certified
+    doc = _doc_with(ctx, 61 / 128)
+    ob = certified.certified(doc)
+    ax = ob["initial_set"]["semi_axes"]
+    wide = {k: 3 * a for k, a in ax.items()}               # V <= 9 c* at rest: semi-axes times 3
+    doc["obligations"].append({"id": "roa-saturated-cartesian", "law": "cartesian", "c_sat": str(9 * 61 / 128),
+                               "initial_set": {**ob["initial_set"], "semi_axes": wide}})
+    sat = certified.saturated(doc, ob)
+    assert sat is doc["obligations"][-1] and certified.certified(doc) is ob
+    assert certified.campaigns(doc, ob) == {**certified.CAMPAIGNS, certified.SATURATED_CAMPAIGN: pytest.approx(3.0)}
+    row = lambda x, y, arrived, s: {"index": 0, "x0": x, "y0": y, "arrived": arrived,
+                                    "sat_time_tau_u": s, "sat_time_tau_v": 0.0, "sat_time_tau_r": 0.0}
+    rows = [row(2 * ax["x"], 0, True, 0.3),                # in the saturated set, saturated, arrived: fine
+            row(0, 2.5 * ax["y"], False, 0.4),             # in the saturated set, did not arrive: broken
+            row(0, 4 * ax["y"], False, 0.4),               # outside both: no claim
+            row(0.5 * ax["x"], 0, True, 0.2)]              # in c*'s set and saturated: broken
+    marks, broken = certified.outcomes(ob, rows, sat)
+    assert [(b["y0"], b["claim"]) for b in broken] == [(2.5 * ax["y"], "roa-saturated"), (0, "roa-saturation")]
+    assert certified.inside_count(sat, rows) == 3 and certified.inside_count(ob, rows) == 1
+    assert certified.outcomes(ob, rows)[1] == [broken[1]]  # without the record, only c*'s claim is asked
+    assert certified.saturated(_doc_with(ctx, 61 / 128), ob) is None
+
+
 def test_figure_cli_refuses_a_folder_without_certificates(tmp_path):
     import subprocess
     import sys

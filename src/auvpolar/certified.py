@@ -7,29 +7,35 @@ runtime's side of the line (no SymPy), reads it and, for the law with a certifie
 campaigns (`auvpolar campaign`, issue 11: the truth plant with the same thrust limits, on Dask) of
 starts at rest, heading 0, drawn uniformly over a box of the certified ellipse's semi-axes times the
 factor of CAMPAIGNS: 1 (most starts inside the certified set, for the check) and 12 (where the limits
-bind). It draws each start by its outcome next to the ellipse (out/certified_set.png) and checks the claim:
-every start inside the certified set must arrive without ever saturating. A violation is reported
-and the command exits 1 (a certificate that a simulation contradicts is a finding, never hidden).
+bind), and, when roa-saturated certifies a larger set where the thrusters saturate, a third over its
+box. It draws each start by its outcome next to the ellipses (out/certified_set.png) and checks both
+claims: every start inside the certified set must arrive without ever saturating, and every start
+inside the saturated set must arrive. A violation is reported and the command exits 1 (a
+certificate that a simulation contradicts is a finding, never hidden).
 """
 import argparse
 import json
 import subprocess
 import sys
+from fractions import Fraction
 from pathlib import Path
 
 from .certified_set import (  # the check's names, read by tests and the page
-    CAMPAIGNS,
+    CAMPAIGNS,  # noqa: F401 (the fixed campaigns' folders, read by the tests)
     CERTIFICATES,
     CONDITION,
     FIGURE,
     OUTCOMES,
     SAMPLES,
+    SATURATED_CAMPAIGN,  # noqa: F401 (the saturated set's campaign folder, read by the tests)
     SEED,
     campaign_argv,
+    campaigns,
     certified,
     inside_count,
     outcomes,
     read_rows,
+    saturated,
 )
 
 
@@ -53,7 +59,12 @@ def figure(doc, ob, marks, path):
                 ax.scatter(*zip(*pts, strict=True), s=14, c=color, marker=marker, label=f"{label} ({len(pts)})")
         ax.add_patch(Ellipse((0, 0), 2 * axes[px], 2 * axes[py], fill=False, lw=2, color="k",
                              label=f"certified: V <= c* = {ob['c_star']}"))
-        lim_txt = ", ".join(f"|{f}| <= {x} {u}"
+        sat = saturated(doc, ob)
+        if sat is not None:
+            sa = sat["initial_set"]["semi_axes"]
+            ax.add_patch(Ellipse((0, 0), 2 * sa[px], 2 * sa[py], fill=False, lw=2, color="k", ls="--",
+                                 label=f"certified, saturating: V <= C = {sat['c_sat']}"))
+        lim_txt = ", ".join(f"|{f}| <= {float(Fraction(x)):.4g} {u}"
                             for f, x, u in zip(ob["forces"], ob["limits"], ob["units"], strict=True))
         ax.set_title(f"{ob['law']} law, starts at rest, heading 0: campaign (truth plant, saturation on)\n"
                      f"{lim_txt}", fontsize=8)
@@ -93,12 +104,14 @@ def main(argv=None):
         print(f"certified: {exc}", file=sys.stderr)
         return 2
     ob = certified(doc)
-    marks, broken, inside = {k: [] for k in OUTCOMES}, [], 0
+    sat = saturated(doc, ob) if ob is not None else None
+    folders = campaigns(doc, ob) if ob is not None else {}
+    marks, broken, inside, inside_sat = {k: [] for k in OUTCOMES}, [], 0, 0
     page = html.planned("certified")           # None without the report extra (one warning)
     manifest.begin(out, "certify", [FIGURE, *([page] if page else [])])
     if ob is not None:
         rows = []
-        for folder, span in CAMPAIGNS.items():
+        for folder, span in folders.items():
             run = subprocess.run(campaign_argv(doc, ob, out / folder, span, args.samples, args.generated),
                                  capture_output=True, text=True)
             if run.returncode != 0:
@@ -106,13 +119,15 @@ def main(argv=None):
                       file=sys.stderr)
                 return 1
             rows += read_rows(out / folder, ob)
-        marks, broken = outcomes(ob, rows)
+        marks, broken = outcomes(ob, rows, sat)
         inside = inside_count(ob, rows)
+        inside_sat = inside_count(sat, rows) if sat is not None else 0
     figure(doc, ob, marks, out / FIGURE)
     entry = {"argv": ["python", "-m", "auvpolar.certified", *(argv if argv is not None else sys.argv[1:])],
              "certificates": CERTIFICATES, "figure": FIGURE, "files": [FIGURE, *([page] if page else [])],
-             "campaign": {"folders": CAMPAIGNS, "condition": CONDITION, "samples": args.samples, "seed": SEED,
-                          "inside": inside, "broken": broken} if ob is not None else None}
+             "campaign": {"folders": folders, "condition": CONDITION, "samples": args.samples, "seed": SEED,
+                          "inside": inside, "inside_saturated": inside_sat if sat is not None else None,
+                          "broken": broken} if ob is not None else None}
     entries = {**manifest.complete(out), "certify": entry}     # what both reports are drawn from
     if page:
         html.write_run(out, entries)
@@ -122,7 +137,9 @@ def main(argv=None):
     print(f"certified: wrote {out / FIGURE}" + (f", {out / page}" if page else "")
           + (f" and {out / report.NAME}" if "simulate" in entries else ""))
     if ob is not None:
-        print(f"certified: {inside} campaign starts inside the certified set, {len(broken)} of them broke the claim")
+        print(f"certified: {inside} campaign starts inside the certified set"
+              + (f", {inside_sat} inside the saturated set (roa-saturated)" if sat is not None else "")
+              + f", {len(broken)} broke a claim")
     if broken:
         print(f"certified: the certificate is contradicted at {broken[:3]}", file=sys.stderr)
         return 1

@@ -10,6 +10,8 @@ SAMPLES = 300      # starts of each campaign
 # folder -> the box its starts cover, in certified semi-axes: pi/4 of the first one's starts are inside
 # the certified set; the second reaches where the limits bind (out to 10 m and more, at Section 4's gains)
 CAMPAIGNS = {"certified-campaign-near": 1.0, "certified-campaign-wide": 12.0}
+# and, when roa-saturated certifies a larger set (where the thrusters saturate), a box of its semi-axes
+SATURATED_CAMPAIGN = "certified-campaign-saturated"
 SEED = 13
 CONDITION = "saturation"
 OUTCOMES = {"arrived, never saturated": ("tab:green", "o"), "arrived, saturated on the way": ("tab:orange", "s"),
@@ -18,7 +20,30 @@ OUTCOMES = {"arrived, never saturated": ("tab:green", "o"), "arrived, saturated 
 
 def certified(doc):
     """The roa-saturation record with a certified set of starts, or None."""
-    return next((o for o in doc["obligations"] if o["id"].startswith("roa-") and o.get("initial_set")), None)
+    return next((o for o in doc["obligations"] if o["id"].startswith("roa-saturation-") and o.get("initial_set")),
+                None)
+
+
+def saturated(doc, ob):
+    """The roa-saturated record of ob's law with its set of starts (converging, saturating on the way),
+    or None."""
+    return next((o for o in doc["obligations"] if o["id"] == f"roa-saturated-{ob['law']}" and o.get("initial_set")),
+                None)
+
+
+def campaigns(doc, ob):
+    """{folder: span in ob's semi-axes}: CAMPAIGNS, and SATURATED_CAMPAIGN over the box of the
+    saturated set's semi-axes when there is one."""
+    sat = saturated(doc, ob)
+    if sat is None:
+        return dict(CAMPAIGNS)
+    px = ob["initial_set"]["positions"][0]
+    return {**CAMPAIGNS, SATURATED_CAMPAIGN: sat["initial_set"]["semi_axes"][px] / ob["initial_set"]["semi_axes"][px]}
+
+
+def _inside(ob, r):
+    axes, (px, py) = ob["initial_set"]["semi_axes"], ob["initial_set"]["positions"]
+    return (r[f"{px}0"] / axes[px])**2 + (r[f"{py}0"] / axes[py])**2 <= 1
 
 
 def campaign_argv(doc, ob, folder, span, samples=SAMPLES, generated=None):
@@ -34,26 +59,28 @@ def campaign_argv(doc, ob, folder, span, samples=SAMPLES, generated=None):
             "--out", str(folder), "--resume", "--no-progress", "--no-plots"]
 
 
-def outcomes(ob, rows):
-    """({outcome: [(x0, y0), ...]}, the rows inside the certified ellipse that break its claim)."""
-    axes, (px, py) = ob["initial_set"]["semi_axes"], ob["initial_set"]["positions"]
+def outcomes(ob, rows, sat=None):
+    """({outcome: [(x0, y0), ...]}, the rows that break a claim): inside ob's set a start must arrive
+    without ever saturating; inside the saturated set `sat` (roa-saturated's record), it must arrive."""
+    px, py = ob["initial_set"]["positions"]
     forces = ob["forces"]
     marks = {k: [] for k in OUTCOMES}
     broken = []
     for r in rows:
-        saturated = any(r[f"sat_time_{f}"] > 0 for f in forces)
-        key = ("arrived, saturated on the way" if saturated else "arrived, never saturated") if r["arrived"] \
+        saturated_run = any(r[f"sat_time_{f}"] > 0 for f in forces)
+        key = ("arrived, saturated on the way" if saturated_run else "arrived, never saturated") if r["arrived"] \
             else "did not arrive"
         marks[key].append((r[f"{px}0"], r[f"{py}0"]))
-        inside = (r[f"{px}0"] / axes[px])**2 + (r[f"{py}0"] / axes[py])**2 <= 1
-        if inside and key != "arrived, never saturated":
-            broken.append({"index": int(r["index"]), px + "0": r[f"{px}0"], py + "0": r[f"{py}0"], "outcome": key})
+        claim = ("roa-saturation" if _inside(ob, r) and key != "arrived, never saturated" else
+                 "roa-saturated" if sat is not None and _inside(sat, r) and key == "did not arrive" else None)
+        if claim:
+            broken.append({"index": int(r["index"]), px + "0": r[f"{px}0"], py + "0": r[f"{py}0"], "outcome": key,
+                           "claim": claim})
     return marks, broken
 
 
 def inside_count(ob, rows):
-    axes, (px, py) = ob["initial_set"]["semi_axes"], ob["initial_set"]["positions"]
-    return sum((r[f"{px}0"] / axes[px])**2 + (r[f"{py}0"] / axes[py])**2 <= 1 for r in rows)
+    return sum(_inside(ob, r) for r in rows)
 
 
 def read_rows(folder, ob):

@@ -240,6 +240,12 @@ def _certificate_result(ob):
     if ob["id"].startswith("v2dot-"):
         w = ob["at_scenario"].get("witness")
         return f"V-dot = {ob['at_scenario']['values']['0']} > 0 at {w}" if w else f"z3: {ob['at_scenario']['verdict']}"
+    if ob["id"].startswith("roa-saturated-"):
+        if "c_sat" not in ob:
+            return ob.get("message", "")
+        i = ob.get("initial_set") or {}
+        return (f"largest level C = {ob['c_sat']} with V-dot < 0 under the clipped forces above c* = {ob['c_star']}"
+                + (f"; starts at rest: {i['set']}" if i else ""))
     if "c_star" in ob:
         i = ob.get("initial_set") or {}
         return f"largest certified level c* = {ob['c_star']}" + (f"; starts at rest: {i['set']}" if i else "")
@@ -261,9 +267,12 @@ def certificate_section(out_dir, entry):
               for ob in doc["obligations"]]
     camp = entry.get("campaign")
     if camp:
-        verdict = ("all of them arrived without saturating, as certified" if not camp["broken"] else
-                   f"**{len(camp['broken'])} of them contradict the certificate**: {camp['broken'][:3]}")
-        boxes = ", ".join(f"{f}/ over {span:g} times the certified semi-axes" for f, span in camp["folders"].items())
+        sat = camp.get("inside_saturated")
+        verdict = (("all of them arrived without saturating" + ("" if sat is None else
+                    f", and the {sat} inside the saturated set (roa-saturated) arrived") + ", as certified")
+                   if not camp["broken"] else
+                   f"**{len(camp['broken'])} of them contradict a certificate**: {camp['broken'][:3]}")
+        boxes = ", ".join(f"{f}/ over {span:.3g} times the certified semi-axes" for f, span in camp["folders"].items())
         lines += ["", f"The campaigns ({camp['samples']} starts at rest, heading 0, each: {boxes}; condition "
                   f"{camp['condition']}, seed {camp['seed']}) have {camp['inside']} starts inside the certified set: "
                   f"{verdict}."]

@@ -160,7 +160,7 @@ def ellipse(ob, n=181):
     return axes[px] * np.cos(a), axes[py] * np.sin(a)
 
 
-def certified_figure(ob, marks):
+def certified_figure(ob, marks, sat=None):
     px, py = ob["initial_set"]["positions"]
     layout, _ = grid(1, 1)
     data = []
@@ -174,6 +174,11 @@ def certified_figure(ob, marks):
     ex, ey = ellipse(ob)
     data.append({"type": "scatter", "x": ex, "y": ey, "mode": "lines", "name": f"certified: V <= c* = {ob['c_star']}",
                  "line": {"color": "black", "width": 2}, "hoverinfo": "skip"})
+    if sat is not None:
+        sx, sy = ellipse(sat)
+        data.append({"type": "scatter", "x": sx, "y": sy, "mode": "lines", "hoverinfo": "skip",
+                     "name": f"certified, saturating: V <= C = {sat['c_sat']}",
+                     "line": {"color": "black", "width": 2, "dash": "dash"}})
     axis(layout, "x", title={"text": f"{px}0 (m)"})
     axis(layout, "y", title={"text": f"{py}0 (m)"}, scaleanchor="x", scaleratio=1)
     layout.update(title={"text": f"{ob['law']} law, starts at rest, heading 0: the campaigns' starts (truth plant, "
@@ -198,10 +203,13 @@ def certify_section(pg, out, entry):
     rows = []
     for folder in camp["folders"]:
         rows += certified.read_rows(Path(out) / folder, ob)
-    marks, broken = certified.outcomes(ob, rows)
-    pg.p(f"{len(rows)} campaign starts, {certified.inside_count(ob, rows)} inside the certified set, "
-         f"{len(broken)} of them against its claim (arrive without ever saturating).")
-    pg.figure(certified_figure(ob, marks), "fig-certified")
+    sat = certified.saturated(doc, ob)
+    marks, broken = certified.outcomes(ob, rows, sat)
+    pg.p(f"{len(rows)} campaign starts, {certified.inside_count(ob, rows)} inside the certified set"
+         + (f" (claim: arrive without ever saturating), {certified.inside_count(sat, rows)} inside the saturated "
+            "set (claim: arrive)" if sat is not None else " (claim: arrive without ever saturating)")
+         + f"; {len(broken)} against a claim.")
+    pg.figure(certified_figure(ob, marks, sat), "fig-certified")
 
 
 def settings_section(pg, out, entries):
