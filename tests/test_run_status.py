@@ -31,10 +31,10 @@ FOLDERS = [ROOT / "generated", ROOT / "generated" / "bluerov2"]
 # of these used once more, changes a count and fails.
 NOT_A_STATUS = {
     ("campaign/chunk.py", "arrived"): (2, "the truth batch's boolean column, and station_keeping's input"),
-    ("campaign/figures.py", "arrived"): (3, "the campaign's boolean column"),
-    ("campaign/report.py", "arrived"): (2, "the campaign's boolean column"),
+    ("campaign/figures.py", "arrived"): (2, "the campaign's boolean column"),
+    ("campaign/report.py", "arrived"): (1, "the campaign's boolean column"),
     ("tune/objective.py", "arrived"): (2, "the campaign's boolean column"),
-    ("html/campaign.py", "arrived"): (4, "the campaign's boolean column, read for the map and the arrival times"),
+    ("html/campaign.py", "arrived"): (3, "the campaign's boolean column, read for the map and the arrival times"),
     ("html/campaign.py", "stiff"): (1, "report.table's share of stiff stops, in the page's table"),
     ("campaign/report.py", "stiff"): (2, "the report row's share of stiff stops (the status column's RK4 stops)"),
     ("certified_set.py", "arrived"): (2, "the campaign's boolean column"),

@@ -46,16 +46,18 @@ def table(out):
     for key, names in store.groups(out).items():
         n = Counter()
         for c in store.group_chunks(out, names, counted):
-            n.update({"n": c["arrived"].size, "arrived": int(c["arrived"].astype(bool).sum()),
+            first = c[counted[0]].astype(bool)
+            n.update({"runs": first.size, "first_passage": int(first.sum()),
                       "kept": int(c["station_kept"].astype(bool).sum()),
                       "kept_first": int(c["kept_from_first_arrival"].astype(bool).sum()),
-                      "held": int((c["n_held"] > 0).sum()), "stiff": int((c["status"] == stiff).sum()),
+                      "held": int((c["n_held"] > 0).sum()), "stiff_stops": int((c["status"] == stiff).sum()),
                       "ran_away": int((c["status"] == runaway).sum())})
-        rows[key] = {"n": n["n"], "success": n["kept"] / n["n"], "kept_first": n["kept_first"] / n["n"],
-                     "first_passage": n["arrived"] / n["n"],
-                     MEDIAN_ARRIVAL: _median(store.values(out, names, "t_arrival", where="arrived")),
+        rows[key] = {"n": n["runs"], "success": n["kept"] / n["runs"], "kept_first": n["kept_first"] / n["runs"],
+                     "first_passage": n["first_passage"] / n["runs"],
+                     MEDIAN_ARRIVAL: _median(store.values(out, names, "t_arrival", where=counted[0])),
                      MEDIAN_EXCURSION: _median(store.values(out, names, "e_hold_max", where="station_kept")),
-                     "stiff": n["stiff"] / n["n"], "held": n["held"] / n["n"], "ran_away": n["ran_away"] / n["n"],
+                     "stiff": n["stiff_stops"] / n["runs"], "held": n["held"] / n["runs"],
+                     "ran_away": n["ran_away"] / n["runs"],
                      "peak_tau": {p.removeprefix("peak_"): _median(store.values(out, names, p)) for p in peaks}}
     return rows
 
