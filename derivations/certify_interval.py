@@ -219,6 +219,18 @@ def _local_witness(v, tau, level, limits, names, v_f, tau_f, starts, bounds):
     return None
 
 
+def split(olo, ohi, scale, rest_lo, rest_hi):
+    """The boxes still to decide: rest, then each open box (olo, ohi) cut in two across its widest
+    side relative to `scale` (the level's box)."""
+    rows = np.arange(len(olo))
+    axis = np.argmax((ohi - olo) / scale, axis=1)
+    mid = (olo[rows, axis] + ohi[rows, axis]) / 2
+    left_hi, right_lo = ohi.copy(), olo.copy()
+    left_hi[rows, axis] = mid
+    right_lo[rows, axis] = mid
+    return np.concatenate([rest_lo, olo, right_lo]), np.concatenate([rest_hi, left_hi, ohi])
+
+
 def decide_level(v, tau, level, limits, wrapped, box_of, max_boxes=MAX_BOXES):
     """Is there a state with V <= level asking |tau_i| > L_i for some i? (verdict, [one record]):
     unsat a proof, sat with a validated witness, unknown after max_boxes boxes."""
@@ -268,13 +280,7 @@ def decide_level(v, tau, level, limits, wrapped, box_of, max_boxes=MAX_BOXES):
             if witness is not None:
                 verdict = "sat"
                 break
-            axis = np.argmax((ohi - olo) / scale, axis=1)
-            mid = (olo[np.arange(len(olo)), axis] + ohi[np.arange(len(olo)), axis]) / 2
-            left_hi, right_lo = ohi.copy(), olo.copy()
-            left_hi[np.arange(len(olo)), axis] = mid
-            right_lo[np.arange(len(olo)), axis] = mid
-            boxes_lo = np.concatenate([rest_lo, olo, right_lo])
-            boxes_hi = np.concatenate([rest_hi, left_hi, ohi])
+            boxes_lo, boxes_hi = split(olo, ohi, scale, rest_lo, rest_hi)
             rounds += 1
         else:
             boxes_lo, boxes_hi = rest_lo, rest_hi

@@ -131,6 +131,19 @@ def smallest_refuted(v, tau, limits, wrapped, decider, lo, hi, rel_tol):
     return hi, steps
 
 
+def bisect(ask, lo, hi, hi_verdict, rel_tol, go_on=lambda lo, hi: True):
+    """Bisection between lo (proved) and hi (not): ask(level) -> verdict, `unsat` moving lo up; stops
+    at (hi - lo) <= rel_tol * hi or when go_on(lo, hi) is false. (lo, hi, hi's verdict)."""
+    while hi - lo > rel_tol * hi and go_on(lo, hi):
+        mid = sp.nsimplify(sp.Float((lo + hi) / 2, 6), rational=True)
+        verdict = ask(mid)
+        if verdict == "unsat":
+            lo = mid
+        else:
+            hi, hi_verdict = mid, verdict
+    return lo, hi, hi_verdict
+
+
 def largest_level(v, tau, limits, wrapped, timeout=TIMEOUT, keep_smtlib=True, *, decider=None,
                   rel_tol=LEVEL_REL_TOL):
     """c* by bisection: (c*, the smallest level not certified, its verdict, steps). Each level is
@@ -163,13 +176,7 @@ def largest_level(v, tau, limits, wrapped, timeout=TIMEOUT, keep_smtlib=True, *,
         return {"verdict": "unbounded", "c_star": str(lo), "steps": steps}
     smallest = FIRST_LEVEL / 2**MAX_HALVINGS
     # with lo = 0 the relative tolerance is never met: the search stops at the smallest level instead
-    while hi - lo > rel_tol * hi and (lo > 0 or hi > smallest):
-        mid = sp.nsimplify(sp.Float((lo + hi) / 2, 6), rational=True)
-        verdict = ask(mid)
-        if verdict == "unsat":
-            lo = mid
-        else:
-            hi, hi_verdict = mid, verdict
+    lo, hi, hi_verdict = bisect(ask, lo, hi, hi_verdict, rel_tol, lambda lo, hi: lo > 0 or hi > smallest)
     out = {"verdict": "certified" if lo > 0 else "none", "c_star": str(lo), "c_star_float": float(lo),
            "not_certified_at": str(hi), "not_certified_verdict": hi_verdict, "steps": steps}
     if lo == 0:

@@ -35,7 +35,7 @@ import sympy as sp
 from . import certify_interval as iv
 from .algebra import canonical
 from .backstepping import nu_to_z
-from .certify_roa import body_frame, initial_set, level_box
+from .certify_roa import bisect, body_frame, initial_set, level_box
 from .certify_vdot import scenario_values, wrapped_angles
 from .obligations import DIGITS
 
@@ -181,14 +181,7 @@ def decide_shell(v, rate, g, tau, limits, wrapped, inner, level, max_boxes=MAX_B
             if witness is not None:
                 verdict = "sat"
                 break
-            axis = np.argmax((ohi - olo) / scale, axis=1)
-            rows = np.arange(len(olo))
-            mid = (olo[rows, axis] + ohi[rows, axis]) / 2
-            left_hi, right_lo = ohi.copy(), olo.copy()
-            left_hi[rows, axis] = mid
-            right_lo[rows, axis] = mid
-            boxes_lo = np.concatenate([rest_lo, olo, right_lo])
-            boxes_hi = np.concatenate([rest_hi, left_hi, ohi])
+            boxes_lo, boxes_hi = iv.split(olo, ohi, scale, rest_lo, rest_hi)
             rounds += 1
         else:
             boxes_lo, boxes_hi = rest_lo, rest_hi
@@ -248,13 +241,7 @@ def largest_shell(v, rate, g, tau, limits, wrapped, inner, rel_tol=REL_TOL, max_
     if hi is None:
         return {"verdict": "certified", "c_sat": str(lo), "c_sat_float": float(lo), "not_certified_at": None,
                 "steps": steps, "message": f"proved up to {MAX_DOUBLINGS} doublings of c*; not tried beyond"}
-    while hi - lo > rel_tol * hi:
-        mid = sp.nsimplify(sp.Float((lo + hi) / 2, 6), rational=True)
-        verdict = ask(mid)
-        if verdict == "unsat":
-            lo = mid
-        else:
-            hi, hi_verdict = mid, verdict
+    lo, hi, hi_verdict = bisect(ask, lo, hi, hi_verdict, rel_tol)
     return {"verdict": "certified" if lo > inner else "none", "c_sat": str(lo), "c_sat_float": float(lo),
             "not_certified_at": str(hi), "not_certified_verdict": hi_verdict, "steps": steps}
 

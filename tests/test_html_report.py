@@ -258,6 +258,16 @@ def cell_counts(out, law, condition):
     return rows, ex, ey, counts
 
 
+def click_cell(browser, ex, ey, i, j):
+    """Click the centre of cell (i, j) of the cartesian panel, the map's second (laws across,
+    conditions down), and let the listing be written."""
+    x, y = browser.execute_script(PIXEL_JS, "fig-success-map", "x2y2", math.sqrt(ex[i] * ex[i + 1]),
+                                  (ey[j] + ey[j + 1]) / 2)
+    mouse(browser, "move", x, y)
+    mouse(browser, "click", x, y)
+    time.sleep(0.5)
+
+
 @BROWSER
 @pytest.mark.slow
 def test_a_clicked_cell_lists_its_runs(browser, campaign_folder, tmp_path):
@@ -266,12 +276,7 @@ def test_a_clicked_cell_lists_its_runs(browser, campaign_folder, tmp_path):
     rows, ex, ey, counts = cell_counts(campaign_folder, "cartesian", "ideal")
     i, j = np.unravel_index(np.argmax(counts), counts.shape)
     assert counts[i, j] >= 2
-    # the cartesian panel is the map's second (laws across, conditions down)
-    x, y = browser.execute_script(PIXEL_JS, "fig-success-map", "x2y2", math.sqrt(ex[i] * ex[i + 1]),
-                                  (ey[j] + ey[j + 1]) / 2)
-    mouse(browser, "move", x, y)
-    mouse(browser, "click", x, y)
-    time.sleep(0.5)
+    click_cell(browser, ex, ey, i, j)
     listed = browser.execute_script(
         "return [...document.querySelectorAll('#cell-runs tbody tr')]"
         ".map((r) => [...r.cells].map((c) => c.textContent))")
@@ -305,11 +310,7 @@ def test_a_cell_beyond_the_listing_cap_lists_its_lowest_indices_and_says_so(brow
     assert errors == [], errors
     rows, ex, ey, counts = cell_counts(out, "cartesian", "ideal")
     i, j = np.unravel_index(np.argmax(counts), counts.shape)
-    x, y = browser.execute_script(PIXEL_JS, "fig-success-map", "x2y2", math.sqrt(ex[i] * ex[i + 1]),
-                                  (ey[j] + ey[j + 1]) / 2)
-    mouse(browser, "move", x, y)
-    mouse(browser, "click", x, y)
-    time.sleep(0.5)
+    click_cell(browser, ex, ey, i, j)
     listed = browser.execute_script(
         "return [...document.querySelectorAll('#cell-runs tbody tr')].map((r) => r.cells[0].textContent)")
     caption = browser.execute_script("return document.getElementById('cell-runs-caption').textContent")
