@@ -54,6 +54,10 @@ def pythagoras(expr, angle):
     poly = sp.expand(inner.xreplace({sp.sin(angle): s, sp.cos(angle): c}))
     if not poly.has(s):
         return expr if inner == expr else inner
+    if any(a.has(s) for a in poly.atoms(sp.Abs)):
+        # sin(angle) stays inside a |.| (a current estimate's R(psi)^T V_hat): no polynomial in
+        # sin(angle) to reduce; the rewrites inside the |.| are identities, so they are kept
+        return inner
     return sp.expand(sp.rem(poly, s**2 + c**2 - 1, s)).xreplace({s: sp.sin(angle), c: sp.cos(angle)})
 
 

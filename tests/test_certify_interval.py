@@ -161,3 +161,20 @@ def test_the_bluerov2_cartesian_level_where_z3_decides_none(roa_of, root):
     pt = {s: sp.Rational(d["witness"][s.name]) for s in names}
     assert step["verdict"] == "sat" and v.xreplace(pt) <= top
     assert abs(sp.N(tau[d["component"]].xreplace(pt), 50)) > limits[d["component"]]
+
+
+def test_pythagoras_is_an_identity_and_reduces_only_where_it_can():
+    """sin^2 -> 1 - cos^2 outside and inside |.|; a sin(psi) left inside a |.| (a rotated current
+    estimate) leaves the polynomial unreduced rather than failing. Checked at 50 digits at random points."""
+    psi, a, b = sp.symbols("psi a b", real=True)
+    reducible = sp.sin(psi)**2 * a + sp.Abs(sp.sin(psi)**2 + b) + sp.cos(psi)**2
+    kept = sp.Abs(a * sp.cos(psi) + b * sp.sin(psi)) * sp.sin(psi)**2 + sp.Abs(sp.sin(psi)**2 - b)
+    r1, r2 = cr.pythagoras(reducible, psi), cr.pythagoras(kept, psi)
+    assert not r1.has(sp.sin(psi))                     # every sin was squared: all gone
+    # the |.| holding sin(psi) is kept whole; the other |.|'s sin^2 is rewritten inside it
+    assert r2.has(sp.Abs(a * sp.cos(psi) + b * sp.sin(psi))) and r2.has(sp.Abs(b + sp.cos(psi)**2 - 1))
+    rng = random.Random(2)
+    for expr, out in ((reducible, r1), (kept, r2)):
+        for _ in range(20):
+            point = {s: sp.Rational(rng.uniform(-3, 3)) for s in (psi, a, b)}
+            assert abs(sp.N(expr.xreplace(point), 50) - sp.N(out.xreplace(point), 50)) < 1e-40

@@ -139,9 +139,11 @@ def test_a_killed_scheduler_gives_one_message_and_no_traceback(tmp_path):
 @pytest.mark.parametrize("delay", [0.3, 0.8])
 def test_ctrl_c_while_the_local_cluster_starts_exits_130_cleanly(tmp_path, delay):
     """SIGINT to the whole group (as a terminal's Ctrl-C) `delay` s after the first worker process is
-    spawned (still importing: the cluster is starting)."""
+    spawned (still importing: the cluster is starting). 400 starts, so that on a loaded machine, where
+    the poll may see the worker late, the campaign is still running when the signal comes (with 8 it
+    once ended first and exited 0)."""
     out = tmp_path / "c"
-    client = spawn(argv(out, "--workers", "1"))
+    client = spawn(argv(out, "--workers", "1", samples=400))
     try:
         def spawned():
             return any("spawn_main" in c for c in children(client.pid)) or client.poll() is not None
