@@ -7,11 +7,12 @@ Each trajectory has its own Philox stream, keyed by the campaign's seed with the
 in the high words of the counter (so no two indices share a block however many values one draws):
 the same index gives the same values in any chunk, on any worker, in any order.
 """
-import dataclasses
 import math
 
 import numpy as np
 
+from ..scenario import keyset
+from ..scenario.record import start_of
 from . import config
 
 
@@ -45,5 +46,7 @@ def starts(scn, drawn, vary):
     """The initial states: the scenario's start with the drawn keys replaced (Scenario.s0's convention)."""
     keys = [v.key for v in vary]
     n = len(next(iter(drawn.values()))) if drawn else 0
-    return np.array([dataclasses.replace(scn, initial={**scn.initial, **{k: float(drawn[k][j]) for k in keys}}).s0
+    ks = keyset.keys()                       # once: Scenario.s0 looks them up for every start
+    columns = {k: np.asarray(drawn[k], dtype=float).tolist() for k in keys}
+    return np.array([start_of(scn.frame, {**scn.initial, **{k: columns[k][j] for k in keys}}, ks)
                      for j in range(n)], dtype=float).reshape(n, -1)

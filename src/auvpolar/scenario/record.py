@@ -6,7 +6,20 @@ from typing import Any
 
 from .. import registry
 from .builtin_keys import CERTIFY_DEFAULTS, RUN_DEFAULTS
-from .keyset import TRUTH_NEUTRAL_KEYS, keys
+from .keyset import TRUTH_NEUTRAL_KEYS, Keys, keys
+
+
+def start_of(frame: str, initial: dict[str, float], ks: Keys) -> list[float]:
+    """The initial state of the start keys `initial` in `frame`, in the model's order (pose, then
+    velocities); ks: the scenario keys (keyset.keys()), passed in so that a caller with many starts
+    looks them up once."""
+    i = initial
+    if frame == "polar":
+        pose: tuple[float, ...] = (-i["e0"] * math.cos(i["theta0"]), -i["e0"] * math.sin(i["theta0"]),
+                                   i["theta0"] + i["phi0"])
+    else:
+        pose = tuple(v for k, v in i.items() if k in ks.cartesian)
+    return [*pose, *(i[k] for k in ks.velocity)]
 
 
 @dataclass(frozen=True)
@@ -63,13 +76,7 @@ class Scenario:
     @property
     def s0(self) -> list[float]:
         """Initial state, in the model's order (pose, then velocities)."""
-        i = self.initial
-        if self.frame == "polar":
-            pose: tuple[float, ...] = (-i["e0"] * math.cos(i["theta0"]), -i["e0"] * math.sin(i["theta0"]),
-                                       i["theta0"] + i["phi0"])
-        else:
-            pose = tuple(v for k, v in i.items() if k in keys().cartesian)
-        return [*pose, *(i[k] for k in keys().velocity)]
+        return start_of(self.frame, self.initial, keys())
 
     @property
     def e0(self) -> float:
