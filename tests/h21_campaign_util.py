@@ -30,9 +30,21 @@ def cfg(**kw):
                         seed=a["seed"], conditions=a["conditions"], chunk=a["chunk"])
 
 
-def spawn(cmd, **kw):
+def _default_sigint():
+    # as a terminal's foreground job has it: a suite started in the background (`cmd &` in a
+    # non-interactive shell) hands its children SIGINT ignored, and Python then keeps it ignored
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+def _ignore_sigint():
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def spawn(cmd, sigint_ignored=False, **kw):
+    """cmd in its own session, with SIGINT at its default (a terminal's foreground job) or ignored
+    (a job started with nohup or `&` from a script)."""
     return subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            **kw)
+                            preexec_fn=_ignore_sigint if sigint_ignored else _default_sigint, **kw)
 
 
 def stop(proc, sig=signal.SIGTERM):

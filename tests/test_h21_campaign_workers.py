@@ -136,14 +136,30 @@ def test_a_killed_scheduler_gives_one_message_and_no_traceback(tmp_path):
     assert len(errors) == 1 and "--scheduler" in errors[0] and address in errors[0] and "--resume" in errors[0], stderr
 
 
+def test_a_campaign_that_inherited_sigint_ignored_is_not_interrupted_while_its_cluster_starts(tmp_path):
+    """nohup or `&` from a script hands the campaign SIGINT ignored: a SIGINT to its group while the
+    LocalCluster starts (0.3 s after its worker is spawned) is ignored as it is later on, and the
+    campaign ends with all its rows."""
+    out = tmp_path / "c"
+    client = spawn(argv(out, "--workers", "1"), sigint_ignored=True)
+    try:
+        wait_for(lambda: any("spawn_main" in c for c in children(client.pid)) or client.poll() is not None,
+                 "the LocalCluster's first worker process", wait=WAIT)
+        time.sleep(0.3)
+        os.killpg(client.pid, signal.SIGINT)
+        _, stderr = client.communicate(timeout=WAIT)
+    finally:
+        stop(client, signal.SIGKILL)
+    assert client.returncode == 0, stderr
+    assert sum(store.finished(out).values()) == 8 and "interrupted" not in stderr
+
+
 @pytest.mark.parametrize("delay", [0.3, 0.8])
 def test_ctrl_c_while_the_local_cluster_starts_exits_130_cleanly(tmp_path, delay):
     """SIGINT to the whole group (as a terminal's Ctrl-C) `delay` s after the first worker process is
-    spawned (still importing: the cluster is starting). 400 starts, so that on a loaded machine, where
-    the poll may see the worker late, the campaign is still running when the signal comes (with 8 it
-    once ended first and exited 0)."""
+    spawned (still importing: the cluster is starting)."""
     out = tmp_path / "c"
-    client = spawn(argv(out, "--workers", "1", samples=400))
+    client = spawn(argv(out, "--workers", "1"))
     try:
         def spawned():
             return any("spawn_main" in c for c in children(client.pid)) or client.poll() is not None

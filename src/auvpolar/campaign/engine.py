@@ -79,7 +79,9 @@ def connect(scheduler=None, workers=1, worker_timeout=config.WORKER_TIMEOUT):
     # multiprocessing's resource tracker is started first, as starting it unblocks SIGINT in its thread.
     resource_tracker.ensure_running()
     interrupted = []
-    handler = signal.signal(signal.SIGINT, lambda *_: interrupted.append(True))
+    # a process that inherited SIGINT ignored (`nohup auvpolar campaign &`) keeps ignoring it here too
+    ignored = signal.getsignal(signal.SIGINT) == signal.SIG_IGN
+    handler = signal.signal(signal.SIGINT, signal.SIG_IGN if ignored else lambda *_: interrupted.append(True))
     mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
     cluster = None
     try:
