@@ -219,6 +219,27 @@ def _local_witness(v, tau, level, limits, names, v_f, tau_f, starts, bounds):
     return None
 
 
+def centres(lo, hi):
+    """The boxes' centres: (rows, the columns a function lambdified over the state vector takes)."""
+    centre = (lo + hi) / 2
+    return centre, [centre[:, j] for j in range(centre.shape[1])]
+
+
+def at(f, cols, n):
+    """f of the columns as n floats (a constant expression lambdifies to a scalar)."""
+    return np.asarray(f(cols), dtype=float) * np.ones(n)
+
+
+def first_witness(centre, names, candidates, validate, tries=8):
+    """validate(point) of the first `tries` candidate centres, each as an exact rational point: the
+    first record it returns, or None."""
+    for i in np.flatnonzero(candidates)[:tries]:
+        found = validate({s: sp.Rational(float(centre[i, j])) for j, s in enumerate(names)})
+        if found is not None:
+            return found
+    return None
+
+
 def split(olo, ohi, scale, rest_lo, rest_hi):
     """The boxes still to decide: rest, then each open box (olo, ohi) cut in two across its widest
     side relative to `scale` (the level's box)."""
@@ -266,17 +287,13 @@ def decide_level(v, tau, level, limits, wrapped, box_of, max_boxes=MAX_BOXES):
         open_ = inside & ~ok
         olo, ohi = blo[open_], bhi[open_]
         if olo.shape[0]:
-            centre = (olo + ohi) / 2
-            cols = [centre[:, j] for j in range(len(names))]
-            v_c = np.asarray(v_f(cols), dtype=float) * np.ones(len(centre))
+            centre, cols = centres(olo, ohi)
+            v_c = at(v_f, cols, len(centre))
             over = np.zeros(len(centre), dtype=bool)
             for f, lim in zip(tau_f, limits, strict=True):
-                over |= np.abs(np.asarray(f(cols), dtype=float) * np.ones(len(centre))) > float(lim)
-            for i in np.flatnonzero((v_c <= float(level)) & over)[:8]:
-                witness = _validated(v, tau, level, limits,
-                                     {s: sp.Rational(float(centre[i, j])) for j, s in enumerate(names)})
-                if witness is not None:
-                    break
+                over |= np.abs(at(f, cols, len(centre))) > float(lim)
+            witness = first_witness(centre, names, (v_c <= float(level)) & over,
+                                    lambda point: _validated(v, tau, level, limits, point))
             if witness is not None:
                 verdict = "sat"
                 break
@@ -286,9 +303,8 @@ def decide_level(v, tau, level, limits, wrapped, box_of, max_boxes=MAX_BOXES):
             boxes_lo, boxes_hi = rest_lo, rest_hi
     local = False
     if verdict == "unknown" and boxes_lo.shape[0]:
-        centre = (boxes_lo + boxes_hi) / 2
-        cols = [centre[:, j] for j in range(len(names))]
-        demand = np.max([np.abs(np.asarray(f(cols), dtype=float) * np.ones(len(centre))) / float(lim)
+        centre, cols = centres(boxes_lo, boxes_hi)
+        demand = np.max([np.abs(at(f, cols, len(centre))) / float(lim)
                          for f, lim in zip(tau_f, limits, strict=True)], axis=0)
         starts = centre[np.argsort(-demand)[:LOCAL_STARTS]]
         witness = _local_witness(v, tau, level, limits, names, v_f, tau_f, starts, list(zip(lo, hi, strict=True)))

@@ -130,10 +130,10 @@ def _functions(names, v, rate, g, tau, limits):
     lims = [float(x) for x in limits]
 
     def vdot_f(cols, size):
-        out = np.asarray(r_f(cols), dtype=float) * np.ones(size)
+        out = iv.at(r_f, cols, size)
         for gf, tf, lim in zip(g_f, t_f, lims, strict=True):
-            t = np.asarray(tf(cols), dtype=float) * np.ones(size)
-            out = out + np.asarray(gf(cols), dtype=float) * (np.clip(t, -lim, lim) - t)
+            t = iv.at(tf, cols, size)
+            out = out + iv.at(gf, cols, size) * (np.clip(t, -lim, lim) - t)
         return out
     return v_f, vdot_f
 
@@ -169,15 +169,11 @@ def decide_shell(v, rate, g, tau, limits, wrapped, inner, level, max_boxes=MAX_B
         open_ = keep & ~ok
         olo, ohi = blo[open_], bhi[open_]
         if olo.shape[0]:
-            centre = (olo + ohi) / 2
-            cols = [centre[:, j] for j in range(len(names))]
-            v_c = np.asarray(v_f(cols), dtype=float) * np.ones(len(centre))
+            centre, cols = iv.centres(olo, ohi)
+            v_c = iv.at(v_f, cols, len(centre))
             bad = (v_c <= float(level)) & (v_c >= float(inner)) & (vdot_f(cols, len(centre)) >= 0)
-            for i in np.flatnonzero(bad)[:8]:
-                witness = _validated(v, rate, g, tau, limits, inner, level,
-                                     {s: sp.Rational(float(centre[i, j])) for j, s in enumerate(names)})
-                if witness is not None:
-                    break
+            witness = iv.first_witness(centre, names, bad,
+                                       lambda point: _validated(v, rate, g, tau, limits, inner, level, point))
             if witness is not None:
                 verdict = "sat"
                 break
@@ -186,8 +182,7 @@ def decide_shell(v, rate, g, tau, limits, wrapped, inner, level, max_boxes=MAX_B
         else:
             boxes_lo, boxes_hi = rest_lo, rest_hi
     if verdict == "unknown" and boxes_lo.shape[0]:
-        centre = (boxes_lo + boxes_hi) / 2
-        cols = [centre[:, j] for j in range(len(names))]
+        centre, cols = iv.centres(boxes_lo, boxes_hi)
         starts = centre[np.argsort(-vdot_f(cols, len(centre)))[:LOCAL_STARTS]]
         witness = _local_witness(names, v, rate, g, tau, limits, inner, level, v_f, vdot_f, starts,
                                  list(zip(lo, hi, strict=True)))
