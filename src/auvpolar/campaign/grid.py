@@ -44,14 +44,13 @@ def map_counts(out, cfg, names, columns=(), on_chunk=None):
     from . import store
     (kx, logx, limx), (ky, logy, limy) = map_axes(cfg)
     bins = bins_per_axis(cfg.samples)
-    extent = {}
+    extent = {kx: [np.inf, -np.inf], ky: [np.inf, -np.inf]}     # [min, max] of each key's values
     if not (limx and limy):                         # the drawn start's own extent: a first pass
         for c in store.group_chunks(out, names, [kx, ky]):
-            for k in (kx, ky):
-                extent[k] = [min(extent.get(k, [np.inf])[0], float(np.min(c[k]))),
-                             max(extent.get(k, [-np.inf, -np.inf])[1], float(np.max(c[k])))]
-    ex = edges(logx, limx, np.array(extent.get(kx, [])), bins)
-    ey = edges(logy, limy, np.array(extent.get(ky, [])), bins)
+            for k, e in extent.items():
+                e[:] = [min(e[0], float(np.min(c[k]))), max(e[1], float(np.max(c[k])))]
+    ex = edges(logx, limx, np.array(extent[kx]), bins)
+    ey = edges(logy, limy, np.array(extent[ky]), bins)
     n, kept = np.zeros((bins, bins)), np.zeros((bins, bins))
     for c in store.group_chunks(out, names, list(dict.fromkeys([kx, ky, "station_kept", *columns]))):
         ix, iy = bin_of(c[kx], ex), bin_of(c[ky], ey)
