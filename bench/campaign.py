@@ -12,6 +12,9 @@ error of the first --accuracy-samples trajectories, each run to t_final (e_stop 
 campaign's default atol at its e_stop 0.05), as the max over them of |(x, y)| at t_final against the
 truth plant's own DOP853 at rtol 1e-13, atol 1e-15 (tight) on the same draws, seed and index.
 --to-end runs every trajectory of the bare batches and the campaigns to t_final the same way.
+--repeat K runs the bare batch and the campaigns K times, interleaved (bare, LocalCluster, scheduler,
+then again), and reports each campaign's median ratio over the K rounds: on a shared machine a single
+run's ratio moves by as much as the overhead itself.
 """
 import argparse
 import dataclasses
@@ -267,12 +270,16 @@ def main(argv=None):
     ap.add_argument("--to-end", action="store_true",
                     help="every trajectory to t_final: --set " + " --set ".join(TO_END))
     ap.add_argument("--cluster", choices=("local", "scheduler", "both"), default="both")
+    ap.add_argument("--repeat", type=int, default=1,
+                    help="rounds of (bare, campaigns), interleaved; the median ratio over them (default 1)")
     ap.add_argument("--first-passage", action="store_true",
                     help="also the bare batch with each run ended at its arrival (hold radius 0)")
     args = ap.parse_args(argv)
     unknown = [m for m in args.methods.split(",") if m and m not in METHODS]
     if unknown:
         ap.error(f"--methods: unknown {', '.join(unknown)} (known: {', '.join(METHODS)})")
+    if args.repeat < 1:
+        ap.error(f"--repeat: must be at least 1, got {args.repeat}")
     if args.to_end:
         args.set = [*args.set, *TO_END]
     out = Path(args.out)
@@ -283,6 +290,7 @@ def main(argv=None):
            "accuracy": {"samples": args.accuracy_samples, "reference": REF, "runs": TO_END,
                         "error": "max over the samples of |(x, y)| at t_final against the reference"}}
     res["bare"] = bare(args, args.samples, args.cores)
+    rounds = [{"bare": res["bare"]}]
     if args.first_passage:
         res["bare_first_passage"] = bare(args, args.samples, args.cores, first_passage=True)
     res["methods"], res["accuracy"]["reference_spread"] = methods(args, args.cores, res["bare"])
@@ -294,6 +302,20 @@ def main(argv=None):
         res["clusters"]["scheduler"] = on_scheduler(args, args.samples, args.cores, out)
     for c in res["clusters"].values():
         c["ratio_over_bare"] = c["wall_s"] / res["bare"]["wall_s"]
+    rounds[0].update(res["clusters"])
+    for k in range(1, args.repeat):                 # the same three again, in the same order
+        print(f"round {k + 1} of {args.repeat}", file=sys.stderr, flush=True)
+        more = {"bare": bare(args, args.samples, args.cores)}
+        if args.cluster in ("local", "both"):
+            more["local"] = campaign(args, args.samples, args.cores, out / "run")
+        if args.cluster in ("scheduler", "both"):
+            more["scheduler"] = on_scheduler(args, args.samples, args.cores, out)
+        for name in res["clusters"]:
+            more[name]["ratio_over_bare"] = more[name]["wall_s"] / more["bare"]["wall_s"]
+        rounds.append(more)
+    res["rounds"] = rounds
+    res["median_ratio_over_bare"] = {name: float(np.median([r[name]["ratio_over_bare"] for r in rounds]))
+                                     for name in res["clusters"]}
     res["rss"] = {}
     if "campaign" in res:
         for n in sorted({int(x) for x in args.rss.split(",") if x} - {args.samples}):
@@ -337,6 +359,13 @@ def report(res):
               + (f" (scheduler and workers started in {c['startup_s']:.1f} s, off the clock)" if "startup_s" in c
                  else " (the LocalCluster's start on the clock)")
               + (", load {:.1f} -> {:.1f}".format(*c["load_1min"]) if "load_1min" in c else ""))
+    if len(res["rounds"]) > 1:
+        print(f"  {len(res['rounds'])} rounds, interleaved (wall s; ratio to that round's bare):")
+        for k, r in enumerate(res["rounds"], 1):
+            print(f"    {k}: bare {r['bare']['wall_s']:6.1f}" + "".join(
+                f", {name} {r[name]['wall_s']:6.1f} ({r[name]['ratio_over_bare']:.3f})" for name in res["clusters"]))
+        print("  median ratio to bare: " + ", ".join(f"{name} {v:.3f}"
+                                                     for name, v in res["median_ratio_over_bare"].items()))
     for k, b in sorted(res["rss"].items()):
         print(f"  client peak RSS at N = {k:>7}: {b / 2**20:7.1f} MiB")
 

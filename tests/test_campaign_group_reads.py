@@ -63,6 +63,30 @@ def test_a_cell_lists_its_lowest_indices_up_to_the_cap(monkeypatch):
     assert len(got) == 3 * len(set(cell.tolist()) - {-1})
 
 
+@pytest.mark.parametrize("in_order", [True, False])
+def test_a_listing_merged_chunk_by_chunk_is_the_listing_of_all_rows(monkeypatch, in_order):
+    """merge_listed over chunks (in index order: its append path; shuffled: its full merge) against
+    listed_rows over every row at once, and both against the rule written here as a loop."""
+    from auvpolar.html import campaign as page
+    monkeypatch.setattr(page, "LIST_MAX", 4)
+    rng = np.random.default_rng(3)
+    index = np.arange(600, dtype=np.int64)
+    cell = rng.integers(-1, 9, 600)
+    cell[:50] = 2                            # one cell full from the first chunk on
+    starts = list(range(0, 600, 70))
+    if not in_order:
+        rng.shuffle(starts)
+    listing = {}
+    for lo in starts:
+        part = slice(lo, lo + 70)
+        listing = page.merge_listed(listing, {"cell": cell[part], "index": index[part], "x": index[part] * 0.5})
+    whole = page.listed_rows(cell, index)
+    assert listing["index"].tolist() == index[whole].tolist()
+    assert listing["cell"].tolist() == cell[whole].tolist() and np.array_equal(listing["x"], index[whole] * 0.5)
+    want = sorted(i for k in set(cell.tolist()) - {-1} for i in index[cell == k][:4].tolist())
+    assert listing["index"].tolist() == want
+
+
 def test_the_arrival_bars_count_the_arrived_runs_per_bin(folder):
     from auvpolar.html import campaign as page
     cfg = types.SimpleNamespace(laws=("paper", "a__law"), conditions=("ideal", "all"),

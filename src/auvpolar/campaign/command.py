@@ -150,11 +150,12 @@ def _run(args, held, log_formats=()):
     finally:
         engine.close(client)
     from . import report, trajectories
-    written = report.write(out, plots=args.plots, formats=args.formats, style=args.figure_style)
+    rows = report.table(out)                          # CAMPAIGN.md's rates, shown again in report.html
+    written = report.write(out, plots=args.plots, formats=args.formats, style=args.figure_style, rows=rows)
     logged = trajectories.write(out, cfg, log_formats)
     from .. import html
     if html.planned("auvpolar campaign"):            # without the report extra: one warning, no page
-        written.append(html.write_campaign(out).name)
+        written.append(html.write_campaign(out, rows).name)
     print(f"wrote {n_rows} rows in {n_chunks} chunks to {out / store.CHUNKS}; "
           + ", ".join(str(out / w) for w in written)
           + (f"; {len(logged)} log files in {out / trajectories.FOLDER}" if logged else ""))

@@ -106,10 +106,11 @@ def markdown(out, rows):
     return "\n".join(lines) + "\n"
 
 
-def write(out, plots=True, formats=("png",), style="screen"):
-    """CAMPAIGN.md, then (plots) the figures in each of `formats`, in `style` (docs/figures.md); the names."""
+def write(out, plots=True, formats=("png",), style="screen", rows=None):
+    """CAMPAIGN.md, then (plots) the figures in each of `formats`, in `style` (docs/figures.md); the names.
+    rows: table(out), if the caller has it already (report.html shows the same rows)."""
     out = Path(out)
-    rows = table(out)
+    rows = table(out) if rows is None else rows
     atomic.write_text(out / NAME, markdown(out, rows))
     written = [NAME]
     if plots:

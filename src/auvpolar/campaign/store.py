@@ -290,7 +290,9 @@ def group_chunks(out, names, columns):
     """Each of the chunks `names` as {column: numpy array}, one file read at a time. A string column
     (status) comes as an object array whose rows share one str per distinct value (8 bytes a row)."""
     for name in names:
-        t = pq.read_table(chunk_path(out, name), columns=list(columns))
+        # ParquetFile.read, not read_table: no dataset discovery per file (half the time per chunk)
+        with pq.ParquetFile(chunk_path(out, name)) as f:
+            t = f.read(columns=list(columns), use_threads=False)
         yield {n: _numpy(t.column(n)) for n in columns}
 
 

@@ -44,7 +44,8 @@ def write_run(out, entries):
     return runs.write(out, entries)
 
 
-def write_campaign(out):
-    """Write the campaign folder's report.html from its record and Parquet chunks; its path."""
+def write_campaign(out, rows=None):
+    """Write the campaign folder's report.html from its record and Parquet chunks; its path. rows: the
+    rates of CAMPAIGN.md (campaign.report.table(out)), if the caller has them already."""
     from . import campaign
-    return campaign.write(out)
+    return campaign.write(out, rows)

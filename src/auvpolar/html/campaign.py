@@ -52,6 +52,28 @@ def listed_rows(cell, index):
     return keep[np.argsort(index[keep], kind="stable")]
 
 
+def merge_listed(listing, rows):
+    """The listing (columns, each with "cell" and "index", in listed_rows' order) with a chunk's rows
+    added, by listed_rows' rule. When the chunk's indices all come after the listing's (chunks read in
+    index order), a cell takes the chunk's first rows up to its LIST_MAX and nothing is sorted again:
+    at 10^6 runs the full merge would sort the whole listing once per chunk."""
+    rows = {k: v[listed_rows(rows["cell"], rows["index"])] for k, v in rows.items()}
+    if not listing:
+        return rows
+    if rows["index"].size and rows["index"].min() > listing["index"].max():
+        cells = int(max(listing["cell"].max(), rows["cell"].max(initial=-1))) + 1
+        room = LIST_MAX - np.bincount(listing["cell"], minlength=cells)
+        order = np.argsort(rows["cell"], kind="stable")       # by cell, each in index order
+        sorted_cell = rows["cell"][order]
+        rank = np.empty(order.size, dtype=np.int64)
+        rank[order] = np.arange(order.size) - np.searchsorted(sorted_cell, sorted_cell, side="left")
+        take = rank < room[rows["cell"]]
+        return {k: np.concatenate([listing[k], v[take]]) for k, v in rows.items()}
+    both = {k: np.concatenate([listing[k], v]) for k, v in rows.items()}
+    chosen = listed_rows(both["cell"], both["index"])
+    return {k: v[chosen] for k, v in both.items()}
+
+
 def panels(out, cfg):
     """Per (law, condition) of the campaign: its map cells (rate, n) and its listed rows (listed_rows),
     columnar, each with its cell; counted and listed chunk by chunk (map_grid.map_counts)."""
@@ -68,9 +90,7 @@ def panels(out, cfg):
                 rows = {"cell": cell, "index": c["index"].astype(np.int64), "x": c[kx], "y": c[ky],
                         "status": c["status"], "t": np.where(c["arrived"].astype(bool), c["t_arrival"], np.nan),
                         "kept": c["station_kept"].astype(bool)}
-                both = {k: np.concatenate([listing[k], v]) if listing else v for k, v in rows.items()}
-                chosen = listed_rows(both["cell"], both["index"])
-                listing.update({k: v[chosen] for k, v in both.items()})
+                listing.update(merge_listed(listing, rows))
 
             ex, ey, n, kept = map_grid.map_counts(out, cfg, chunks[(law, cond)],
                                                   ["index", "arrived", "t_arrival", "status"], keep)
@@ -188,8 +208,7 @@ gd.on("plotly_click", function (ev) {
 """
 
 
-def rates_table(pg, cfg, out):
-    rows = report.table(out)
+def rates_table(pg, cfg, rows):
     pct = lambda x: f"{100 * x:.1f} %"
     pg.table(["law", "condition", "n", "success (station kept)", "kept from the first arrival", "first passage",
               report.MEDIAN_ARRIVAL_HEADING, report.MEDIAN_EXCURSION_HEADING, "stiff stop", "ran away", "tau held"],
@@ -200,8 +219,9 @@ def rates_table(pg, cfg, out):
              numeric=(2, 3, 4, 5, 6, 7, 8, 9, 10))
 
 
-def write(out):
-    """DIR/report.html of the campaign folder `out`; its path."""
+def write(out, rows=None):
+    """DIR/report.html of the campaign folder `out`; its path. rows: report.table(out), if the caller has it
+    already (CAMPAIGN.md's)."""
     out = Path(out)
     cfg, rec = store.load_config(out), store.read_record(out)
     pg = Page(f"Campaign {rec['spec_hash'][:12]}")
@@ -209,7 +229,7 @@ def write(out):
          f"{', '.join(v.text() for v in cfg.vary) or 'nothing'}; mismatch |delta| <= {cfg.mismatch:g}. Success: "
          "station keeping, as CAMPAIGN.md defines it.")
     pg.h2("Success and arrival", anchor="rates")
-    rates_table(pg, cfg, out)
+    rates_table(pg, cfg, report.table(out) if rows is None else rows)
     axx, axy, found = panels(out, cfg)
     cert = certificate_over(out, (axx[0], axy[0]))
     pg.h2("Success map", anchor="success-map")
