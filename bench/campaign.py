@@ -49,6 +49,22 @@ def _cfg(args, samples):
                         seed=1, conditions=args.condition, chunk=args.chunk)
 
 
+def _steal():
+    """The machine's stolen CPU time so far, s (/proc/stat: time the hypervisor gave this VM's cores to
+    others), or None where there is no /proc/stat. A measured run that lost much of it ran slow for
+    reasons of the host's, not of the code's."""
+    try:
+        fields = Path("/proc/stat").read_text().split("\n", 1)[0].split()
+        return int(fields[8]) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return None
+
+
+def _stolen_since(before):
+    after = _steal()
+    return None if before is None or after is None else after - before
+
+
 def _bare_share(job):
     """One core's share [lo, hi): inputs drawn first, then only the C batch on the clock. first_passage:
     with the C's hold radius 0, so each run ends at its arrival (what a campaign judged before station
@@ -75,12 +91,13 @@ def _bare_share(job):
 def bare(args, samples, cores, count=None, first_passage=False):
     """The bare C batch over trajectories [0, count) of the campaign of `samples` (count None: all)."""
     bounds = np.linspace(0, samples if count is None else count, cores + 1).astype(int)
-    load = os.getloadavg()[0]
+    load, steal = os.getloadavg()[0], _steal()
     t0 = time.perf_counter()
     with mp.get_context("spawn").Pool(cores) as pool:
         inner = pool.map(_bare_share, [(args, samples, lo, hi, first_passage)
                                        for lo, hi in zip(bounds[:-1], bounds[1:], strict=True)])
-    return {"wall_s": time.perf_counter() - t0, "compute_s": max(inner), "load_1min": [load, os.getloadavg()[0]]}
+    return {"wall_s": time.perf_counter() - t0, "compute_s": max(inner), "load_1min": [load, os.getloadavg()[0]],
+            "steal_s": _stolen_since(steal)}
 
 
 def _with_set(args, extra):
@@ -171,7 +188,7 @@ def campaign(args, samples, cores, out, scheduler=None):
            "--out", str(out), *sum((["--set", s] for s in args.set), [])]
     if args.scenario:
         cmd += ["--scenario", args.scenario]
-    load = os.getloadavg()[0]
+    load, steal = os.getloadavg()[0], _steal()
     t0 = time.perf_counter()
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     peak = 0
@@ -182,7 +199,8 @@ def campaign(args, samples, cores, out, scheduler=None):
     if proc.returncode != 0:
         raise SystemExit(f"campaign failed ({proc.returncode}): {proc.stderr.read()}")
     shutil.rmtree(out, ignore_errors=True)
-    return {"wall_s": wall, "client_peak_rss_bytes": peak, "load_1min": [load, os.getloadavg()[0]]}
+    return {"wall_s": wall, "client_peak_rss_bytes": peak, "load_1min": [load, os.getloadavg()[0]],
+            "steal_s": _stolen_since(steal)}
 
 
 def _free_port():
@@ -326,6 +344,10 @@ def main(argv=None):
     print(f"wrote {out / 'results.json'}")
 
 
+def _stolen(run):
+    return f" [{run['steal_s']:.1f} s stolen]" if run.get("steal_s") is not None else ""
+
+
 def report(res):
     n = res["samples"]
     print(f"{n} trajectories x {res['law']} x {res['condition']} on {res['cores']} cores"
@@ -362,8 +384,9 @@ def report(res):
     if len(res["rounds"]) > 1:
         print(f"  {len(res['rounds'])} rounds, interleaved (wall s; ratio to that round's bare):")
         for k, r in enumerate(res["rounds"], 1):
-            print(f"    {k}: bare {r['bare']['wall_s']:6.1f}" + "".join(
-                f", {name} {r[name]['wall_s']:6.1f} ({r[name]['ratio_over_bare']:.3f})" for name in res["clusters"]))
+            print(f"    {k}: bare {r['bare']['wall_s']:6.1f}{_stolen(r['bare'])}" + "".join(
+                f", {name} {r[name]['wall_s']:6.1f} ({r[name]['ratio_over_bare']:.3f}){_stolen(r[name])}"
+                for name in res["clusters"]))
         print("  median ratio to bare: " + ", ".join(f"{name} {v:.3f}"
                                                      for name, v in res["median_ratio_over_bare"].items()))
     for k, b in sorted(res["rss"].items()):
