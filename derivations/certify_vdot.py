@@ -4,6 +4,7 @@ scenario's gains and with the gains and parameters as free positive symbols. Whe
 positive, the region is bounded by bisection on the distance: the largest e at which V-dot > 0
 is possible, overall and with the angle and |z| pinned.
 """
+import dataclasses
 import random
 import time
 import zlib
@@ -46,11 +47,48 @@ def _verdict(decision):
     return {"unsat": "holds", "sat": "fails", "unknown": "unknown"}[decision.verdict]
 
 
+def relaxed_wraps(expr):
+    """expr with each Wrap(a) of the law's own (an angle error to a controller state's reference, say)
+    replaced by a fresh variable wrap_i in (-pi, pi]: a relaxation (wrap_i is free of a), so an unsat
+    is a proof and a sat is checked against wrap(a) at its witness (relaxed_witness_holds).
+    (expr relaxed, {variable: a})."""
+    from .spec import Wrap
+    found = sorted(expr.atoms(Wrap), key=sp.default_sort_key)
+    taken = {s.name for s in expr.free_symbols}
+    fresh = {w: sp.Symbol(f"wrap_{i}", real=True) for i, w in enumerate(found)}
+    clash = sorted(f.name for f in fresh.values() if f.name in taken)
+    if clash:
+        raise ValueError(f"cannot relax Wrap(...) to {', '.join(clash)}: the name is the spec's own")
+    return expr.xreplace(fresh), {f: w.args[0] for w, f in fresh.items()}
+
+
+def relaxed_witness_holds(witness, relaxed, digits=DIGITS):
+    """Whether a witness of the relaxed question is a state: each wrap_i equals wrap(a) of the others.
+    A witness that leaves a variable of some a unset (V-dot holds it only inside the Wrap) is not
+    judged one: no state is constructed for it, so the caller says "unknown"."""
+    with mpmath.workdps(digits + 10):
+        at = {sp.Symbol(k, real=True): sp.Rational(v) for k, v in witness.items()}
+        for var, arg in relaxed.items():
+            if not sp.sympify(arg).free_symbols <= set(at):
+                return False
+            a = mpmath.mpf(sp.N(sp.sympify(arg).xreplace(at), digits + 10))
+            wrapped = a - 2 * mpmath.pi * mpmath.ceil((a - mpmath.pi) / (2 * mpmath.pi))
+            if abs(mpmath.mpf(sp.N(at[var], digits + 10)) - wrapped) > mpmath.mpf(10) ** (-digits // 2):
+                return False
+    return True
+
+
 def nonpositive(ctx, derived, values=None, timeout=TIMEOUT):
-    """One decision: is there a state with V-dot > 0? `values` fixes parameters and gains."""
+    """One decision: is there a state with V-dot > 0? `values` fixes parameters and gains. A law's own
+    Wrap(...) is decided through relaxed_wraps: a witness that is no state is "unknown", not "sat"."""
     law = derived.spec
     v_dot = derived.v_dot if values is None else derived.v_dot.xreplace(values)
-    return decide(Question([Atom(v_dot, ">", 0)], wrapped_angles(law)), timeout)
+    v_dot, relaxed = relaxed_wraps(v_dot)
+    d = decide(Question([Atom(v_dot, ">", 0)], wrapped_angles(law) | frozenset(relaxed)), timeout)
+    if d.verdict == "sat" and relaxed and not relaxed_witness_holds(d.witness, relaxed):
+        d = dataclasses.replace(d, verdict="unknown", witness=None, values=None,
+                                reason="the relaxed question's witness is no state: its wrap_i is not wrap(...) there")
+    return d
 
 
 def _bisect_distance(v_dot, dist, wrapped, pins, timeout):

@@ -11,7 +11,9 @@ Rules a spec follows (checked by derivations.validate, each break is a SpecError
 - the dynamics are M nu_dot + coriolis(nu) + damping(nu) = tau, M symmetric positive definite,
   coriolis and damping given as force vectors (C(nu) nu and D(nu) nu); |u| is written sp.Abs(u);
 - expressions use + - * /, integer powers, sqrt, sin, cos and Abs, and tanh, rational powers and log
-  of a base shown positive (what derivations.algebra decides exactly); a chart may also use Wrap;
+  of a base shown positive (what derivations.algebra decides exactly); a chart, and a backstepping
+  law's alpha, V1, error dynamics and target, may also use Wrap (an angle error, such as the error
+  to a heading reference that is a controller state);
 - a law's target is a negative sum of squares, -sum c_i w_i**2, each c_i a product of positive
   symbols and positive numbers.
 """
@@ -31,9 +33,27 @@ class SpecError(Exception):
     """A spec that cannot be used; the message names the law or field and what is allowed."""
 
 
+def _wrap_value(a: Any) -> Any:
+    """wrap(a) to (-pi, pi] of a number (mpmath's, numpy's or a float): a - 2 pi ceil((a - pi) / (2 pi)),
+    the rule the generated code uses (to_casadi.wrap_angle), for lambdify's numeric checks."""
+    import mpmath  # type: ignore[import-untyped]
+    if isinstance(a, (mpmath.mpf, mpmath.mpc)):
+        return a - 2 * mpmath.pi * mpmath.ceil((a - mpmath.pi) / (2 * mpmath.pi))
+    import numpy as np
+    return a - 2 * np.pi * np.ceil((a - np.pi) / (2 * np.pi))
+
+
 class Wrap(sp.Function):
     """wrap(a) to (-pi, pi]: an angle error. Its derivative is 1 wherever it is smooth."""
     is_real = True
+    _imp_ = staticmethod(_wrap_value)      # what lambdify evaluates it with
+
+    @classmethod
+    def eval(cls, a: sp.Expr) -> sp.Expr | None:
+        # a number's wrap, exactly (Wrap(0) = 0 at the target point); a symbolic argument stays unevaluated
+        if a.is_number and a.is_real:
+            return a - 2 * sp.pi * sp.ceiling((a - sp.pi) / (2 * sp.pi))
+        return None
 
     def fdiff(self, argindex: int = 1) -> sp.Expr:
         return sp.Integer(1)

@@ -222,11 +222,11 @@ def _validate_backstepping(w, law, q, known, z, n):
         raise SpecError(f"{w}: lyapunov is the whole V of an explicit law; a backstepping law's V is "
                         "lyapunov_kinematic + z^T W M z / 2")
     _shape(f"{w}: alpha", law.alpha, n)
-    _check_expression(f"{w}: alpha", law.alpha, q | known)
-    _check_expression(f"{w}: lyapunov_kinematic", law.lyapunov_kinematic, q | known)
+    _check_expression(f"{w}: alpha", law.alpha, q | known, chart=True)
+    _check_expression(f"{w}: lyapunov_kinematic", law.lyapunov_kinematic, q | known, chart=True)
     _shape(f"{w}: error_dynamics", law.error_dynamics, n)
-    _check_expression(f"{w}: error_dynamics", law.error_dynamics, q | z | known)
-    _check_expression(f"{w}: target", law.target, q | z | known)
+    _check_expression(f"{w}: error_dynamics", law.error_dynamics, q | z | known, chart=True)
+    _check_expression(f"{w}: target", law.target, q | z | known, chart=True)
     if law.z_weight is not None:
         _shape(f"{w}: z_weight", law.z_weight, n, n)
         _check_expression(f"{w}: z_weight", law.z_weight, known)
