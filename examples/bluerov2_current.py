@@ -46,14 +46,15 @@ target and psi_d near it (a polar-far law without the polar chart's 1/e). The he
 psi_d + delta_h, delta_h a controller state turning toward the angle of
 h(p) = (p . d) p / rho_h^2 + kappa_h d (d the final heading's direction):
 
-    delta_h_dot = k_h (h_2 cos delta_h - h_1 sin delta_h),   alpha_r = -k2 (eps - delta_h) + delta_h_dot,
-    V = |p|^2/2 + (eps - delta_h)^2/2 + (the observer's terms),
+    delta_h_dot = k_h (h_2 cos delta_h - h_1 sin delta_h),   alpha_r = -k2 eta + delta_h_dot,
+    eta = wrap(eps - delta_h),   V = |p|^2/2 + eta^2/2 + (the observer's terms),
 
-so V-dot is the observer's with (eps - delta_h)^2 for eps^2. h . d > 0 everywhere: h has no zero,
+so V-dot is the observer's with eta^2 for eps^2 (Wrap differentiates as its argument). eta, the
+error to the heading asked, lies in (-pi, pi]: the vehicle turns the short way to psi_d + delta_h,
+and V is continuous (eta^2 is pi^2 on both sides of the one jump of eta). h . d > 0 everywhere: h has no zero,
 and no smooth schedule can follow the directed line of sight all round the target and end at psi_d
 (the winding numbers differ), so h follows its axis: the vehicle faces the target, or backs toward
-it when the target lies behind the final heading. No switch, so no chattering to rule out; but
-eps - delta_h is not wrapped, so V jumps where eps wraps at +-pi (docs/bluerov2.md). h is
+it when the target lies behind the final heading. No switch, so no chattering to rule out. h is
 polynomial, so delta_h's rate grows as |p|^2 / rho_h^2 far away (up to 4.5 rad/s at 10 m with the
 defaults k_h = 0.1 1/s, rho_h = 1.5 m, kappa_h = 1, for the moments delta_h is off h's angle) and is
 k_h kappa_h near the target: with the normalised h(p) = (p . d) p / (|p|^2 + rho_h^2) + kappa_h d the
@@ -88,7 +89,7 @@ from unknown_current import (
 )
 
 from derivations.damping import at_virtual_control
-from derivations.spec import ControllerState, Gain, Law, Spec
+from derivations.spec import ControllerState, Gain, Law, Spec, Wrap
 from specs import bluerov2
 
 BASE = bluerov2.MODEL
@@ -212,7 +213,7 @@ def current_laws(model, speed_bound=False, los_heading=False):
         # k_h |h| sin(angle(h) - delta_h): |h| grows as |p|^2 / rho_h^2 (polynomial, so that the
         # BlueROV2's derivation stays in minutes)
         delta_rate = k_h * (h2 * sp.cos(DELTA) - h1 * sp.sin(DELTA))
-        eta = eps - DELTA
+        eta = Wrap(eps - DELTA)       # the error to the heading asked, in (-pi, pi]: the short way round
         los = R.T * sp.Matrix([-k1 * x - VH[0], -k1 * y - VH[1], -k2 * eta + delta_rate])
         laws.append(observer(
             "los_observer",

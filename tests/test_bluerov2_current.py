@@ -19,6 +19,7 @@ import os
 import re
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -29,6 +30,7 @@ from auvpolar.campaign import chunk
 pytestmark = pytest.mark.slow      # a derivation of about 5 minutes (tests/slow_tests.py)
 
 TUNED = "examples/bluerov2_current_observer.toml"
+LOS_TUNED = "examples/bluerov2_los_observer.toml"
 
 
 @pytest.fixture(scope="module")
@@ -189,6 +191,48 @@ def test_the_los_observer_heads_along_the_line_of_sight_far_away(current, tmp_pa
     assert e[-1] < 0.05 and abs(wrap[-1]) < 0.05, (e[-1], wrap[-1])
     vh = samples[-1, 9:11]
     assert np.abs(vh - (0.3, -0.1)).max() < 1e-3, vh
+
+
+def _los_tau(current, s, delta, psi_d=0.0):
+    """los_observer's tau at state s, the observer on the vehicle, no current estimate, heading
+    reference delta, at the tuned scenario's gains."""
+    from auvpolar import clib
+    with paths.using(current):
+        lib, reg = clib.load(), registry.load(current)
+        spec = reg.law("los_observer")
+        p = np.array([d.default for d in reg.params], dtype=float)
+        gains = scenario.load(Path(__file__).resolve().parents[1] / LOS_TUNED).gains
+        k = np.array([gains[g.name] for g in spec.gains], dtype=float)
+        xc = np.array([s[0], s[1], 0.0, 0.0, delta])
+        assert spec.xc_names == ("ph_x", "ph_y", "Vh_x", "Vh_y", "delta_h")
+        rc, tau = lib.tau("los_observer", np.asarray(s, float), p, k, {"psi_d": psi_d}, xc=xc)
+        assert rc == clib.status()["OK"]
+    return tau
+
+
+def test_the_los_heading_error_is_wrapped(current):
+    """The heading asked is psi_d + delta_h, and its error wrap(eps - delta_h) lies in (-pi, pi]: tau is
+    the same with delta_h + 2 pi for delta_h (every other use of delta_h, in its rate, is through sin
+    and cos), at random states; an unwrapped eps - delta_h would change by 2 pi k2 in alpha_r."""
+    rng = np.random.default_rng(11)
+    for _ in range(20):
+        s = np.concatenate([rng.uniform(-5, 5, 2), rng.uniform(-np.pi, np.pi, 1), rng.uniform(-0.5, 0.5, 3)])
+        delta = rng.uniform(-1.5, 1.5)
+        a, b = _los_tau(current, s, delta), _los_tau(current, s, delta + 2 * np.pi)
+        assert np.allclose(a, b, rtol=1e-9, atol=1e-9), (s, delta, a, b)
+
+
+@pytest.mark.parametrize("eps, delta", [(-math.pi + 0.1, 0.5), (math.pi - 0.1, -0.5)])
+def test_the_los_observer_turns_the_short_way_to_its_heading_reference(current, eps, delta):
+    """At the target, at rest, heading psi = psi_d + eps near psi_d + pi and the reference psi_d + delta:
+    the short turn to it is of pi - 0.4 rad through +-pi, in eps's direction (decreasing psi from
+    -pi + 0.1 to 0.5, increasing it from pi - 0.1 to -0.5), the long one of pi + 0.4 against it. At rest
+    the yaw force has alpha_r's sign (tau_r = k5 alpha_r + d_rr |alpha_r| alpha_r + ..., nu = 0), and
+    alpha_r = -k2 wrap(eps - delta) + delta_dot, wrap(eps - delta) = -sign(eps) (pi - 0.4), with
+    |delta_dot| = k_h kappa_h |sin delta| < 0.01 here: tau_r has eps's sign. Unwrapped,
+    eps - delta = sign(eps) (pi + 0.4) would push the long way."""
+    tau = _los_tau(current, [0.0, 0.0, eps, 0.0, 0.0, 0.0], delta)
+    assert np.sign(tau[2]) == np.sign(eps), tau
 
 
 def test_tau_without_xc_starts_the_observer_at_the_vehicle(current):
