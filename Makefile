@@ -80,7 +80,7 @@ certify: $(STAMP)
 # the shipped campaigns, small: three laws x conditions (a)-(f) on Section 4's vehicle, then the BlueROV2
 # Heavy (generated/bluerov2, from specs/bluerov2.py) with a 0.2 m/s current, noise and 10 Hz control set
 # on its scenario, and on the same draws the laws of examples/bluerov2_current.py and the PID at their tuned
-# gains (the observers and the tuned PID again on 1,000 starts: the acceptance draws), and Section 4's
+# gains (each law its own tuned scenario, examples/bluerov2_*.toml) (the observers and the tuned PID again on 1,000 starts: the acceptance draws), and Section 4's
 # tuned PID beside its laws; out/campaign/*/CAMPAIGN.md. --resume: a re-run continues, or only redraws the report.
 CAMPAIGN_RUN := $(PY) -m auvpolar campaign --mismatch 0.2 --seed 1 --resume --no-progress
 CAMPAIGN := $(CAMPAIGN_RUN) --law paper,corrected,cartesian
@@ -100,11 +100,17 @@ campaign: verify build/bluerov2_current/spec.json build/pid_bluerov2/spec.json b
 			$(BLUEROV2_DRAWS) --out out/campaign/bluerov2; \
 	else echo "campaign: no generated/bluerov2 (make derive writes it): the BlueROV2 Heavy campaign skipped"; fi
 	$(CAMPAIGN_RUN) --generated build/bluerov2_current --scenario examples/bluerov2_current_observer.toml \
-		--law current_observer,linear_integral,los_observer $(BLUEROV2_TRUTH) $(BLUEROV2_DRAWS) --out out/campaign/bluerov2_current
+		--law current_observer $(BLUEROV2_TRUTH) $(BLUEROV2_DRAWS) --out out/campaign/bluerov2_current
+	$(CAMPAIGN_RUN) --generated build/bluerov2_current --scenario examples/bluerov2_los_observer.toml \
+		--law los_observer $(BLUEROV2_TRUTH) $(BLUEROV2_DRAWS) --out out/campaign/bluerov2_los_observer
+	$(CAMPAIGN_RUN) --generated build/bluerov2_current --scenario examples/bluerov2_linear_integral.toml \
+		--law linear_integral $(BLUEROV2_TRUTH) $(BLUEROV2_DRAWS) --out out/campaign/bluerov2_linear_integral
 	$(CAMPAIGN_RUN) --generated build/pid_bluerov2 --scenario examples/pid_bluerov2_tuned.toml --law pid \
 		$(BLUEROV2_TRUTH) $(BLUEROV2_DRAWS) --out out/campaign/bluerov2_pid_tuned
 	$(CAMPAIGN_RUN) --generated build/bluerov2_current --scenario examples/bluerov2_current_observer.toml \
-		--law current_observer,los_observer $(BLUEROV2_TRUTH) $(BLUEROV2_ACCEPTANCE_DRAWS) --out out/campaign/bluerov2_current_1000
+		--law current_observer $(BLUEROV2_TRUTH) $(BLUEROV2_ACCEPTANCE_DRAWS) --out out/campaign/bluerov2_current_1000
+	$(CAMPAIGN_RUN) --generated build/bluerov2_current --scenario examples/bluerov2_los_observer.toml \
+		--law los_observer $(BLUEROV2_TRUTH) $(BLUEROV2_ACCEPTANCE_DRAWS) --out out/campaign/bluerov2_los_observer_1000
 	$(CAMPAIGN_RUN) --generated build/pid_bluerov2 --scenario examples/pid_bluerov2_tuned.toml --law pid \
 		$(BLUEROV2_TRUTH) $(BLUEROV2_ACCEPTANCE_DRAWS) --out out/campaign/bluerov2_pid_tuned_1000
 	$(CAMPAIGN_RUN) --generated build/yang_current --scenario examples/yang_current_observer.toml \
