@@ -61,8 +61,10 @@ k_h kappa_h near the target: with the normalised h(p) = (p . d) p / (|p|^2 + rho
 BlueROV2's derivation stayed in canonical() (the rational terms under |alpha_r| of the damping at
 alpha) for more than 25 minutes.
 
-The shipped gains of current_observer are the tuner's (examples/bluerov2_current_observer.toml,
-docs/tune.md); the defaults below are where the tuner started.
+The shipped gains of each law are the tuner's (docs/tune.md): current_observer's in
+examples/bluerov2_current_observer.toml, los_observer's in examples/bluerov2_los_observer.toml and
+linear_integral's in examples/bluerov2_linear_integral.toml; the defaults below are where the tuner
+started.
 
     python -m derivations.derive --spec examples/bluerov2_current.py --out build/bluerov2_current
 """
