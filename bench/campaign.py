@@ -268,6 +268,19 @@ def on_scheduler(args, samples, cores, out):
         shutil.rmtree(out / "dask-workers", ignore_errors=True)
 
 
+def _clusters(args, out, base):
+    """The campaign on each cluster of --cluster (LocalCluster, then scheduler), each with its ratio
+    to the bare batch `base` of the same round."""
+    found = {}
+    if args.cluster in ("local", "both"):
+        found["local"] = campaign(args, args.samples, args.cores, out / "run")
+    if args.cluster in ("scheduler", "both"):
+        found["scheduler"] = on_scheduler(args, args.samples, args.cores, out)
+    for c in found.values():
+        c["ratio_over_bare"] = c["wall_s"] / base["wall_s"]
+    return found
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--samples", type=int, default=100_000)
@@ -312,25 +325,15 @@ def main(argv=None):
     if args.first_passage:
         res["bare_first_passage"] = bare(args, args.samples, args.cores, first_passage=True)
     res["methods"], res["accuracy"]["reference_spread"] = methods(args, args.cores, res["bare"])
-    res["clusters"] = {}
-    if args.cluster in ("local", "both"):
-        res["campaign"] = res["clusters"]["local"] = campaign(args, args.samples, args.cores, out / "run")
-        res["ratio_campaign_over_bare"] = res["campaign"]["wall_s"] / res["bare"]["wall_s"]
-    if args.cluster in ("scheduler", "both"):
-        res["clusters"]["scheduler"] = on_scheduler(args, args.samples, args.cores, out)
-    for c in res["clusters"].values():
-        c["ratio_over_bare"] = c["wall_s"] / res["bare"]["wall_s"]
+    res["clusters"] = _clusters(args, out, res["bare"])
+    if "local" in res["clusters"]:
+        res["campaign"] = res["clusters"]["local"]
+        res["ratio_campaign_over_bare"] = res["campaign"]["ratio_over_bare"]
     rounds[0].update(res["clusters"])
     for k in range(1, args.repeat):                 # the same three again, in the same order
         print(f"round {k + 1} of {args.repeat}", file=sys.stderr, flush=True)
         more = {"bare": bare(args, args.samples, args.cores)}
-        if args.cluster in ("local", "both"):
-            more["local"] = campaign(args, args.samples, args.cores, out / "run")
-        if args.cluster in ("scheduler", "both"):
-            more["scheduler"] = on_scheduler(args, args.samples, args.cores, out)
-        for name in res["clusters"]:
-            more[name]["ratio_over_bare"] = more[name]["wall_s"] / more["bare"]["wall_s"]
-        rounds.append(more)
+        rounds.append({**more, **_clusters(args, out, more["bare"])})
     res["rounds"] = rounds
     res["median_ratio_over_bare"] = {name: float(np.median([r[name]["ratio_over_bare"] for r in rounds]))
                                      for name in res["clusters"]}
