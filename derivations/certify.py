@@ -133,6 +133,11 @@ def _point(w):
     return "(" + ", ".join(f"{k} = {v}" for k, v in w.items()) + ")"
 
 
+def _witness_at(steps, level):
+    """The first decision with a witness among the bisection steps at `level`, or None."""
+    return next((d for s in steps if s["level"] == level for d in s["decisions"] if d.get("witness")), None)
+
+
 def _approx_ratio(a, b):
     return f"{float(sp.Rational(a) / sp.Rational(b)):.3g} x"
 
@@ -152,10 +157,8 @@ def _saturated_details(ob):
         d = s["decisions"][0]
         out.append(f"| {s['level']} | {s['verdict']} | {d['boxes']:,} | {d['proved_boxes']:,} | "
                    f"{d['covered_boxes']:,} | {_fmt_s(s['seconds'])} |")
-    wit = [d for s in ob["steps"] if s["level"] == ob.get("not_certified_at") for d in s["decisions"]
-           if d.get("witness")]
-    if wit:
-        d = wit[0]
+    d = _witness_at(ob["steps"], ob.get("not_certified_at"))
+    if d:
         out += ["", f"At C = {ob['not_certified_at']}: V = {d['values']['V']}, V-dot under the clipped forces = "
                 f"{d['values']['V_dot_sat']} >= 0 at {_point({k: _approx(x) for k, x in d['witness'].items()})} "
                 "(checked at 50 digits; certificates.json has the exact rationals)."]
@@ -244,10 +247,8 @@ def _interval_details(ob):
                 "| level c | verdict | time |", "| --- | --- | --- |"]
         out += [f"| {s['level']} | {s['verdict']} | {_fmt_s(s['seconds'])} |" for s in ob["witness_steps"]]
     top = ob.get("refuted_at") or ob.get("not_certified_at")
-    wit = [d for s in [*ob["steps"], *ob.get("witness_steps", [])] if s["level"] == top for d in s["decisions"]
-           if d.get("witness")]
-    if wit:
-        d = wit[0]
+    d = _witness_at([*ob["steps"], *ob.get("witness_steps", [])], top)
+    if d:
         out += ["", f"At c = {top}: V = {d['values']['0']}, {ob['forces'][d['component']]} = "
                 f"{d['values']['1']} at {_point({k: _approx(x) for k, x in d['witness'].items()})} (checked at "
                 "50 digits; certificates.json has the exact rationals)."]

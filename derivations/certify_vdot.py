@@ -15,6 +15,7 @@ import sympy as sp
 from .algebra import canonical, negative_sum_of_squares
 from .certify_smt import RELAXATION_FACTS, SOLVER, TIMEOUT, Atom, Question, decide, z3_version
 from .obligations import DIGITS, POINTS, Obligation, magnitude
+from .spec import Wrap, wrap_value
 
 REL_TOL = sp.Rational(1, 1000)    # bisection stops when (hi - lo) <= REL_TOL * hi
 MAX_DOUBLINGS = 30                # the search for a distance beyond which V-dot <= 0
@@ -24,7 +25,6 @@ MAX_DOUBLINGS = 30                # the search for a distance beyond which V-dot
 def wrapped_angles(law):
     """The law's coordinates that are angles wrapped to (-pi, pi]: a chart coordinate defined as
     Wrap(...), or an angle (rad) of the built-in polar chart (theta and phi come from atan2 and wrap)."""
-    from .spec import Wrap
     out = set()
     for c in law.chart.coordinates:
         if c.symbol not in law.coordinates:
@@ -52,7 +52,6 @@ def relaxed_wraps(expr):
     replaced by a fresh variable wrap_i in (-pi, pi]: a relaxation (wrap_i is free of a), so an unsat
     is a proof and a sat is checked against wrap(a) at its witness (relaxed_witness_holds).
     (expr relaxed, {variable: a})."""
-    from .spec import Wrap
     found = sorted(expr.atoms(Wrap), key=sp.default_sort_key)
     taken = {s.name for s in expr.free_symbols}
     fresh = {w: sp.Symbol(f"wrap_{i}", real=True) for i, w in enumerate(found)}
@@ -71,8 +70,7 @@ def relaxed_witness_holds(witness, relaxed, digits=DIGITS):
         for var, arg in relaxed.items():
             if not sp.sympify(arg).free_symbols <= set(at):
                 return False
-            a = mpmath.mpf(sp.N(sp.sympify(arg).xreplace(at), digits + 10))
-            wrapped = a - 2 * mpmath.pi * mpmath.ceil((a - mpmath.pi) / (2 * mpmath.pi))
+            wrapped = wrap_value(mpmath.mpf(sp.N(sp.sympify(arg).xreplace(at), digits + 10)))
             if abs(mpmath.mpf(sp.N(at[var], digits + 10)) - wrapped) > mpmath.mpf(10) ** (-digits // 2):
                 return False
     return True

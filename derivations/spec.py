@@ -33,7 +33,7 @@ class SpecError(Exception):
     """A spec that cannot be used; the message names the law or field and what is allowed."""
 
 
-def _wrap_value(a: Any) -> Any:
+def wrap_value(a: Any) -> Any:
     """wrap(a) to (-pi, pi] of a number (mpmath's, numpy's or a float): a - 2 pi ceil((a - pi) / (2 pi)),
     the rule the generated code uses (to_casadi.wrap_angle), for lambdify's numeric checks."""
     import mpmath  # type: ignore[import-untyped]
@@ -46,7 +46,7 @@ def _wrap_value(a: Any) -> Any:
 class Wrap(sp.Function):
     """wrap(a) to (-pi, pi]: an angle error. Its derivative is 1 wherever it is smooth."""
     is_real = True
-    _imp_ = staticmethod(_wrap_value)      # what lambdify evaluates it with
+    _imp_ = staticmethod(wrap_value)      # what lambdify evaluates it with
 
     @classmethod
     def eval(cls, a: sp.Expr) -> sp.Expr | None:

@@ -13,11 +13,11 @@ _ALLOWED = ("+ - * /, integer powers, sqrt, rational powers b**sp.Rational(p, q)
 _IDENT = re.compile(r"^[a-z][a-z0-9_]*$")
 
 
-def _check_expression(where, expr, allowed_symbols, chart=False):
+def _check_expression(where, expr, allowed_symbols, wrap=False):
     """Only what derivations.algebra decides exactly, and only declared symbols."""
     if isinstance(expr, sp.MatrixBase):
         for entry in expr:
-            _check_expression(where, entry, allowed_symbols, chart)
+            _check_expression(where, entry, allowed_symbols, wrap)
         return
     for node in sp.preorder_traversal(sp.sympify(expr)):
         if node.is_Symbol:
@@ -39,11 +39,11 @@ def _check_expression(where, expr, allowed_symbols, chart=False):
         elif node.func is sp.log:
             _check_shown_positive(where, node.args[0], f"log({sp.sstr(node.args[0])})", "argument",
                                   "log(b) is decided for b > 0 only: write log(1 + x) with x > -1 shown by the signs")
-        elif node.func in (sp.sin, sp.cos, sp.tanh, sp.Abs) or (chart and node.func is Wrap):
+        elif node.func in (sp.sin, sp.cos, sp.tanh, sp.Abs) or (wrap and node.func is Wrap):
             continue
         else:
             raise SpecError(f"{where}: {node.func.__name__} is not handled by the exact decision procedure "
-                            f"(derivations.algebra); allowed: {_ALLOWED}" + (", Wrap" if chart else ""))
+                            f"(derivations.algebra); allowed: {_ALLOWED}" + (", Wrap" if wrap else ""))
 
 
 def _check_power(where, node):
@@ -202,7 +202,7 @@ def _validate_law(law, model, model_table, n):
     xc = _validate_states(w, law, model, table)
     if law.chart.of_state is not None:
         for c, expr in law.chart.of_state.items():
-            _check_expression(f"{w}: chart {law.chart.name}, coordinate {c}", expr, set(model.s) | extra, chart=True)
+            _check_expression(f"{w}: chart {law.chart.name}, coordinate {c}", expr, set(model.s) | extra, wrap=True)
     if law.kind == EXPLICIT:
         _validate_explicit(w, law, model, q | set(model.nu) | z | xc | k | p | extra, n)
     else:
@@ -222,11 +222,11 @@ def _validate_backstepping(w, law, q, known, z, n):
         raise SpecError(f"{w}: lyapunov is the whole V of an explicit law; a backstepping law's V is "
                         "lyapunov_kinematic + z^T W M z / 2")
     _shape(f"{w}: alpha", law.alpha, n)
-    _check_expression(f"{w}: alpha", law.alpha, q | known, chart=True)
-    _check_expression(f"{w}: lyapunov_kinematic", law.lyapunov_kinematic, q | known, chart=True)
+    _check_expression(f"{w}: alpha", law.alpha, q | known, wrap=True)
+    _check_expression(f"{w}: lyapunov_kinematic", law.lyapunov_kinematic, q | known, wrap=True)
     _shape(f"{w}: error_dynamics", law.error_dynamics, n)
-    _check_expression(f"{w}: error_dynamics", law.error_dynamics, q | z | known, chart=True)
-    _check_expression(f"{w}: target", law.target, q | z | known, chart=True)
+    _check_expression(f"{w}: error_dynamics", law.error_dynamics, q | z | known, wrap=True)
+    _check_expression(f"{w}: target", law.target, q | z | known, wrap=True)
     if law.z_weight is not None:
         _shape(f"{w}: z_weight", law.z_weight, n, n)
         _check_expression(f"{w}: z_weight", law.z_weight, known)
